@@ -1,0 +1,1 @@
+# benchmarks: one program per module; run from bench/README.md, never in ctest

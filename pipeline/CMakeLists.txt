@@ -1,0 +1,18 @@
+# pipeline/: scenes (TOML) from shape files to results; the only module that knows both the
+# mesher and the solver. Builds the `fracture` executable.
+add_library(fracture_pipeline
+  src/scene_config.cpp
+  src/interface_scene.cpp
+  src/run_command.cpp
+)
+target_include_directories(fracture_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(fracture_pipeline
+  PUBLIC fracture_solver fracture_mesher fracture_output tomlplusplus::tomlplusplus
+         nlohmann_json::nlohmann_json CLI11::CLI11)
+fracture_set_warnings(fracture_pipeline)
+target_compile_definitions(fracture_pipeline PUBLIC
+  FRACTURE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(fracture src/main.cpp)
+target_link_libraries(fracture PRIVATE fracture_pipeline)
+fracture_set_warnings(fracture)

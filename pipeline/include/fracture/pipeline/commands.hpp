@@ -1,0 +1,14 @@
+// The `fracture` command line: one function per subcommand, each in its own file
+// (run_command.cpp, mesh_command.cpp, shapes_command.cpp). main.cpp only wires them up.
+#pragma once
+
+namespace CLI {
+class App;
+}
+
+namespace fracture::pipeline {
+
+/// `fracture run SCENE.toml [--set KEY=VALUE]... [--out DIR]` (run_command.cpp)
+void add_run_command(CLI::App& app);
+
+} // namespace fracture::pipeline

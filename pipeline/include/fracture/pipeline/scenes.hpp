@@ -1,0 +1,20 @@
+// Scene kinds. Each kind reads its keys from a SceneConfig, runs, and writes its results into
+// the run directory (at least summary.json and series.csv, both atomically). The table in
+// run_command.cpp maps the scene's `kind` key to one of these functions.
+#pragma once
+
+#include <filesystem>
+
+#include "fracture/pipeline/scene_config.hpp"
+
+namespace fracture::pipeline {
+
+struct RunContext {
+  std::filesystem::path out_dir; ///< created before the scene runs
+  bool interactive = false;      ///< stderr is a terminal: progress lines are welcome
+};
+
+/// kind = "interface": one glued interface between two particles (paper §3.1).
+void run_interface_scene(const SceneConfig& config, const RunContext& context);
+
+} // namespace fracture::pipeline

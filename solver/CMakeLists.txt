@@ -1,0 +1,7 @@
+# solver/: the damaging interface law and the NSCD solvers. Pure computation, no I/O.
+add_library(fracture_solver
+  src/interface_law.cpp
+)
+target_include_directories(fracture_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(fracture_solver PUBLIC Eigen3::Eigen PRIVATE box2d::box2d)
+fracture_set_warnings(fracture_solver)

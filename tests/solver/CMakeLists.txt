@@ -1,0 +1,1 @@
+fracture_add_test(test_interface_law SOURCES test_interface_law.cpp LIBS fracture_solver LABELS solver)
