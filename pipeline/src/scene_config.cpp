@@ -1,0 +1,241 @@
+#include "fracture/pipeline/scene_config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace fracture::pipeline {
+namespace {
+
+std::vector<std::string> split_key(std::string_view key) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = key.find('.', start);
+    parts.emplace_back(key.substr(start, dot - start));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return parts;
+}
+
+std::string type_name(const toml::node& node) {
+  switch (node.type()) {
+  case toml::node_type::table: return "a table";
+  case toml::node_type::array: return "an array";
+  case toml::node_type::string: return "a string";
+  case toml::node_type::integer: return "an integer";
+  case toml::node_type::floating_point: return "a number";
+  case toml::node_type::boolean: return "a boolean";
+  default: return "a date or time";
+  }
+}
+
+std::string describe(const toml::node& node) {
+  std::ostringstream os;
+  os << type_name(node);
+  if (!node.is_table() && !node.is_array()) {
+    os << " (";
+    node.visit([&](auto&& value) { os << value; });
+    os << ")";
+  }
+  return os.str();
+}
+
+// Reads the VALUE of --set KEY=VALUE as TOML; a bare word that TOML rejects is a string.
+toml::table parse_override_value(const std::string& value) {
+  try {
+    return toml::parse("value = " + value);
+  } catch (const toml::parse_error&) {
+    toml::table t;
+    t.insert_or_assign("value", value);
+    return t;
+  }
+}
+
+void apply_override(toml::table& root, const std::string& assignment,
+                    std::set<std::string, std::less<>>& overridden) {
+  const std::size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError("--set " + assignment + ": expected KEY=VALUE (for example "
+                      "material.r=0.5)");
+  }
+  const std::string key = assignment.substr(0, eq);
+  const std::vector<std::string> parts = split_key(key);
+  toml::table* table = &root;
+  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+    if (parts[i].empty()) throw ConfigError("--set " + assignment + ": empty key segment");
+    toml::node* child = table->get(parts[i]);
+    if (!child) {
+      table->insert_or_assign(parts[i], toml::table{});
+      child = table->get(parts[i]);
+    }
+    if (!child->is_table()) {
+      throw ConfigError("--set " + assignment + ": '" + parts[i] + "' is " + type_name(*child) +
+                        " in the scene, not a table");
+    }
+    table = child->as_table();
+  }
+  toml::table parsed = parse_override_value(assignment.substr(eq + 1));
+  table->insert_or_assign(parts.back(), std::move(*parsed.get("value")));
+  overridden.insert(key);
+}
+
+void collect_leaves(const toml::table& table, const std::string& prefix,
+                    std::vector<std::pair<std::string, const toml::node*>>& out) {
+  for (const auto& [name, node] : table) {
+    const std::string key = prefix.empty() ? std::string(name.str())
+                                           : prefix + "." + std::string(name.str());
+    if (const toml::table* sub = node.as_table()) {
+      collect_leaves(*sub, key, out);
+    } else {
+      out.emplace_back(key, &node);
+    }
+  }
+}
+
+} // namespace
+
+SceneConfig SceneConfig::parse(std::string_view text, std::string origin,
+                               const std::vector<std::string>& overrides) {
+  SceneConfig config;
+  config.origin_ = std::move(origin);
+  config.file_ = config.origin_;
+  try {
+    config.table_ = toml::parse(text, config.origin_);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << config.origin_ << ":" << e.source().begin.line << ":" << e.source().begin.column
+       << ": invalid TOML: " << e.description();
+    throw ConfigError(os.str());
+  }
+  for (const std::string& assignment : overrides) {
+    apply_override(config.table_, assignment, config.overridden_);
+  }
+  return config;
+}
+
+SceneConfig SceneConfig::load(const std::filesystem::path& file,
+                              const std::vector<std::string>& overrides) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw ConfigError(file.string() + ": cannot open scene file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  SceneConfig config = parse(text.str(), file.string(), overrides);
+  config.file_ = file;
+  return config;
+}
+
+std::filesystem::path SceneConfig::directory() const {
+  return std::filesystem::absolute(file_).parent_path();
+}
+
+const toml::node* SceneConfig::find(std::string_view key) const {
+  used_.emplace(key);
+  return table_.at_path(key).node();
+}
+
+bool SceneConfig::has(std::string_view key) const { return table_.at_path(key).node() != nullptr; }
+
+std::string SceneConfig::where(std::string_view key) const {
+  if (overridden_.count(key)) return "--set " + std::string(key);
+  if (const toml::node* node = table_.at_path(key).node()) {
+    return origin_ + ":" + std::to_string(node->source().begin.line);
+  }
+  return origin_;
+}
+
+void SceneConfig::fail(std::string_view key, std::string_view message) const {
+  throw ConfigError(where(key) + ": key '" + std::string(key) + "': " + std::string(message));
+}
+
+std::optional<double> SceneConfig::optional_number(std::string_view key,
+                                                   std::string_view unit) const {
+  const toml::node* node = find(key);
+  if (!node) return std::nullopt;
+  double value = 0.0;
+  if (auto f = node->value_exact<double>()) {
+    value = *f;
+  } else if (auto i = node->value_exact<std::int64_t>()) {
+    value = static_cast<double>(*i);
+  } else {
+    fail(key, "expected a number in " + std::string(unit) + ", found " + describe(*node));
+  }
+  if (!std::isfinite(value)) fail(key, "expected a finite number in " + std::string(unit));
+  return value;
+}
+
+double SceneConfig::number(std::string_view key, std::string_view unit) const {
+  const std::optional<double> value = optional_number(key, unit);
+  if (!value) fail(key, "missing: expected a number in " + std::string(unit));
+  return *value;
+}
+
+double SceneConfig::number_or(std::string_view key, double fallback,
+                              std::string_view unit) const {
+  return optional_number(key, unit).value_or(fallback);
+}
+
+std::int64_t SceneConfig::integer_or(std::string_view key, std::int64_t fallback) const {
+  const toml::node* node = find(key);
+  if (!node) return fallback;
+  if (auto i = node->value_exact<std::int64_t>()) return *i;
+  fail(key, "expected an integer, found " + describe(*node));
+}
+
+std::int64_t SceneConfig::integer(std::string_view key) const {
+  if (!has(key)) fail(key, "missing: expected an integer");
+  return integer_or(key, 0);
+}
+
+std::string SceneConfig::string_or(std::string_view key, std::string fallback) const {
+  const toml::node* node = find(key);
+  if (!node) return fallback;
+  if (auto s = node->value_exact<std::string>()) return *s;
+  fail(key, "expected a string, found " + describe(*node));
+}
+
+std::string SceneConfig::string(std::string_view key) const {
+  if (!has(key)) fail(key, "missing: expected a string");
+  return string_or(key, {});
+}
+
+bool SceneConfig::boolean_or(std::string_view key, bool fallback) const {
+  const toml::node* node = find(key);
+  if (!node) return fallback;
+  if (auto b = node->value_exact<bool>()) return *b;
+  fail(key, "expected true or false, found " + describe(*node));
+}
+
+std::vector<std::string> SceneConfig::string_list_or(std::string_view key,
+                                                     std::vector<std::string> fallback) const {
+  const toml::node* node = find(key);
+  if (!node) return fallback;
+  if (auto s = node->value_exact<std::string>()) return {*s};
+  const toml::array* array = node->as_array();
+  if (!array) fail(key, "expected a string or an array of strings, found " + describe(*node));
+  std::vector<std::string> out;
+  for (const toml::node& item : *array) {
+    auto s = item.value_exact<std::string>();
+    if (!s) fail(key, "expected an array of strings, found an element that is " + describe(item));
+    out.push_back(*s);
+  }
+  return out;
+}
+
+void SceneConfig::check_all_used() const {
+  std::vector<std::pair<std::string, const toml::node*>> leaves;
+  collect_leaves(table_, "", leaves);
+  std::string unknown;
+  for (const auto& [key, node] : leaves) {
+    if (used_.count(key)) continue;
+    if (!unknown.empty()) unknown += "; ";
+    unknown += where(key) + ": '" + key + "'";
+  }
+  if (!unknown.empty()) {
+    throw ConfigError("unknown scene key(s), not used by this scene kind (misspelt?): " +
+                      unknown);
+  }
+}
+
+} // namespace fracture::pipeline
