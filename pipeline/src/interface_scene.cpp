@@ -40,6 +40,7 @@ struct InterfaceScene {
 
 InterfaceScene read_scene(const SceneConfig& config) {
   InterfaceScene scene;
+  if (config.string_or("kind", "interface") != "interface") config.fail("kind", "expected 'interface'");
   scene.material.sigma0 = config.number("material.sigma0", "Pa");
   scene.material.r = config.number("material.r", "1");
   scene.material.m = config.number("material.m", "1");

@@ -1,1 +1,5 @@
 # tests for pipeline/
+fracture_add_test(test_scene_config SOURCES test_scene_config.cpp LIBS fracture_pipeline LABELS pipeline)
+fracture_add_test(test_interface_scene SOURCES test_interface_scene.cpp LIBS fracture_pipeline LABELS pipeline)
+target_compile_definitions(test_interface_scene PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
+add_dependencies(test_interface_scene fracture)

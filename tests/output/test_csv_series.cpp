@@ -1,0 +1,69 @@
+// CSV series and atomic files (output/src/csv_series.cpp, output/src/atomic_file.cpp).
+#include "fracture/output/atomic_file.hpp"
+#include "fracture/output/csv_series.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include <unistd.h>
+
+namespace fracture::output {
+namespace {
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("fracture_test_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(CsvSeries, HeaderNamesUnitsAndValuesReadBackExactly) {
+  CsvSeries series({{"time", "s"}, {"stress", "Pa"}});
+  series.add_row({0.1, 1.0 / 3.0});
+  series.add_row({0.2, -2.5e-300});
+  const std::string text = series.to_string();
+  std::istringstream in(text);
+  std::string header, row1, row2;
+  std::getline(in, header);
+  std::getline(in, row1);
+  std::getline(in, row2);
+  EXPECT_EQ(header, "time [s],stress [Pa]");
+  EXPECT_EQ(std::strtod(row1.substr(row1.find(',') + 1).c_str(), nullptr), 1.0 / 3.0);
+  EXPECT_EQ(std::strtod(row2.substr(row2.find(',') + 1).c_str(), nullptr), -2.5e-300);
+  EXPECT_EQ(series.rows(), 2u);
+  EXPECT_THROW(series.add_row({1.0}), std::invalid_argument);
+}
+
+TEST(AtomicFile, FailedWriteLeavesThePreviousFileIntact) {
+  const auto dir = fresh_dir("atomic");
+  const auto path = dir / "summary.json";
+  write_file_atomically(path, "old");
+  EXPECT_THROW(write_stream_atomically(path, [](std::ostream& out) {
+                 out << "half written";
+                 throw std::runtime_error("interrupted");
+               }),
+               std::runtime_error);
+  EXPECT_EQ(slurp(path), "old");
+  // No temporary left behind.
+  int files = 0;
+  for ([[maybe_unused]] const auto& entry : std::filesystem::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 1);
+  write_file_atomically(path, "new");
+  EXPECT_EQ(slurp(path), "new");
+  EXPECT_THROW(write_file_atomically(dir / "missing_dir" / "x", "y"), std::runtime_error);
+  std::filesystem::remove_all(dir);
+}
+
+} // namespace
+} // namespace fracture::output

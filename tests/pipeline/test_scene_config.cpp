@@ -1,0 +1,86 @@
+// Scene files and --set overrides (pipeline/src/scene_config.cpp).
+#include "fracture/pipeline/scene_config.hpp"
+
+#include <gtest/gtest.h>
+
+namespace fracture::pipeline {
+namespace {
+
+const char* kScene = R"(kind = "interface"
+[material]
+sigma0 = 0.9e6
+r = 0.25
+m = 1
+[loading]
+mode = "tension"
+)";
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(SceneConfig, ReadsNumbersIntegersAndStrings) {
+  const SceneConfig c = SceneConfig::parse(kScene, "scene.toml");
+  EXPECT_EQ(c.string("kind"), "interface");
+  EXPECT_DOUBLE_EQ(c.number("material.sigma0", "Pa"), 0.9e6);
+  EXPECT_DOUBLE_EQ(c.number("material.m", "1"), 1.0); // integer accepted as a number
+  EXPECT_DOUBLE_EQ(c.number_or("material.eta", 0.1, "s"), 0.1);
+  EXPECT_FALSE(c.optional_number("loading.hold_stress", "Pa").has_value());
+  EXPECT_EQ(c.string_or("loading.mode", "shear"), "tension");
+}
+
+TEST(SceneConfig, OverridesAreTomlValuesAndBareWordsAreStrings) {
+  const SceneConfig c = SceneConfig::parse(
+      kScene, "scene.toml",
+      {"material.r=0.5", "loading.mode=shear", "loading.hold_stress=1.2e6", "solver.dt=1e-4",
+       "output.name=\"quoted\"", "solver.flag=true"});
+  EXPECT_DOUBLE_EQ(c.number("material.r", "1"), 0.5);
+  EXPECT_EQ(c.string("loading.mode"), "shear");
+  EXPECT_DOUBLE_EQ(c.number("loading.hold_stress", "Pa"), 1.2e6);
+  EXPECT_DOUBLE_EQ(c.number("solver.dt", "s"), 1e-4); // new table created
+  EXPECT_EQ(c.string("output.name"), "quoted");
+  EXPECT_TRUE(c.boolean_or("solver.flag", false));
+}
+
+TEST(SceneConfig, ErrorsNameTheFileLineKeyExpectedAndFound) {
+  const SceneConfig c = SceneConfig::parse(kScene, "scene.toml", {"material.m=soft"});
+  const std::string wrong_type = error_of([&] { c.number("loading.mode", "Pa"); });
+  EXPECT_NE(wrong_type.find("scene.toml:7"), std::string::npos) << wrong_type;
+  EXPECT_NE(wrong_type.find("'loading.mode'"), std::string::npos) << wrong_type;
+  EXPECT_NE(wrong_type.find("expected a number in Pa"), std::string::npos) << wrong_type;
+  EXPECT_NE(wrong_type.find("found a string ('tension')"), std::string::npos) << wrong_type;
+  const std::string from_set = error_of([&] { c.number("material.m", "1"); });
+  EXPECT_NE(from_set.find("--set material.m"), std::string::npos) << from_set;
+  const std::string missing = error_of([&] { c.number("interface.area", "m^2"); });
+  EXPECT_NE(missing.find("missing"), std::string::npos) << missing;
+  const std::string bad_toml = error_of([] { SceneConfig::parse("kind = = 1", "bad.toml"); });
+  EXPECT_NE(bad_toml.find("bad.toml:1"), std::string::npos) << bad_toml;
+  const std::string bad_set = error_of([] { SceneConfig::parse(kScene, "s", {"material"}); });
+  EXPECT_NE(bad_set.find("expected KEY=VALUE"), std::string::npos) << bad_set;
+  const std::string into_value = error_of([] { SceneConfig::parse(kScene, "s", {"kind.x=1"}); });
+  EXPECT_NE(into_value.find("not a table"), std::string::npos) << into_value;
+  const std::string no_file = error_of([] { SceneConfig::load("/nonexistent/scene.toml"); });
+  EXPECT_NE(no_file.find("/nonexistent/scene.toml: cannot open"), std::string::npos) << no_file;
+}
+
+TEST(SceneConfig, UnknownKeysInTheFileOrFromSetAreErrors) {
+  const SceneConfig c = SceneConfig::parse(kScene, "scene.toml", {"materail.r=0.5"});
+  c.string("kind");
+  c.number("material.sigma0", "Pa");
+  c.number("material.r", "1");
+  c.string("loading.mode");
+  const std::string unknown = error_of([&] { c.check_all_used(); });
+  EXPECT_NE(unknown.find("scene.toml:5: 'material.m'"), std::string::npos) << unknown;
+  EXPECT_NE(unknown.find("--set materail.r: 'materail.r'"), std::string::npos) << unknown;
+  c.number("material.m", "1");
+  c.number_or("materail.r", 0.0, "1");
+  EXPECT_NO_THROW(c.check_all_used());
+}
+
+} // namespace
+} // namespace fracture::pipeline
