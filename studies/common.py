@@ -1,0 +1,59 @@
+"""Shared helpers for the study scripts: run `fracture`, read its CSV series and summaries.
+
+Every study runs the real command line (so what is charted is what a user gets) into a
+scratch directory under runs/studies/ and writes its PNG and Markdown table to docs/figures/.
+"""
+import csv
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+FIGURES = ROOT / "docs" / "figures"
+SCRATCH = ROOT / "runs" / "studies"
+
+
+def fracture_exe():
+    exe = os.environ.get("FRACTURE_EXE", str(ROOT / "build" / "pipeline" / "fracture"))
+    if not Path(exe).exists():
+        sys.exit(f"study: {exe} not found: build first (see README) or set FRACTURE_EXE")
+    return exe
+
+
+def run_scene(scene, out, overrides=(), check=True):
+    """Runs `fracture run`; returns (summary dict or None, wall seconds, stderr text)."""
+    cmd = [fracture_exe(), "run", str(ROOT / scene), "--out", str(out)]
+    for o in overrides:
+        cmd += ["--set", o]
+    start = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - start
+    if proc.returncode != 0:
+        if check:
+            sys.exit(f"study: {' '.join(cmd)} failed:\n{proc.stderr}")
+        return None, wall, proc.stderr
+    with open(Path(out) / "summary.json") as f:
+        return json.load(f), wall, proc.stderr
+
+
+def read_series(path):
+    """CSV series -> dict of column name (without unit) -> list of floats."""
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    names = [h.split(" [")[0] for h in rows[0]]
+    cols = {n: [] for n in names}
+    for row in rows[1:]:
+        for n, v in zip(names, row):
+            cols[n].append(float(v))
+    return cols
+
+
+def pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    FIGURES.mkdir(parents=True, exist_ok=True)
+    return plt
