@@ -2,7 +2,11 @@
 add_library(fracture_output
   src/atomic_file.cpp
   src/csv_series.cpp
+  src/vtk_polydata.cpp
+  src/vtk_collection.cpp
 )
 target_include_directories(fracture_output PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_output PUBLIC nlohmann_json::nlohmann_json)
+# VTK stays PRIVATE: the vtk_*.hpp headers trade plain types only.
+target_link_libraries(fracture_output PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
 fracture_set_warnings(fracture_output)

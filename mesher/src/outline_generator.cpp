@@ -1,0 +1,60 @@
+#include "fracture/mesher/outline_generator.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "fracture/mesher/random.hpp"
+
+namespace fracture::mesher {
+
+std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& options) {
+  if (options.count < 1) throw MesherError("outline generator: count must be at least 1");
+  if (!(options.diameter_min > 0.0) || !(options.diameter_max >= options.diameter_min) ||
+      !std::isfinite(options.diameter_max)) {
+    throw MesherError("outline generator: need 0 < diameter_min <= diameter_max (metres)");
+  }
+  if (options.vertices_min < 3 || options.vertices_max < options.vertices_min) {
+    throw MesherError("outline generator: need 3 <= vertices_min <= vertices_max");
+  }
+  Random random(options.seed);
+  const int columns =
+      static_cast<int>(std::ceil(std::sqrt(static_cast<double>(options.count)) - 1e-9));
+  const double pitch = 1.1 * options.diameter_max;
+  std::vector<GeneratedOutline> outlines;
+  outlines.reserve(static_cast<std::size_t>(options.count));
+  for (int g = 0; g < options.count; ++g) {
+    GeneratedOutline out;
+    out.diameter = random.uniform(options.diameter_min, options.diameter_max);
+    const auto n = static_cast<std::size_t>(random.integer(options.vertices_min,
+                                                           options.vertices_max));
+    // Gaps between successive vertex angles, relative weights in [0.1, 1.9]; redrawn while one
+    // would span 0.9 pi or more, so the circle stays the smallest enclosing one.
+    std::vector<double> gaps(n);
+    for (;;) {
+      double total = 0.0;
+      for (double& gap : gaps) total += (gap = random.uniform(0.1, 1.9));
+      double largest = 0.0;
+      for (double& gap : gaps) largest = std::max(largest, gap *= 2.0 * std::numbers::pi / total);
+      if (largest < 0.9 * std::numbers::pi) break;
+    }
+    const double start = random.uniform(0.0, 2.0 * std::numbers::pi);
+    if (options.grid_layout) {
+      out.centre = {pitch * static_cast<double>(g % columns),
+                    -pitch * static_cast<double>(g / columns)};
+    }
+    std::vector<Point> ring;
+    double angle = start;
+    const double radius = 0.5 * out.diameter;
+    for (std::size_t k = 0; k < n; ++k) {
+      ring.push_back({out.centre.x + radius * std::cos(angle),
+                      out.centre.y + radius * std::sin(angle)});
+      angle += gaps[k];
+    }
+    out.outline = clean_outline(std::move(ring), "generated grain #" + std::to_string(g + 1));
+    outlines.push_back(std::move(out));
+  }
+  return outlines;
+}
+
+} // namespace fracture::mesher

@@ -1,0 +1,113 @@
+#include "fracture/mesher/poisson_disk.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "fracture/mesher/random.hpp"
+
+namespace fracture::mesher {
+
+std::vector<Point> poisson_disk_samples(const std::vector<Point>& polygon, double spacing,
+                                        std::uint64_t seed, double boundary_margin,
+                                        int candidates_per_point) {
+  if (!(spacing > 0.0) || !std::isfinite(spacing)) {
+    throw std::invalid_argument("poisson_disk_samples: spacing must be positive");
+  }
+  double x_min = polygon.at(0).x, x_max = x_min, y_min = polygon[0].y, y_max = y_min;
+  for (const Point& p : polygon) {
+    x_min = std::min(x_min, p.x), x_max = std::max(x_max, p.x);
+    y_min = std::min(y_min, p.y), y_max = std::max(y_max, p.y);
+  }
+  // Cell size spacing/sqrt(2): its diagonal is the spacing, so a cell holds at most one sample.
+  const double cell = spacing / std::sqrt(2.0);
+  const auto nx = static_cast<std::int64_t>(std::floor((x_max - x_min) / cell)) + 1;
+  const auto ny = static_cast<std::int64_t>(std::floor((y_max - y_min) / cell)) + 1;
+  std::vector<int> grid(static_cast<std::size_t>(nx * ny), -1);
+  const auto cell_of = [&](Point p, std::int64_t& i, std::int64_t& j) {
+    i = std::clamp(static_cast<std::int64_t>((p.x - x_min) / cell), std::int64_t{0}, nx - 1);
+    j = std::clamp(static_cast<std::int64_t>((p.y - y_min) / cell), std::int64_t{0}, ny - 1);
+  };
+
+  // Inside, and at least boundary_margin from every edge.
+  const auto admissible = [&](Point p) {
+    if (!contains(polygon, p)) return false;
+    if (boundary_margin <= 0.0) return true;
+    const std::size_t n = polygon.size();
+    for (std::size_t k = 0; k < n; ++k) {
+      const Point a = polygon[k], b = polygon[(k + 1) % n];
+      const double ex = b.x - a.x, ey = b.y - a.y;
+      const double t = std::clamp(((p.x - a.x) * ex + (p.y - a.y) * ey) / (ex * ex + ey * ey),
+                                  0.0, 1.0);
+      if (std::hypot(p.x - a.x - t * ex, p.y - a.y - t * ey) < boundary_margin) return false;
+    }
+    return true;
+  };
+
+  std::vector<Point> samples;
+  std::vector<int> active;
+  const double spacing2 = spacing * spacing;
+  const auto far_enough = [&](Point p) {
+    std::int64_t ci = 0, cj = 0;
+    cell_of(p, ci, cj);
+    for (std::int64_t j = std::max<std::int64_t>(0, cj - 2); j <= std::min(ny - 1, cj + 2); ++j) {
+      for (std::int64_t i = std::max<std::int64_t>(0, ci - 2); i <= std::min(nx - 1, ci + 2);
+           ++i) {
+        const int k = grid[static_cast<std::size_t>(j * nx + i)];
+        if (k < 0) continue;
+        const double dx = samples[static_cast<std::size_t>(k)].x - p.x;
+        const double dy = samples[static_cast<std::size_t>(k)].y - p.y;
+        if (dx * dx + dy * dy < spacing2) return false;
+      }
+    }
+    return true;
+  };
+  const auto accept = [&](Point p) {
+    std::int64_t i = 0, j = 0;
+    cell_of(p, i, j);
+    grid[static_cast<std::size_t>(j * nx + i)] = static_cast<int>(samples.size());
+    active.push_back(static_cast<int>(samples.size()));
+    samples.push_back(p);
+  };
+
+  Random random(seed);
+  // The first sample: uniform in the bounding box until inside.
+  for (int attempt = 0;; ++attempt) {
+    const Point p{random.uniform(x_min, x_max), random.uniform(y_min, y_max)};
+    if (admissible(p)) {
+      accept(p);
+      break;
+    }
+    if (attempt > 10000) { // too thin for the margin: one seed at the area centroid
+      accept(centroid(polygon));
+      break;
+    }
+  }
+  while (!active.empty()) {
+    const auto slot = static_cast<std::size_t>(
+        random.integer(0, static_cast<std::int64_t>(active.size()) - 1));
+    const Point centre = samples[static_cast<std::size_t>(active[slot])];
+    bool placed = false;
+    for (int trial = 0; trial < candidates_per_point && !placed; ++trial) {
+      // Uniform in the annulus spacing <= r < 2 spacing, by rejection from its bounding square.
+      double dx = 0.0, dy = 0.0, r2 = 0.0;
+      do {
+        dx = random.uniform(-2.0, 2.0) * spacing;
+        dy = random.uniform(-2.0, 2.0) * spacing;
+        r2 = dx * dx + dy * dy;
+      } while (r2 < spacing2 || r2 >= 4.0 * spacing2);
+      const Point p{centre.x + dx, centre.y + dy};
+      if (p.x < x_min || p.x > x_max || p.y < y_min || p.y > y_max) continue;
+      if (!admissible(p) || !far_enough(p)) continue;
+      accept(p);
+      placed = true;
+    }
+    if (!placed) {
+      active[slot] = active.back();
+      active.pop_back();
+    }
+  }
+  return samples;
+}
+
+} // namespace fracture::mesher
