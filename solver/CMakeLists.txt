@@ -1,6 +1,12 @@
 # solver/: the damaging interface law and the NSCD solvers. Pure computation, no I/O.
 add_library(fracture_solver
   src/interface_law.cpp
+  src/body.cpp
+  src/broad_phase.cpp
+  src/manifold.cpp
+  src/contact_solver.cpp
+  src/interface.cpp
+  src/nscd.cpp
 )
 target_include_directories(fracture_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_solver PUBLIC Eigen3::Eigen PRIVATE box2d::box2d)

@@ -103,6 +103,44 @@ Manifold clip_against(const Polygon& ref, std::size_t edge, const Polygon& inc,
   return m;
 }
 
+// Closest points of two separated convex polygons (vertex–edge both ways), world frame.
+// The fallback for corner–corner configurations, where clipping leaves no point.
+Manifold closest_feature_manifold(const Polygon& a, const Transform& xa, const Polygon& b,
+                                  const Transform& xb, double anticipation) {
+  double best = std::numeric_limits<double>::infinity();
+  Vec2 pa, pb;
+  std::uint32_t feature = 0;
+  auto scan = [&](const Polygon& p, const Transform& xp, const Polygon& q, const Transform& xq,
+                  bool p_is_a) {
+    const std::size_t nq = q.vertices.size();
+    for (std::size_t i = 0; i < p.vertices.size(); ++i) {
+      const Vec2 v = apply(xp, p.vertices[i]);
+      for (std::size_t j = 0; j < nq; ++j) {
+        const Vec2 s0 = apply(xq, q.vertices[j]);
+        const Vec2 d = apply(xq, q.vertices[(j + 1) % nq]) - s0;
+        const double t = std::clamp(dot(v - s0, d) / dot(d, d), 0.0, 1.0);
+        const Vec2 c = s0 + t * d;
+        const double dist = length(v - c);
+        if (dist < best) {
+          best = dist;
+          pa = p_is_a ? v : c;
+          pb = p_is_a ? c : v;
+          feature = (2u << 24) | (static_cast<std::uint32_t>(i) << 16) |
+                    (static_cast<std::uint32_t>(j) << 8) | (p_is_a ? 0u : 1u);
+        }
+      }
+    }
+  };
+  scan(a, xa, b, xb, true);
+  scan(b, xb, a, xa, false);
+  Manifold m;
+  if (!(best < anticipation) || !(best > 0.0)) return m;
+  m.normal = (1.0 / best) * (pb - pa);
+  m.count = 1;
+  m.points[0] = {0.5 * (pa + pb), best, feature};
+  return m;
+}
+
 } // namespace
 
 Manifold collide_polygons(const Polygon& a, const Transform& xa, const Polygon& b,
@@ -128,6 +166,9 @@ Manifold collide_polygons(const Polygon& a, const Transform& xa, const Polygon& 
     m.normal = rotate(xa.q, m.normal);
     for (int k = 0; k < m.count; ++k) m.points[k].point = apply(xa, m.points[k].point);
   }
+  // Separated corners: clipping can leave no point although the polygons are closer than the
+  // anticipation distance; the closest features then give one point with the true distance.
+  if (m.count == 0) m = closest_feature_manifold(a, xa, b, xb, options.anticipation_distance);
   return m;
 }
 

@@ -1,0 +1,118 @@
+// The contact problem of one Moreau–Jean step, and the nonlinear Gauss–Seidel (NLGS) solver.
+//
+// The solver sees a flat problem: body velocities v (vx, vy, w), inverse masses, and
+// constraint rows. Each row k joins bodies a and b at a point with unit normal n (from a to
+// b) and tangent t = perp(n). Its local relative velocity and impulse are
+//   u_k = (u_n, u_t) = H_k^T v,         r_k = (r_n, r_t)  (impulse on b, opposite on a, N s),
+// and the step's dynamics, after the free velocity v_free = v^- + h M^-1 F, are
+//   v = v_free + M^-1 sum_k H_k r_k,   so  u_k = u_k,free + sum_l W_kl r_l,  W = H^T M^-1 H.
+// With the formal velocity U_k = u_k + b_k (b_k: the bias, below) each row obeys
+//   contact   (Signorini–Coulomb, inelastic shock law, LMGC90 "RGR"-like):
+//             0 <= r_n  _|_  U_n >= 0,   |r_t| <= mu r_n,   U_t = 0 if |r_t| < mu r_n,
+//             r_t = -mu r_n sign(U_t) otherwise;   b_n = max(gap, 0)/(h theta), b_t = 0;
+//   interface (bilateral, glued, model-notes §1):   U + C r = 0, both components;
+//             b = delta_m/(h theta) (displacement jump at the predicted configuration),
+//             C = c/(S h^2 theta) (compliance c/S; 0 = rigid, the default).
+// The gap term lets a contact kept ahead of time (manifold.hpp) act only if it would close
+// within the step; an overlapping contact (gap < 0) is only stopped, never pushed out.
+//
+// NLGS: rows are visited in a fixed or shuffled order; each is solved exactly for its own
+// impulse with the others frozen (2x2 local problem, closed form: no contact / stick / slide),
+// optionally relaxed r <- omega r_new + (1 - omega) r_old, and its impulse change applied to the
+// two bodies at once (Gauss–Seidel). Warm start: rows start from the previous step's impulses
+// (the caller applies them with apply_impulses before iterating).
+// Convergence, after the LMGC90 norms on the change of the local velocities over one sweep:
+//   Quad = sqrt( sum_k |du_k|^2 / sum_k |W_kk r_k|^2 ),
+//   Maxm = max_k |du_k| / sqrt( sum_k |W_kk r_k|^2 / n ),
+// i.e. relative to the velocity the reactions themselves produce, so a pile at rest (where u
+// is ~0 but W r ~ g h) has a meaningful scale. Checked every `check_every` iterations.
+// Alternatives set aside: projected Jacobi (parallel but needs relaxation ~0.5 and roughly
+// twice the sweeps), and a soft-step/PGS with Baumgarte (not the Moreau–Jean law).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "fracture/solver/vec2.hpp"
+
+namespace fracture::solver {
+
+/// Velocity of a body's centroid and its rotation rate. Hot: the NLGS loop reads and writes it.
+struct BodyVelocity {
+  double vx = 0.0; ///< m/s
+  double vy = 0.0; ///< m/s
+  double w = 0.0;  ///< rad/s
+};
+
+/// Inverse mass and inertia; both 0 for static and velocity-driven bodies.
+struct InverseMass {
+  double mass = 0.0;    ///< 1/kg
+  double inertia = 0.0; ///< 1/(kg m^2)
+};
+
+enum class RowKind : std::uint8_t { contact, interface };
+
+/// One contact point or one glued interface, as the solver sees it.
+struct ConstraintRow {
+  std::uint32_t body_a = 0, body_b = 0;
+  RowKind kind = RowKind::contact;
+  Vec2 normal;                  ///< unit, from a to b
+  double ra_n = 0, ra_t = 0;    ///< cross(point - centroid_a, n), cross(., t), metres
+  double rb_n = 0, rb_t = 0;    ///< same for b, metres
+  double w_nn = 0, w_nt = 0, w_tt = 0; ///< local Delassus W_kk, 1/kg
+  double inv_nn = 0, inv_nt = 0, inv_tt = 0; ///< (W_kk + C)^-1, kg
+  double bias_n = 0, bias_t = 0; ///< b_k, m/s
+  double friction = 0;           ///< mu (contacts), dimensionless
+  double compliance = 0;         ///< C = c/(S h^2 theta), 1/kg (interfaces; 0 = rigid)
+  double impulse_n = 0, impulse_t = 0; ///< r_k, N s: warm start in, solution out
+};
+
+/// Fills arms, W_kk and (W_kk + C)^-1 of a row whose bodies, normal, kind, compliance are set.
+/// `arm_a`, `arm_b`: point minus centroid of a and b, metres.
+void prepare_row(ConstraintRow& row, Vec2 arm_a, Vec2 arm_b, std::span<const InverseMass> inv);
+
+/// Local relative velocity (u_n, u_t) of a row, m/s.
+Vec2 local_velocity(const ConstraintRow& row, std::span<const BodyVelocity> v);
+
+/// Applies every row's current impulse to the velocities (warm start, or a replay).
+void apply_impulses(std::span<const ConstraintRow> rows, std::span<BodyVelocity> v,
+                    std::span<const InverseMass> inv);
+
+/// Exact solution of one 2x2 Signorini–Coulomb problem U = U0 + W r (U0 includes the bias).
+/// Returns (r_n, r_t). Shared with the fragment-level solver.
+Vec2 solve_signorini_coulomb(const ConstraintRow& row, double u0_n, double u0_t);
+/// Solution of one bilateral row U0 + (W + C) r = 0. Returns (r_n, r_t).
+Vec2 solve_bilateral(const ConstraintRow& row, double u0_n, double u0_t);
+
+enum class ConvergenceNorm { quad, maxm, both };
+enum class RowOrder { fixed, shuffled };
+
+struct NlgsOptions {
+  int max_iterations = 500;     ///< iteration cap (sweeps), >= 1
+  double tolerance = 1e-4;      ///< on the chosen norm, dimensionless
+  ConvergenceNorm norm = ConvergenceNorm::quad; ///< both: Quad and Maxm below tolerance
+  int check_every = 1;          ///< test convergence every N sweeps, >= 1
+  double relaxation = 1.0;      ///< omega in (0, 2), dimensionless; 1 = plain Gauss–Seidel
+  RowOrder order = RowOrder::fixed; ///< shuffled: a new permutation every sweep
+  std::uint64_t shuffle_seed = 1;   ///< seed of the (portable) shuffle
+  bool record_history = false;  ///< keep Quad after every checked sweep
+};
+
+/// What one solve did.
+struct NlgsReport {
+  int iterations = 0;      ///< sweeps done
+  double quad = 0.0;       ///< Quad norm at the last check
+  double maxm = 0.0;       ///< Maxm norm at the last check
+  bool converged = false;  ///< tolerance met before the cap
+  std::vector<double> quad_history; ///< Quad at each check (record_history only)
+};
+
+/// Throws std::invalid_argument for options out of range.
+void validate(const NlgsOptions& options);
+
+/// Runs NLGS sweeps on rows whose impulses are already applied to v (warm start or zero).
+NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
+                      std::span<const InverseMass> inv, const NlgsOptions& options);
+
+} // namespace fracture::solver

@@ -1,0 +1,177 @@
+// Particle-level non-smooth contact dynamics (Moreau–Jean / NSCD, Jean 1999; as in LMGC90).
+//
+// Every particle is a rigid convex polygon body q = (x, y, phi), v = (vx, vy, w). One step of
+// size h with the theta-method (theta in [0.5, 1], default 0.5):
+//   M (v+ - v-) = h F + sum_k H_k r_k                           (impulse-momentum, F constant)
+//   q+ = q- + h ((1 - theta) v- + theta v+)
+// Contacts are detected on the predicted configuration q_m = q- + h (1 - theta) v-, where the
+// gap g_m of each point is measured; each contact point then obeys the velocity Signorini law
+// on u_n + max(g_m, 0)/(h theta) with Coulomb friction, each intact glued interface the
+// bilateral law u + delta_m/(h theta) + C r = 0 (contact_solver.hpp writes both out).
+// theta = 0.5 integrates free flight under constant forces exactly; theta > 0.5 dissipates;
+// theta < 0.5 creates energy (in free fall by m |g| h^2 (1/2 - theta) per step) and is refused
+// unless WorldOptions::allow_unstable_theta is set (used only by the test that shows it).
+//
+// step() reads top to bottom as named stages, each timed into Profile:
+//   free velocity, broad phase, narrow phase, prepare, warm start, iterate, integrate,
+//   update damage, store impulses.
+// Hot data (velocities, inverse masses) live in flat arrays indexed by body; rows refer to
+// bodies by index. The solver never sees a scene or mesh: pipeline/ builds it body by body.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "fracture/solver/body.hpp"
+#include "fracture/solver/broad_phase.hpp"
+#include "fracture/solver/contact_solver.hpp"
+#include "fracture/solver/interface.hpp"
+#include "fracture/solver/interface_law.hpp"
+#include "fracture/solver/manifold.hpp"
+
+namespace fracture::solver {
+
+struct WorldOptions {
+  Vec2 gravity{0.0, -9.81};     ///< m/s^2
+  double dt = 5e-4;             ///< time step h, seconds, > 0
+  double theta = 0.5;           ///< Moreau–Jean theta, [0.5, 1]
+  bool allow_unstable_theta = false; ///< accept theta in (0, 0.5) (energy grows; tests only)
+  double thickness = 1.0;       ///< out-of-plane thickness e, metres (masses, interface areas)
+  double friction = 0.5;        ///< Coulomb mu of ordinary contacts, dimensionless, >= 0
+  double anticipation_distance = 5e-4; ///< contact points kept while gap < this, metres
+  double reference_face_tolerance = 1e-7; ///< narrow phase tie-break, metres (manifold.hpp)
+  bool warm_start = true;       ///< start NLGS from the previous step's impulses
+  NlgsOptions nlgs;             ///< iteration cap, tolerance, norm, order, relaxation
+  law::DamageUpdate damage_update = law::DamageUpdate::exact; ///< scheme for d over a step
+  BroadPhaseOptions broad_phase; ///< tree scaling (broad_phase.hpp)
+};
+
+/// A glued interface to add: the shared edge's centre and normal at t = 0.
+struct InterfaceDef {
+  std::uint32_t body_a = 0, body_b = 0;
+  Vec2 point;                 ///< centre of the shared edge, world, metres
+  Vec2 normal;                ///< unit, from a to b, world
+  double length = 0.0;        ///< shared edge length, metres (S = length x thickness)
+  law::Material material;     ///< interface law parameters
+  double damage = 0.0;        ///< initial d, [0, 1/m)
+  double compliance = 0.0;    ///< c, m^3/N (jump = c/S F); 0 = rigid
+};
+
+/// Wall-clock seconds per stage.
+struct Profile {
+  double free_velocity = 0, broad_phase = 0, narrow_phase = 0, prepare = 0, warm_start = 0,
+         iterate = 0, integrate = 0, update_damage = 0, store_impulses = 0, total = 0;
+  Profile& operator+=(const Profile& o);
+};
+
+struct StepReport {
+  std::int64_t step = 0;           ///< index of the step just done (0-based)
+  NlgsReport solve;                ///< iterations, Quad, Maxm, converged
+  std::size_t contact_points = 0;  ///< contact rows in the problem
+  std::size_t interface_rows = 0;  ///< intact interfaces in the problem
+  std::size_t broken_this_step = 0; ///< interfaces that fractured at the end of the step
+  Profile profile;
+};
+
+class World {
+public:
+  /// Throws std::invalid_argument for dt <= 0, theta outside [0.5, 1] (unless
+  /// allow_unstable_theta and theta in (0, 1]), thickness <= 0, friction < 0, NaN anywhere.
+  explicit World(const WorldOptions& options);
+
+  /// Adds a body; returns its index. Throws std::invalid_argument (message names the body) for
+  /// a non-convex or degenerate polygon, density <= 0 on a dynamic body, non-finite values.
+  std::uint32_t add_body(const BodyDef& def);
+  /// Glues two bodies (not both immobile); throws std::invalid_argument for bad parameters.
+  std::uint32_t add_interface(const InterfaceDef& def);
+
+  /// Velocity of an imposed_velocity body from now on.
+  void set_imposed_velocity(std::uint32_t body, Vec2 velocity, double angular_velocity);
+  /// Force (N) and torque (N m) added to a dynamic body's weight from now on.
+  void set_applied_force(std::uint32_t body, Vec2 force, double torque);
+
+  /// One Moreau–Jean step. Throws std::runtime_error naming the step and body if the new
+  /// state is not finite.
+  StepReport step();
+
+  // --- state ------------------------------------------------------------------------------
+  std::size_t body_count() const { return position_.size(); }
+  double time() const { return time_; }
+  std::int64_t steps_done() const { return step_; }
+  Vec2 position(std::uint32_t b) const { return position_[b]; }
+  double angle(std::uint32_t b) const { return angle_[b]; }
+  Vec2 velocity(std::uint32_t b) const { return {velocity_[b].vx, velocity_[b].vy}; }
+  double angular_velocity(std::uint32_t b) const { return velocity_[b].w; }
+  double mass(std::uint32_t b) const { return mass_[b]; }
+  double inertia(std::uint32_t b) const { return inertia_[b]; }
+  BodyKind kind(std::uint32_t b) const { return kind_[b]; }
+  const Polygon& polygon(std::uint32_t b) const { return polygon_[b]; }
+  Transform transform(std::uint32_t b) const;
+  const WorldOptions& options() const { return options_; }
+
+  std::span<const GluedInterface> interfaces() const { return interfaces_; }
+  /// Rows of the last step: intact interfaces first, then contact points.
+  std::span<const ConstraintRow> rows() const { return rows_; }
+  std::size_t interface_row_count() const { return interface_rows_; }
+  /// Sum of the forces (N) that the last step's rows applied to a body (impulses / h).
+  Vec2 constraint_force_on(std::uint32_t body) const;
+
+  double kinetic_energy() const;   ///< joules (per thickness e as given)
+  double potential_energy() const; ///< -sum m g.x, joules
+  /// FNV-1a hash of positions, angles and velocities (bit patterns): the determinism check.
+  std::uint64_t state_hash() const;
+  const Profile& total_profile() const { return total_profile_; }
+
+private:
+  void broad_phase_stage(std::span<const Transform> predicted);
+  void narrow_phase_stage(std::span<const Transform> predicted);
+  void prepare_stage(std::span<const Transform> predicted);
+  void warm_start_stage();
+  void integrate_stage(std::span<const BodyVelocity> v_begin);
+  void store_impulses_stage();
+  std::int64_t interface_of(std::uint32_t a, std::uint32_t b) const;
+
+  WorldOptions options_;
+  // hot
+  std::vector<BodyVelocity> velocity_;
+  std::vector<InverseMass> inv_mass_;
+  std::vector<ConstraintRow> rows_;
+  // per body, cold
+  std::vector<Vec2> position_;
+  std::vector<double> angle_;
+  std::vector<Polygon> polygon_;
+  std::vector<BodyKind> kind_;
+  std::vector<double> mass_, inertia_;
+  std::vector<Vec2> applied_force_;
+  std::vector<double> applied_torque_;
+  std::vector<BodyVelocity> imposed_;
+  // contacts: the row's pair and feature, parallel to the contact part of rows_
+  struct ContactKey {
+    std::uint64_t pair = 0;
+    std::uint32_t feature = 0;
+    double impulse_n = 0, impulse_t = 0;
+  };
+  std::vector<ContactKey> keys_, previous_;
+  std::vector<Vec2> arms_; // per row: arm a, arm b (prepare stage)
+  std::vector<Manifold> manifolds_;
+  // interfaces
+  std::vector<GluedInterface> interfaces_;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> interface_by_pair_; // sorted
+  std::vector<std::uint32_t> broken_;
+  std::size_t interface_rows_ = 0;
+  BroadPhase broad_phase_;
+  std::vector<Aabb> boxes_;
+  std::vector<Vec2> displacement_;
+  std::vector<Transform> predicted_;
+  std::vector<BodyVelocity> v_begin_;
+  double time_ = 0.0;
+  std::int64_t step_ = 0;
+  Profile total_profile_;
+};
+
+/// Throws std::invalid_argument describing the first invalid option.
+void validate(const WorldOptions& options);
+
+} // namespace fracture::solver

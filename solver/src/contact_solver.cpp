@@ -1,0 +1,218 @@
+#include "fracture/solver/contact_solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace fracture::solver {
+namespace {
+
+// Body a loses, body b gains the impulse dn n + dt t.
+inline void apply_delta(const ConstraintRow& row, double dn, double dt, BodyVelocity* v,
+                        const InverseMass* inv) {
+  const Vec2 t = perp(row.normal);
+  const double px = dn * row.normal.x + dt * t.x;
+  const double py = dn * row.normal.y + dt * t.y;
+  BodyVelocity& a = v[row.body_a];
+  BodyVelocity& b = v[row.body_b];
+  const InverseMass ia = inv[row.body_a];
+  const InverseMass ib = inv[row.body_b];
+  a.vx -= ia.mass * px;
+  a.vy -= ia.mass * py;
+  a.w -= ia.inertia * (row.ra_n * dn + row.ra_t * dt);
+  b.vx += ib.mass * px;
+  b.vy += ib.mass * py;
+  b.w += ib.inertia * (row.rb_n * dn + row.rb_t * dt);
+}
+
+inline Vec2 relative_velocity(const ConstraintRow& row, const BodyVelocity* v) {
+  const BodyVelocity& a = v[row.body_a];
+  const BodyVelocity& b = v[row.body_b];
+  const double dvx = b.vx - a.vx;
+  const double dvy = b.vy - a.vy;
+  const Vec2 n = row.normal;
+  // t = (-n.y, n.x)
+  return {n.x * dvx + n.y * dvy + b.w * row.rb_n - a.w * row.ra_n,
+          -n.y * dvx + n.x * dvy + b.w * row.rb_t - a.w * row.ra_t};
+}
+
+// Portable deterministic shuffle (splitmix64 + Fisher–Yates), identical on every platform.
+inline std::uint64_t splitmix(std::uint64_t& s) {
+  std::uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+} // namespace
+
+void prepare_row(ConstraintRow& row, Vec2 arm_a, Vec2 arm_b, std::span<const InverseMass> inv) {
+  const Vec2 n = row.normal;
+  const Vec2 t = perp(n);
+  row.ra_n = cross(arm_a, n);
+  row.ra_t = cross(arm_a, t);
+  row.rb_n = cross(arm_b, n);
+  row.rb_t = cross(arm_b, t);
+  const InverseMass ia = inv[row.body_a];
+  const InverseMass ib = inv[row.body_b];
+  const double m = ia.mass + ib.mass;
+  row.w_nn = m + ia.inertia * row.ra_n * row.ra_n + ib.inertia * row.rb_n * row.rb_n;
+  row.w_tt = m + ia.inertia * row.ra_t * row.ra_t + ib.inertia * row.rb_t * row.rb_t;
+  row.w_nt = ia.inertia * row.ra_n * row.ra_t + ib.inertia * row.rb_n * row.rb_t;
+  const double c = row.kind == RowKind::interface ? row.compliance : 0.0;
+  const double a = row.w_nn + c;
+  const double d = row.w_tt + c;
+  const double det = a * d - row.w_nt * row.w_nt;
+  if (det > 0.0) {
+    row.inv_nn = d / det;
+    row.inv_tt = a / det;
+    row.inv_nt = -row.w_nt / det;
+  } else {
+    // Two bodies without mass (rows between them are never built) or a degenerate arm.
+    row.inv_nn = row.inv_nt = row.inv_tt = 0.0;
+  }
+}
+
+Vec2 local_velocity(const ConstraintRow& row, std::span<const BodyVelocity> v) {
+  return relative_velocity(row, v.data());
+}
+
+void apply_impulses(std::span<const ConstraintRow> rows, std::span<BodyVelocity> v,
+                    std::span<const InverseMass> inv) {
+  for (const ConstraintRow& row : rows) {
+    apply_delta(row, row.impulse_n, row.impulse_t, v.data(), inv.data());
+  }
+}
+
+Vec2 solve_signorini_coulomb(const ConstraintRow& row, double u0n, double u0t) {
+  // 1. No contact: the row is open without impulse.
+  if (u0n >= 0.0) return {0.0, 0.0};
+  const double mu = row.friction;
+  // 2. Stick: U = 0.
+  const double rn = -(row.inv_nn * u0n + row.inv_nt * u0t);
+  const double rt = -(row.inv_nt * u0n + row.inv_tt * u0t);
+  if (rn >= 0.0 && std::abs(rt) <= mu * rn) return {rn, rt};
+  // 3. Slide: r_t = -s mu r_n with s = sign(U_t); U_n = 0 fixes r_n. Try the sign of the
+  // sliding velocity without friction first, then the other one.
+  const double first = u0t >= 0.0 ? 1.0 : -1.0;
+  for (double s : {first, -first}) {
+    const double den = row.w_nn - s * mu * row.w_nt;
+    if (!(den > 0.0)) continue;
+    const double slide_n = -u0n / den;
+    const double ut = u0t + (row.w_nt - s * mu * row.w_tt) * slide_n;
+    if (s * ut >= 0.0) return {slide_n, -s * mu * slide_n};
+  }
+  // 4. Not reached for physical W (|W_nt| small against W_nn / mu); projection as a safe net.
+  const double pn = std::max(0.0, -u0n / row.w_nn);
+  return {pn, std::clamp(-u0t / row.w_tt, -mu * pn, mu * pn)};
+}
+
+Vec2 solve_bilateral(const ConstraintRow& row, double u0n, double u0t) {
+  return {-(row.inv_nn * u0n + row.inv_nt * u0t), -(row.inv_nt * u0n + row.inv_tt * u0t)};
+}
+
+void validate(const NlgsOptions& o) {
+  if (o.max_iterations < 1) {
+    throw std::invalid_argument("NLGS: max_iterations must be >= 1, got " +
+                                std::to_string(o.max_iterations));
+  }
+  if (!(o.tolerance > 0.0)) throw std::invalid_argument("NLGS: tolerance must be > 0");
+  if (o.check_every < 1) throw std::invalid_argument("NLGS: check_every must be >= 1");
+  if (!(o.relaxation > 0.0 && o.relaxation < 2.0)) {
+    throw std::invalid_argument("NLGS: relaxation must be in (0, 2), got " +
+                                std::to_string(o.relaxation));
+  }
+}
+
+NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
+                      std::span<const InverseMass> inv, const NlgsOptions& options) {
+  validate(options);
+  NlgsReport report;
+  const std::size_t n = rows.size();
+  if (n == 0) {
+    report.converged = true;
+    return report;
+  }
+  BodyVelocity* vel = v.data();
+  const InverseMass* im = inv.data();
+  const double omega = options.relaxation;
+
+  thread_local std::vector<Vec2> last_u;     // local velocity after the row's previous update
+  thread_local std::vector<std::uint32_t> order;
+  last_u.assign(n, Vec2{});
+  order.resize(n);
+  std::iota(order.begin(), order.end(), 0u);
+  std::uint64_t seed = options.shuffle_seed;
+
+  for (int iter = 1; iter <= options.max_iterations; ++iter) {
+    if (options.order == RowOrder::shuffled) {
+      for (std::size_t i = n - 1; i > 0; --i) {
+        const std::size_t j = splitmix(seed) % (i + 1);
+        std::swap(order[i], order[j]);
+      }
+    }
+    const bool check = iter % options.check_every == 0 || iter == options.max_iterations;
+    double sum_du2 = 0.0, max_du2 = 0.0, sum_wr2 = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      ConstraintRow& row = rows[order[k]];
+      // 1. Local velocity, and with this row's impulse removed plus the bias: U0.
+      const Vec2 u = relative_velocity(row, vel);
+      const double u0n = u.x - row.w_nn * row.impulse_n - row.w_nt * row.impulse_t + row.bias_n;
+      const double u0t = u.y - row.w_nt * row.impulse_n - row.w_tt * row.impulse_t + row.bias_t;
+      // 2. Exact local solution with the other rows frozen.
+      Vec2 r = row.kind == RowKind::contact ? solve_signorini_coulomb(row, u0n, u0t)
+                                            : solve_bilateral(row, u0n, u0t);
+      // 3. Relaxation (a convex combination keeps r in the Coulomb cone for omega <= 1).
+      if (omega != 1.0) {
+        r.x = omega * r.x + (1.0 - omega) * row.impulse_n;
+        r.y = omega * r.y + (1.0 - omega) * row.impulse_t;
+        if (row.kind == RowKind::contact) {
+          r.x = std::max(r.x, 0.0);
+          r.y = std::clamp(r.y, -row.friction * r.x, row.friction * r.x);
+        }
+      }
+      // 4. Apply the change to both bodies.
+      const double dn = r.x - row.impulse_n;
+      const double dt = r.y - row.impulse_t;
+      apply_delta(row, dn, dt, vel, im);
+      row.impulse_n = r.x;
+      row.impulse_t = r.y;
+      // 5. Velocity change since this row's previous visit (for the norms).
+      const Vec2 u_new{u.x + row.w_nn * dn + row.w_nt * dt, u.y + row.w_nt * dn + row.w_tt * dt};
+      if (check) {
+        const Vec2 du = u_new - last_u[order[k]];
+        const double du2 = dot(du, du);
+        sum_du2 += du2;
+        max_du2 = std::max(max_du2, du2);
+        const double wrn = row.w_nn * r.x + row.w_nt * r.y;
+        const double wrt = row.w_nt * r.x + row.w_tt * r.y;
+        sum_wr2 += wrn * wrn + wrt * wrt;
+      }
+      last_u[order[k]] = u_new;
+    }
+    report.iterations = iter;
+    if (!check || iter == 1) continue; // the first sweep has no previous velocity to compare
+    if (sum_wr2 > 0.0) {
+      report.quad = std::sqrt(sum_du2 / sum_wr2);
+      report.maxm = std::sqrt(max_du2 / (sum_wr2 / static_cast<double>(n)));
+    } else {
+      // No reaction anywhere: converged iff nothing moved.
+      report.quad = report.maxm = sum_du2 > 0.0 ? 1.0 : 0.0;
+    }
+    if (options.record_history) report.quad_history.push_back(report.quad);
+    const bool quad_ok = report.quad < options.tolerance;
+    const bool maxm_ok = report.maxm < options.tolerance;
+    const bool ok = options.norm == ConvergenceNorm::quad   ? quad_ok
+                    : options.norm == ConvergenceNorm::maxm ? maxm_ok
+                                                            : quad_ok && maxm_ok;
+    if (ok) {
+      report.converged = true;
+      break;
+    }
+  }
+  return report;
+}
+
+} // namespace fracture::solver
