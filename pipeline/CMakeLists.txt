@@ -4,6 +4,8 @@ add_library(fracture_pipeline
   src/scene_config.cpp
   src/interface_scene.cpp
   src/run_command.cpp
+  src/mesh_command.cpp
+  src/shapes_command.cpp
 )
 target_include_directories(fracture_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_pipeline

@@ -41,7 +41,7 @@ std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& o
     const double start = random.uniform(0.0, 2.0 * std::numbers::pi);
     if (options.grid_layout) {
       out.centre = {pitch * static_cast<double>(g % columns),
-                    -pitch * static_cast<double>(g / columns)};
+                    0.0 - pitch * static_cast<double>(g / columns)}; // 0 - 0 is +0
     }
     std::vector<Point> ring;
     double angle = start;

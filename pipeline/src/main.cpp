@@ -11,6 +11,8 @@ int main(int argc, char** argv) {
   CLI::App app{"fracture: rigid particles glued by damaging interfaces (NSCD)"};
   app.require_subcommand(1);
   fracture::pipeline::add_run_command(app);
+  fracture::pipeline::add_mesh_command(app);
+  fracture::pipeline::add_shapes_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

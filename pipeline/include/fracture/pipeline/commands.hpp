@@ -11,4 +11,12 @@ namespace fracture::pipeline {
 /// `fracture run SCENE.toml [--set KEY=VALUE]... [--out DIR]` (run_command.cpp)
 void add_run_command(CLI::App& app);
 
+/// `fracture mesh SHAPE.wkt --particle-size L [--seed S] [--thickness E] [--out DIR]`
+/// (mesh_command.cpp)
+void add_mesh_command(CLI::App& app);
+
+/// `fracture shapes generate --count N --diameter MIN:MAX --vertices MIN:MAX --seed S
+/// --out DIR` (shapes_command.cpp)
+void add_shapes_command(CLI::App& app);
+
 } // namespace fracture::pipeline

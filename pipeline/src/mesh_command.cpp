@@ -1,0 +1,198 @@
+// `fracture mesh SHAPE.wkt --particle-size L [--seed S] [--thickness E] [--out DIR]`: meshes
+// every outline of a WKT file into glued particles and writes, each atomically,
+//   DIR/summary.json    counts, areas, equivalent diameters, neighbour counts, warnings
+//   DIR/particles.vtp   polygons; cell data particle_id, grain_id, area, equivalent_diameter,
+//                       neighbours, inertia_per_mass
+//   DIR/interfaces.vtp  lines; cell data length, area, particle_a, particle_b, grain_id
+// Reading fixes (clockwise order, repeated or collinear vertices) are printed and listed in
+// the summary; anything the mesher refuses is an error with the file, line and grain.
+#include "fracture/pipeline/commands.hpp"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "fracture/mesher/mesher.hpp"
+#include "fracture/output/atomic_file.hpp"
+#include "fracture/output/vtk_polydata.hpp"
+
+namespace fracture::pipeline {
+namespace {
+
+struct MeshCommandOptions {
+  std::string shape;
+  double particle_size = 0.0;
+  std::uint64_t seed = 1;
+  double thickness = 1.0;
+  std::int64_t max_particles = mesher::MeshOptions{}.max_particles;
+  std::string out;
+};
+
+std::vector<int> neighbour_counts(const mesher::Assembly& assembly) {
+  std::vector<int> counts(assembly.particles.size(), 0);
+  for (const mesher::Interface& i : assembly.interfaces) {
+    ++counts[static_cast<std::size_t>(i.a)];
+    ++counts[static_cast<std::size_t>(i.b)];
+  }
+  return counts;
+}
+
+output::VtkPolyData particles_polydata(const mesher::Assembly& assembly,
+                                       const std::vector<int>& neighbours) {
+  output::VtkPolyData data;
+  data.kind = output::VtkCellKind::polygons;
+  std::vector<std::int64_t> id, grain, neighbour_count;
+  std::vector<double> area, diameter, inertia;
+  for (std::size_t k = 0; k < assembly.particles.size(); ++k) {
+    const mesher::Particle& p = assembly.particles[k];
+    std::vector<std::int64_t> cell;
+    for (const mesher::Point& v : p.polygon) {
+      cell.push_back(static_cast<std::int64_t>(data.points.size()));
+      data.points.push_back({v.x, v.y, 0.0});
+    }
+    data.cells.push_back(std::move(cell));
+    id.push_back(static_cast<std::int64_t>(k));
+    grain.push_back(p.grain);
+    neighbour_count.push_back(neighbours[k]);
+    area.push_back(p.area);
+    diameter.push_back(mesher::equivalent_diameter(p.area));
+    inertia.push_back(p.inertia_per_mass);
+  }
+  data.cell_data = {{"particle_id", 1, id},        {"grain_id", 1, grain},
+                    {"area", 1, area},             {"equivalent_diameter", 1, diameter},
+                    {"neighbours", 1, neighbour_count}, {"inertia_per_mass", 1, inertia}};
+  return data;
+}
+
+output::VtkPolyData interfaces_polydata(const mesher::Assembly& assembly) {
+  output::VtkPolyData data;
+  data.kind = output::VtkCellKind::lines;
+  std::vector<double> length, area;
+  std::vector<std::int64_t> a, b, grain;
+  for (const mesher::Interface& i : assembly.interfaces) {
+    const auto first = static_cast<std::int64_t>(data.points.size());
+    data.points.push_back({i.start.x, i.start.y, 0.0});
+    data.points.push_back({i.end.x, i.end.y, 0.0});
+    data.cells.push_back({first, first + 1});
+    length.push_back(i.length);
+    area.push_back(i.area);
+    a.push_back(i.a);
+    b.push_back(i.b);
+    grain.push_back(assembly.particles[static_cast<std::size_t>(i.a)].grain);
+  }
+  data.cell_data = {{"length", 1, length}, {"area", 1, area}, {"particle_a", 1, a},
+                    {"particle_b", 1, b},  {"grain_id", 1, grain}};
+  return data;
+}
+
+nlohmann::json range_of(const std::vector<double>& values) {
+  if (values.empty()) return {{"min", 0.0}, {"mean", 0.0}, {"max", 0.0}};
+  double sum = 0.0;
+  for (const double v : values) sum += v;
+  return {{"min", *std::min_element(values.begin(), values.end())},
+          {"mean", sum / static_cast<double>(values.size())},
+          {"max", *std::max_element(values.begin(), values.end())}};
+}
+
+void run_mesh(const MeshCommandOptions& options) {
+  const std::vector<mesher::Outline> outlines = mesher::read_outlines(options.shape);
+  nlohmann::json warnings = nlohmann::json::array();
+  for (const mesher::Outline& o : outlines) {
+    for (const std::string& w : o.warnings) {
+      std::cerr << "fracture: warning: " << w << '\n';
+      warnings.push_back(w);
+    }
+  }
+  mesher::MeshOptions mesh_options;
+  mesh_options.particle_size = options.particle_size;
+  mesh_options.thickness = options.thickness;
+  mesh_options.max_particles = options.max_particles;
+  const mesher::Assembly assembly = mesher::mesh_assembly(outlines, mesh_options, options.seed);
+
+  const std::filesystem::path out =
+      options.out.empty()
+          ? std::filesystem::path("runs") / ("mesh_" + std::filesystem::path(options.shape).stem().string())
+          : std::filesystem::path(options.out);
+  std::filesystem::create_directories(out);
+
+  const std::vector<int> neighbours = neighbour_counts(assembly);
+  double outline_area = 0.0, particle_area = 0.0, estimate = 0.0;
+  int short_edges = 0;
+  double short_length = 0.0;
+  for (const mesher::GrainInfo& g : assembly.grains) {
+    outline_area += g.outline_area;
+    estimate += mesher::estimated_particle_count(g.outline_area, options.particle_size);
+    short_edges += g.short_edges_dropped;
+    short_length += g.short_edge_length;
+  }
+  std::vector<double> diameters, neighbour_values;
+  std::size_t max_vertices = 0;
+  for (std::size_t k = 0; k < assembly.particles.size(); ++k) {
+    particle_area += assembly.particles[k].area;
+    diameters.push_back(mesher::equivalent_diameter(assembly.particles[k].area));
+    neighbour_values.push_back(neighbours[k]);
+    max_vertices = std::max(max_vertices, assembly.particles[k].polygon.size());
+  }
+  double interface_length = 0.0;
+  for (const mesher::Interface& i : assembly.interfaces) interface_length += i.length;
+
+  nlohmann::json summary = {
+      {"shape", options.shape},
+      {"grains", assembly.grains.size()},
+      {"particles", assembly.particles.size()},
+      {"interfaces", assembly.interfaces.size()},
+      {"outline_area", outline_area},
+      {"particle_area_sum", particle_area},
+      {"area_relative_error", std::abs(particle_area - outline_area) / outline_area},
+      {"estimated_particles", estimate},
+      {"equivalent_diameter", range_of(diameters)},
+      {"neighbours", range_of(neighbour_values)},
+      {"max_polygon_vertices", max_vertices},
+      {"interface_length_sum", interface_length},
+      {"short_edges_dropped", short_edges},
+      {"short_edge_length_sum", short_length},
+      {"particle_size", options.particle_size},
+      {"seed_spacing", assembly.spacing},
+      {"seed", options.seed},
+      {"thickness", options.thickness},
+      {"units", "SI: metres, square metres"},
+      {"warnings", warnings},
+  };
+  output::write_vtp(out / "particles.vtp", particles_polydata(assembly, neighbours));
+  output::write_vtp(out / "interfaces.vtp", interfaces_polydata(assembly));
+  output::write_file_atomically(out / "summary.json", summary.dump(2) + "\n");
+  std::cout << assembly.particles.size() << " particles, " << assembly.interfaces.size()
+            << " interfaces in " << assembly.grains.size() << " grain(s); results in "
+            << (out / "summary.json").string() << '\n';
+}
+
+} // namespace
+
+void add_mesh_command(CLI::App& app) {
+  auto options = std::make_shared<MeshCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "mesh", "Mesh the grain outlines of a WKT file into glued particles (summary.json, VTK)");
+  cmd->add_option("shape", options->shape, "Outline file (WKT POLYGON/MULTIPOLYGON, metres)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--particle-size", options->particle_size,
+                  "Target particle size L, metres: the mean cell area is pi L^2 / 4")
+      ->required();
+  cmd->add_option("--seed", options->seed, "Seed of the Poisson-disk sampling")
+      ->capture_default_str();
+  cmd->add_option("--thickness", options->thickness,
+                  "Out-of-plane thickness e, metres (interface area = length x e)")
+      ->capture_default_str();
+  cmd->add_option("--max-particles", options->max_particles,
+                  "Refuse when the estimated particle count exceeds this")
+      ->capture_default_str();
+  cmd->add_option("--out", options->out, "Output directory (default runs/mesh_<shape name>)");
+  cmd->callback([options] { run_mesh(*options); });
+}
+
+} // namespace fracture::pipeline
