@@ -1,0 +1,87 @@
+// Interface forces inside a rigid fragment (model-notes §5).
+//
+// A fragment is a set of particles joined by intact interfaces. The interfaces are rigid, so the
+// fragment moves as one rigid body and kinematics says nothing about the forces inside it. Each
+// particle p needs from its interfaces the wrench w_p = (f_p, m_p) that closes its balance of
+// momentum over the step:
+//   w_p = (m_p dv_p / h, I_p dw / h) - (gravity, applied and contact forces on p, their moment)
+// An interface k joins particles a and b at x_k with unit normal n_k (from a to b) and
+// t_k = perp(n_k); its force F_k = (N_k, T_k), tension positive, acts as N n + T t on a at x_k and
+// as the opposite on b, with no moment (the paper's homogeneous stress on S). Then B F = w, B the
+// 3P x 2K equilibrium matrix. Among all F that balance, take the least complementary energy
+//   min  sum_k |F_k|^2 / S_k      subject to  B F = w
+//   =>   F = W B^T lambda,   K lambda = w,   K = B W B^T,   W = diag(S_k, S_k)
+// — the stiff limit of elastic interfaces whose stiffness grows with their area; unique and
+// independent of any ordering.
+//
+// K is 3P x 3P, sparse (a particle couples only to its neighbours), symmetric positive
+// semi-definite. Its null space holds the fragment's 3 rigid motions (internal forces do no work
+// on them) and, for a particle hinged by a single interface, mechanism modes. So:
+//  1. w is projected onto the self-balanced subspace (net force and net moment removed; the
+//     fragment's own balance makes them zero up to round-off, and `imbalance` reports them);
+//  2. K + eps I (eps = 1e-8 of K's mean diagonal) is factored once (Eigen SimplicialLDLT), and two
+//     steps of iterative refinement remove the regularization's bias on the consistent part;
+//  3. F = W B^T lambda is blind to null-space components of lambda (B^T kills them).
+// A load along a mechanism mode cannot be balanced by pin forces: `residual` reports how much of
+// w is left unbalanced (zero for fragments in which every particle is held by two interfaces
+// or more, as in a Delaunay-connected grain).
+//
+// Moment rows are scaled by 1/L (L = mean distance from particle centroids to their interfaces)
+// so that forces and moments weigh alike in the projection and in K's conditioning.
+//
+// Everything is in the fragment's own frame: B depends only on the geometry relative to the
+// fragment, which a rigid motion does not change, so one factorization serves until the fragment
+// splits. Rotate w into that frame before solve(); N and T need no rotating back.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "fracture/solver/interface_law.hpp"
+#include "fracture/solver/vec2.hpp"
+
+namespace fracture::solver {
+
+/// A force and a moment (about the particle's centroid): newtons, newton metres.
+struct Wrench {
+  Vec2 force;
+  double moment = 0.0;
+};
+
+/// One intact interface of a fragment, in the fragment's frame. Indices are local to the fragment.
+struct FragmentInterface {
+  std::uint32_t a = 0, b = 0; ///< particles (local indices), a != b
+  Vec2 point;                 ///< centre of the shared edge, metres
+  Vec2 normal;                ///< unit normal from a to b
+  double area = 0.0;          ///< S = length x thickness, m^2, > 0
+};
+
+class FragmentForceSolver {
+public:
+  /// Builds and factors K for particles with the given centroids (metres, fragment frame).
+  /// Throws std::invalid_argument for an index out of range, a != b violated, area <= 0, or a
+  /// normal that is not unit length.
+  FragmentForceSolver(std::span<const Vec2> centroids, std::span<const FragmentInterface> interfaces);
+  ~FragmentForceSolver();
+  FragmentForceSolver(FragmentForceSolver&&) noexcept;
+  FragmentForceSolver& operator=(FragmentForceSolver&&) noexcept;
+
+  struct Result {
+    std::vector<law::Force> forces; ///< per interface: N (tension positive), T, newtons
+    double imbalance = 0.0; ///< |net wrench of w| / |w| (should be round-off)
+    double residual = 0.0;  ///< |B F - w_balanced| / |w| (0 unless a mechanism is loaded)
+  };
+  /// `required[p]`: the wrench particle p must receive from its interfaces, fragment frame.
+  Result solve(std::span<const Wrench> required) const;
+
+  std::size_t particle_count() const;
+  std::size_t interface_count() const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+} // namespace fracture::solver

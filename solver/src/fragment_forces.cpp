@@ -1,0 +1,164 @@
+#include "fracture/solver/fragment_forces.hpp"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace fracture::solver {
+
+struct FragmentForceSolver::Impl {
+  std::size_t particles = 0;
+  std::size_t interfaces = 0;
+  double length_scale = 1.0; ///< L, metres: moment rows are divided by it
+  Eigen::SparseMatrix<double> equilibrium; ///< B, 3P x 2K (scaled moment rows)
+  Eigen::VectorXd weights;                 ///< W diagonal, S_k / mean S (per N and T column)
+  Eigen::SparseMatrix<double> stiffness;   ///< K = B W B^T
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor; ///< of K + eps I
+  Eigen::Matrix<double, Eigen::Dynamic, 3> rigid_modes;      ///< orthonormal, 3P x 3
+};
+
+FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
+                                         std::span<const FragmentInterface> interfaces)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.particles = centroids.size();
+  s.interfaces = interfaces.size();
+  const auto n_rows = static_cast<Eigen::Index>(3 * s.particles);
+  const auto n_cols = static_cast<Eigen::Index>(2 * s.interfaces);
+
+  double mean_area = 0.0, mean_arm = 0.0;
+  for (std::size_t k = 0; k < interfaces.size(); ++k) {
+    const FragmentInterface& f = interfaces[k];
+    const std::string where = "fragment interface " + std::to_string(k);
+    if (f.a >= s.particles || f.b >= s.particles || f.a == f.b) {
+      throw std::invalid_argument(where + ": particles " + std::to_string(f.a) + ", " +
+                                  std::to_string(f.b) + " are not two distinct particles of " +
+                                  std::to_string(s.particles));
+    }
+    if (!(f.area > 0.0) || !std::isfinite(f.area)) {
+      throw std::invalid_argument(where + ": area must be > 0 m^2");
+    }
+    if (!(std::abs(length(f.normal) - 1.0) < 1e-9)) {
+      throw std::invalid_argument(where + ": normal is not a unit vector");
+    }
+    mean_area += f.area;
+    mean_arm += length(f.point - centroids[f.a]) + length(f.point - centroids[f.b]);
+  }
+  if (!interfaces.empty()) {
+    mean_area /= static_cast<double>(interfaces.size());
+    mean_arm /= static_cast<double>(2 * interfaces.size());
+  }
+  s.length_scale = mean_arm > 0.0 ? mean_arm : 1.0;
+  const double inv_l = 1.0 / s.length_scale;
+
+  // B: column 2k is the unit N of interface k, column 2k+1 the unit T.
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(12 * interfaces.size());
+  s.weights.resize(n_cols);
+  for (std::size_t k = 0; k < interfaces.size(); ++k) {
+    const FragmentInterface& f = interfaces[k];
+    const Vec2 dirs[2] = {f.normal, perp(f.normal)};
+    for (int c = 0; c < 2; ++c) {
+      const auto col = static_cast<Eigen::Index>(2 * k + c);
+      const Vec2 d = dirs[c];
+      const auto ra = static_cast<Eigen::Index>(3 * f.a), rb = static_cast<Eigen::Index>(3 * f.b);
+      entries.emplace_back(ra, col, d.x);
+      entries.emplace_back(ra + 1, col, d.y);
+      entries.emplace_back(ra + 2, col, cross(f.point - centroids[f.a], d) * inv_l);
+      entries.emplace_back(rb, col, -d.x);
+      entries.emplace_back(rb + 1, col, -d.y);
+      entries.emplace_back(rb + 2, col, -cross(f.point - centroids[f.b], d) * inv_l);
+      s.weights[col] = f.area / mean_area;
+    }
+  }
+  s.equilibrium.resize(n_rows, n_cols);
+  s.equilibrium.setFromTriplets(entries.begin(), entries.end());
+
+  s.stiffness = s.equilibrium * s.weights.asDiagonal() * s.equilibrium.transpose();
+  double mean_diagonal = 0.0;
+  for (Eigen::Index i = 0; i < n_rows; ++i) mean_diagonal += s.stiffness.coeff(i, i);
+  mean_diagonal = n_rows > 0 ? mean_diagonal / static_cast<double>(n_rows) : 1.0;
+  if (!(mean_diagonal > 0.0)) mean_diagonal = 1.0; // no interfaces: K = 0
+  Eigen::SparseMatrix<double> regularized = s.stiffness;
+  for (Eigen::Index i = 0; i < n_rows; ++i) regularized.coeffRef(i, i) += 1e-8 * mean_diagonal;
+  s.factor.compute(regularized);
+  if (s.factor.info() != Eigen::Success) {
+    throw std::runtime_error("fragment force system could not be factored (" +
+                             std::to_string(s.particles) + " particles)");
+  }
+
+  // Rigid virtual velocities in the scaled space: translations, and the rotation about the mean
+  // centroid whose moment component is L (so that u . (B F) is the virtual work, zero).
+  Vec2 mean{};
+  for (const Vec2& c : centroids) mean = mean + c;
+  if (!centroids.empty()) mean = (1.0 / static_cast<double>(centroids.size())) * mean;
+  s.rigid_modes.setZero(n_rows, 3);
+  for (std::size_t p = 0; p < s.particles; ++p) {
+    const auto r = static_cast<Eigen::Index>(3 * p);
+    const Vec2 v = perp(centroids[p] - mean);
+    s.rigid_modes(r, 0) = 1.0;
+    s.rigid_modes(r + 1, 1) = 1.0;
+    s.rigid_modes(r, 2) = v.x;
+    s.rigid_modes(r + 1, 2) = v.y;
+    s.rigid_modes(r + 2, 2) = s.length_scale;
+  }
+  for (int j = 0; j < 3; ++j) { // Gram–Schmidt
+    for (int i = 0; i < j; ++i) {
+      s.rigid_modes.col(j) -= s.rigid_modes.col(i).dot(s.rigid_modes.col(j)) * s.rigid_modes.col(i);
+    }
+    const double norm = s.rigid_modes.col(j).norm();
+    if (norm > 0.0) s.rigid_modes.col(j) /= norm;
+  }
+}
+
+FragmentForceSolver::~FragmentForceSolver() = default;
+FragmentForceSolver::FragmentForceSolver(FragmentForceSolver&&) noexcept = default;
+FragmentForceSolver& FragmentForceSolver::operator=(FragmentForceSolver&&) noexcept = default;
+
+std::size_t FragmentForceSolver::particle_count() const { return impl_->particles; }
+std::size_t FragmentForceSolver::interface_count() const { return impl_->interfaces; }
+
+FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> required) const {
+  const Impl& s = *impl_;
+  if (required.size() != s.particles) {
+    throw std::invalid_argument("fragment force solve: " + std::to_string(required.size()) +
+                                " wrenches for " + std::to_string(s.particles) + " particles");
+  }
+  Result result;
+  result.forces.assign(s.interfaces, law::Force{});
+  Eigen::VectorXd w(static_cast<Eigen::Index>(3 * s.particles));
+  for (std::size_t p = 0; p < s.particles; ++p) {
+    const auto r = static_cast<Eigen::Index>(3 * p);
+    w[r] = required[p].force.x;
+    w[r + 1] = required[p].force.y;
+    w[r + 2] = required[p].moment / s.length_scale;
+  }
+  const double w_norm = w.norm();
+  if (w_norm == 0.0 || s.interfaces == 0) return result;
+
+  // 1. Self-balanced part of w.
+  const Eigen::Vector3d net = s.rigid_modes.transpose() * w;
+  const Eigen::VectorXd balanced = w - s.rigid_modes * net;
+  result.imbalance = net.norm() / w_norm;
+
+  // 2. K lambda = w with the regularized factor and iterative refinement.
+  Eigen::VectorXd lambda = s.factor.solve(balanced);
+  for (int pass = 0; pass < 2; ++pass) {
+    const Eigen::VectorXd correction = balanced - s.stiffness * lambda;
+    lambda += s.factor.solve(correction);
+  }
+
+  // 3. F = W B^T lambda.
+  const Eigen::VectorXd forces = s.weights.asDiagonal() * (s.equilibrium.transpose() * lambda);
+  for (std::size_t k = 0; k < s.interfaces; ++k) {
+    result.forces[k] = law::Force{forces[static_cast<Eigen::Index>(2 * k)],
+                                  forces[static_cast<Eigen::Index>(2 * k + 1)]};
+  }
+  result.residual = (s.equilibrium * forces - balanced).norm() / w_norm;
+  return result;
+}
+
+} // namespace fracture::solver

@@ -1,0 +1,250 @@
+// Interface forces of least complementary energy inside a rigid fragment
+// (solver/src/fragment_forces.cpp), against statics, symmetry and a dense brute-force twin.
+#include "fracture/solver/fragment_forces.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <map>
+#include <random>
+
+namespace fracture::solver {
+namespace {
+
+struct Cluster {
+  std::vector<Vec2> centroids;
+  std::vector<FragmentInterface> interfaces;
+};
+
+// Particles on a triangular lattice (the Voronoi cells are hexagons): every particle is glued to
+// its lattice neighbours at the midpoint, with an area that varies from edge to edge.
+Cluster lattice(int columns, int rows, double pitch = 0.005) {
+  Cluster c;
+  std::map<std::pair<int, int>, std::uint32_t> index;
+  for (int j = 0; j < rows; ++j) {
+    for (int i = 0; i < columns; ++i) {
+      index[{i, j}] = static_cast<std::uint32_t>(c.centroids.size());
+      c.centroids.push_back({pitch * (i + 0.5 * (j % 2)), pitch * std::sqrt(3.0) / 2.0 * j});
+    }
+  }
+  auto glue = [&](std::uint32_t a, std::uint32_t b, double area) {
+    const Vec2 pa = c.centroids[a], pb = c.centroids[b];
+    c.interfaces.push_back({a, b, 0.5 * (pa + pb), normalized(pb - pa), area});
+  };
+  int k = 0;
+  for (int j = 0; j < rows; ++j) {
+    for (int i = 0; i < columns; ++i) {
+      const std::uint32_t a = index[{i, j}];
+      const double area = 0.003 * (1.0 + 0.3 * std::sin(1.7 * k++));
+      if (i + 1 < columns) glue(a, index[{i + 1, j}], area);
+      if (j + 1 < rows) {
+        const int shift = j % 2; // odd rows are shifted right by half a pitch
+        if (i + shift < columns) glue(a, index[{i + shift, j + 1}], area * 1.1);
+        if (i + shift - 1 >= 0) glue(a, index[{i + shift - 1, j + 1}], area * 0.9);
+      }
+    }
+  }
+  return c;
+}
+
+// Dense equilibrium matrix with moments in N m (no scaling), for the brute-force twin.
+Eigen::MatrixXd dense_equilibrium(const Cluster& c) {
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(3 * c.centroids.size(), 2 * c.interfaces.size());
+  for (std::size_t k = 0; k < c.interfaces.size(); ++k) {
+    const FragmentInterface& f = c.interfaces[k];
+    const Vec2 dirs[2] = {f.normal, perp(f.normal)};
+    for (int d = 0; d < 2; ++d) {
+      const auto col = static_cast<Eigen::Index>(2 * k + d);
+      b(3 * f.a, col) += dirs[d].x;
+      b(3 * f.a + 1, col) += dirs[d].y;
+      b(3 * f.a + 2, col) += cross(f.point - c.centroids[f.a], dirs[d]);
+      b(3 * f.b, col) -= dirs[d].x;
+      b(3 * f.b + 1, col) -= dirs[d].y;
+      b(3 * f.b + 2, col) -= cross(f.point - c.centroids[f.b], dirs[d]);
+    }
+  }
+  return b;
+}
+
+// A random self-balanced load: random wrenches, then the net force and the net moment removed
+// by corrections spread over all particles (so that no single one dominates).
+std::vector<Wrench> balanced_load(const Cluster& c, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-100.0, 100.0);
+  std::vector<Wrench> w(c.centroids.size());
+  Vec2 net{};
+  for (auto& x : w) {
+    x.force = {u(rng), u(rng)};
+    x.moment = 0.005 * u(rng);
+    net = net + x.force;
+  }
+  const double n = static_cast<double>(w.size());
+  Vec2 mean{};
+  for (const Vec2& p : c.centroids) mean = mean + (1.0 / n) * p;
+  double moment = 0.0, polar = 0.0;
+  for (std::size_t p = 0; p < w.size(); ++p) {
+    w[p].force = w[p].force - (1.0 / n) * net;
+    moment += w[p].moment + cross(c.centroids[p] - mean, w[p].force);
+    polar += dot(c.centroids[p] - mean, c.centroids[p] - mean);
+  }
+  // Remove the net moment with forces along perp(r) (they add no net force).
+  for (std::size_t p = 0; p < w.size(); ++p) {
+    w[p].force = w[p].force - (moment / polar) * perp(c.centroids[p] - mean);
+  }
+  return w;
+}
+
+TEST(FragmentForces, MatchesTheDenseLeastEnergyTwinOnAHyperstaticCluster) {
+  const Cluster c = lattice(6, 5);
+  const FragmentForceSolver solver(c.centroids, c.interfaces);
+  const Eigen::MatrixXd b = dense_equilibrium(c);
+  Eigen::VectorXd sqrt_w(2 * c.interfaces.size());
+  for (std::size_t k = 0; k < c.interfaces.size(); ++k) {
+    sqrt_w[2 * k] = sqrt_w[2 * k + 1] = std::sqrt(c.interfaces[k].area);
+  }
+  // min sum F^2/S s.t. B F = w  <=>  y = F / sqrt(S) of least norm with (B diag(sqrt S)) y = w.
+  const Eigen::MatrixXd g = b * sqrt_w.asDiagonal();
+  const Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(g);
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const std::vector<Wrench> load = balanced_load(c, seed);
+    Eigen::VectorXd w(3 * load.size());
+    for (std::size_t p = 0; p < load.size(); ++p) {
+      w.segment<3>(3 * p) << load[p].force.x, load[p].force.y, load[p].moment;
+    }
+    const Eigen::VectorXd twin = sqrt_w.asDiagonal() * cod.solve(w);
+    const auto result = solver.solve(load);
+    EXPECT_LT(result.imbalance, 1e-12);
+    EXPECT_LT(result.residual, 1e-9);
+    double max_force = twin.cwiseAbs().maxCoeff();
+    for (std::size_t k = 0; k < c.interfaces.size(); ++k) {
+      EXPECT_NEAR(result.forces[k].normal, twin[2 * k], 1e-7 * max_force) << k;
+      EXPECT_NEAR(result.forces[k].tangential, twin[2 * k + 1], 1e-7 * max_force) << k;
+    }
+    // Optimality: F is orthogonal, in the 1/S metric, to every self-stress (null vector of B).
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(b);
+    const Eigen::MatrixXd self_stress = lu.kernel();
+    ASSERT_GT(self_stress.cols(), 0) << "the lattice must be hyperstatic";
+    Eigen::VectorXd f(2 * c.interfaces.size());
+    for (std::size_t k = 0; k < c.interfaces.size(); ++k) {
+      f[2 * k] = result.forces[k].normal / c.interfaces[k].area;
+      f[2 * k + 1] = result.forces[k].tangential / c.interfaces[k].area;
+    }
+    for (Eigen::Index j = 0; j < self_stress.cols(); ++j) {
+      EXPECT_LT(std::abs(self_stress.col(j).dot(f)), 1e-8 * self_stress.col(j).norm() * f.norm());
+    }
+  }
+}
+
+TEST(FragmentForces, CutThroughAColumnCarriesTheWeightAbove) {
+  // A lattice block standing on its bottom row: gravity on every particle, the bottom row held
+  // by vertical support forces. The interfaces crossing a horizontal cut carry the weight above.
+  const Cluster c = lattice(5, 8);
+  const double weight = 0.4; // N per particle
+  std::vector<Wrench> required(c.centroids.size());
+  // Supports linear in x on the bottom row, so that they balance both the weight and its
+  // moment (odd rows are shifted: the centre of mass is not above the bottom row's centre).
+  double nb = 0, sum_xb = 0, sum_x = 0;
+  for (const Vec2& p : c.centroids) {
+    sum_x += p.x;
+    if (p.y < 1e-9) {
+      nb += 1;
+      sum_xb += p.x;
+    }
+  }
+  const double total = weight * static_cast<double>(c.centroids.size());
+  const double mean_xb = sum_xb / nb;
+  double spread = 0;
+  for (const Vec2& p : c.centroids) spread += p.y < 1e-9 ? (p.x - mean_xb) * p.x : 0.0;
+  const double alpha = total / nb;
+  const double beta = (weight * sum_x - alpha * sum_xb) / spread;
+  for (std::size_t p = 0; p < c.centroids.size(); ++p) {
+    const Vec2 x = c.centroids[p];
+    // Interfaces must supply minus the external forces (particle at rest).
+    const double external = -weight + (x.y < 1e-9 ? alpha + beta * (x.x - mean_xb) : 0.0);
+    required[p].force = {0.0, -external};
+  }
+  const FragmentForceSolver solver(c.centroids, c.interfaces);
+  const auto result = solver.solve(required);
+  EXPECT_LT(result.imbalance, 1e-12);
+  EXPECT_LT(result.residual, 1e-9);
+  const double row = 0.005 * std::sqrt(3.0) / 2.0;
+  for (int cut = 1; cut < 8; ++cut) {
+    const double y_cut = (cut - 0.5) * row;
+    std::size_t above = 0;
+    for (const Vec2& p : c.centroids) above += p.y > y_cut ? 1 : 0;
+    double carried = 0.0; // vertical force that the lower particles exert on the upper ones
+    for (std::size_t k = 0; k < c.interfaces.size(); ++k) {
+      const FragmentInterface& f = c.interfaces[k];
+      const bool a_below = c.centroids[f.a].y < y_cut, b_below = c.centroids[f.b].y < y_cut;
+      if (a_below == b_below) continue;
+      // Force on a is N n + T t; the upper particle receives +-(that).
+      const Vec2 on_a = result.forces[k].normal * f.normal + result.forces[k].tangential * perp(f.normal);
+      carried += a_below ? -on_a.y : on_a.y;
+    }
+    EXPECT_NEAR(carried, weight * static_cast<double>(above), 1e-9) << "cut " << cut;
+  }
+  // The column is in compression: vertical-ish interfaces carry negative N.
+  double sum_normal = 0.0;
+  for (const law::Force& f : result.forces) sum_normal += f.normal;
+  EXPECT_LT(sum_normal, 0.0);
+}
+
+TEST(FragmentForces, SymmetricLoadOnASymmetricClusterGivesSymmetricForces) {
+  // Equilateral triangle of particles pulled apart radially: the three interfaces are in equal
+  // tension with no shear.
+  Cluster c;
+  const double r = 0.004;
+  for (int i = 0; i < 3; ++i) {
+    const double a = 2.0 * M_PI * i / 3.0 + M_PI / 2.0;
+    c.centroids.push_back({r * std::cos(a), r * std::sin(a)});
+  }
+  for (std::uint32_t i = 0; i < 3; ++i) {
+    const std::uint32_t j = (i + 1) % 3;
+    c.interfaces.push_back({i, j, 0.5 * (c.centroids[i] + c.centroids[j]),
+                            normalized(c.centroids[j] - c.centroids[i]), 0.004});
+  }
+  std::vector<Wrench> required(3);
+  const double pull = 30.0; // N outward on each particle
+  for (std::size_t p = 0; p < 3; ++p) required[p].force = (-pull / r) * c.centroids[p];
+  const auto result = FragmentForceSolver(c.centroids, c.interfaces).solve(required);
+  // Each particle's two interfaces at 60 degrees: 2 N cos(30) = pull.
+  for (const law::Force& f : result.forces) {
+    EXPECT_NEAR(f.normal, pull / std::sqrt(3.0), 1e-9);
+    EXPECT_NEAR(f.tangential, 0.0, 1e-9);
+  }
+  EXPECT_LT(result.residual, 1e-12);
+}
+
+TEST(FragmentForces, AHingedPairBalancesForcesAndReportsAnUnbalancedMoment) {
+  // Two particles, one interface: a pin. Pulling them apart is balanced exactly ...
+  Cluster c;
+  c.centroids = {{0.0, 0.0}, {0.005, 0.0}};
+  c.interfaces = {{0, 1, {0.0025, 0.0}, {1.0, 0.0}, 0.005}};
+  const FragmentForceSolver solver(c.centroids, c.interfaces);
+  const auto pull = solver.solve(std::vector<Wrench>{{{10.0, 0.0}, 0.0}, {{-10.0, 0.0}, 0.0}});
+  EXPECT_NEAR(pull.forces[0].normal, 10.0, 1e-9); // tension
+  EXPECT_NEAR(pull.forces[0].tangential, 0.0, 1e-9);
+  EXPECT_LT(pull.residual, 1e-12);
+  // ... but opposite moments (a hinge mode) cannot be carried by a pin: reported as residual.
+  const auto twist = solver.solve(std::vector<Wrench>{{{0.0, 0.0}, 0.01}, {{0.0, 0.0}, -0.01}});
+  EXPECT_GT(twist.residual, 0.1);
+  EXPECT_TRUE(std::isfinite(twist.forces[0].normal));
+  // A net load (not self-balanced) is reported as imbalance.
+  const auto net = solver.solve(std::vector<Wrench>{{{1.0, 0.0}, 0.0}, {{1.0, 0.0}, 0.0}});
+  EXPECT_GT(net.imbalance, 0.5);
+}
+
+TEST(FragmentForces, RejectsBadGeometry) {
+  const std::vector<Vec2> centroids = {{0, 0}, {1, 0}};
+  EXPECT_THROW(FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 2, {}, {1, 0}, 1}}), std::invalid_argument);
+  EXPECT_THROW(FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 0, {}, {1, 0}, 1}}), std::invalid_argument);
+  EXPECT_THROW(FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 1, {}, {1, 0}, 0}}), std::invalid_argument);
+  EXPECT_THROW(FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 1, {}, {2, 0}, 1}}), std::invalid_argument);
+  const FragmentForceSolver ok(centroids, std::vector<FragmentInterface>{{0, 1, {0.5, 0}, {1, 0}, 1}});
+  EXPECT_THROW(ok.solve(std::vector<Wrench>(3)), std::invalid_argument);
+}
+
+} // namespace
+} // namespace fracture::solver
