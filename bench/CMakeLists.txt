@@ -1,1 +1,9 @@
-# benchmarks: one program per module; run from bench/README.md, never in ctest
+# Benchmarks: one program per module, run by hand (docs/benchmarks.md), never by ctest.
+function(fracture_add_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} benchmark::benchmark)
+  fracture_set_warnings(${name})
+endfunction()
+
+fracture_add_bench(bench_interface_law SOURCES bench_interface_law.cpp LIBS fracture_solver)
