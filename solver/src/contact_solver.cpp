@@ -179,10 +179,11 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
       apply_delta(row, dn, dt, vel, im);
       row.impulse_n = r.x;
       row.impulse_t = r.y;
-      // 5. Velocity change since this row's previous visit (for the norms).
+      // 5. Velocity change since this row's previous visit, caused by the other rows: the row
+      // satisfied its law after that visit, so du measures how far it is from it now.
       const Vec2 u_new{u.x + row.w_nn * dn + row.w_nt * dt, u.y + row.w_nt * dn + row.w_tt * dt};
       if (check) {
-        const Vec2 du = u_new - last_u[order[k]];
+        const Vec2 du = u - last_u[order[k]];
         const double du2 = dot(du, du);
         sum_du2 += du2;
         max_du2 = std::max(max_du2, du2);

@@ -100,7 +100,10 @@ std::uint32_t World::add_body(const BodyDef& def) {
     }
     mass = def.density * cp.mass.area * options_.thickness;
     inertia = def.density * cp.mass.polar_area_moment * options_.thickness;
-    if (!(mass > 0.0 && inertia > 0.0)) bad(who + ": mass or inertia is not positive");
+    if (!(mass > 0.0 && inertia > 0.0 && std::isfinite(mass) && std::isfinite(1.0 / inertia))) {
+      bad(who + ": mass " + num(mass) + " kg or inertia " + num(inertia) +
+          " kg m^2 is not positive and finite");
+    }
     inv = {1.0 / mass, 1.0 / inertia};
   }
   // Apply the initial rotation about the centroid to the body-frame polygon: the body frame

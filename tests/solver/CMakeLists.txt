@@ -2,3 +2,5 @@ fracture_add_test(test_interface_law SOURCES test_interface_law.cpp LIBS fractur
 fracture_add_test(test_body SOURCES test_body.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_broad_phase SOURCES test_broad_phase.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_manifold SOURCES test_manifold.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_contact_solver SOURCES test_contact_solver.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_nscd SOURCES test_nscd.cpp LIBS fracture_solver LABELS solver)

@@ -22,6 +22,8 @@
 // two bodies at once (Gauss–Seidel). Warm start: rows start from the previous step's impulses
 // (the caller applies them with apply_impulses before iterating).
 // Convergence, after the LMGC90 norms on the change of the local velocities over one sweep:
+// du_k = u_k on arrival at row k minus u_k when row k was left in the previous sweep (it
+// satisfied its law then; du_k is what the other rows have changed since);
 //   Quad = sqrt( sum_k |du_k|^2 / sum_k |W_kk r_k|^2 ),
 //   Maxm = max_k |du_k| / sqrt( sum_k |W_kk r_k|^2 / n ),
 // i.e. relative to the velocity the reactions themselves produce, so a pile at rest (where u

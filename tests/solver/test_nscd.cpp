@@ -1,0 +1,309 @@
+#include "fracture/solver/nscd.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "solver/solver_fixtures.hpp"
+
+namespace fracture::solver {
+namespace {
+
+using testing::dynamic_polygon;
+using testing::fixed_box;
+using testing::rectangle;
+
+constexpr double kG = 9.81;
+
+WorldOptions defaults() {
+  WorldOptions o;
+  o.dt = 5e-4;
+  o.nlgs.tolerance = 1e-8;
+  o.nlgs.max_iterations = 200;
+  return o;
+}
+
+// --- input checks -------------------------------------------------------------------------
+
+TEST(Nscd, RefusesBadOptions) {
+  for (double theta : {0.49, 0.0, 1.01, std::nan("")}) {
+    WorldOptions o;
+    o.theta = theta;
+    EXPECT_THROW(World{o}, std::invalid_argument) << theta;
+  }
+  try {
+    WorldOptions o;
+    o.theta = 0.3;
+    World w{o};
+    FAIL() << "theta = 0.3 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("theta"), std::string::npos);
+  }
+  for (double dt : {0.0, -1e-3, std::nan(""), std::numeric_limits<double>::infinity()}) {
+    WorldOptions o;
+    o.dt = dt;
+    EXPECT_THROW(World{o}, std::invalid_argument) << dt;
+  }
+  WorldOptions unstable;
+  unstable.theta = 0.3;
+  unstable.allow_unstable_theta = true;
+  EXPECT_NO_THROW(World{unstable});
+  WorldOptions o;
+  o.friction = -0.1;
+  EXPECT_THROW(World{o}, std::invalid_argument);
+}
+
+TEST(Nscd, NonFiniteStateStopsWithStepAndBody) {
+  World w(defaults());
+  w.add_body(fixed_box(-1, -1, 1, 0));
+  // A valid but absurdly light body: 1e300 N overflows its velocity to infinity.
+  const auto b = w.add_body(dynamic_polygon(rectangle(0, 0.1, 0.01, 0.11), 1e-290));
+  w.step();
+  w.set_applied_force(b, {1e300, 0.0}, 0.0);
+  try {
+    w.step();
+    FAIL() << "overflow not detected";
+  } catch (const std::runtime_error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("step 1"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("body 1"), std::string::npos) << msg;
+  }
+  EXPECT_THROW(w.set_applied_force(b, {std::nan(""), 0}, 0), std::invalid_argument);
+}
+
+// --- free flight and theta ----------------------------------------------------------------
+
+TEST(Nscd, FreeFallIsExactForThetaHalf) {
+  World w(defaults());
+  const auto b = w.add_body(dynamic_polygon(rectangle(0, 0, 0.01, 0.01)));
+  const double y0 = w.position(b).y;
+  for (int k = 0; k < 1000; ++k) w.step();
+  const double t = w.time();
+  EXPECT_NEAR(w.velocity(b).y, -kG * t, 1e-12);
+  EXPECT_NEAR(w.position(b).y, y0 - 0.5 * kG * t * t, 1e-12);
+}
+
+// Energy in free fall changes by m g^2 h^2 (1/2 - theta) per step... the theta-method's
+// position update q+ = q- + h((1-theta) v- + theta v+) misses the exact drop by
+// (theta - 1/2) g h^2 per step, so the energy grows exactly when theta < 1/2.
+TEST(Nscd, FreeFallEnergyGrowsBelowThetaHalfAndDecaysAbove) {
+  for (double theta : {0.3, 0.5, 0.7, 1.0}) {
+    WorldOptions o = defaults();
+    o.theta = theta;
+    o.allow_unstable_theta = theta < 0.5;
+    World w(o);
+    const auto b = w.add_body(dynamic_polygon(rectangle(0, 0, 0.01, 0.01)));
+    const double e0 = w.kinetic_energy() + w.potential_energy();
+    const int steps = 400;
+    for (int k = 0; k < steps; ++k) w.step();
+    const double de = w.kinetic_energy() + w.potential_energy() - e0;
+    const double expected = steps * w.mass(b) * kG * kG * o.dt * o.dt * (0.5 - theta);
+    EXPECT_NEAR(de, expected, 1e-9 * w.mass(b) * kG * 1.0) << theta;
+    if (theta < 0.5) {
+      EXPECT_GT(de, 0.0);
+    }
+    if (theta > 0.5) {
+      EXPECT_LT(de, 0.0);
+    }
+  }
+}
+
+// --- incline: stick below tan(alpha) = mu, slide above with g (sin - mu cos) --------------
+
+double incline_acceleration(double alpha, double mu) {
+  WorldOptions o = defaults();
+  o.gravity = {kG * std::sin(alpha), -kG * std::cos(alpha)}; // tilted gravity = tilted plane
+  o.friction = mu;
+  World w(o);
+  w.add_body(fixed_box(-1.0, -0.01, 1.0, 0.0));
+  const auto b = w.add_body(dynamic_polygon(rectangle(0.0, 0.0, 0.005, 0.005)));
+  const int steps = 400;
+  for (int k = 0; k < steps; ++k) w.step();
+  EXPECT_NEAR(w.angular_velocity(b), 0.0, 1e-6);
+  EXPECT_NEAR(w.velocity(b).y, 0.0, 1e-6);
+  return w.velocity(b).x / w.time();
+}
+
+TEST(Nscd, BlockOnInclineSticksBelowTheFrictionAngle) {
+  const double mu = 0.5;
+  for (double alpha : {0.1, 0.3, 0.45}) { // tan(0.45) = 0.483 < 0.5
+    EXPECT_NEAR(incline_acceleration(alpha, mu), 0.0, 1e-6) << alpha;
+  }
+}
+
+TEST(Nscd, BlockOnInclineSlidesAboveWithTheCoulombAcceleration) {
+  const double mu = 0.5;
+  for (double alpha : {0.5, 0.7, 1.0}) { // tan(0.5) = 0.546 > 0.5
+    const double expected = kG * (std::sin(alpha) - mu * std::cos(alpha));
+    EXPECT_NEAR(incline_acceleration(alpha, mu) / expected, 1.0, 0.01) << alpha;
+  }
+}
+
+// --- stack at rest, no bounce ---------------------------------------------------------------
+
+TEST(Nscd, StackStaysAtRestOverTenThousandSteps) {
+  WorldOptions o = defaults();
+  o.nlgs.tolerance = 1e-6;
+  o.nlgs.max_iterations = 500;
+  World w(o);
+  const auto floor = w.add_body(fixed_box(-0.05, -0.01, 0.05, 0.0));
+  const int layers = 5;
+  const double s = 0.005;
+  double weight = 0.0;
+  for (int k = 0; k < layers; ++k) {
+    const double x = 0.0003 * (k % 2); // slightly staggered
+    const auto b = w.add_body(dynamic_polygon(rectangle(x, k * s, x + s, (k + 1) * s)));
+    weight += w.mass(b) * kG;
+  }
+  std::vector<Vec2> start;
+  for (std::uint32_t b = 1; b <= layers; ++b) start.push_back(w.position(b));
+  for (int step = 0; step < 10000; ++step) {
+    w.step();
+  }
+  double drift = 0.0;
+  for (std::uint32_t b = 1; b <= layers; ++b) {
+    drift = std::max(drift, length(w.position(b) - start[b - 1]));
+    EXPECT_LT(std::abs(w.angle(b)), 1e-5) << "rad";
+  }
+  // Penetration: the top of the stack is where the layers say it is.
+  const double top = w.position(layers).y + 0.5 * s;
+  const double min_gap = top - layers * s;
+  EXPECT_LT(drift, 1e-6) << "metres over 5 s";
+  EXPECT_GT(min_gap, -1e-6) << "accumulated penetration, metres";
+  const Vec2 floor_force = w.constraint_force_on(floor);
+  EXPECT_NEAR(-floor_force.y / weight, 1.0, 1e-4); // the floor carries the whole weight
+  EXPECT_NEAR(floor_force.x / weight, 0.0, 1e-4);
+  EXPECT_LT(w.kinetic_energy(), 1e-12);
+}
+
+// Drops a 5 mm square at 1 m/s from `height` above the floor.
+struct Impact {
+  double lowest = 1.0;                  ///< lowest bottom over the run, m
+  double bottom_after_impact = 0.0;     ///< bottom 10 steps after the first contact, m
+  double final_bottom = 0.0;            ///< m
+  double highest_velocity_after = -1.0; ///< largest upward velocity after contact, m/s
+  double final_velocity = 1.0;          ///< m/s
+};
+Impact drop(double height, double theta) {
+  WorldOptions o = defaults();
+  o.theta = theta;
+  World w(o);
+  w.add_body(fixed_box(-0.05, -0.01, 0.05, 0.0));
+  BodyDef d = dynamic_polygon(rectangle(0.0, height, 0.005, height + 0.005));
+  d.velocity = {0.0, -1.0};
+  const auto b = w.add_body(d);
+  Impact out;
+  int touched_at = -1;
+  for (int k = 0; k < 400; ++k) {
+    w.step();
+    const double bottom = w.position(b).y - 0.0025;
+    out.lowest = std::min(out.lowest, bottom);
+    if (touched_at < 0 && w.rows().size() > 0 && w.constraint_force_on(b).y > 0) touched_at = k;
+    if (touched_at >= 0) {
+      out.highest_velocity_after = std::max(out.highest_velocity_after, w.velocity(b).y);
+    }
+    if (k == touched_at + 10) out.bottom_after_impact = bottom;
+    out.final_bottom = bottom;
+  }
+  EXPECT_GE(touched_at, 0);
+  out.final_velocity = w.velocity(b).y;
+  return out;
+}
+
+// No bounce: the shock law is inelastic (u_n+ = 0 at an active contact), so after impact the
+// body never moves up. Penetration: with theta = 1 an anticipated contact closes the gap
+// exactly; with theta = 0.5 the step that closes the gap leaves the body with the approach
+// velocity g_m/(h theta), and the next predicted configuration overshoots by h (1 - theta) of
+// it, at most h (1 - theta) |v| (0.25 mm here). It never grows afterwards (no push-out: that
+// would be a bounce).
+TEST(Nscd, ImpactIsInelasticWithoutBounce) {
+  const double h = 5e-4, v = 1.0;
+  for (double height : {0.0002, 0.0003, 0.00045}) {
+    const Impact implicit = drop(height, 1.0);
+    EXPECT_LE(implicit.highest_velocity_after, 1e-9) << height;
+    EXPECT_GT(implicit.lowest, -1e-9) << height;
+    EXPECT_NEAR(implicit.final_velocity, 0.0, 1e-9) << height;
+
+    const Impact half = drop(height, 0.5);
+    EXPECT_LE(half.highest_velocity_after, 1e-9) << height;
+    EXPECT_GT(half.lowest, -h * 0.5 * v * 1.01) << height;
+    EXPECT_NEAR(half.final_bottom, half.bottom_after_impact, 1e-9) << "penetration grew";
+    EXPECT_NEAR(half.final_velocity, 0.0, 1e-9) << height;
+  }
+}
+
+struct EnergyRecord {
+  double initial = 0, final = 0;
+  double largest_increase = -1e300; ///< largest single-step increase, J
+  double total_increase = 0;        ///< sum of the positive step increments, J
+};
+
+EnergyRecord pile_energy(double theta, int steps) {
+  WorldOptions o = defaults();
+  o.theta = theta;
+  o.allow_unstable_theta = theta < 0.5;
+  o.nlgs.tolerance = 1e-6;
+  o.nlgs.max_iterations = 300;
+  World w(o);
+  testing::add_small_pile(w, 40, 8, 0.06, 7);
+  EnergyRecord r;
+  r.initial = w.kinetic_energy() + w.potential_energy();
+  double previous = r.initial;
+  for (int k = 0; k < steps; ++k) {
+    w.step();
+    const double e = w.kinetic_energy() + w.potential_energy();
+    r.largest_increase = std::max(r.largest_increase, e - previous);
+    r.total_increase += std::max(0.0, e - previous);
+    previous = e;
+  }
+  r.final = previous;
+  return r;
+}
+
+// 40 frictional polygons falling into a box (mu = 0.5), 600 steps: the pile falls, impacts and
+// settles. theta = 1 never creates energy; theta = 0.5 only in isolated impact steps by at most
+// ~2e-6 of the initial energy (the friction and anticipation terms of the discrete energy
+// balance have no sign); theta = 0.3 creates energy on every falling step (m g^2 h^2 / 5 each).
+TEST(Nscd, PileEnergyNeverGrowsForThetaAtLeastHalf) {
+  const EnergyRecord half = pile_energy(0.5, 600);
+  const EnergyRecord implicit = pile_energy(1.0, 600);
+  const EnergyRecord below = pile_energy(0.3, 600);
+  EXPECT_LT(half.final, 0.7 * half.initial);
+  EXPECT_LT(implicit.largest_increase, 0.0);
+  EXPECT_LT(half.largest_increase, 5e-6 * half.initial);
+  EXPECT_LT(half.total_increase, 2e-5 * half.initial);
+  // The "where methods fail" case: below 1/2 the scheme creates energy, systematically.
+  EXPECT_GT(below.total_increase, 50.0 * half.total_increase);
+  EXPECT_GT(below.largest_increase, 1e-5 * below.initial);
+}
+
+// --- determinism --------------------------------------------------------------------------
+
+std::uint64_t pile_hash(RowOrder order) {
+  WorldOptions o = defaults();
+  o.nlgs.tolerance = 1e-5;
+  o.nlgs.max_iterations = 100;
+  o.nlgs.order = order;
+  World w(o);
+  testing::add_small_pile(w, 30, 6, 0.045, 11);
+  for (int k = 0; k < 300; ++k) w.step();
+  return w.state_hash();
+}
+
+TEST(Nscd, FinalStateHashIsBitIdenticalRunAfterRun) {
+  const std::uint64_t a = pile_hash(RowOrder::fixed);
+  EXPECT_EQ(a, pile_hash(RowOrder::fixed));
+  const std::uint64_t s = pile_hash(RowOrder::shuffled);
+  EXPECT_EQ(s, pile_hash(RowOrder::shuffled));
+  EXPECT_NE(a, s); // the order matters, so the hash is sensitive to it
+  // Fixed value of this reference scene (x86-64, IEEE double, no fast-math). Change it only
+  // with a commit that says why the trajectory changed.
+  RecordProperty("hash", std::to_string(a));
+  EXPECT_EQ(a, 17046551103534912680u) << "reference hash: " << a;
+}
+
+} // namespace
+} // namespace fracture::solver
