@@ -48,6 +48,7 @@ public:
         if (take_empty()) continue;
         expect('(', "to open the MULTIPOLYGON");
         do {
+          skip_space();
           const int part_line = line_;
           polygons.push_back({polygon_body(), part_line});
         } while (take(','));

@@ -51,6 +51,7 @@ std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& o
                       out.centre.y + radius * std::sin(angle)});
       angle += gaps[k];
     }
+    ring.push_back(ring.front()); // closed, as in a file
     out.outline = clean_outline(std::move(ring), "generated grain #" + std::to_string(g + 1));
     outlines.push_back(std::move(out));
   }

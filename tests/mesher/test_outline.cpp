@@ -1,0 +1,161 @@
+#include "fracture/mesher/outline.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "mesher/mesher_fixtures.hpp"
+
+namespace fracture::mesher {
+namespace {
+
+/// The message of the MesherError that parsing `text` throws ("" if none).
+std::string error_of(const std::string& text) {
+  try {
+    parse_outlines(text, "bad.wkt");
+  } catch (const MesherError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool has_warning(const Outline& outline, const std::string& text) {
+  for (const std::string& w : outline.warnings) {
+    if (w.find(text) != std::string::npos) return true;
+  }
+  return false;
+}
+
+TEST(Outline, ReadsAPolygonInMetresCounterClockwise) {
+  const auto outlines = parse_outlines("POLYGON ((0 0, 0.01 0, 0.01 0.02, 0 0.02, 0 0))", "a.wkt");
+  ASSERT_EQ(outlines.size(), 1u);
+  EXPECT_EQ(outlines[0].vertices.size(), 4u);
+  EXPECT_TRUE(outlines[0].warnings.empty());
+  EXPECT_NEAR(signed_area(outlines[0].vertices), 2e-4, 1e-18);
+  EXPECT_EQ(outlines[0].source, "a.wkt:1: grain #1");
+}
+
+TEST(Outline, ReadsSeveralPolygonsAndMultipolygonsWithCommentsAndLines) {
+  const std::string text = "# two grains and a multipolygon of two\n"
+                           "polygon((0 0,1 0,0 1,0 0))\n"
+                           "POLYGON ((2 0, 3 0, 2 1, 2 0));\n"
+                           "MULTIPOLYGON (((4 0, 5 0, 4 1, 4 0)),\n"
+                           "  ((6 0, 7 0, 6 1, 6 0)))\n"
+                           "POLYGON EMPTY\n";
+  const auto outlines = parse_outlines(text, "m.wkt");
+  ASSERT_EQ(outlines.size(), 4u);
+  EXPECT_EQ(outlines[1].source, "m.wkt:3: grain #2");
+  EXPECT_EQ(outlines[3].source, "m.wkt:5: grain #4");
+  EXPECT_DOUBLE_EQ(outlines[3].vertices[0].x, 6.0);
+}
+
+TEST(Outline, ShippedExamplesAreValid) {
+  for (const auto& entry : std::filesystem::directory_iterator(testing::shapes_dir())) {
+    if (entry.path().extension() != ".wkt") continue;
+    const auto outlines = read_outlines(entry.path());
+    EXPECT_FALSE(outlines.empty()) << entry.path();
+    for (const Outline& o : outlines) {
+      EXPECT_TRUE(o.warnings.empty()) << o.source;
+      EXPECT_TRUE(is_convex(o.vertices)) << o.source;
+    }
+  }
+  EXPECT_EQ(read_outlines(testing::shapes_dir() + "/paper_75_grains.wkt").size(), 75u);
+}
+
+TEST(Outline, ClockwiseIsReversedAndSaidSo) {
+  const auto o = parse_outlines("POLYGON ((0 0, 0 1, 1 1, 1 0, 0 0))", "cw.wkt").at(0);
+  EXPECT_GT(signed_area(o.vertices), 0.0);
+  EXPECT_TRUE(has_warning(o, "clockwise"));
+  EXPECT_TRUE(has_warning(o, "cw.wkt:1: grain #1"));
+}
+
+TEST(Outline, RepeatedVerticesAreRemovedAndSaidSo) {
+  const auto o = parse_outlines("POLYGON ((0 0, 1 0, 1 0, 1 1, 0 1, 0 0))", "r.wkt").at(0);
+  EXPECT_EQ(o.vertices.size(), 4u);
+  EXPECT_TRUE(has_warning(o, "removed 1 repeated"));
+}
+
+TEST(Outline, CollinearVerticesAreRemovedAndSaidSo) {
+  const auto o = parse_outlines("POLYGON ((0 0, 0.5 0, 1 0, 1 1, 0 1, 0 0))", "c.wkt").at(0);
+  EXPECT_EQ(o.vertices.size(), 4u);
+  EXPECT_TRUE(has_warning(o, "removed 1 collinear"));
+}
+
+TEST(Outline, UnclosedRingIsClosedAndSaidSo) {
+  const auto o = parse_outlines("POLYGON ((0 0, 1 0, 1 1, 0 1))", "u.wkt").at(0);
+  EXPECT_EQ(o.vertices.size(), 4u);
+  EXPECT_TRUE(has_warning(o, "not closed"));
+}
+
+TEST(Outline, UnreadableWktNamesFileLineAndProblem) {
+  EXPECT_NE(error_of("POLYGON ((0 0, 1 0, 1 1").find("bad.wkt:1: unreadable WKT"),
+            std::string::npos);
+  EXPECT_NE(error_of("\n\nPOLYGON ((0 0, 1 x, 1 1, 0 0))").find("bad.wkt:3: unreadable WKT: "
+                                                                  "expected a number"),
+            std::string::npos);
+  EXPECT_NE(error_of("LINESTRING (0 0, 1 1)").find("unsupported WKT geometry 'LINESTRING'"),
+            std::string::npos);
+  EXPECT_NE(error_of("POLYGON ((0 0 1, 1 0 1, 0 1 1, 0 0 1))").find("only 2D"), std::string::npos);
+  EXPECT_NE(error_of("{}").find("expected POLYGON or MULTIPOLYGON"), std::string::npos);
+  EXPECT_NE(error_of("# nothing here\n").find("no POLYGON"), std::string::npos);
+}
+
+TEST(Outline, TooFewDistinctVerticesIsAnError) {
+  EXPECT_NE(error_of("POLYGON ((0 0, 1 0, 0 0))").find("fewer than three"), std::string::npos);
+  EXPECT_NE(error_of("POLYGON ((0 0, 1 0, 1 0, 0 0))").find("fewer than three distinct"),
+            std::string::npos);
+  EXPECT_NE(error_of("POLYGON ((1 1, 1 1, 1 1, 1 1))").find("fewer than three distinct"),
+            std::string::npos);
+}
+
+TEST(Outline, ZeroOrTinyAreaIsAnError) {
+  EXPECT_NE(error_of("POLYGON ((0 0, 1 0, 2 0, 0 0))").find("zero area"), std::string::npos);
+  EXPECT_NE(error_of("POLYGON ((0 0, 1 0, 1 1e-9, 0 0))").find("zero or tiny area"),
+            std::string::npos);
+  EXPECT_NE(error_of("POLYGON ((0 0, 1e-7 0, 0 1e-7, 0 0))").find("tiny area"), std::string::npos);
+}
+
+TEST(Outline, SelfIntersectionIsAnError) {
+  const std::string bowtie = error_of("POLYGON ((0 0, 1 1, 1 0, 0 1, 0 0))");
+  EXPECT_NE(bowtie.find("bad.wkt:1: grain #1: self-intersection"), std::string::npos) << bowtie;
+  // A ring touching itself at a vertex (figure of eight through (1 1)).
+  EXPECT_NE(error_of("POLYGON ((0 0, 1 1, 2 0, 2 2, 1 1, 0 2, 0 0))").find("self-intersection"),
+            std::string::npos);
+  // A spike: the ring runs out and straight back.
+  EXPECT_NE(error_of("POLYGON ((0 0, 1 0, 1 1, 1 2, 1 1.5, 0 1, 0 0))").find("self-intersection"),
+            std::string::npos);
+}
+
+TEST(Outline, HolesAreRefused) {
+  const std::string text = "POLYGON ((0 0, 4 0, 4 4, 0 4, 0 0))\n"
+                           "POLYGON ((0 0, 4 0, 4 4, 0 4, 0 0), (1 1, 2 1, 2 2, 1 1))";
+  EXPECT_NE(error_of(text).find("bad.wkt:2: grain #2: polygon has 1 hole(s); holes are not "
+                                "supported"),
+            std::string::npos);
+}
+
+TEST(Outline, MissingFileIsAnError) {
+  EXPECT_THROW(read_outlines("/nonexistent/outline.wkt"), MesherError);
+}
+
+TEST(Outline, ConvexityNamesTheReflexVertex) {
+  const auto l_shape = parse_outlines("POLYGON ((0 0, 2 0, 2 1, 1 1, 1 2, 0 2, 0 0))", "l").at(0);
+  std::size_t reflex = 99;
+  EXPECT_FALSE(is_convex(l_shape.vertices, &reflex));
+  EXPECT_EQ(reflex, 3u); // (1 1)
+  EXPECT_TRUE(is_convex(testing::example_grain().vertices));
+}
+
+TEST(Outline, WktRoundTripIsExact) {
+  const Outline o = testing::example_grain();
+  const Outline back = parse_outlines(to_wkt(o.vertices), "round").at(0);
+  ASSERT_EQ(back.vertices.size(), o.vertices.size());
+  for (std::size_t k = 0; k < o.vertices.size(); ++k) {
+    EXPECT_EQ(back.vertices[k].x, o.vertices[k].x);
+    EXPECT_EQ(back.vertices[k].y, o.vertices[k].y);
+  }
+}
+
+} // namespace
+} // namespace fracture::mesher

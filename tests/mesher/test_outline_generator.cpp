@@ -1,0 +1,84 @@
+#include "fracture/mesher/outline_generator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace fracture::mesher {
+namespace {
+
+TEST(OutlineGenerator, OutlinesAreConvexInscribedAndInTheRequestedRanges) {
+  OutlineGeneratorOptions options; // 75 grains, 5-6 cm, 5-6 vertices
+  const auto outlines = generate_outlines(options);
+  ASSERT_EQ(outlines.size(), 75u);
+  double area_sum = 0.0;
+  for (const GeneratedOutline& g : outlines) {
+    EXPECT_GE(g.diameter, 0.05);
+    EXPECT_LE(g.diameter, 0.06);
+    EXPECT_GE(g.outline.vertices.size(), 5u);
+    EXPECT_LE(g.outline.vertices.size(), 6u);
+    EXPECT_TRUE(is_convex(g.outline.vertices)) << g.outline.source;
+    EXPECT_TRUE(g.outline.warnings.empty());
+    for (const Point& v : g.outline.vertices) {
+      EXPECT_NEAR(std::hypot(v.x - g.centre.x, v.y - g.centre.y), 0.5 * g.diameter, 1e-15);
+    }
+    area_sum += signed_area(g.outline.vertices);
+  }
+  // The paper's grains: 16-17 cm^2 on average.
+  EXPECT_GT(area_sum / 75.0, 15.0e-4);
+  EXPECT_LT(area_sum / 75.0, 17.5e-4);
+}
+
+TEST(OutlineGenerator, GridLayoutKeepsOutlinesApart) {
+  OutlineGeneratorOptions options;
+  options.count = 10;
+  const auto outlines = generate_outlines(options);
+  for (std::size_t i = 0; i < outlines.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      const double gap = std::hypot(outlines[i].centre.x - outlines[j].centre.x,
+                                    outlines[i].centre.y - outlines[j].centre.y);
+      EXPECT_GT(gap, 0.5 * (outlines[i].diameter + outlines[j].diameter));
+    }
+  }
+}
+
+TEST(OutlineGenerator, SameSeedSameOutlinesOtherSeedOthers) {
+  OutlineGeneratorOptions options;
+  options.count = 5;
+  const auto a = generate_outlines(options), b = generate_outlines(options);
+  options.seed = 2;
+  const auto c = generate_outlines(options);
+  for (std::size_t g = 0; g < a.size(); ++g) {
+    ASSERT_EQ(a[g].outline.vertices.size(), b[g].outline.vertices.size());
+    for (std::size_t k = 0; k < a[g].outline.vertices.size(); ++k) {
+      EXPECT_EQ(a[g].outline.vertices[k].x, b[g].outline.vertices[k].x);
+      EXPECT_EQ(a[g].outline.vertices[k].y, b[g].outline.vertices[k].y);
+    }
+  }
+  EXPECT_NE(a[0].diameter, c[0].diameter);
+}
+
+TEST(OutlineGenerator, InconsistentOptionsAreErrors) {
+  OutlineGeneratorOptions options;
+  options.vertices_min = 2;
+  EXPECT_THROW(generate_outlines(options), MesherError);
+  options = {};
+  options.diameter_min = 0.07; // > diameter_max
+  EXPECT_THROW(generate_outlines(options), MesherError);
+  options = {};
+  options.count = 0;
+  EXPECT_THROW(generate_outlines(options), MesherError);
+}
+
+TEST(OutlineGenerator, TrianglesAreFine) {
+  OutlineGeneratorOptions options;
+  options.vertices_min = options.vertices_max = 3;
+  options.count = 20;
+  for (const GeneratedOutline& g : generate_outlines(options)) {
+    EXPECT_EQ(g.outline.vertices.size(), 3u);
+    EXPECT_TRUE(is_convex(g.outline.vertices));
+  }
+}
+
+} // namespace
+} // namespace fracture::mesher
