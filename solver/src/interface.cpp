@@ -13,7 +13,11 @@ std::size_t update_interface_damage(std::span<GluedInterface> interfaces, double
     const law::DamageStep s = law::update_damage(
         g.material, g.area, interface_force(g.impulse_n, g.impulse_t, dt), g.damage, dt, method);
     g.damage = s.damage;
-    if (s.fractured) broken.push_back(static_cast<std::uint32_t>(k));
+    if (s.fractured) {
+      g.critical_damage = s.critical_damage;
+      g.fracture_time = s.fracture_fraction * dt;
+      broken.push_back(static_cast<std::uint32_t>(k));
+    }
   }
   // Pass 2: all that fractured break together (see the header on simultaneous breakage).
   for (std::size_t i = before; i < broken.size(); ++i) {

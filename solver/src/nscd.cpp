@@ -446,6 +446,23 @@ Vec2 World::constraint_force_on(std::uint32_t body) const {
   return (1.0 / options_.dt) * f;
 }
 
+World::InterfaceResidual World::interface_residual() const {
+  InterfaceResidual out;
+  if (interface_rows_ == 0) return out;
+  double sum = 0.0;
+  for (std::size_t k = 0; k < interface_rows_; ++k) {
+    const ConstraintRow& r = rows_[k];
+    const Vec2 u = local_velocity(r, velocity_);
+    const double en = u.x + r.bias_n + r.compliance * r.impulse_n;
+    const double et = u.y + r.bias_t + r.compliance * r.impulse_t;
+    const double e2 = en * en + et * et;
+    sum += e2;
+    out.max = std::max(out.max, std::sqrt(e2));
+  }
+  out.rms = std::sqrt(sum / static_cast<double>(interface_rows_));
+  return out;
+}
+
 double World::kinetic_energy() const {
   double e = 0.0;
   for (std::size_t i = 0; i < body_count(); ++i) {

@@ -4,3 +4,4 @@ fracture_add_test(test_broad_phase SOURCES test_broad_phase.cpp LIBS fracture_so
 fracture_add_test(test_manifold SOURCES test_manifold.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_contact_solver SOURCES test_contact_solver.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_nscd SOURCES test_nscd.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_interface SOURCES test_interface.cpp LIBS fracture_solver LABELS solver)

@@ -37,6 +37,8 @@ struct GluedInterface {
   bool intact = true;
   double impulse_n = 0.0, impulse_t = 0.0; ///< last step's impulse on b, N s (warm start)
   std::int64_t broken_at_step = -1;        ///< step index at whose end it broke, -1 if intact
+  double critical_damage = 0.0;  ///< d just before the jump to 1/m (valid once broken)
+  double fracture_time = 0.0;    ///< seconds into the breaking step when g_f reached 0
 };
 
 /// Tension-positive interface force of a step from the impulse on b (see header comment).

@@ -118,6 +118,14 @@ public:
   /// Sum of the forces (N) that the last step's rows applied to a body (impulses / h).
   Vec2 constraint_force_on(std::uint32_t body) const;
 
+  /// Rigidity violation of the intact interfaces after the last step: the constraint residual
+  /// |U + C r| (m/s), whose limit is 0 as NLGS converges. rms and max over interface rows.
+  struct InterfaceResidual {
+    double rms = 0.0; ///< m/s
+    double max = 0.0; ///< m/s
+  };
+  InterfaceResidual interface_residual() const;
+
   double kinetic_energy() const;   ///< joules (per thickness e as given)
   double potential_energy() const; ///< -sum m g.x, joules
   /// FNV-1a hash of positions, angles and velocities (bit patterns): the determinism check.

@@ -1,0 +1,270 @@
+// Glued interfaces in the particle-level world: rigidity, the damage update at the end of the
+// step, fracture turning the pair into a frictional contact, simultaneous breakage, and the
+// spurious compliance of NLGS stopped early on a glued cluster.
+#include "fracture/solver/interface.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "fracture/solver/nscd.hpp"
+#include "solver/solver_fixtures.hpp"
+
+namespace fracture::solver {
+namespace {
+
+using testing::dynamic_polygon;
+using testing::fixed_box;
+using testing::rectangle;
+
+constexpr double kSide = 0.005;
+
+InterfaceDef glue(std::uint32_t a, std::uint32_t b, Vec2 point, Vec2 normal, double length,
+                  const law::Material& m) {
+  InterfaceDef d;
+  d.body_a = a;
+  d.body_b = b;
+  d.point = point;
+  d.normal = normal;
+  d.length = length;
+  d.material = m;
+  return d;
+}
+
+TEST(Interface, ForceSignConvention) {
+  const law::Force f = interface_force(-2.0, 3.0, 0.5); // impulse on b pulls it back: tension
+  EXPECT_DOUBLE_EQ(f.normal, 4.0);
+  EXPECT_DOUBLE_EQ(f.tangential, 6.0);
+}
+
+TEST(Interface, HangingParticleCarriesItsWeightRigidly) {
+  WorldOptions o;
+  o.nlgs.tolerance = 1e-12;
+  o.nlgs.max_iterations = 100;
+  World w(o);
+  const auto top = w.add_body(fixed_box(0, 0, kSide, kSide));
+  const auto hanging = w.add_body(dynamic_polygon(rectangle(0, -kSide, kSide, 0)));
+  law::Material strong;
+  strong.sigma0 = 1e9; // never damages
+  w.add_interface(glue(top, hanging, {0.5 * kSide, 0}, {0, -1}, kSide, strong));
+  for (int k = 0; k < 2000; ++k) w.step();
+  EXPECT_LT(length(w.position(hanging) - Vec2{0.5 * kSide, -0.5 * kSide}), 1e-12);
+  const GluedInterface& g = w.interfaces()[0];
+  const law::Force f = interface_force(g.impulse_n, g.impulse_t, o.dt);
+  EXPECT_NEAR(f.normal / (w.mass(hanging) * 9.81), 1.0, 1e-9); // tension = weight
+  EXPECT_NEAR(f.tangential, 0.0, 1e-9);
+  EXPECT_TRUE(g.intact);
+  EXPECT_EQ(g.damage, 0.0);
+  EXPECT_LT(w.interface_residual().max, 1e-12);
+  // the glued pair is not also a contact
+  EXPECT_EQ(w.rows().size(), 1u);
+}
+
+TEST(Interface, RefusesBadDefinitions) {
+  World w(WorldOptions{});
+  const auto a = w.add_body(fixed_box(0, 0, kSide, kSide));
+  const auto b = w.add_body(dynamic_polygon(rectangle(0, kSide, kSide, 2 * kSide)));
+  const auto c = w.add_body(fixed_box(kSide, 0, 2 * kSide, kSide));
+  law::Material m;
+  EXPECT_THROW(w.add_interface(glue(a, c, {kSide, 0.5 * kSide}, {1, 0}, kSide, m)),
+               std::invalid_argument); // two immobile bodies
+  EXPECT_THROW(w.add_interface(glue(a, b, {0.5 * kSide, kSide}, {0, 2}, kSide, m)),
+               std::invalid_argument); // not a unit normal
+  EXPECT_THROW(w.add_interface(glue(a, b, {0.5 * kSide, kSide}, {0, 1}, 0.0, m)),
+               std::invalid_argument); // zero area
+  law::Material bad = m;
+  bad.r = 2.0;
+  EXPECT_THROW(w.add_interface(glue(a, b, {0.5 * kSide, kSide}, {0, 1}, kSide, bad)),
+               std::invalid_argument);
+  w.add_interface(glue(a, b, {0.5 * kSide, kSide}, {0, 1}, kSide, m));
+  EXPECT_THROW(w.add_interface(glue(b, a, {0.5 * kSide, kSide}, {0, -1}, kSide, m)),
+               std::invalid_argument); // already glued
+}
+
+// Paper Fig. 1 through the solver: particle b glued on a fixed particle a and pulled by a
+// force ramp sigma_dot S t (no gravity). The solver's interface force is the applied force
+// (b is rigidly held), the damage update integrates Eq. (4) with it, and the fracture damage
+// must match the closed form d_c of the corrected Eq. (6) for the twelve curves of Fig. 1.
+double simulated_critical_damage(const law::Material& m, double stress_rate, double d0,
+                                 double dt) {
+  WorldOptions o;
+  o.gravity = {0.0, 0.0};
+  o.dt = dt;
+  o.nlgs.tolerance = 1e-12;
+  World w(o);
+  const auto a = w.add_body(fixed_box(0, 0, kSide, kSide));
+  const auto b = w.add_body(dynamic_polygon(rectangle(0, kSide, kSide, 2 * kSide)));
+  InterfaceDef d = glue(a, b, {0.5 * kSide, kSide}, {0, 1}, kSide, m);
+  d.damage = d0;
+  w.add_interface(d);
+  const double area = kSide * o.thickness;
+  for (int k = 0; k < 2000000; ++k) {
+    // force at mid-step: the damage law holds it constant over the step
+    w.set_applied_force(b, {0.0, stress_rate * area * (w.time() + 0.5 * dt)}, 0.0);
+    w.step();
+    if (!w.interfaces()[0].intact) return w.interfaces()[0].critical_damage;
+  }
+  return -1.0;
+}
+
+TEST(Interface, TwoParticleRampReproducesTheTwelveFig1CriticalDamages) {
+  struct Curve {
+    double rate_factor, d0, m, r_factor;
+  };
+  const std::vector<Curve> curves{
+      {1, 0, 1, 1},   {2, 0, 1, 1},   {4, 0, 1, 1},     // (a) sigma_dot x1, x2, x4
+      {1, 0, 1, 1},   {1, 0.2, 1, 1}, {1, 0.4, 1, 1},   // (b) d0 = 0, 0.2, 0.4
+      {1, 0, 1, 1},   {1, 0, 2, 1},   {1, 0, 4, 1},     // (c) m x1, x2, x4
+      {1, 0, 1, 1},   {1, 0, 1, 0.1}, {1, 0, 1, 0.001}, // (d) r x1, x0.1, x0.001
+  };
+  for (const Curve& c : curves) {
+    law::Material m;
+    m.sigma0 = 0.9e6;
+    m.eta = 0.1;
+    m.m = c.m;
+    m.r = 0.25 * c.r_factor;
+    const double rate = 2.3e6 * c.rate_factor;
+    const law::AnalyticFracture exact = law::ramp_fracture(m, rate, c.d0);
+    ASSERT_TRUE(exact.fractures);
+    const double simulated = simulated_critical_damage(m, rate, c.d0, 1e-4);
+    // 1e-4 s steps of a ~1 s ramp: the piecewise-constant force is second order
+    EXPECT_NEAR(simulated, exact.critical_damage, 2e-3 / c.m)
+        << "rate x" << c.rate_factor << " d0 " << c.d0 << " m " << c.m << " r " << m.r;
+  }
+}
+
+// Broken interface: the pair becomes an ordinary contact with the material's mu (0.3 here,
+// the world's default 0.9), so the block slides at (F - mu m g)/m once the glue is gone.
+TEST(Interface, FracturedPairSlidesWithTheMaterialFriction) {
+  WorldOptions o;
+  o.friction = 0.9;
+  o.nlgs.tolerance = 1e-10;
+  World w(o);
+  const auto base = w.add_body(fixed_box(-0.5, -kSide, 0.5, 0));
+  const auto block = w.add_body(dynamic_polygon(rectangle(0, 0, kSide, kSide)));
+  law::Material m;
+  m.sigma0 = 10.0; // weak: F0f = 0.2 N, below the shear term |F_t|/mu ~ 1.3 N
+  m.mu = 0.3;
+  w.add_interface(glue(base, block, {0.5 * kSide, 0}, {0, 1}, kSide, m));
+  const double weight = w.mass(block) * 9.81;
+  const double push = 0.6 * weight; // > 0.3 weight (slides) and < 0.9 weight
+  // The interface transmits no moment (model-notes §1): a push at the centroid would pivot the
+  // block about the glue point, so the torque of the push about that point is cancelled.
+  w.set_applied_force(block, {push, 0.0}, push * 0.5 * kSide);
+  const StepReport first = w.step();
+  EXPECT_EQ(first.broken_this_step, 1u);
+  EXPECT_FALSE(w.interfaces()[0].intact);
+  EXPECT_DOUBLE_EQ(w.interfaces()[0].damage, 1.0 / m.m);
+  const double v0 = w.velocity(block).x;
+  EXPECT_NEAR(v0, 0.0, 1e-12); // held rigidly during the breaking step
+  const int steps = 400;
+  for (int k = 0; k < steps; ++k) w.step();
+  const double a = (w.velocity(block).x - v0) / (steps * o.dt);
+  EXPECT_NEAR(a / ((push - m.mu * weight) / w.mass(block)), 1.0, 0.01);
+  EXPECT_NEAR(w.position(block).y, 0.5 * kSide, 1e-9); // resting on the base, not sinking
+}
+
+// Simultaneous breakage rule: every interface is judged on this step's force, all that reach
+// fracture break together at the end of the step, and the shed load reaches the others on the
+// next step.
+TEST(Interface, SeriesChainBreaksEverywhereInTheSameStep) {
+  WorldOptions o;
+  o.gravity = {0, 0};
+  o.nlgs.tolerance = 1e-12;
+  World w(o);
+  const auto a = w.add_body(fixed_box(0, 0, kSide, kSide));
+  const auto b = w.add_body(dynamic_polygon(rectangle(0, kSide, kSide, 2 * kSide)));
+  const auto c = w.add_body(dynamic_polygon(rectangle(0, 2 * kSide, kSide, 3 * kSide)));
+  law::Material m; // F0f = 0.9e6 * 5e-3 / 0.25 = 18 kN
+  w.add_interface(glue(a, b, {0.5 * kSide, kSide}, {0, 1}, kSide, m));
+  w.add_interface(glue(b, c, {0.5 * kSide, 2 * kSide}, {0, 1}, kSide, m));
+  w.set_applied_force(c, {0, 20e3}, 0); // both carry 20 kN > F0f
+  const StepReport r = w.step();
+  EXPECT_EQ(r.broken_this_step, 2u);
+  EXPECT_EQ(w.interfaces()[0].broken_at_step, 0);
+  EXPECT_EQ(w.interfaces()[1].broken_at_step, 0);
+}
+
+TEST(Interface, ShedLoadBreaksTheNeighbourOnTheNextStep) {
+  WorldOptions o;
+  o.gravity = {0, 0};
+  o.nlgs.tolerance = 1e-12;
+  o.nlgs.max_iterations = 1000;
+  World w(o);
+  // A bar glued on two fixed feet, 1 mm either side of its centre, pulled up at its centroid.
+  const auto left = w.add_body(fixed_box(-0.003, -kSide, -0.001, 0));
+  const auto right = w.add_body(fixed_box(0.001, -kSide, 0.003, 0));
+  const auto bar = w.add_body(dynamic_polygon(rectangle(-0.005, 0, 0.005, kSide)));
+  const double length = 0.002;
+  const double area = length * o.thickness;
+  law::Material weak, strong;
+  weak.eta = strong.eta = 1e6; // no damage growth: only the fracture surface matters
+  const double load = 10e3;    // newtons
+  // Each foot carries load/2 while both hold; afterwards the right one carries the pivoting
+  // bar's reaction, ~0.91 load for this geometry (I_c / (I_c + m d^2)).
+  weak.sigma0 = 0.4 * load * weak.r / area;   // F0f = 0.4 load < load / 2
+  strong.sigma0 = 0.7 * load * strong.r / area; // load / 2 < F0f = 0.7 load < 0.91 load
+  InterfaceDef l = glue(left, bar, {-0.002, 0}, {0, 1}, length, weak);
+  InterfaceDef r = glue(right, bar, {0.002, 0}, {0, 1}, length, strong);
+  l.compliance = r.compliance = 1e-12; // makes the hyperstatic split unique (and symmetric)
+  w.add_interface(l);
+  w.add_interface(r);
+  w.set_applied_force(bar, {0, load}, 0);
+  w.step();
+  EXPECT_EQ(w.interfaces()[0].broken_at_step, 0) << "weak foot: load/2 > F0f";
+  EXPECT_TRUE(w.interfaces()[1].intact) << "strong foot judged on this step's load/2";
+  w.step();
+  EXPECT_EQ(w.interfaces()[1].broken_at_step, 1) << "strong foot carries the shed load";
+}
+
+// Spurious compliance: a glued 6 x 6 cluster resting on a floor and pressed from above. With
+// a small iteration cap, NLGS leaves the intact interfaces opening/sliding (the cluster behaves
+// as if elastic); the violation falls as the cap grows.
+double cluster_violation(int cap) {
+  WorldOptions o;
+  o.nlgs.max_iterations = cap;
+  o.nlgs.tolerance = 1e-300; // run to the cap
+  World w(o);
+  w.add_body(fixed_box(-0.05, -0.01, 0.05, 0));
+  const int n = 6;
+  const double s = 0.002;
+  law::Material m;
+  m.sigma0 = 1e12; // never breaks
+  std::vector<std::uint32_t> id(n * n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      id[i * n + j] = w.add_body(dynamic_polygon(rectangle(i * s, j * s, (i + 1) * s, (j + 1) * s)));
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (i + 1 < n) {
+        w.add_interface(glue(id[i * n + j], id[(i + 1) * n + j], {(i + 1) * s, (j + 0.5) * s},
+                             {1, 0}, s, m));
+      }
+      if (j + 1 < n) {
+        w.add_interface(glue(id[i * n + j], id[i * n + j + 1], {(i + 0.5) * s, (j + 1) * s},
+                             {0, 1}, s, m));
+      }
+    }
+  }
+  for (int i = 0; i < n; ++i) w.set_applied_force(id[i * n + n - 1], {0, -50.0}, 0); // press
+  w.step();
+  return w.interface_residual().rms;
+}
+
+TEST(Interface, GluedClusterRigidityViolationFallsWithTheIterationCap) {
+  const double v5 = cluster_violation(5);
+  const double v50 = cluster_violation(50);
+  const double v500 = cluster_violation(500);
+  const double v5000 = cluster_violation(5000);
+  EXPECT_GT(v5, 1e-4) << "m/s: a short cap leaves a visible violation (spurious compliance)";
+  EXPECT_LT(v50, v5);
+  EXPECT_LT(v500, v50);
+  EXPECT_LT(v5000, v500);
+  EXPECT_LT(v5000, 1e-3 * v5);
+}
+
+} // namespace
+} // namespace fracture::solver
