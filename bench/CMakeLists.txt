@@ -7,3 +7,4 @@ function(fracture_add_bench name)
 endfunction()
 
 fracture_add_bench(bench_interface_law SOURCES bench_interface_law.cpp LIBS fracture_solver)
+fracture_add_bench(bench_mesher SOURCES bench_mesher.cpp LIBS fracture_mesher)

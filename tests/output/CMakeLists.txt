@@ -1,2 +1,4 @@
 # tests for output/
 fracture_add_test(test_csv_series SOURCES test_csv_series.cpp LIBS fracture_output LABELS output)
+fracture_add_test(test_vtk_writer SOURCES test_vtk_writer.cpp
+                  LIBS fracture_output VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS output)
