@@ -8,3 +8,4 @@ endfunction()
 
 fracture_add_bench(bench_interface_law SOURCES bench_interface_law.cpp LIBS fracture_solver)
 fracture_add_bench(bench_mesher SOURCES bench_mesher.cpp LIBS fracture_mesher)
+fracture_add_bench(bench_solver SOURCES bench_solver.cpp LIBS fracture_solver)

@@ -7,6 +7,7 @@ add_library(fracture_solver
   src/contact_solver.cpp
   src/interface.cpp
   src/nscd.cpp
+  src/reference_pile.cpp
 )
 target_include_directories(fracture_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_solver PUBLIC Eigen3::Eigen PRIVATE box2d::box2d)
