@@ -6,6 +6,8 @@ add_library(fracture_pipeline
   src/run_command.cpp
   src/mesh_command.cpp
   src/shapes_command.cpp
+  src/run_control.cpp
+  src/sample_preparation.cpp
 )
 target_include_directories(fracture_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_pipeline
