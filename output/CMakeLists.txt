@@ -4,6 +4,7 @@ add_library(fracture_output
   src/csv_series.cpp
   src/vtk_polydata.cpp
   src/vtk_collection.cpp
+  src/assembly_frames.cpp
 )
 target_include_directories(fracture_output PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_output PUBLIC nlohmann_json::nlohmann_json)

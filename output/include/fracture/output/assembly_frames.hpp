@@ -1,0 +1,64 @@
+// One ParaView time series for a crushing run: vtk/series.pvd lists, at each output time, four
+// parts (ParaView loads them as one multiblock dataset):
+//   part 0  particles_NNNNNN.vtp   polygons; cell data particle_id, grain_id, fragment_id,
+//                                  velocity (m/s, 3 components), broken_interfaces
+//   part 1  interfaces_NNNNNN.vtp  lines along each shared edge; cell data damage, broken,
+//                                  normal_force (N, tension > 0), tangential_force (N), area
+//                                  (m^2), break_time (s, -1 while intact)
+//   part 2  cracks_NNNNNN.vtp      the broken interfaces only (the crack network), break_time
+//   part 3  contacts_NNNNNN.vtp    the contact force network: a line between the centroids of
+//                                  the two bodies in contact, normal_force (N, compression > 0),
+//                                  tangential_force (N)
+// plus walls_NNNNNN.vtp (part 4): walls and platens as polygons.
+// Every file is written atomically and the .pvd is rewritten after each frame, so an
+// interrupted run leaves a series that ParaView opens up to its last complete frame.
+// The types are plain (the solvers fill them without VTK).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "fracture/output/vtk_collection.hpp"
+
+namespace fracture::output {
+
+using Xy = std::array<double, 2>; ///< metres
+
+struct AssemblyFrame {
+  double time = 0.0; ///< s
+  // particles
+  std::vector<std::vector<Xy>> particle_polygons; ///< world frame, counter-clockwise
+  std::vector<std::int64_t> grain_id, fragment_id;
+  std::vector<Xy> particle_velocity;               ///< m/s
+  // interfaces (all, intact and broken)
+  std::vector<std::array<Xy, 2>> interface_segments; ///< end points of the shared edge, world
+  std::vector<double> damage, normal_force, tangential_force, area, break_time;
+  std::vector<std::int64_t> broken;
+  // contacts
+  std::vector<std::array<Xy, 2>> contact_segments;   ///< centroid to centroid
+  std::vector<double> contact_normal_force, contact_tangential_force;
+  // walls and platens
+  std::vector<std::vector<Xy>> wall_polygons;
+};
+
+class AssemblyFrameWriter {
+public:
+  /// Frames go to `directory` (created if missing), the collection to directory/series.pvd.
+  /// `previous_times`: frames already written by an interrupted run that is being resumed;
+  /// their files are listed again (they must exist).
+  explicit AssemblyFrameWriter(std::filesystem::path directory,
+                               const std::vector<double>& previous_times = {});
+  /// Checks every array's size against its cells (std::invalid_argument), writes the frame.
+  void write(const AssemblyFrame& frame);
+  std::size_t frames() const { return times_.size(); }
+  const std::vector<double>& times() const { return times_; }
+
+private:
+  std::filesystem::path directory_;
+  VtkCollection collection_;
+  std::vector<double> times_;
+};
+
+} // namespace fracture::output
