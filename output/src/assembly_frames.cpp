@@ -70,6 +70,7 @@ AssemblyFrameWriter::AssemblyFrameWriter(std::filesystem::path directory,
                                          const std::vector<double>& previous_times)
     : directory_(std::move(directory)), collection_(directory_ / "series.pvd") {
   std::filesystem::create_directories(directory_);
+  for (const char* part : kParts) part_collections_.emplace_back(directory_ / (std::string(part) + ".pvd"));
   for (std::size_t i = 0; i < previous_times.size(); ++i) {
     for (int part = 0; part < 5; ++part) {
       if (!std::filesystem::exists(directory_ / frame_name(part, i))) {
@@ -77,6 +78,7 @@ AssemblyFrameWriter::AssemblyFrameWriter(std::filesystem::path directory,
                                  (directory_ / frame_name(part, i)).string() + " is missing");
       }
       collection_.add(previous_times[i], frame_name(part, i), part);
+      part_collections_[static_cast<std::size_t>(part)].add(previous_times[i], frame_name(part, i));
     }
     times_.push_back(previous_times[i]);
   }
@@ -130,7 +132,10 @@ void AssemblyFrameWriter::write(const AssemblyFrame& f) {
 
   const VtkPolyData* parts[] = {&particles, &interfaces, &cracks, &contacts, &walls};
   for (int part = 0; part < 5; ++part) write_vtp(directory_ / frame_name(part, index), *parts[part]);
-  for (int part = 0; part < 5; ++part) collection_.add(f.time, frame_name(part, index), part);
+  for (int part = 0; part < 5; ++part) {
+    collection_.add(f.time, frame_name(part, index), part);
+    part_collections_[static_cast<std::size_t>(part)].add(f.time, frame_name(part, index));
+  }
   times_.push_back(f.time);
 }
 

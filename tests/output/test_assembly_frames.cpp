@@ -79,6 +79,12 @@ TEST(AssemblyFrames, WritesFivePartsPerFrameThatVtkReadsBack) {
   text << pvd.rdbuf();
   EXPECT_NE(text.str().find("timestep=\"0.5\" group=\"\" part=\"2\" file=\"cracks_000001.vtp\""), std::string::npos) << text.str();
 
+  for (const char* part : {"particles", "interfaces", "cracks", "contacts", "walls"}) {
+    std::ifstream one(dir / (std::string(part) + ".pvd"));
+    std::stringstream t;
+    t << one.rdbuf();
+    EXPECT_NE(t.str().find(std::string(part) + "_000001.vtp"), std::string::npos) << part;
+  }
   // Resuming lists the earlier frames again and continues the numbering.
   {
     AssemblyFrameWriter resumed(dir, {0.0, 0.5});

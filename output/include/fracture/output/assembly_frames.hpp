@@ -9,7 +9,9 @@
 //   part 3  contacts_NNNNNN.vtp    the contact force network: a line between the centroids of
 //                                  the two bodies in contact, normal_force (N, compression > 0),
 //                                  tangential_force (N)
-// plus walls_NNNNNN.vtp (part 4): walls and platens as polygons.
+// plus walls_NNNNNN.vtp (part 4): walls and platens as polygons. Each part also has its own
+// collection (particles.pvd, interfaces.pvd, cracks.pvd, contacts.pvd, walls.pvd), which is
+// what output/paraview/open_run.py opens: one reader per part is simpler to style than blocks.
 // Every file is written atomically and the .pvd is rewritten after each frame, so an
 // interrupted run leaves a series that ParaView opens up to its last complete frame.
 // The types are plain (the solvers fill them without VTK).
@@ -58,6 +60,7 @@ public:
 private:
   std::filesystem::path directory_;
   VtkCollection collection_;
+  std::vector<VtkCollection> part_collections_;
   std::vector<double> times_;
 };
 
