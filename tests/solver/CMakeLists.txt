@@ -5,3 +5,5 @@ fracture_add_test(test_manifold SOURCES test_manifold.cpp LIBS fracture_solver L
 fracture_add_test(test_contact_solver SOURCES test_contact_solver.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_nscd SOURCES test_nscd.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_interface SOURCES test_interface.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_fragment_forces SOURCES test_fragment_forces.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_fragment_world SOURCES test_fragment_world.cpp LIBS fracture_solver LABELS solver)

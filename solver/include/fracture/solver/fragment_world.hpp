@@ -1,0 +1,248 @@
+// Fragment-level non-smooth contact dynamics (model-notes §5, issue 5).
+//
+// An intact interface is rigid (paper §2), so every set of particles joined by intact
+// interfaces moves as ONE rigid body: a fragment. The Moreau–Jean step of nscd.hpp is solved
+// for fragments, not particles:
+//   M_f (V+ - V-) = h F_f + sum_k H_k r_k,   q_f+ = q_f- + h ((1 - theta) V- + theta V+),
+// with the contact rows k between particles of DIFFERENT fragments (pairs across broken
+// interfaces included) and with walls and platens. Each particle keeps its own convex polygon
+// for contact detection, placed by its fragment: x_p = X_f + R(Theta_f) l_p, angle_p = Theta_f +
+// alpha_p (l_p, alpha_p fixed in the fragment frame). The broad phase, narrow phase
+// (collide_polygons), ConstraintRow / prepare_row / solve_nlgs and its convergence test are the
+// particle-level solver's own functions; only the bodies they see are fragments.
+//
+// Interface forces. Over the step each particle p of fragment f must receive from its
+// interfaces the wrench that closes its own balance of momentum at the predicted configuration
+// (r_p = x_p,m - X_f,m):
+//   f_p = m_p (v_p+ - v_p-)/h - m_p g - f_applied,p - sum (row forces on p),
+//         v_p+- = V+- + w+- x R(Theta+-) l_p   (the centripetal part of a spinning fragment)
+//   m_p = I_p dw/h - tau_applied,p - sum (x_row - x_p) x (row force on p)
+// These wrenches are self-balanced (their sum is the fragment's own balance). Among the
+// interface force sets that produce them, FragmentForceSolver takes the one of least
+// complementary energy sum |F_k|^2 / S_k, unique and independent of ordering. Its matrix is
+// built in the fragment frame, factored once when the fragment is formed and reused until it
+// splits. The forces then go through the shared damage update (update_interface_damage);
+// interfaces that reach g_f >= 0 break, and a fragment with a broken interface splits into its
+// new connected components, which inherit its rigid velocity field V + w x (X_new - X_f).
+//
+// Several fractures in one step (FracturePolicy):
+//   defer   (default) all interfaces that reach g_f >= 0 with this step's forces break together
+//           at the end of the step, exactly as the particle-level World does; load they shed is
+//           carried from the next step on (one cascade "generation" per step);
+//   resolve after a fracture the step is restarted from its initial state with the broken
+//           interfaces removed, and repeated until it produces no new fracture (at most
+//           max_resolves passes): a whole cascade happens within one step. Damage of the
+//           interfaces that survive is recomputed with the forces of the last pass.
+// docs/fragment-solver.md compares both against dt.
+//
+// Hinges (HingePolicy). The paper's interface carries no moment (model-notes §1). A particle held
+// by a single intact interface is then a pin: the moment on it cannot be balanced and the
+// particle-level solver lets it turn about the pin. Two choices:
+//   joint (default) the fragments are the 2-cores of the intact-interface graph: particles (and
+//           chains) hanging by one interface are peeled off into their own fragments and that
+//           interface becomes a bilateral row in NLGS, solved like the particle-level World
+//           (same prepare, bias and law). A fragment is then rigid in the generic case;
+//   rigid   fragments are the plain connected components; a hinged particle is carried
+//           rigidly and the unbalanced part of its wrench is reported as force_residual.
+// Mechanisms that survive the 2-core (chains of three or more particles each held by two
+// interfaces) are reported by force_residual in both policies.
+//
+// Alternatives set aside: reduced coordinates for a whole grain with a moment-carrying
+// interface (a different model from the paper's), and re-factoring the force system after every
+// split from an updated factor (rank-2 downdates): fragments are small, a fresh factorisation
+// of the new components costs less than bookkeeping.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "fracture/solver/body.hpp"
+#include "fracture/solver/broad_phase.hpp"
+#include "fracture/solver/contact_solver.hpp"
+#include "fracture/solver/fragment_forces.hpp"
+#include "fracture/solver/interface.hpp"
+#include "fracture/solver/interface_law.hpp"
+#include "fracture/solver/manifold.hpp"
+#include "fracture/solver/nscd.hpp"
+
+namespace fracture::solver {
+
+enum class FracturePolicy { defer, resolve };
+enum class HingePolicy { joint, rigid };
+
+/// Options: WorldOptions (dt, theta, gravity, friction, NLGS, damage update...) plus the two
+/// fragment-level choices.
+struct FragmentWorldOptions {
+  WorldOptions world;                           ///< same meaning as for the particle World
+  FracturePolicy fracture = FracturePolicy::defer; ///< several breaks in one step
+  HingePolicy hinges = HingePolicy::joint;      ///< particles held by one interface
+  int max_resolves = 100;                       ///< cap of restarts per step (resolve), >= 1
+};
+
+/// Wall-clock seconds per stage (the particle World's stages plus the fragment ones).
+struct FragmentProfile {
+  double topology = 0, free_velocity = 0, broad_phase = 0, narrow_phase = 0, prepare = 0,
+         warm_start = 0, iterate = 0, integrate = 0, interface_forces = 0, update_damage = 0,
+         split = 0, store_impulses = 0, total = 0;
+  FragmentProfile& operator+=(const FragmentProfile& o);
+};
+
+struct FragmentStepReport {
+  std::int64_t step = 0;            ///< index of the step just done (0-based)
+  NlgsReport solve;                 ///< of the last pass
+  std::size_t contact_points = 0;   ///< contact rows of the last pass
+  std::size_t interface_rows = 0;   ///< joint rows (intact interfaces between fragments)
+  std::size_t broken_this_step = 0; ///< interfaces that fractured in this step (all passes)
+  std::size_t fragments = 0;        ///< fragments at the end of the step (immobile bodies incl.)
+  int passes = 1;                   ///< solves of this step (> 1 only with resolve)
+  double force_residual = 0.0;      ///< max over fragments of FragmentForceSolver residual, 1
+  double force_imbalance = 0.0;     ///< max over fragments of the wrenches' net part, 1
+  FragmentProfile profile;
+};
+
+class FragmentWorld {
+public:
+  /// Throws std::invalid_argument for invalid options (same checks as World, max_resolves >= 1).
+  explicit FragmentWorld(const FragmentWorldOptions& options);
+  ~FragmentWorld();
+  FragmentWorld(const FragmentWorld&) = delete;
+  FragmentWorld& operator=(const FragmentWorld&) = delete;
+
+  /// Adds a particle, wall or platen; returns its index (same rules and errors as World).
+  std::uint32_t add_body(const BodyDef& def);
+  /// Glues two bodies (not both immobile). An interface to a wall or platen is never part of a
+  /// fragment: it is a bilateral row of the contact problem, as in World.
+  std::uint32_t add_interface(const InterfaceDef& def);
+  void set_imposed_velocity(std::uint32_t body, Vec2 velocity, double angular_velocity);
+  /// Force (N) and torque (N m, about the body's centroid) on a dynamic body from now on.
+  void set_applied_force(std::uint32_t body, Vec2 force, double torque);
+
+  /// One Moreau–Jean step at fragment level. Throws std::runtime_error naming the step and a
+  /// body of the fragment if the new state is not finite.
+  FragmentStepReport step();
+
+  // --- state, per body (particle, wall or platen), as in World ------------------------------
+  std::size_t body_count() const { return particles_.size(); }
+  double time() const { return time_; }
+  std::int64_t steps_done() const { return step_; }
+  Vec2 position(std::uint32_t b) const;
+  double angle(std::uint32_t b) const;
+  Vec2 velocity(std::uint32_t b) const;
+  double angular_velocity(std::uint32_t b) const;
+  double mass(std::uint32_t b) const { return particles_[b].mass; }
+  BodyKind kind(std::uint32_t b) const { return particles_[b].kind; }
+  const Polygon& polygon(std::uint32_t b) const { return particles_[b].polygon; }
+  Transform transform(std::uint32_t b) const;
+  const FragmentWorldOptions& options() const { return options_; }
+
+  /// Interfaces in the same form as World::interfaces(): damage, intact, broken_at_step, and
+  /// impulse_n/t = the last step's force times dt in World's sign convention (impulse on b,
+  /// r_n > 0 compression), so interface_force(g.impulse_n, g.impulse_t, dt) is the law's force.
+  std::span<const GluedInterface> interfaces() const { return interfaces_; }
+  /// Last step's force of interface k (tension positive), newtons.
+  law::Force interface_force_of(std::uint32_t k) const;
+
+  // --- fragments ------------------------------------------------------------------------
+  std::size_t fragment_count() const { return fragments_.size(); }
+  /// Fragment of a body (bodies are grouped at the first step; before it, identity).
+  std::uint32_t fragment_of(std::uint32_t b) const;
+  std::span<const std::uint32_t> fragment_bodies(std::uint32_t f) const;
+  double fragment_mass(std::uint32_t f) const { return fragments_[f].mass; }
+  double fragment_inertia(std::uint32_t f) const { return fragments_[f].inertia; }
+  Vec2 fragment_centroid(std::uint32_t f) const { return fragments_[f].position; }
+  /// Number of force factorisations done so far (one per fragment formed with interfaces).
+  std::size_t factorizations() const { return factorizations_; }
+
+  /// Sum of the forces (N) the last step's rows (contacts, joints) applied to a body.
+  Vec2 constraint_force_on(std::uint32_t body) const;
+  double kinetic_energy() const;
+  /// FNV-1a hash of per-body positions, angles and velocities, as World::state_hash().
+  std::uint64_t state_hash() const;
+  const FragmentProfile& total_profile() const { return total_profile_; }
+
+private:
+  struct Particle {
+    Polygon polygon;
+    BodyKind kind = BodyKind::dynamic;
+    double mass = 0.0, inertia = 0.0; ///< kg, kg m^2 (0 for immobile bodies)
+    Vec2 force;                        ///< applied, N
+    double torque = 0.0;               ///< applied, N m
+    BodyVelocity imposed;              ///< for imposed_velocity bodies
+    std::uint32_t fragment = 0;
+    Vec2 local_position;               ///< centroid in the fragment frame, m
+    double local_angle = 0.0;          ///< rad
+  };
+  struct Fragment {
+    std::vector<std::uint32_t> bodies;     ///< sorted
+    std::vector<std::uint32_t> interfaces; ///< intact interfaces inside, sorted
+    Vec2 position;                         ///< centroid X_f, m
+    double angle = 0.0;                    ///< Theta_f, rad
+    double mass = 0.0, inertia = 0.0;      ///< kg, kg m^2 (about X_f)
+    BodyKind kind = BodyKind::dynamic;
+    std::shared_ptr<const FragmentForceSolver> forces; ///< built at formation (>= 1 interface)
+  };
+  struct RowContact {                      ///< per row: which particles it joins, where
+    std::uint32_t particle_a = 0, particle_b = 0;
+    Vec2 point;                            ///< world, predicted configuration, m
+    std::int64_t interface = -1;           ///< joint rows: the interface index
+  };
+  struct ContactKey {
+    std::uint64_t pair = 0;
+    std::uint32_t feature = 0;
+    double impulse_n = 0, impulse_t = 0;
+  };
+  struct Snapshot;
+
+  void rebuild_fragments();
+  void form_fragment(Fragment& f, const std::vector<Vec2>& world_pos,
+                     const std::vector<double>& world_angle, const std::vector<BodyVelocity>& world_vel,
+                     double frame_angle);
+  void solve_pass(FragmentStepReport& report);
+  void interface_force_stage(FragmentStepReport& report);
+  Transform particle_transform(std::uint32_t b, const Transform& fragment) const;
+  Transform fragment_transform(std::uint32_t f) const;
+  std::int64_t interface_of(std::uint32_t a, std::uint32_t b) const;
+
+  FragmentWorldOptions options_;
+  std::vector<Particle> particles_;
+  std::vector<GluedInterface> interfaces_;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> interface_by_pair_; // sorted
+  std::vector<std::uint32_t> first_interface_rows_; // intact interfaces between fragments
+  // fragments: cold and hot parts
+  std::vector<Fragment> fragments_;
+  std::vector<BodyVelocity> velocity_;  ///< per fragment (hot)
+  std::vector<InverseMass> inv_mass_;   ///< per fragment (hot)
+  bool topology_dirty_ = true;
+  // rows of the current pass: joint rows first, then contact points
+  std::vector<ConstraintRow> rows_;
+  std::vector<RowContact> row_contacts_;
+  std::size_t joint_rows_ = 0;
+  std::vector<ContactKey> keys_, previous_;
+  std::vector<Manifold> manifolds_;
+  std::vector<BodyPair> manifold_pairs_;
+  BroadPhase broad_phase_;
+  std::vector<Aabb> boxes_;
+  std::vector<Vec2> displacement_;
+  std::vector<Transform> predicted_fragment_;
+  std::vector<Transform> predicted_particle_;
+  std::vector<BodyVelocity> v_begin_;
+  std::vector<double> angle_begin_; ///< per fragment, rad
+  std::vector<std::uint32_t> broken_;
+  std::vector<law::Force> forces_; ///< per interface, last step, tension positive
+  std::size_t factorizations_ = 0;
+  double time_ = 0.0;
+  std::int64_t step_ = 0;
+  FragmentProfile total_profile_;
+};
+
+/// Throws std::invalid_argument describing the first invalid option.
+void validate(const FragmentWorldOptions& options);
+
+/// "defer" | "resolve", "joint" | "rigid"; throw std::invalid_argument otherwise.
+FracturePolicy parse_fracture_policy(std::string_view name);
+HingePolicy parse_hinge_policy(std::string_view name);
+
+} // namespace fracture::solver

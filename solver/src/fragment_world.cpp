@@ -1,0 +1,861 @@
+#include "fracture/solver/fragment_world.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace fracture::solver {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+inline void lap(Clock::time_point& start, double& slot) {
+  const Clock::time_point now = Clock::now();
+  slot += std::chrono::duration<double>(now - start).count();
+  start = now;
+}
+
+inline std::uint64_t pair_key(std::uint32_t a, std::uint32_t b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(a) << 32) | b;
+}
+
+bool finite(Vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
+
+[[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
+
+std::string num(double x) {
+  std::ostringstream os;
+  os.precision(17);
+  os << x;
+  return os.str();
+}
+
+// Union-find with path halving; the representative is the smallest index of the set, so the
+// grouping does not depend on the order in which interfaces are visited.
+struct DisjointSets {
+  std::vector<std::uint32_t> parent;
+  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x) {
+      parent[x] = parent[parent[x]];
+      x = parent[x];
+    }
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) {
+    a = find(a);
+    b = find(b);
+    if (a == b) return;
+    if (a < b) parent[b] = a;
+    else parent[a] = b;
+  }
+};
+
+} // namespace
+
+FragmentProfile& FragmentProfile::operator+=(const FragmentProfile& o) {
+  topology += o.topology;
+  free_velocity += o.free_velocity;
+  broad_phase += o.broad_phase;
+  narrow_phase += o.narrow_phase;
+  prepare += o.prepare;
+  warm_start += o.warm_start;
+  iterate += o.iterate;
+  integrate += o.integrate;
+  interface_forces += o.interface_forces;
+  update_damage += o.update_damage;
+  split += o.split;
+  store_impulses += o.store_impulses;
+  total += o.total;
+  return *this;
+}
+
+void validate(const FragmentWorldOptions& o) {
+  validate(o.world);
+  if (o.max_resolves < 1) bad("fragment NSCD: max_resolves must be >= 1");
+}
+
+FracturePolicy parse_fracture_policy(std::string_view name) {
+  if (name == "defer") return FracturePolicy::defer;
+  if (name == "resolve") return FracturePolicy::resolve;
+  bad("fracture policy must be 'defer' or 'resolve', got '" + std::string(name) + "'");
+}
+
+HingePolicy parse_hinge_policy(std::string_view name) {
+  if (name == "joint") return HingePolicy::joint;
+  if (name == "rigid") return HingePolicy::rigid;
+  bad("hinge policy must be 'joint' or 'rigid', got '" + std::string(name) + "'");
+}
+
+FragmentWorld::FragmentWorld(const FragmentWorldOptions& options)
+    : options_(options), broad_phase_(options.world.broad_phase) {
+  validate(options_);
+}
+
+FragmentWorld::~FragmentWorld() = default;
+
+std::uint32_t FragmentWorld::add_body(const BodyDef& def) {
+  const std::string who = "body " + std::to_string(particles_.size());
+  CentredPolygon cp;
+  try {
+    cp = make_convex_polygon(def.vertices);
+  } catch (const std::invalid_argument& e) {
+    bad(who + ": " + e.what());
+  }
+  if (!finite(def.velocity) || !std::isfinite(def.angular_velocity) ||
+      !std::isfinite(def.angle)) {
+    bad(who + ": initial velocity or angle is not finite");
+  }
+  Particle p;
+  p.kind = def.kind;
+  if (def.kind == BodyKind::dynamic) {
+    if (!(def.density > 0.0 && std::isfinite(def.density))) {
+      bad(who + ": density must be > 0 kg/m^3, got " + num(def.density));
+    }
+    p.mass = def.density * cp.mass.area * options_.world.thickness;
+    p.inertia = def.density * cp.mass.polar_area_moment * options_.world.thickness;
+    if (!(p.mass > 0.0 && p.inertia > 0.0 && std::isfinite(p.mass) &&
+          std::isfinite(1.0 / p.inertia))) {
+      bad(who + ": mass " + num(p.mass) + " kg or inertia " + num(p.inertia) +
+          " kg m^2 is not positive and finite");
+    }
+  }
+  const BodyVelocity v = def.kind == BodyKind::fixed
+                             ? BodyVelocity{}
+                             : BodyVelocity{def.velocity.x, def.velocity.y, def.angular_velocity};
+  p.imposed = v;
+  p.polygon = std::move(cp.polygon);
+  const auto index = static_cast<std::uint32_t>(particles_.size());
+  p.fragment = static_cast<std::uint32_t>(fragments_.size());
+  particles_.push_back(std::move(p));
+  // Until the first step every body is its own fragment with its own frame.
+  Fragment f;
+  f.bodies = {index};
+  f.position = cp.centroid;
+  f.angle = def.angle;
+  f.mass = particles_.back().mass;
+  f.inertia = particles_.back().inertia;
+  f.kind = def.kind;
+  fragments_.push_back(std::move(f));
+  velocity_.push_back(v);
+  inv_mass_.push_back(def.kind == BodyKind::dynamic
+                          ? InverseMass{1.0 / particles_.back().mass, 1.0 / particles_.back().inertia}
+                          : InverseMass{});
+  broad_phase_.add(polygon_box(particles_.back().polygon, transform(index)));
+  topology_dirty_ = true;
+  return index;
+}
+
+std::uint32_t FragmentWorld::add_interface(const InterfaceDef& def) {
+  const std::string who = "interface " + std::to_string(interfaces_.size());
+  const std::size_t n = body_count();
+  if (def.body_a >= n || def.body_b >= n || def.body_a == def.body_b) {
+    bad(who + ": bodies " + std::to_string(def.body_a) + ", " + std::to_string(def.body_b) +
+        " are not two distinct existing bodies");
+  }
+  if (particles_[def.body_a].kind != BodyKind::dynamic &&
+      particles_[def.body_b].kind != BodyKind::dynamic) {
+    bad(who + ": glues two immobile bodies");
+  }
+  if (!finite(def.point) || !finite(def.normal) || std::abs(length(def.normal) - 1.0) > 1e-9) {
+    bad(who + ": point must be finite and normal a unit vector");
+  }
+  if (!(def.length > 0.0 && std::isfinite(def.length))) {
+    bad(who + ": length must be > 0 m, got " + num(def.length));
+  }
+  if (!(def.compliance >= 0.0 && std::isfinite(def.compliance))) {
+    bad(who + ": compliance must be >= 0 m^3/N, got " + num(def.compliance));
+  }
+  const double area = def.length * options_.world.thickness;
+  try {
+    law::validate(def.material, area, def.damage);
+  } catch (const std::invalid_argument& e) {
+    bad(who + ": " + e.what());
+  }
+  if (interface_of(def.body_a, def.body_b) >= 0) bad(who + ": the two bodies are already glued");
+
+  GluedInterface g;
+  g.body_a = def.body_a;
+  g.body_b = def.body_b;
+  const Transform xa = transform(def.body_a);
+  const Transform xb = transform(def.body_b);
+  g.anchor_a = apply_inverse(xa, def.point);
+  g.anchor_b = apply_inverse(xb, def.point);
+  g.normal_a = inverse_rotate(xa.q, def.normal);
+  g.area = area;
+  g.compliance = def.compliance; // kept for the record; a fragment is rigid by construction
+  g.material = def.material;
+  g.damage = def.damage;
+  interfaces_.push_back(g);
+  forces_.push_back({});
+  const auto index = static_cast<std::uint32_t>(interfaces_.size() - 1);
+  const auto key = pair_key(def.body_a, def.body_b);
+  interface_by_pair_.insert(std::lower_bound(interface_by_pair_.begin(), interface_by_pair_.end(),
+                                             std::make_pair(key, 0u)),
+                            {key, index});
+  topology_dirty_ = true;
+  return index;
+}
+
+std::int64_t FragmentWorld::interface_of(std::uint32_t a, std::uint32_t b) const {
+  const auto key = pair_key(a, b);
+  const auto it = std::lower_bound(interface_by_pair_.begin(), interface_by_pair_.end(),
+                                   std::make_pair(key, 0u));
+  if (it != interface_by_pair_.end() && it->first == key) return it->second;
+  return -1;
+}
+
+void FragmentWorld::set_imposed_velocity(std::uint32_t body, Vec2 v, double w) {
+  if (body >= body_count() || particles_[body].kind != BodyKind::imposed_velocity) {
+    bad("set_imposed_velocity: body " + std::to_string(body) + " is not velocity-driven");
+  }
+  if (!finite(v) || !std::isfinite(w)) bad("set_imposed_velocity: velocity is not finite");
+  particles_[body].imposed = {v.x, v.y, w};
+}
+
+void FragmentWorld::set_applied_force(std::uint32_t body, Vec2 f, double torque) {
+  if (body >= body_count() || particles_[body].kind != BodyKind::dynamic) {
+    bad("set_applied_force: body " + std::to_string(body) + " is not dynamic");
+  }
+  if (!finite(f) || !std::isfinite(torque)) bad("set_applied_force: force is not finite");
+  particles_[body].force = f;
+  particles_[body].torque = torque;
+}
+
+Transform FragmentWorld::fragment_transform(std::uint32_t f) const {
+  return {fragments_[f].position, Rotation::from_angle(fragments_[f].angle)};
+}
+
+Transform FragmentWorld::particle_transform(std::uint32_t b, const Transform& x) const {
+  const Particle& p = particles_[b];
+  const double angle = std::atan2(x.q.s, x.q.c) + p.local_angle;
+  return {apply(x, p.local_position), Rotation::from_angle(angle)};
+}
+
+Transform FragmentWorld::transform(std::uint32_t b) const {
+  const Particle& p = particles_[b];
+  const Fragment& f = fragments_[p.fragment];
+  return {apply(fragment_transform(p.fragment), p.local_position),
+          Rotation::from_angle(f.angle + p.local_angle)};
+}
+
+Vec2 FragmentWorld::position(std::uint32_t b) const {
+  const Particle& p = particles_[b];
+  return apply(fragment_transform(p.fragment), p.local_position);
+}
+
+double FragmentWorld::angle(std::uint32_t b) const {
+  const Particle& p = particles_[b];
+  return fragments_[p.fragment].angle + p.local_angle;
+}
+
+Vec2 FragmentWorld::velocity(std::uint32_t b) const {
+  const Particle& p = particles_[b];
+  const BodyVelocity& v = velocity_[p.fragment];
+  const Vec2 arm = rotate(Rotation::from_angle(fragments_[p.fragment].angle), p.local_position);
+  return Vec2{v.vx, v.vy} + v.w * perp(arm);
+}
+
+double FragmentWorld::angular_velocity(std::uint32_t b) const {
+  return velocity_[particles_[b].fragment].w;
+}
+
+std::uint32_t FragmentWorld::fragment_of(std::uint32_t b) const { return particles_[b].fragment; }
+
+std::span<const std::uint32_t> FragmentWorld::fragment_bodies(std::uint32_t f) const {
+  return fragments_[f].bodies;
+}
+
+law::Force FragmentWorld::interface_force_of(std::uint32_t k) const { return forces_[k]; }
+
+// Mass, centroid, inertia and frame of a fragment from the world state of its bodies; the
+// velocity is the rigid motion with the bodies' momentum and angular momentum (for bodies cut
+// from one rigid fragment this is that fragment's velocity field, V + w x (X_new - X_old)).
+void FragmentWorld::form_fragment(Fragment& f, const std::vector<Vec2>& world_pos,
+                                  const std::vector<double>& world_angle,
+                                  const std::vector<BodyVelocity>& world_vel, double frame_angle) {
+  const auto index = static_cast<std::uint32_t>(&f - fragments_.data());
+  const std::uint32_t first = f.bodies.front();
+  f.kind = particles_[first].kind;
+  if (f.bodies.size() == 1) {
+    // A single body keeps its own frame: no round-off from the mass-weighted means.
+    Particle& p = particles_[first];
+    f.position = world_pos[first];
+    f.angle = world_angle[first];
+    f.mass = p.mass;
+    f.inertia = p.inertia;
+    p.local_position = {};
+    p.local_angle = 0.0;
+    p.fragment = index;
+    velocity_[index] = world_vel[first];
+    inv_mass_[index] = f.kind == BodyKind::dynamic ? InverseMass{1.0 / p.mass, 1.0 / p.inertia}
+                                                   : InverseMass{};
+    return;
+  }
+  double mass = 0.0;
+  Vec2 moment;
+  for (std::uint32_t b : f.bodies) {
+    mass += particles_[b].mass;
+    moment = moment + particles_[b].mass * world_pos[b];
+  }
+  const Vec2 centre = (1.0 / mass) * moment;
+  const Rotation q = Rotation::from_angle(frame_angle);
+  double inertia = 0.0;
+  Vec2 momentum;
+  double angular_momentum = 0.0;
+  for (std::uint32_t b : f.bodies) {
+    Particle& p = particles_[b];
+    const Vec2 r = world_pos[b] - centre;
+    inertia += p.inertia + p.mass * dot(r, r);
+    const Vec2 v{world_vel[b].vx, world_vel[b].vy};
+    momentum = momentum + p.mass * v;
+    angular_momentum += p.inertia * world_vel[b].w + p.mass * cross(r, v);
+    p.local_position = inverse_rotate(q, r);
+    p.local_angle = world_angle[b] - frame_angle;
+    p.fragment = index;
+  }
+  f.position = centre;
+  f.angle = frame_angle;
+  f.mass = mass;
+  f.inertia = inertia;
+  velocity_[index] = {momentum.x / mass, momentum.y / mass, angular_momentum / inertia};
+  inv_mass_[index] = {1.0 / mass, 1.0 / inertia};
+}
+
+// Groups bodies into fragments through the interfaces that hold rigidly (all intact ones, or
+// the 2-core of them with HingePolicy::joint). A fragment whose bodies are unchanged keeps its
+// frame and state; its force system is rebuilt only if its set of interfaces changed.
+void FragmentWorld::rebuild_fragments() {
+  const std::size_t n = body_count();
+  // 1. World state of every body from the current fragments.
+  std::vector<Vec2> pos(n);
+  std::vector<double> ang(n);
+  std::vector<BodyVelocity> vel(n);
+  for (std::uint32_t b = 0; b < n; ++b) {
+    pos[b] = position(b);
+    ang[b] = angle(b);
+    const Vec2 v = velocity(b);
+    vel[b] = {v.x, v.y, angular_velocity(b)};
+  }
+  // 2. Interfaces that hold rigidly.
+  std::vector<char> rigid(interfaces_.size(), 0);
+  for (std::size_t k = 0; k < interfaces_.size(); ++k) {
+    const GluedInterface& g = interfaces_[k];
+    rigid[k] = g.intact && particles_[g.body_a].kind == BodyKind::dynamic &&
+                       particles_[g.body_b].kind == BodyKind::dynamic
+                   ? 1
+                   : 0;
+  }
+  if (options_.hinges == HingePolicy::joint) {
+    // Peel particles held by a single rigid interface until none is left (the 2-core, which is
+    // unique: the result does not depend on the order of peeling).
+    std::vector<std::vector<std::uint32_t>> incident(n);
+    std::vector<int> degree(n, 0);
+    for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
+      if (!rigid[k]) continue;
+      incident[interfaces_[k].body_a].push_back(k);
+      incident[interfaces_[k].body_b].push_back(k);
+      ++degree[interfaces_[k].body_a];
+      ++degree[interfaces_[k].body_b];
+    }
+    std::vector<std::uint32_t> stack;
+    for (std::uint32_t b = 0; b < n; ++b) {
+      if (degree[b] == 1) stack.push_back(b);
+    }
+    while (!stack.empty()) {
+      const std::uint32_t b = stack.back();
+      stack.pop_back();
+      if (degree[b] != 1) continue;
+      for (std::uint32_t k : incident[b]) {
+        if (!rigid[k]) continue;
+        rigid[k] = 0;
+        const std::uint32_t other =
+            interfaces_[k].body_a == b ? interfaces_[k].body_b : interfaces_[k].body_a;
+        --degree[b];
+        if (--degree[other] == 1) stack.push_back(other);
+        break;
+      }
+    }
+  }
+  // 3. Components.
+  DisjointSets sets(n);
+  for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
+    if (rigid[k]) sets.unite(interfaces_[k].body_a, interfaces_[k].body_b);
+  }
+  std::vector<std::uint32_t> component_of(n, 0);
+  std::vector<std::uint32_t> root_index(n, UINT32_MAX);
+  std::vector<Fragment> next;
+  for (std::uint32_t b = 0; b < n; ++b) {
+    const std::uint32_t root = sets.find(b);
+    if (root_index[root] == UINT32_MAX) {
+      root_index[root] = static_cast<std::uint32_t>(next.size());
+      next.emplace_back();
+    }
+    component_of[b] = root_index[root];
+    next[root_index[root]].bodies.push_back(b); // ascending
+  }
+  for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
+    if (rigid[k]) next[component_of[interfaces_[k].body_a]].interfaces.push_back(k);
+  }
+  // 4. Keep unchanged fragments, form the others from the bodies' state.
+  std::vector<Fragment> old = std::move(fragments_);
+  const std::vector<BodyVelocity> old_velocity = velocity_;
+  const std::vector<InverseMass> old_inv = inv_mass_;
+  fragments_ = std::move(next);
+  velocity_.assign(fragments_.size(), BodyVelocity{});
+  inv_mass_.assign(fragments_.size(), InverseMass{});
+  for (std::uint32_t fi = 0; fi < fragments_.size(); ++fi) {
+    Fragment& f = fragments_[fi];
+    const std::uint32_t previous = particles_[f.bodies.front()].fragment;
+    Fragment& was = old[previous];
+    if (was.bodies == f.bodies) {
+      f.position = was.position;
+      f.angle = was.angle;
+      f.mass = was.mass;
+      f.inertia = was.inertia;
+      f.kind = was.kind;
+      if (was.interfaces == f.interfaces) f.forces = std::move(was.forces);
+      velocity_[fi] = old_velocity[previous];
+      inv_mass_[fi] = old_inv[previous];
+    } else {
+      // A split keeps the old frame's orientation, so each particle's local angle is unchanged.
+      form_fragment(f, pos, ang, vel, was.angle);
+    }
+  }
+  for (std::uint32_t fi = 0; fi < fragments_.size(); ++fi) {
+    for (std::uint32_t b : fragments_[fi].bodies) particles_[b].fragment = fi;
+  }
+  // 5. Force systems in the fragment frame for fragments with interfaces and none yet.
+  for (Fragment& f : fragments_) {
+    if (f.interfaces.empty() || f.forces) continue;
+    std::vector<Vec2> centroids;
+    centroids.reserve(f.bodies.size());
+    for (std::uint32_t b : f.bodies) centroids.push_back(particles_[b].local_position);
+    std::vector<FragmentInterface> glue;
+    glue.reserve(f.interfaces.size());
+    for (std::uint32_t k : f.interfaces) {
+      const GluedInterface& g = interfaces_[k];
+      const Particle& pa = particles_[g.body_a];
+      const Rotation qa = Rotation::from_angle(pa.local_angle);
+      const auto local = [&](std::uint32_t b) {
+        return static_cast<std::uint32_t>(
+            std::lower_bound(f.bodies.begin(), f.bodies.end(), b) - f.bodies.begin());
+      };
+      glue.push_back({local(g.body_a), local(g.body_b), pa.local_position + rotate(qa, g.anchor_a),
+                      rotate(qa, g.normal_a), g.area});
+    }
+    f.forces = std::make_shared<const FragmentForceSolver>(centroids, glue);
+    ++factorizations_;
+  }
+  // 6. Intact interfaces between fragments are bilateral rows of the contact problem.
+  first_interface_rows_.clear();
+  for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
+    if (interfaces_[k].intact && !rigid[k]) first_interface_rows_.push_back(k);
+  }
+  topology_dirty_ = false;
+}
+
+struct FragmentWorld::Snapshot {
+  std::vector<Vec2> position;
+  std::vector<double> angle;
+  std::vector<BodyVelocity> velocity;
+  std::vector<double> damage;
+};
+
+FragmentStepReport FragmentWorld::step() {
+  FragmentStepReport report;
+  report.step = step_;
+  FragmentProfile& prof = report.profile;
+  const Clock::time_point begin = Clock::now();
+  Clock::time_point clock = begin;
+  const double h = options_.world.dt;
+
+  if (topology_dirty_) rebuild_fragments();
+  lap(clock, prof.topology);
+
+  // With `resolve`, the state at the start of the step, to restart from after a fracture.
+  Snapshot start;
+  const bool resolve = options_.fracture == FracturePolicy::resolve;
+  if (resolve) {
+    for (const Fragment& f : fragments_) {
+      start.position.push_back(f.position);
+      start.angle.push_back(f.angle);
+    }
+    start.velocity = velocity_;
+    for (const GluedInterface& g : interfaces_) start.damage.push_back(g.damage);
+  }
+
+  for (;;) {
+    solve_pass(report); // stages 1-8, timed inside
+    clock = Clock::now();
+
+    // Stage 9 — damage update with this pass's interface forces (shared with World).
+    const std::size_t broken =
+        update_interface_damage(interfaces_, h, options_.world.damage_update, step_, broken_);
+    for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) {
+      forces_[broken_[i]] = {};
+    }
+    report.broken_this_step += broken;
+    if (broken > 0) topology_dirty_ = true;
+    lap(clock, prof.update_damage);
+    if (broken == 0 || !resolve || report.passes >= options_.max_resolves) break;
+
+    // Restart the step without the interfaces that just broke.
+    for (std::size_t f = 0; f < fragments_.size(); ++f) {
+      fragments_[f].position = start.position[f];
+      fragments_[f].angle = start.angle[f];
+    }
+    velocity_ = start.velocity;
+    for (std::size_t k = 0; k < interfaces_.size(); ++k) {
+      if (interfaces_[k].intact) interfaces_[k].damage = start.damage[k];
+    }
+    rebuild_fragments();
+    start.position.clear();
+    start.angle.clear();
+    for (const Fragment& f : fragments_) {
+      start.position.push_back(f.position);
+      start.angle.push_back(f.angle);
+    }
+    start.velocity = velocity_;
+    ++report.passes;
+    lap(clock, prof.split);
+  }
+
+  // Stage 10 — split fragments whose interfaces broke (defer: with the end-of-step state).
+  if (topology_dirty_) rebuild_fragments();
+  lap(clock, prof.split);
+
+  // Stage 11 — store contact impulses for the next warm start.
+  for (std::size_t k = 0; k < keys_.size(); ++k) {
+    keys_[k].impulse_n = rows_[joint_rows_ + k].impulse_n;
+    keys_[k].impulse_t = rows_[joint_rows_ + k].impulse_t;
+  }
+  previous_.swap(keys_);
+  lap(clock, prof.store_impulses);
+
+  report.fragments = fragments_.size();
+  report.contact_points = rows_.size() - joint_rows_;
+  report.interface_rows = joint_rows_;
+  prof.total = std::chrono::duration<double>(Clock::now() - begin).count();
+  total_profile_ += prof;
+  time_ += h;
+  ++step_;
+  return report;
+}
+
+void FragmentWorld::solve_pass(FragmentStepReport& report) {
+  FragmentProfile& prof = report.profile;
+  Clock::time_point clock = Clock::now();
+  const WorldOptions& o = options_.world;
+  const double h = o.dt;
+  const double theta = o.theta;
+  const double h_theta = h * theta;
+  const std::size_t nf = fragments_.size();
+  const std::size_t n = body_count();
+
+  // Stage 1 — predicted configuration q_m = q- + h (1 - theta) v- of fragments and particles,
+  // then free velocity V_free = V- + h M^-1 F, F the fragment's weight, applied forces and their
+  // moments about X_f at q_m (the same arms the particle balance of stage 8 uses).
+  v_begin_.resize(nf);
+  angle_begin_.resize(nf);
+  predicted_fragment_.resize(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    if (fragments_[f].kind == BodyKind::imposed_velocity) {
+      velocity_[f] = particles_[fragments_[f].bodies.front()].imposed;
+    }
+    v_begin_[f] = velocity_[f];
+    angle_begin_[f] = fragments_[f].angle;
+    const BodyVelocity& v0 = v_begin_[f];
+    const double s = h * (1.0 - theta);
+    predicted_fragment_[f] = {fragments_[f].position + s * Vec2{v0.vx, v0.vy},
+                              Rotation::from_angle(fragments_[f].angle + s * v0.w)};
+  }
+  predicted_particle_.resize(n);
+  for (std::uint32_t b = 0; b < n; ++b) {
+    predicted_particle_[b] = particle_transform(b, predicted_fragment_[particles_[b].fragment]);
+  }
+  for (std::size_t f = 0; f < nf; ++f) {
+    const Fragment& fr = fragments_[f];
+    if (fr.kind != BodyKind::dynamic) continue;
+    Vec2 force = fr.mass * o.gravity;
+    double torque = 0.0;
+    for (std::uint32_t b : fr.bodies) {
+      const Particle& p = particles_[b];
+      if (p.force.x == 0.0 && p.force.y == 0.0 && p.torque == 0.0) continue;
+      force = force + p.force;
+      torque += p.torque + cross(predicted_particle_[b].p - predicted_fragment_[f].p, p.force);
+    }
+    BodyVelocity& v = velocity_[f];
+    v.vx += h * inv_mass_[f].mass * force.x;
+    v.vy += h * inv_mass_[f].mass * force.y;
+    v.w += h * inv_mass_[f].inertia * torque;
+  }
+  lap(clock, prof.free_velocity);
+
+  // Stage 2 — broad phase over particles (the shared BroadPhase) on the predicted configuration.
+  boxes_.resize(n);
+  displacement_.resize(n);
+  const double margin = o.anticipation_distance;
+  for (std::uint32_t b = 0; b < n; ++b) {
+    Aabb box = polygon_box(particles_[b].polygon, predicted_particle_[b]);
+    box.lower = box.lower - Vec2{margin, margin};
+    box.upper = box.upper + Vec2{margin, margin};
+    boxes_[b] = box;
+    const std::uint32_t f = particles_[b].fragment;
+    const BodyVelocity& v = velocity_[f];
+    const Vec2 arm = predicted_particle_[b].p - predicted_fragment_[f].p;
+    displacement_[b] = h * (Vec2{v.vx, v.vy} + v.w * perp(arm));
+  }
+  broad_phase_.update(boxes_, displacement_);
+  lap(clock, prof.broad_phase);
+
+  // Stage 3 — narrow phase: pairs of particles in different fragments, not both immobile, not
+  // joined by an intact interface (those are joint rows).
+  keys_.clear();
+  manifolds_.clear();
+  manifold_pairs_.clear();
+  ManifoldOptions mo;
+  mo.anticipation_distance = o.anticipation_distance;
+  mo.reference_face_tolerance = o.reference_face_tolerance;
+  for (const BodyPair& pr : broad_phase_.pairs()) {
+    const Particle& pa = particles_[pr.first];
+    const Particle& pb = particles_[pr.second];
+    if (pa.fragment == pb.fragment) continue;
+    if (pa.kind != BodyKind::dynamic && pb.kind != BodyKind::dynamic) continue;
+    if (!overlaps(boxes_[pr.first], boxes_[pr.second])) continue;
+    const std::int64_t glued = interface_of(pr.first, pr.second);
+    if (glued >= 0 && interfaces_[static_cast<std::size_t>(glued)].intact) continue;
+    const Manifold m = collide_polygons(pa.polygon, predicted_particle_[pr.first], pb.polygon,
+                                        predicted_particle_[pr.second], mo);
+    if (m.count == 0) continue;
+    manifolds_.push_back(m);
+    manifold_pairs_.push_back(pr);
+    for (int k = 0; k < m.count; ++k) {
+      keys_.push_back({pair_key(pr.first, pr.second), m.points[k].feature, 0.0, 0.0});
+    }
+  }
+  lap(clock, prof.narrow_phase);
+
+  // Stage 4 — prepare rows on fragment bodies: joint rows (bilateral, as World's interfaces),
+  // then contact points. Arms are measured from the fragments' predicted centroids.
+  rows_.clear();
+  row_contacts_.clear();
+  joint_rows_ = 0;
+  for (std::uint32_t k : first_interface_rows_) {
+    const GluedInterface& g = interfaces_[k];
+    const Transform& xa = predicted_particle_[g.body_a];
+    const Transform& xb = predicted_particle_[g.body_b];
+    const Vec2 pa = apply(xa, g.anchor_a);
+    const Vec2 pb = apply(xb, g.anchor_b);
+    const Vec2 point = 0.5 * (pa + pb);
+    ConstraintRow row;
+    row.kind = RowKind::interface;
+    row.body_a = particles_[g.body_a].fragment;
+    row.body_b = particles_[g.body_b].fragment;
+    row.normal = rotate(xa.q, g.normal_a);
+    const Vec2 jump = pb - pa;
+    row.bias_n = dot(jump, row.normal) / h_theta;
+    row.bias_t = dot(jump, perp(row.normal)) / h_theta;
+    row.compliance = g.compliance / (g.area * h * h_theta);
+    row.impulse_n = g.impulse_n;
+    row.impulse_t = g.impulse_t;
+    prepare_row(row, point - predicted_fragment_[row.body_a].p,
+                point - predicted_fragment_[row.body_b].p, inv_mass_);
+    rows_.push_back(row);
+    row_contacts_.push_back({g.body_a, g.body_b, point, k});
+    ++joint_rows_;
+  }
+  for (std::size_t i = 0; i < manifolds_.size(); ++i) {
+    const Manifold& m = manifolds_[i];
+    const std::uint32_t a = manifold_pairs_[i].first;
+    const std::uint32_t b = manifold_pairs_[i].second;
+    const std::int64_t glued = interface_of(a, b);
+    const double mu =
+        glued >= 0 ? interfaces_[static_cast<std::size_t>(glued)].material.mu : o.friction;
+    for (int k = 0; k < m.count; ++k) {
+      ConstraintRow row;
+      row.kind = RowKind::contact;
+      row.body_a = particles_[a].fragment;
+      row.body_b = particles_[b].fragment;
+      row.normal = m.normal;
+      row.friction = mu;
+      row.bias_n = std::max(m.points[k].gap, 0.0) / h_theta;
+      prepare_row(row, m.points[k].point - predicted_fragment_[row.body_a].p,
+                  m.points[k].point - predicted_fragment_[row.body_b].p, inv_mass_);
+      rows_.push_back(row);
+      row_contacts_.push_back({a, b, m.points[k].point, -1});
+    }
+  }
+  lap(clock, prof.prepare);
+
+  // Stage 5 — warm start: contact keys merge-walked against the previous step's (both sorted by
+  // particle pair); joint rows carry their interface's last impulse.
+  if (!o.warm_start) {
+    for (ConstraintRow& r : rows_) r.impulse_n = r.impulse_t = 0.0;
+  } else {
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < keys_.size(); ++k) {
+      const ContactKey& key = keys_[k];
+      while (j < previous_.size() && previous_[j].pair < key.pair) ++j;
+      ConstraintRow& row = rows_[joint_rows_ + k];
+      for (std::size_t i = j; i < previous_.size() && previous_[i].pair == key.pair; ++i) {
+        if (previous_[i].feature == key.feature) {
+          row.impulse_n = previous_[i].impulse_n;
+          row.impulse_t = previous_[i].impulse_t;
+          break;
+        }
+      }
+    }
+    apply_impulses(rows_, velocity_, inv_mass_);
+  }
+  lap(clock, prof.warm_start);
+
+  // Stage 6 — iterate: the particle-level NLGS on fragment bodies.
+  report.solve = solve_nlgs(rows_, velocity_, inv_mass_, o.nlgs);
+  lap(clock, prof.iterate);
+
+  // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.
+  for (std::size_t f = 0; f < nf; ++f) {
+    Fragment& fr = fragments_[f];
+    if (fr.kind == BodyKind::fixed) continue;
+    const BodyVelocity& a = v_begin_[f];
+    const BodyVelocity& b = velocity_[f];
+    fr.position.x += h * ((1.0 - theta) * a.vx + theta * b.vx);
+    fr.position.y += h * ((1.0 - theta) * a.vy + theta * b.vy);
+    fr.angle += h * ((1.0 - theta) * a.w + theta * b.w);
+    if (!finite(fr.position) || !std::isfinite(fr.angle) || !std::isfinite(b.vx) ||
+        !std::isfinite(b.vy) || !std::isfinite(b.w)) {
+      throw std::runtime_error("fragment NSCD: non-finite state at step " + std::to_string(step_) +
+                               " (t = " + num(time_) + " s) in the fragment of body " +
+                               std::to_string(fr.bodies.front()) + " (" +
+                               std::to_string(fr.bodies.size()) + " bodies)");
+    }
+  }
+  lap(clock, prof.integrate);
+
+  // Stage 8 — interface forces: particle balances, least complementary energy per fragment.
+  interface_force_stage(report);
+  lap(clock, prof.interface_forces);
+}
+
+void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
+  const WorldOptions& o = options_.world;
+  const double h = o.dt;
+  const double inv_h = 1.0 / h;
+  const std::size_t n = body_count();
+  // Wrench each particle must receive from its interfaces, world frame (header equations).
+  thread_local std::vector<Wrench> required;
+  required.assign(n, Wrench{});
+  for (std::size_t f = 0; f < fragments_.size(); ++f) {
+    const Fragment& fr = fragments_[f];
+    if (!fr.forces) continue;
+    const BodyVelocity& v1 = velocity_[f];
+    const BodyVelocity& v0 = v_begin_[f];
+    const double dw = v1.w - v0.w;
+    const Rotation q0 = Rotation::from_angle(angle_begin_[f]);
+    const Rotation q1 = Rotation::from_angle(fr.angle);
+    for (std::uint32_t b : fr.bodies) {
+      const Particle& p = particles_[b];
+      // v_p at the start and end of the step, each with its own arm (header equations).
+      const Vec2 end = Vec2{v1.vx, v1.vy} + v1.w * perp(rotate(q1, p.local_position));
+      const Vec2 begin = Vec2{v0.vx, v0.vy} + v0.w * perp(rotate(q0, p.local_position));
+      const Vec2 accel = inv_h * (end - begin);
+      required[b].force = p.mass * accel - p.mass * o.gravity - p.force;
+      required[b].moment = p.inertia * dw * inv_h - p.torque;
+    }
+  }
+  for (std::size_t k = 0; k < rows_.size(); ++k) {
+    const ConstraintRow& r = rows_[k];
+    const RowContact& c = row_contacts_[k];
+    const Vec2 on_b = inv_h * (r.impulse_n * r.normal + r.impulse_t * perp(r.normal));
+    if (fragments_[r.body_b].forces) {
+      required[c.particle_b].force = required[c.particle_b].force - on_b;
+      required[c.particle_b].moment -= cross(c.point - predicted_particle_[c.particle_b].p, on_b);
+    }
+    if (fragments_[r.body_a].forces) {
+      required[c.particle_a].force = required[c.particle_a].force + on_b;
+      required[c.particle_a].moment += cross(c.point - predicted_particle_[c.particle_a].p, on_b);
+    }
+    if (c.interface >= 0) {
+      GluedInterface& g = interfaces_[static_cast<std::size_t>(c.interface)];
+      g.impulse_n = r.impulse_n;
+      g.impulse_t = r.impulse_t;
+      forces_[static_cast<std::size_t>(c.interface)] = interface_force(r.impulse_n, r.impulse_t, h);
+    }
+  }
+  // Per fragment, in its frame (rotated by the predicted angle: the arms above are at q_m).
+  thread_local std::vector<Wrench> local;
+  for (std::size_t f = 0; f < fragments_.size(); ++f) {
+    const Fragment& fr = fragments_[f];
+    if (!fr.forces) continue;
+    const Rotation q = predicted_fragment_[f].q;
+    local.resize(fr.bodies.size());
+    for (std::size_t i = 0; i < fr.bodies.size(); ++i) {
+      const Wrench& w = required[fr.bodies[i]];
+      local[i] = {inverse_rotate(q, w.force), w.moment};
+    }
+    const FragmentForceSolver::Result res = fr.forces->solve(local);
+    report.force_residual = std::max(report.force_residual, res.residual);
+    report.force_imbalance = std::max(report.force_imbalance, res.imbalance);
+    for (std::size_t i = 0; i < fr.interfaces.size(); ++i) {
+      // FragmentForceSolver: N n + T t acts on a; World's impulse acts on b: r = -(N, T) h.
+      const law::Force& F = res.forces[i];
+      GluedInterface& g = interfaces_[fr.interfaces[i]];
+      g.impulse_n = -F.normal * h;
+      g.impulse_t = -F.tangential * h;
+      forces_[fr.interfaces[i]] = interface_force(g.impulse_n, g.impulse_t, h);
+    }
+  }
+}
+
+Vec2 FragmentWorld::constraint_force_on(std::uint32_t body) const {
+  Vec2 f;
+  for (std::size_t k = 0; k < rows_.size(); ++k) {
+    const ConstraintRow& r = rows_[k];
+    const Vec2 p = r.impulse_n * r.normal + r.impulse_t * perp(r.normal);
+    if (row_contacts_[k].particle_b == body) f = f + p;
+    if (row_contacts_[k].particle_a == body) f = f - p;
+  }
+  return (1.0 / options_.world.dt) * f;
+}
+
+double FragmentWorld::kinetic_energy() const {
+  double e = 0.0;
+  for (std::size_t f = 0; f < fragments_.size(); ++f) {
+    if (fragments_[f].kind != BodyKind::dynamic) continue;
+    const BodyVelocity& v = velocity_[f];
+    e += 0.5 * (fragments_[f].mass * (v.vx * v.vx + v.vy * v.vy) + fragments_[f].inertia * v.w * v.w);
+  }
+  return e;
+}
+
+std::uint64_t FragmentWorld::state_hash() const {
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  auto mix = [&hash](double x) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &x, sizeof bits);
+    for (int k = 0; k < 8; ++k) {
+      hash ^= (bits >> (8 * k)) & 0xffu;
+      hash *= 0x100000001b3ULL;
+    }
+  };
+  for (std::uint32_t b = 0; b < body_count(); ++b) {
+    const Vec2 x = position(b);
+    const Vec2 v = velocity(b);
+    mix(x.x);
+    mix(x.y);
+    mix(angle(b));
+    mix(v.x);
+    mix(v.y);
+    mix(angular_velocity(b));
+  }
+  return hash;
+}
+
+} // namespace fracture::solver
