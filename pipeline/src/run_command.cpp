@@ -21,6 +21,7 @@ using SceneRunner = void (*)(const SceneConfig&, const RunContext&);
 const std::map<std::string, SceneRunner>& scene_kinds() {
   static const std::map<std::string, SceneRunner> kinds = {
       {"interface", run_interface_scene},
+      {"pile", run_pile_scene},
   };
   return kinds;
 }

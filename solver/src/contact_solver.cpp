@@ -126,6 +126,63 @@ void validate(const NlgsOptions& o) {
   }
 }
 
+namespace {
+
+struct SweepNorms {
+  double sum_du2 = 0.0, max_du2 = 0.0, sum_wr2 = 0.0;
+};
+
+// One Gauss–Seidel sweep over the rows in `order`. Record: store each row's velocity on leaving
+// it (the sweep before a check needs it); Check: accumulate the norms against those values.
+template <bool Record, bool Check>
+SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n,
+                 BodyVelocity* vel, const InverseMass* im, double omega, Vec2* last_u) {
+  SweepNorms norms;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t index = order ? order[k] : static_cast<std::uint32_t>(k);
+    ConstraintRow& row = rows[index];
+    // 1. Local velocity, and with this row's impulse removed plus the bias: U0.
+    const Vec2 u = relative_velocity(row, vel);
+    const double u0n = u.x - row.w_nn * row.impulse_n - row.w_nt * row.impulse_t + row.bias_n;
+    const double u0t = u.y - row.w_nt * row.impulse_n - row.w_tt * row.impulse_t + row.bias_t;
+    // 2. Exact local solution with the other rows frozen.
+    Vec2 r = row.kind == RowKind::contact ? solve_signorini_coulomb(row, u0n, u0t)
+                                          : solve_bilateral(row, u0n, u0t);
+    // 3. Relaxation (a convex combination keeps r in the Coulomb cone for omega <= 1).
+    if (omega != 1.0) {
+      r.x = omega * r.x + (1.0 - omega) * row.impulse_n;
+      r.y = omega * r.y + (1.0 - omega) * row.impulse_t;
+      if (row.kind == RowKind::contact) {
+        r.x = std::max(r.x, 0.0);
+        r.y = std::clamp(r.y, -row.friction * r.x, row.friction * r.x);
+      }
+    }
+    // 4. Apply the change to both bodies.
+    const double dn = r.x - row.impulse_n;
+    const double dt = r.y - row.impulse_t;
+    apply_delta(row, dn, dt, vel, im);
+    row.impulse_n = r.x;
+    row.impulse_t = r.y;
+    // 5. Velocity change since this row's previous visit, caused by the other rows: the row
+    // satisfied its law after that visit, so du measures how far it is from it now.
+    if constexpr (Check) {
+      const Vec2 du = u - last_u[index];
+      const double du2 = dot(du, du);
+      norms.sum_du2 += du2;
+      norms.max_du2 = std::max(norms.max_du2, du2);
+      const double wrn = row.w_nn * r.x + row.w_nt * r.y;
+      const double wrt = row.w_nt * r.x + row.w_tt * r.y;
+      norms.sum_wr2 += wrn * wrn + wrt * wrt;
+    }
+    if constexpr (Record) {
+      last_u[index] = {u.x + row.w_nn * dn + row.w_nt * dt, u.y + row.w_nt * dn + row.w_tt * dt};
+    }
+  }
+  return norms;
+}
+
+} // namespace
+
 NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
                       std::span<const InverseMass> inv, const NlgsOptions& options) {
   validate(options);
@@ -135,72 +192,52 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
     report.converged = true;
     return report;
   }
-  BodyVelocity* vel = v.data();
-  const InverseMass* im = inv.data();
-  const double omega = options.relaxation;
-
-  thread_local std::vector<Vec2> last_u;     // local velocity after the row's previous update
+  thread_local std::vector<Vec2> last_u; // local velocity when the row was last left
   thread_local std::vector<std::uint32_t> order;
   last_u.assign(n, Vec2{});
-  order.resize(n);
-  std::iota(order.begin(), order.end(), 0u);
+  const bool shuffled = options.order == RowOrder::shuffled;
+  if (shuffled) {
+    order.resize(n);
+    std::iota(order.begin(), order.end(), 0u);
+  }
   std::uint64_t seed = options.shuffle_seed;
+  const auto is_check = [&](int iter) {
+    return iter >= 2 && (iter % options.check_every == 0 || iter == options.max_iterations);
+  };
 
   for (int iter = 1; iter <= options.max_iterations; ++iter) {
-    if (options.order == RowOrder::shuffled) {
+    if (shuffled) {
       for (std::size_t i = n - 1; i > 0; --i) {
         const std::size_t j = splitmix(seed) % (i + 1);
         std::swap(order[i], order[j]);
       }
     }
-    const bool check = iter % options.check_every == 0 || iter == options.max_iterations;
-    double sum_du2 = 0.0, max_du2 = 0.0, sum_wr2 = 0.0;
-    for (std::size_t k = 0; k < n; ++k) {
-      ConstraintRow& row = rows[order[k]];
-      // 1. Local velocity, and with this row's impulse removed plus the bias: U0.
-      const Vec2 u = relative_velocity(row, vel);
-      const double u0n = u.x - row.w_nn * row.impulse_n - row.w_nt * row.impulse_t + row.bias_n;
-      const double u0t = u.y - row.w_nt * row.impulse_n - row.w_tt * row.impulse_t + row.bias_t;
-      // 2. Exact local solution with the other rows frozen.
-      Vec2 r = row.kind == RowKind::contact ? solve_signorini_coulomb(row, u0n, u0t)
-                                            : solve_bilateral(row, u0n, u0t);
-      // 3. Relaxation (a convex combination keeps r in the Coulomb cone for omega <= 1).
-      if (omega != 1.0) {
-        r.x = omega * r.x + (1.0 - omega) * row.impulse_n;
-        r.y = omega * r.y + (1.0 - omega) * row.impulse_t;
-        if (row.kind == RowKind::contact) {
-          r.x = std::max(r.x, 0.0);
-          r.y = std::clamp(r.y, -row.friction * r.x, row.friction * r.x);
-        }
-      }
-      // 4. Apply the change to both bodies.
-      const double dn = r.x - row.impulse_n;
-      const double dt = r.y - row.impulse_t;
-      apply_delta(row, dn, dt, vel, im);
-      row.impulse_n = r.x;
-      row.impulse_t = r.y;
-      // 5. Velocity change since this row's previous visit, caused by the other rows: the row
-      // satisfied its law after that visit, so du measures how far it is from it now.
-      const Vec2 u_new{u.x + row.w_nn * dn + row.w_nt * dt, u.y + row.w_nt * dn + row.w_tt * dt};
-      if (check) {
-        const Vec2 du = u - last_u[order[k]];
-        const double du2 = dot(du, du);
-        sum_du2 += du2;
-        max_du2 = std::max(max_du2, du2);
-        const double wrn = row.w_nn * r.x + row.w_nt * r.y;
-        const double wrt = row.w_nt * r.x + row.w_tt * r.y;
-        sum_wr2 += wrn * wrn + wrt * wrt;
-      }
-      last_u[order[k]] = u_new;
+    // The first sweep has no previous velocity to compare with: checks start at sweep 2.
+    const bool check = is_check(iter);
+    const bool record = is_check(iter + 1);
+    const std::uint32_t* ord = shuffled ? order.data() : nullptr;
+    SweepNorms norms;
+    if (check && record) {
+      norms = sweep<true, true>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
+                                last_u.data());
+    } else if (check) {
+      norms = sweep<false, true>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
+                                 last_u.data());
+    } else if (record) {
+      sweep<true, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
+                         last_u.data());
+    } else {
+      sweep<false, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
+                          last_u.data());
     }
     report.iterations = iter;
-    if (!check || iter == 1) continue; // the first sweep has no previous velocity to compare
-    if (sum_wr2 > 0.0) {
-      report.quad = std::sqrt(sum_du2 / sum_wr2);
-      report.maxm = std::sqrt(max_du2 / (sum_wr2 / static_cast<double>(n)));
+    if (!check) continue;
+    if (norms.sum_wr2 > 0.0) {
+      report.quad = std::sqrt(norms.sum_du2 / norms.sum_wr2);
+      report.maxm = std::sqrt(norms.max_du2 / (norms.sum_wr2 / static_cast<double>(n)));
     } else {
       // No reaction anywhere: converged iff nothing moved.
-      report.quad = report.maxm = sum_du2 > 0.0 ? 1.0 : 0.0;
+      report.quad = report.maxm = norms.sum_du2 > 0.0 ? 1.0 : 0.0;
     }
     if (options.record_history) report.quad_history.push_back(report.quad);
     const bool quad_ok = report.quad < options.tolerance;

@@ -17,4 +17,7 @@ struct RunContext {
 /// kind = "interface": one glued interface between two particles (paper §3.1).
 void run_interface_scene(const SceneConfig& config, const RunContext& context);
 
+/// kind = "pile": the reference polygon pile through the NSCD solver (issue 3 benchmark).
+void run_pile_scene(const SceneConfig& config, const RunContext& context);
+
 } // namespace fracture::pipeline

@@ -1,0 +1,172 @@
+// Scene kind `pile` (issue 3): the reference polygon pile run through the particle-level NSCD
+// solver, for performance figures that compare with LMGC90 on the same work. Nothing is
+// written during the time loop; at the end summary.json holds wall_time_s, steps,
+// contacts_final, iterations_mean, ns_per_contact_iteration and the time per stage, and
+// series.csv one row per step (contacts, iterations, residual, kinetic energy).
+#include "fracture/pipeline/scenes.hpp"
+
+#include "fracture/output/atomic_file.hpp"
+#include "fracture/output/csv_series.hpp"
+#include "fracture/solver/nscd.hpp"
+#include "fracture/solver/reference_pile.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <iostream>
+#include <string>
+
+namespace fracture::pipeline {
+namespace {
+
+struct PileScene {
+  solver::PileSpec pile;
+  solver::WorldOptions world;
+  std::int64_t steps = 400;
+};
+
+int positive_int(const SceneConfig& config, std::string_view key, std::int64_t fallback) {
+  const std::int64_t v = config.integer_or(key, fallback);
+  if (v < 1 || v > 100000000) config.fail(key, "expected an integer in [1, 1e8]");
+  return static_cast<int>(v);
+}
+
+PileScene read_scene(const SceneConfig& config) {
+  PileScene s;
+  solver::PileSpec& p = s.pile;
+  p.count = positive_int(config, "pile.count", p.count);
+  p.columns = positive_int(config, "pile.columns", p.columns);
+  p.pitch = config.number_or("pile.pitch", p.pitch, "m");
+  p.jitter = config.number_or("pile.jitter", p.jitter, "m");
+  p.diameter_min = config.number_or("pile.diameter_min", p.diameter_min, "m");
+  p.diameter_max = config.number_or("pile.diameter_max", p.diameter_max, "m");
+  p.vertices_min = positive_int(config, "pile.vertices_min", p.vertices_min);
+  p.vertices_max = positive_int(config, "pile.vertices_max", p.vertices_max);
+  p.density = config.number_or("pile.density", p.density, "kg/m^3");
+  p.box_width = config.number_or("pile.box_width", p.box_width, "m");
+  p.seed = static_cast<std::uint64_t>(config.integer_or("pile.seed", static_cast<std::int64_t>(p.seed)));
+
+  solver::WorldOptions& w = s.world;
+  w.dt = config.number_or("solver.dt", w.dt, "s");
+  w.theta = config.number_or("solver.theta", w.theta, "1");
+  w.friction = config.number_or("solver.friction", w.friction, "1");
+  w.gravity = {0.0, -config.number_or("solver.gravity", 9.81, "m/s^2")};
+  w.anticipation_distance =
+      config.number_or("solver.anticipation_distance", w.anticipation_distance, "m");
+  w.warm_start = config.boolean_or("solver.warm_start", w.warm_start);
+  w.nlgs.tolerance = config.number_or("solver.tolerance", w.nlgs.tolerance, "1");
+  w.nlgs.check_every = positive_int(config, "solver.check_every", w.nlgs.check_every);
+  w.nlgs.max_iterations = positive_int(config, "solver.max_iterations", w.nlgs.max_iterations);
+  w.nlgs.relaxation = config.number_or("solver.relaxation", w.nlgs.relaxation, "1");
+  const std::string norm = config.string_or("solver.norm", "quad");
+  if (norm == "quad") {
+    w.nlgs.norm = solver::ConvergenceNorm::quad;
+  } else if (norm == "maxm") {
+    w.nlgs.norm = solver::ConvergenceNorm::maxm;
+  } else if (norm == "both") {
+    w.nlgs.norm = solver::ConvergenceNorm::both;
+  } else {
+    config.fail("solver.norm", "expected quad, maxm or both, found '" + norm + "'");
+  }
+  const std::string order = config.string_or("solver.order", "fixed");
+  if (order == "fixed") {
+    w.nlgs.order = solver::RowOrder::fixed;
+  } else if (order == "shuffled") {
+    w.nlgs.order = solver::RowOrder::shuffled;
+  } else {
+    config.fail("solver.order", "expected fixed or shuffled, found '" + order + "'");
+  }
+  s.steps = positive_int(config, "solver.steps", s.steps);
+  config.check_all_used();
+  try {
+    solver::validate(w);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(config.file().string() + ": " + e.what());
+  }
+  return s;
+}
+
+nlohmann::json stages_json(const solver::Profile& p) {
+  return {{"free_velocity_s", p.free_velocity}, {"broad_phase_s", p.broad_phase},
+          {"narrow_phase_s", p.narrow_phase},   {"prepare_s", p.prepare},
+          {"warm_start_s", p.warm_start},       {"iterate_s", p.iterate},
+          {"integrate_s", p.integrate},         {"update_damage_s", p.update_damage},
+          {"store_impulses_s", p.store_impulses}, {"total_s", p.total}};
+}
+
+} // namespace
+
+void run_pile_scene(const SceneConfig& config, const RunContext& context) {
+  const PileScene scene = read_scene(config);
+  solver::World world(scene.world);
+  try {
+    for (const solver::BodyDef& b : solver::reference_pile_bodies(scene.pile)) world.add_body(b);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(config.file().string() + ": pile: " + e.what());
+  }
+
+  output::CsvSeries series({{"step", "1"},
+                            {"time", "s"},
+                            {"contact_points", "1"},
+                            {"active_contacts", "1"},
+                            {"iterations", "1"},
+                            {"quad", "1"},
+                            {"converged", "1"},
+                            {"kinetic_energy", "J"}});
+  std::vector<double> rows;
+  rows.reserve(static_cast<std::size_t>(scene.steps) * 8);
+  double iterations = 0.0, contact_iterations = 0.0;
+  std::int64_t converged = 0;
+  std::size_t contacts_final = 0, active_final = 0;
+
+  const auto start = std::chrono::steady_clock::now();
+  for (std::int64_t n = 0; n < scene.steps; ++n) {
+    const solver::StepReport r = world.step();
+    std::size_t active = 0;
+    for (const solver::ConstraintRow& row : world.rows()) active += row.impulse_n > 0.0 ? 1 : 0;
+    iterations += r.solve.iterations;
+    contact_iterations += static_cast<double>(r.solve.iterations) *
+                          static_cast<double>(r.contact_points + r.interface_rows);
+    converged += r.solve.converged ? 1 : 0;
+    contacts_final = r.contact_points;
+    active_final = active;
+    rows.insert(rows.end(), {static_cast<double>(n), world.time(),
+                             static_cast<double>(r.contact_points), static_cast<double>(active),
+                             static_cast<double>(r.solve.iterations), r.solve.quad,
+                             r.solve.converged ? 1.0 : 0.0, world.kinetic_energy()});
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (std::size_t k = 0; k < rows.size(); k += 8) {
+    series.add_row(std::vector<double>(rows.begin() + static_cast<std::ptrdiff_t>(k),
+                                       rows.begin() + static_cast<std::ptrdiff_t>(k + 8)));
+  }
+
+  const solver::Profile& p = world.total_profile();
+  nlohmann::json summary;
+  summary["kind"] = "pile";
+  summary["bodies"] = world.body_count();
+  summary["wall_time_s"] = wall;
+  summary["steps"] = scene.steps;
+  summary["contacts_final"] = contacts_final;
+  summary["active_contacts_final"] = active_final;
+  summary["iterations_mean"] = iterations / static_cast<double>(scene.steps);
+  summary["converged_steps"] = converged;
+  summary["ns_per_contact_iteration"] =
+      contact_iterations > 0.0 ? 1e9 * p.iterate / contact_iterations : 0.0;
+  summary["stages"] = stages_json(p);
+  summary["stage_groups"] = {{"broad_phase_s", p.broad_phase},
+                             {"narrow_phase_s", p.narrow_phase},
+                             {"solve_s", p.prepare + p.warm_start + p.iterate},
+                             {"update_s", p.free_velocity + p.integrate + p.update_damage +
+                                              p.store_impulses}};
+  summary["final_state_hash"] = std::to_string(world.state_hash());
+  output::write_file_atomically(context.out_dir / "series.csv", series.to_string());
+  output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
+  if (context.interactive) {
+    std::cerr << "pile: " << scene.steps << " steps in " << wall << " s, " << contacts_final
+              << " contact points, " << iterations / static_cast<double>(scene.steps)
+              << " iterations per step\n";
+  }
+}
+
+} // namespace fracture::pipeline
