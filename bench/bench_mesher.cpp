@@ -1,5 +1,5 @@
 // The mesher on the paper's oedometer sample: 75 outlines inscribed in 5-6 cm circles, tiled
-// at 5.5 mm (about 5000 particles), and the parts of it (sampling, one grain). Run:
+// at 5.5 mm (4997 particles), and the parts of it (sampling, one grain). Run:
 //   build/bench/bench_mesher --benchmark_min_time=1
 // Figures are recorded in docs/benchmarks.md ("Mesher (issue 4)").
 #include <benchmark/benchmark.h>
@@ -13,7 +13,10 @@ namespace {
 using namespace fracture::mesher;
 
 std::vector<Outline> paper_outlines() {
-  OutlineGeneratorOptions options; // 75 grains, 5-6 cm, 5-6 vertices, seed 1
+  // shapes/paper_75_grains.wkt: 75 grains, 5-6 cm, 5-6 vertices, 15-17 cm^2, seed 1.
+  OutlineGeneratorOptions options;
+  options.area_min = 0.0015;
+  options.area_max = 0.0017;
   std::vector<Outline> outlines;
   for (const GeneratedOutline& g : generate_outlines(options)) outlines.push_back(g.outline);
   return outlines;

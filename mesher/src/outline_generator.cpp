@@ -1,5 +1,6 @@
 #include "fracture/mesher/outline_generator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -23,36 +24,50 @@ std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& o
   const double pitch = 1.1 * options.diameter_max;
   std::vector<GeneratedOutline> outlines;
   outlines.reserve(static_cast<std::size_t>(options.count));
+  const bool area_band = options.area_max > 0.0;
+  if (area_band && !(options.area_min <= options.area_max)) {
+    throw MesherError("outline generator: need area_min <= area_max (m^2)");
+  }
   for (int g = 0; g < options.count; ++g) {
     GeneratedOutline out;
-    out.diameter = random.uniform(options.diameter_min, options.diameter_max);
-    const auto n = static_cast<std::size_t>(random.integer(options.vertices_min,
-                                                           options.vertices_max));
-    // Gaps between successive vertex angles, relative weights in [0.1, 1.9]; redrawn while one
-    // would span 0.9 pi or more, so the circle stays the smallest enclosing one.
-    std::vector<double> gaps(n);
-    for (;;) {
-      double total = 0.0;
-      for (double& gap : gaps) total += (gap = random.uniform(0.1, 1.9));
-      double largest = 0.0;
-      for (double& gap : gaps) largest = std::max(largest, gap *= 2.0 * std::numbers::pi / total);
-      if (largest < 0.9 * std::numbers::pi) break;
-    }
-    const double start = random.uniform(0.0, 2.0 * std::numbers::pi);
     if (options.grid_layout) {
       out.centre = {pitch * static_cast<double>(g % columns),
                     0.0 - pitch * static_cast<double>(g / columns)}; // 0 - 0 is +0
     }
-    std::vector<Point> ring;
-    double angle = start;
-    const double radius = 0.5 * out.diameter;
-    for (std::size_t k = 0; k < n; ++k) {
-      ring.push_back({out.centre.x + radius * std::cos(angle),
-                      out.centre.y + radius * std::sin(angle)});
-      angle += gaps[k];
+    for (int attempt = 0;; ++attempt) {
+      if (attempt == 10000) {
+        throw MesherError("outline generator: no outline with an area in [" +
+                          std::to_string(options.area_min) + ", " +
+                          std::to_string(options.area_max) +
+                          "] m^2 in 10000 draws; widen the band or change the diameters");
+      }
+      out.diameter = random.uniform(options.diameter_min, options.diameter_max);
+      const auto n = static_cast<std::size_t>(random.integer(options.vertices_min,
+                                                             options.vertices_max));
+      // Gaps between successive vertex angles, relative weights in [0.1, 1.9]; redrawn while
+      // one would span 0.9 pi or more, so the circle stays the smallest enclosing one.
+      std::vector<double> gaps(n);
+      for (;;) {
+        double total = 0.0;
+        for (double& gap : gaps) total += (gap = random.uniform(0.1, 1.9));
+        double largest = 0.0;
+        for (double& gap : gaps) largest = std::max(largest, gap *= 2.0 * std::numbers::pi / total);
+        if (largest < 0.9 * std::numbers::pi) break;
+      }
+      double angle = random.uniform(0.0, 2.0 * std::numbers::pi);
+      std::vector<Point> ring;
+      const double radius = 0.5 * out.diameter;
+      for (std::size_t k = 0; k < n; ++k) {
+        ring.push_back({out.centre.x + radius * std::cos(angle),
+                        out.centre.y + radius * std::sin(angle)});
+        angle += gaps[k];
+      }
+      const double area = signed_area(ring);
+      if (area_band && (area < options.area_min || area > options.area_max)) continue;
+      ring.push_back(ring.front()); // closed, as in a file
+      out.outline = clean_outline(std::move(ring), "generated grain #" + std::to_string(g + 1));
+      break;
     }
-    ring.push_back(ring.front()); // closed, as in a file
-    out.outline = clean_outline(std::move(ring), "generated grain #" + std::to_string(g + 1));
     outlines.push_back(std::move(out));
   }
   return outlines;

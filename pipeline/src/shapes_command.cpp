@@ -1,4 +1,5 @@
-// `fracture shapes generate --count N --diameter MIN:MAX --vertices MIN:MAX --seed S --out DIR`:
+// `fracture shapes generate --count N --diameter MIN:MAX --vertices MIN:MAX [--area MIN:MAX]
+//  --seed S --out DIR`:
 // irregular rock-like outlines inscribed in circles (mesher/outline_generator.hpp), written
 // atomically as DIR/outlines.wkt (one POLYGON per grain, each after a comment line with its
 // circle) and DIR/summary.json (count, areas, diameters, the options).
@@ -25,6 +26,7 @@ struct ShapesGenerateOptions {
   int count = 75;
   std::string diameter = "0.05:0.06";
   std::string vertices = "5:6";
+  std::string area; // "" = any area
   std::uint64_t seed = 1;
   std::string layout = "grid";
   std::string out;
@@ -55,6 +57,9 @@ void run_generate(const ShapesGenerateOptions& options, const std::string& comma
       parse_range<double>(options.diameter, "--diameter");
   std::tie(generator.vertices_min, generator.vertices_max) =
       parse_range<int>(options.vertices, "--vertices");
+  if (!options.area.empty()) {
+    std::tie(generator.area_min, generator.area_max) = parse_range<double>(options.area, "--area");
+  }
   generator.seed = options.seed;
   generator.grid_layout = options.layout == "grid";
   const std::vector<mesher::GeneratedOutline> outlines = mesher::generate_outlines(generator);
@@ -82,6 +87,7 @@ void run_generate(const ShapesGenerateOptions& options, const std::string& comma
       {"seed", options.seed},
       {"diameter", {{"min", generator.diameter_min}, {"max", generator.diameter_max}}},
       {"vertices", {{"min", generator.vertices_min}, {"max", generator.vertices_max}}},
+      {"area_band", {{"min", generator.area_min}, {"max", generator.area_max}}},
       {"layout", options.layout},
       {"area",
        {{"min", *std::min_element(areas.begin(), areas.end())},
@@ -110,6 +116,8 @@ void add_shapes_command(CLI::App& app) {
       ->capture_default_str();
   generate->add_option("--vertices", options->vertices, "Vertex counts MIN:MAX (uniform)")
       ->capture_default_str();
+  generate->add_option("--area", options->area,
+                       "Accepted outline areas MIN:MAX, m^2 (grains are redrawn until inside)");
   generate->add_option("--seed", options->seed, "Random seed")->capture_default_str();
   generate->add_option("--layout", options->layout,
                        "grid: outlines side by side; origin: every circle centred at 0,0")
@@ -119,7 +127,8 @@ void add_shapes_command(CLI::App& app) {
   generate->callback([options] {
     std::string command_line = "fracture shapes generate";
     command_line += " --count " + std::to_string(options->count) + " --diameter " +
-                    options->diameter + " --vertices " + options->vertices + " --seed " +
+                    options->diameter + " --vertices " + options->vertices +
+                    (options->area.empty() ? "" : " --area " + options->area) + " --seed " +
                     std::to_string(options->seed) + " --layout " + options->layout;
     run_generate(*options, command_line);
   });

@@ -29,6 +29,19 @@ TEST(OutlineGenerator, OutlinesAreConvexInscribedAndInTheRequestedRanges) {
   EXPECT_LT(area_sum / 75.0, 17.5e-4);
 }
 
+TEST(OutlineGenerator, AreaBandIsRespected) {
+  OutlineGeneratorOptions options;
+  options.area_min = 0.0015;
+  options.area_max = 0.0017;
+  for (const GeneratedOutline& g : generate_outlines(options)) {
+    EXPECT_GE(signed_area(g.outline.vertices), 0.0015);
+    EXPECT_LE(signed_area(g.outline.vertices), 0.0017);
+  }
+  options.area_min = 0.0030; // more than any 6 cm hexagon
+  options.area_max = 0.0031;
+  EXPECT_THROW(generate_outlines(options), MesherError);
+}
+
 TEST(OutlineGenerator, GridLayoutKeepsOutlinesApart) {
   OutlineGeneratorOptions options;
   options.count = 10;

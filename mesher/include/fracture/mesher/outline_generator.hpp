@@ -24,6 +24,12 @@ struct OutlineGeneratorOptions {
   int vertices_min = 5;        ///< >= 3
   int vertices_max = 6;        ///< >= vertices_min
   std::uint64_t seed = 1;
+  /// Accepted outline areas, m^2: a grain (diameter, vertex count and angles) is redrawn until
+  /// its area falls in [area_min, area_max]. 0 and 0 accept every area. The paper's grains
+  /// (16-17 cm^2 in 5-6 cm circles, 60-70 particles of 5.5 mm each) need such a band: the
+  /// diameter range alone spreads areas by +-18%.
+  double area_min = 0.0;
+  double area_max = 0.0;
   /// Circle centres: false puts every outline at the origin; true lays them on a square grid
   /// of pitch 1.1 * diameter_max, row by row, so they can be viewed side by side.
   bool grid_layout = true;
@@ -35,7 +41,8 @@ struct GeneratedOutline {
   double diameter = 0.0; ///< circle diameter, metres
 };
 
-/// Throws MesherError for inconsistent options.
+/// Throws MesherError for inconsistent options, or when 10000 draws in a row miss the area
+/// band (it is out of reach of the diameters and vertex counts).
 std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& options);
 
 } // namespace fracture::mesher
