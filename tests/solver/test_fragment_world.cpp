@@ -10,6 +10,9 @@
 #include <numeric>
 #include <random>
 #include <set>
+#include <string>
+#include <tuple>
+#include <cstdio>
 #include <vector>
 
 #include "solver/solver_fixtures.hpp"
@@ -260,6 +263,496 @@ TEST(FragmentWorld, PinnedRectangleGridIsAMechanismAndReportsItsResidual) {
   double residual = 0.0;
   for (int s = 0; s < 50; ++s) residual = std::max(residual, world.step().force_residual);
   EXPECT_GT(residual, 1e-3);
+}
+
+// --- A brick wall pulled at both ends: hyperstatic, symmetric ------------------------------
+
+struct PulledWall {
+  GridGrain grain;
+  std::vector<std::pair<std::uint32_t, Vec2>> loads; // body, force (N)
+};
+
+// Brick wall of `rows` rows; the end bricks of every row are pulled outwards with a force
+// proportional to their height (a uniform traction of `stress` Pa on the jagged ends).
+PulledWall pulled_wall(int per_row, int rows, double stress, law::Material material,
+                       double right_factor = 1.0) {
+  PulledWall w;
+  std::vector<double> heights(rows, 0.005);
+  w.grain = brick_grain(per_row, 0.006, heights, {0.0, 0.0}, material);
+  const std::size_t n = w.grain.bodies.size();
+  for (std::size_t b = 0; b < n; ++b) {
+    const auto& v = w.grain.bodies[b].vertices;
+    double x0 = 1e9, x1 = -1e9;
+    for (const Vec2& p : v) {
+      x0 = std::min(x0, p.x);
+      x1 = std::max(x1, p.x);
+    }
+    const bool left = std::none_of(w.grain.interfaces.begin(), w.grain.interfaces.end(),
+                                   [&](const InterfaceDef& f) { return f.body_b == b && f.normal.x > 0.5; });
+    const bool right = std::none_of(w.grain.interfaces.begin(), w.grain.interfaces.end(),
+                                    [&](const InterfaceDef& f) { return f.body_a == b && f.normal.x > 0.5; });
+    const double force = stress * 0.005; // traction x brick height x 1 m thickness
+    if (left) w.loads.push_back({static_cast<std::uint32_t>(b), {-force, 0.0}});
+    if (right) w.loads.push_back({static_cast<std::uint32_t>(b), {right_factor * force, 0.0}});
+  }
+  return w;
+}
+
+WorldOptions no_gravity() {
+  WorldOptions o;
+  o.gravity = {0.0, 0.0};
+  return o;
+}
+
+// Interface forces (tension positive) of one step from rest, with the fragment solver.
+std::vector<law::Force> fragment_forces_of(const PulledWall& w,
+                                           HingePolicy hinges = HingePolicy::joint) {
+  FragmentWorldOptions o;
+  o.hinges = hinges;
+  o.world = no_gravity();
+  FragmentWorld world(o);
+  add_grain(world, w.grain, 0);
+  for (const auto& [b, f] : w.loads) world.set_applied_force(b, f, 0.0);
+  world.step();
+  std::vector<law::Force> out;
+  for (std::uint32_t k = 0; k < world.interfaces().size(); ++k) out.push_back(world.interface_force_of(k));
+  return out;
+}
+
+TEST(FragmentWorld, HyperstaticWallUnderSymmetricLoadHasSymmetricLeastEnergyForces) {
+  const PulledWall w = pulled_wall(4, 3, 1e5, strong());
+  const std::vector<law::Force> f = fragment_forces_of(w);
+  // Mirror x -> W - x maps the wall onto itself; interface k (a -> b) maps to the interface
+  // between the mirrored bodies, with N equal and, for horizontal interfaces, T reversed.
+  const double width = 4 * 0.006;
+  auto centre = [&](std::uint32_t b) {
+    Vec2 c;
+    for (const Vec2& p : w.grain.bodies[b].vertices) c = c + 0.25 * p;
+    return c;
+  };
+  auto body_at = [&](Vec2 c) {
+    for (std::uint32_t b = 0; b < w.grain.bodies.size(); ++b) {
+      if (length(centre(b) - c) < 1e-9) return static_cast<int>(b);
+    }
+    return -1;
+  };
+  double scale = 0.0;
+  for (const law::Force& x : f) scale = std::max(scale, std::abs(x.normal) + std::abs(x.tangential));
+  ASSERT_GT(scale, 0.0);
+  int checked = 0;
+  for (std::size_t k = 0; k < w.grain.interfaces.size(); ++k) {
+    const InterfaceDef& d = w.grain.interfaces[k];
+    const Vec2 ca = centre(d.body_a), cb = centre(d.body_b);
+    const int ma = body_at({width - ca.x, ca.y}), mb = body_at({width - cb.x, cb.y});
+    ASSERT_GE(ma, 0);
+    ASSERT_GE(mb, 0);
+    for (std::size_t j = 0; j < w.grain.interfaces.size(); ++j) {
+      const InterfaceDef& e = w.grain.interfaces[j];
+      const bool same = static_cast<int>(e.body_a) == ma && static_cast<int>(e.body_b) == mb;
+      const bool swapped = static_cast<int>(e.body_a) == mb && static_cast<int>(e.body_b) == ma;
+      if (!same && !swapped) continue;
+      EXPECT_NEAR(f[j].normal, f[k].normal, 1e-9 * scale);
+      // Horizontal interfaces keep their a -> b order and the mirror flips the x component of
+      // the force; vertical ones swap a and b, which flips the y component's sign of "force on
+      // b": T changes sign in both cases.
+      EXPECT_NEAR(f[j].tangential, -f[k].tangential, 1e-9 * scale);
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, static_cast<int>(w.grain.interfaces.size()));
+  // Every vertical interface is in tension, and every brick is balanced (checked by the solver's
+  // residual, which the fixture's one step leaves at round-off).
+  for (std::size_t k = 0; k < w.grain.interfaces.size(); ++k) {
+    if (w.grain.interfaces[k].normal.x > 0.5) {
+      EXPECT_GT(f[k].normal, 0.0);
+    }
+  }
+  // One row alone (collinear pins, carried rigidly: HingePolicy::rigid) is statically
+  // determinate along its axis: each joint carries exactly the pull.
+  const PulledWall bar = pulled_wall(5, 1, 1e5, strong());
+  for (const law::Force& x : fragment_forces_of(bar, HingePolicy::rigid)) {
+    EXPECT_NEAR(x.normal, 1e5 * 0.005, 1e-9 * 500.0);
+    EXPECT_NEAR(x.tangential, 0.0, 1e-9 * 500.0);
+  }
+}
+
+// The particle-level World with glue compliance c / S tends to the fragment solver's forces as
+// c -> 0 (the stiff limit of elastic interfaces is the least complementary energy), provided
+// NLGS is given the iterations the stiffer system needs.
+TEST(FragmentWorld, ParticleWorldWithVanishingComplianceConvergesToFragmentForces) {
+  const PulledWall w = pulled_wall(4, 3, 1e5, strong());
+  const std::vector<law::Force> reference = fragment_forces_of(w);
+  double norm = 0.0;
+  for (const law::Force& f : reference) norm += f.normal * f.normal + f.tangential * f.tangential;
+  norm = std::sqrt(norm);
+  std::vector<double> errors;
+  std::vector<int> iterations;
+  for (double c : {1e-9, 1e-10, 1e-11, 1e-12}) {
+    WorldOptions o = no_gravity();
+    o.nlgs.max_iterations = 200000;
+    o.nlgs.tolerance = 1e-13;
+    World compliant(o);
+    for (const BodyDef& d : w.grain.bodies) compliant.add_body(d);
+    for (InterfaceDef f : w.grain.interfaces) {
+      f.compliance = c;
+      compliant.add_interface(f);
+    }
+    for (const auto& [b, f] : w.loads) compliant.set_applied_force(b, f, 0.0);
+    const StepReport r = compliant.step();
+    iterations.push_back(r.solve.iterations);
+    double err = 0.0;
+    for (std::size_t k = 0; k < reference.size(); ++k) {
+      const GluedInterface& g = compliant.interfaces()[k];
+      const law::Force f = interface_force(g.impulse_n, g.impulse_t, o.dt);
+      err += std::pow(f.normal - reference[k].normal, 2) + std::pow(f.tangential - reference[k].tangential, 2);
+    }
+    errors.push_back(std::sqrt(err) / norm);
+  }
+  for (std::size_t i = 0; i < errors.size(); ++i) {
+    std::printf("compliance 1e-%zu m^3/N: relative force error %.3e after %d NLGS sweeps\n", 9 + i,
+                errors[i], iterations[i]);
+  }
+  for (std::size_t i = 1; i < errors.size(); ++i) EXPECT_LT(errors[i], errors[i - 1]);
+  EXPECT_LT(errors.back(), 1e-2);
+  EXPECT_GT(errors.front(), 1e-3); // the comparison is not vacuous: compliance matters
+}
+
+// --- Fracture, splitting, ordering ----------------------------------------------------------
+
+law::Material weak() {
+  law::Material m;
+  m.sigma0 = 1e5; // Pa
+  m.r = 0.5;
+  m.m = 1.0;
+  m.eta = 0.05; // s
+  m.mu = 0.5;
+  return m;
+}
+
+// A fracture event: the step it ended and the two bodies, in the scene's original numbering.
+struct Event {
+  std::int64_t step = 0;
+  std::uint32_t a = 0, b = 0;
+  friend bool operator<(const Event& x, const Event& y) {
+    return std::tie(x.step, x.a, x.b) < std::tie(y.step, y.a, y.b);
+  }
+  friend bool operator==(const Event&, const Event&) = default;
+};
+
+// The pulled wall with the pull ramped at `rate` Pa/s, bodies renumbered by `perm` (new index
+// of original body i) and interfaces given in `order` (with a and b swapped when `swap[k]`).
+// Runs `steps` steps and returns the fracture sequence in original numbering.
+struct FractureRun {
+  std::vector<Event> events;
+  std::int64_t first_contact_step = -1; ///< first step with a contact row (pieces touching)
+  /// Events of steps before the first contact.
+  std::vector<Event> before_contact() const {
+    std::vector<Event> out;
+    for (const Event& e : events) {
+      if (first_contact_step < 0 || e.step < first_contact_step) out.push_back(e);
+    }
+    return out;
+  }
+};
+
+template <class W, class Options>
+FractureRun pulled_wall_fractures(const Options& options, const std::vector<std::uint32_t>& perm,
+                                  const std::vector<std::uint32_t>& order,
+                                  const std::vector<bool>& swap, int steps, double rate) {
+  // Loads per unit stress; the right end pulls 15 % harder, so that no two interfaces are
+  // mirror images carrying equal forces (a tie that round-off would decide).
+  const PulledWall w = pulled_wall(4, 3, 1.0, weak(), 1.15);
+  W world(options);
+  std::vector<std::uint32_t> original(perm.size());
+  for (std::uint32_t i = 0; i < perm.size(); ++i) original[perm[i]] = i;
+  for (std::uint32_t j = 0; j < perm.size(); ++j) world.add_body(w.grain.bodies[original[j]]);
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    InterfaceDef f = w.grain.interfaces[order[i]];
+    f.body_a = perm[f.body_a];
+    f.body_b = perm[f.body_b];
+    if (swap[i]) {
+      std::swap(f.body_a, f.body_b);
+      f.normal = -f.normal;
+    }
+    world.add_interface(f);
+  }
+  std::vector<Event> events;
+  std::int64_t first_contact_step = -1;
+  for (int s = 0; s < steps; ++s) {
+    const double stress = rate * world.time();
+    for (const auto& [b, f] : w.loads) world.set_applied_force(perm[b], stress * f, 0.0);
+    const auto report = world.step();
+    if (report.contact_points > 0 && first_contact_step < 0) first_contact_step = s;
+  }
+  for (const GluedInterface& g : world.interfaces()) {
+    if (g.intact) continue;
+    const std::uint32_t a = original[g.body_a], b = original[g.body_b];
+    events.push_back({g.broken_at_step, std::min(a, b), std::max(a, b)});
+  }
+  std::sort(events.begin(), events.end());
+  return {events, first_contact_step};
+}
+
+struct Ordering {
+  std::vector<std::uint32_t> perm, order;
+  std::vector<bool> swap;
+};
+
+Ordering ordering(std::size_t bodies, std::size_t interfaces, std::uint64_t seed) {
+  Ordering o;
+  o.perm.resize(bodies);
+  o.order.resize(interfaces);
+  std::iota(o.perm.begin(), o.perm.end(), 0u);
+  std::iota(o.order.begin(), o.order.end(), 0u);
+  o.swap.assign(interfaces, false);
+  if (seed == 0) return o;
+  std::mt19937_64 rng(seed);
+  std::shuffle(o.perm.begin(), o.perm.end(), rng);
+  std::shuffle(o.order.begin(), o.order.end(), rng);
+  for (std::size_t k = 0; k < interfaces; ++k) o.swap[k] = (rng() & 1u) != 0;
+  return o;
+}
+
+std::string describe(const std::vector<Event>& events, std::size_t count = 30) {
+  std::string s;
+  for (std::size_t i = 0; i < std::min(count, events.size()); ++i) {
+    s += "(" + std::to_string(events[i].step) + ": " + std::to_string(events[i].a) + "-" +
+         std::to_string(events[i].b) + ") ";
+  }
+  return s + "... " + std::to_string(events.size()) + " in all";
+}
+
+// Interface forces of least complementary energy are unique, so the fragment solver breaks the
+// same interfaces at the same steps whatever the numbering of particles and interfaces, the
+// orientation of each interface and the NLGS row order. That holds while the rows between
+// fragments have a unique solution: once pieces touch (a broken pair is in face contact, next
+// to a joint), the contact problem is hyperstatic and its forces, hence later fracture times,
+// depend on the order again, by a step or two. The test checks the first part exactly and shows
+// the second; the particle-level World depends on the order from the first fracture on.
+TEST(FragmentWorld, FractureSequenceDoesNotDependOnParticleInterfaceOrContactOrder) {
+  const PulledWall w = pulled_wall(4, 3, 1.0, weak(), 1.15);
+  const std::size_t nb = w.grain.bodies.size(), ni = w.grain.interfaces.size();
+  const int steps = 700;
+  const double rate = 4e5; // Pa/s
+  FragmentWorldOptions fo;
+  fo.world = no_gravity();
+  fo.world.nlgs.tolerance = 1e-10;
+  fo.world.nlgs.max_iterations = 5000;
+  const Ordering identity = ordering(nb, ni, 0);
+  const FractureRun reference =
+      pulled_wall_fractures<FragmentWorld>(fo, identity.perm, identity.order, identity.swap, steps, rate);
+  ASSERT_GE(reference.before_contact().size(), 2u) << "several fractures before pieces touch";
+  ASSERT_GT(reference.first_contact_step, 0);
+  std::printf("fragment solver, original order: %s (first contact at step %lld)\n",
+              describe(reference.events).c_str(), static_cast<long long>(reference.first_contact_step));
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const Ordering o = ordering(nb, ni, seed);
+    FragmentWorldOptions shuffled = fo;
+    shuffled.world.nlgs.order = RowOrder::shuffled; // contact (row) order too
+    shuffled.world.nlgs.shuffle_seed = seed;
+    const FractureRun run =
+        pulled_wall_fractures<FragmentWorld>(shuffled, o.perm, o.order, o.swap, steps, rate);
+    EXPECT_EQ(run.first_contact_step, reference.first_contact_step);
+    EXPECT_EQ(run.before_contact(), reference.before_contact()) << "seed " << seed;
+    std::printf("fragment solver, shuffle %llu:      %s\n", static_cast<unsigned long long>(seed),
+                describe(run.events).c_str());
+  }
+  // The particle-level World (default cap 500, tolerance 1e-4): its interface forces are where
+  // NLGS stopped on a hyperstatic cluster, so the order shows from the first fracture on.
+  const WorldOptions wo = no_gravity();
+  const FractureRun particle =
+      pulled_wall_fractures<World>(wo, identity.perm, identity.order, identity.swap, steps, rate);
+  ASSERT_FALSE(particle.events.empty());
+  std::printf("particle World, original order:  %s\n", describe(particle.events).c_str());
+  std::int64_t earliest = particle.events.front().step, latest = earliest;
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const Ordering o = ordering(nb, ni, seed);
+    const FractureRun run = pulled_wall_fractures<World>(wo, o.perm, o.order, o.swap, steps, rate);
+    ASSERT_FALSE(run.events.empty());
+    std::printf("particle World, shuffle %llu:       %s\n", static_cast<unsigned long long>(seed),
+                describe(run.events).c_str());
+    earliest = std::min(earliest, run.events.front().step);
+    latest = std::max(latest, run.events.front().step);
+  }
+  std::printf("particle World: first fracture between steps %lld and %lld; fragment solver: %lld\n",
+              static_cast<long long>(earliest), static_cast<long long>(latest),
+              static_cast<long long>(reference.events.front().step));
+  EXPECT_GE(latest - earliest, 10); // the particle World's first fracture moves with the order
+}
+
+// A spinning bar breaks under its own centripetal tension; the pieces inherit the rigid
+// velocity field (V + w x (X_new - X_f), same w), so momentum and angular momentum are kept.
+TEST(FragmentWorld, PiecesOfASplitInheritTheRigidVelocityField) {
+  FragmentWorldOptions o;
+  o.world = no_gravity();
+  o.hinges = HingePolicy::rigid; // a bar of collinear pins is carried rigidly
+  FragmentWorld world(o);
+  law::Material m = weak();
+  m.sigma0 = 50.0; // Pa: the centripetal tension breaks the bar in its first step
+  const double omega = 20.0; // rad/s
+  const GridGrain bar = grid_grain({0.01, 0.01, 0.01, 0.01}, {0.01}, {-0.02, -0.005}, m);
+  for (BodyDef d : bar.bodies) {
+    Vec2 c;
+    for (const Vec2& p : d.vertices) c = c + 0.25 * p;
+    d.velocity = omega * perp(c);
+    d.angular_velocity = omega;
+    world.add_body(d);
+  }
+  for (const InterfaceDef& f : bar.interfaces) world.add_interface(f);
+  const FragmentStepReport r = world.step();
+  EXPECT_GE(r.broken_this_step, 1u);
+  EXPECT_GT(world.fragment_count(), 1u);
+  // The centripetal tension is largest at the middle joint: it breaks.
+  EXPECT_FALSE(world.interfaces()[1].intact);
+  for (std::uint32_t b = 0; b < world.body_count(); ++b) {
+    const Vec2 expected = omega * perp(world.position(b));
+    EXPECT_NEAR(world.velocity(b).x, expected.x, 1e-12);
+    EXPECT_NEAR(world.velocity(b).y, expected.y, 1e-12);
+    EXPECT_NEAR(world.angular_velocity(b), omega, 1e-12);
+  }
+  // The kinetic energy of the free spin is kept through the split.
+  double ke = 0.0;
+  for (const BodyDef& d : bar.bodies) {
+    Vec2 c;
+    for (const Vec2& p : d.vertices) c = c + 0.25 * p;
+    const double mass = 2600.0 * 1e-4;
+    ke += 0.5 * mass * omega * omega * dot(c, c) + 0.5 * (mass * 2e-4 / 12.0) * omega * omega;
+  }
+  EXPECT_NEAR(world.kinetic_energy(), ke, 1e-12 * ke);
+}
+
+// A particle hanging by one interface: `joint` lets it turn about the pin (as the particle-level
+// World does), `rigid` carries it with its fragment and reports the unbalanced moment.
+TEST(FragmentWorld, HingePoliciesTurnOrCarryAParticleHeldByOneInterface) {
+  auto run = [](HingePolicy policy, double& turned, double& residual, std::size_t& joints) {
+    FragmentWorldOptions o;
+    o.world = no_gravity();
+    o.hinges = policy;
+    FragmentWorld world(o);
+    // A rigid block of bricks in running bond and one square hanging from the right side of
+    // the bottom row's right brick (body 1, [0.01, 0.02] x [0, 0.01]) by a single interface.
+    const GridGrain block = brick_grain(2, 0.01, {0.01, 0.01, 0.01}, {0.0, 0.0}, strong());
+    add_grain(world, block, 0);
+    const std::uint32_t hanging = world.add_body(testing::dynamic_polygon(rectangle(0.02, 0.0, 0.03, 0.01)));
+    InterfaceDef pin;
+    pin.body_a = 1;
+    pin.body_b = hanging;
+    pin.point = {0.02, 0.005};
+    pin.normal = {1.0, 0.0};
+    pin.length = 0.01;
+    pin.material = strong();
+    world.add_interface(pin);
+    world.set_applied_force(hanging, {0.0, 0.0}, 1e-3); // a torque on the hanging square
+    FragmentStepReport r;
+    residual = 0.0;
+    for (int s = 0; s < 20; ++s) {
+      r = world.step();
+      residual = std::max(residual, r.force_residual);
+    }
+    turned = world.angle(hanging) - world.angle(0);
+    joints = r.interface_rows;
+  };
+  double turned = 0, residual = 0;
+  std::size_t joints = 0;
+  run(HingePolicy::joint, turned, residual, joints);
+  EXPECT_EQ(joints, 1u);
+  EXPECT_GT(std::abs(turned), 1e-6);
+  EXPECT_LT(residual, 1e-9);
+  run(HingePolicy::rigid, turned, residual, joints);
+  EXPECT_EQ(joints, 0u);
+  EXPECT_LT(std::abs(turned), 1e-12);
+  EXPECT_GT(residual, 1e-3);
+}
+
+// Two particles, one a fixed wall, pulled apart by a ramp: the interface is a joint row in both
+// solvers (an interface to a wall never belongs to a fragment), so both break at the same step,
+// within two steps of the closed-form rupture time of the ramp (paper §3.1).
+TEST(FragmentWorld, InterfaceSceneBreaksAtTheSameStepAsTheParticleWorldAndTheClosedForm) {
+  const law::Material m = weak();
+  const double rate = 2e6; // Pa/s on S = 0.01 m^2
+  auto setup = [&](auto& world) {
+    world.add_body(fixed_box(-0.01, 0.0, 0.0, 0.01));
+    const std::uint32_t b = world.add_body(testing::dynamic_polygon(rectangle(0.0, 0.0, 0.01, 0.01)));
+    InterfaceDef f;
+    f.body_a = 0;
+    f.body_b = b;
+    f.point = {0.0, 0.005};
+    f.normal = {1.0, 0.0};
+    f.length = 0.01;
+    f.material = m;
+    world.add_interface(f);
+    return b;
+  };
+  FragmentWorldOptions fo;
+  fo.world = no_gravity();
+  FragmentWorld fragment(fo);
+  World particle(no_gravity());
+  const std::uint32_t bf = setup(fragment), bp = setup(particle);
+  std::int64_t broke_f = -1, broke_p = -1;
+  for (int s = 0; s < 4000 && (broke_f < 0 || broke_p < 0); ++s) {
+    const double force = rate * 0.01 * (fragment.time() + 0.5 * fo.world.dt);
+    fragment.set_applied_force(bf, {force, 0.0}, 0.0);
+    particle.set_applied_force(bp, {force, 0.0}, 0.0);
+    if (fragment.step().broken_this_step > 0 && broke_f < 0) broke_f = s;
+    if (particle.step().broken_this_step > 0 && broke_p < 0) broke_p = s;
+  }
+  ASSERT_GE(broke_f, 0);
+  EXPECT_EQ(broke_f, broke_p);
+  const law::AnalyticFracture exact = law::ramp_fracture(m, rate, 0.0);
+  EXPECT_NEAR(static_cast<double>(broke_f) * fo.world.dt, exact.rupture_time, 2.0 * fo.world.dt);
+}
+
+// Several interfaces breaking in one step. A wall in tension breaks its first joints; the load
+// they shed then overloads their neighbours. `defer` breaks those at the next steps (one
+// generation per step); `resolve` restarts the step until nothing more breaks, so the whole
+// cascade falls in one step. Both reach the same first fracture step.
+TEST(FragmentWorld, ResolvePolicyCompletesACascadeWithinTheStepDeferSpreadsIt) {
+  auto run = [](FracturePolicy policy, std::int64_t& first, std::size_t& at_first, int& passes) {
+    FragmentWorldOptions o;
+    o.world = no_gravity();
+    o.world.nlgs.tolerance = 1e-10;
+    o.fracture = policy;
+    FragmentWorld world(o);
+    const PulledWall w = pulled_wall(4, 3, 1.0, weak(), 1.15);
+    add_grain(world, w.grain, 0);
+    first = -1;
+    at_first = 0;
+    passes = 0;
+    for (int s = 0; s < 700 && first < 0; ++s) {
+      const double stress = 4e5 * world.time();
+      for (const auto& [b, f] : w.loads) world.set_applied_force(b, stress * f, 0.0);
+      const FragmentStepReport r = world.step();
+      if (r.broken_this_step > 0) {
+        first = s;
+        at_first = r.broken_this_step;
+        passes = r.passes;
+      }
+    }
+  };
+  std::int64_t first_defer = 0, first_resolve = 0;
+  std::size_t n_defer = 0, n_resolve = 0;
+  int passes_defer = 0, passes_resolve = 0;
+  run(FracturePolicy::defer, first_defer, n_defer, passes_defer);
+  run(FracturePolicy::resolve, first_resolve, n_resolve, passes_resolve);
+  EXPECT_EQ(first_defer, first_resolve);
+  EXPECT_EQ(passes_defer, 1);
+  EXPECT_GT(passes_resolve, 1);
+  EXPECT_GT(n_resolve, n_defer);
+  std::printf("first fracture step %lld: defer breaks %zu, resolve breaks %zu in %d passes\n",
+              static_cast<long long>(first_defer), n_defer, n_resolve, passes_resolve);
+}
+
+TEST(FragmentWorld, FinalStateHashIsBitIdenticalRunAfterRun) {
+  auto run = [] {
+    FragmentWorldOptions o;
+    FragmentWorld world(o);
+    world.add_body(fixed_box(-0.01, -0.01, 0.04, 0.0));
+    const GridGrain g = brick_grain(4, 0.006, {0.005, 0.004, 0.006}, {0.0, 0.0005}, weak());
+    add_grain(world, g, 1);
+    for (int s = 0; s < 300; ++s) world.step();
+    return world.state_hash();
+  };
+  EXPECT_EQ(run(), run());
 }
 
 } // namespace
