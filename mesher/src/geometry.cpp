@@ -54,7 +54,9 @@ double polar_inertia_per_mass(const std::vector<Point>& polygon) {
   return (twelve_j / 12.0 - area * (dx * dx + dy * dy)) / area;
 }
 
-double equivalent_diameter(double area) { return std::sqrt(4.0 * area / std::numbers::pi); }
+double equivalent_diameter(double area) {
+  return std::sqrt(4.0 * area / std::numbers::pi);
+}
 
 bool contains(const std::vector<Point>& polygon, Point p) {
   bool inside = false;

@@ -140,8 +140,8 @@ void check_count(double estimate, double area, const MeshOptions& options,
   if (estimate > static_cast<double>(options.max_particles)) {
     throw MesherError(what + ": particle size " + format_number("%g", options.particle_size) +
                       " m would give about " + format_number("%.3g", estimate) +
-                      " particles for an area of " + format_number("%.6g", area) +
-                      " m^2 (limit " + std::to_string(options.max_particles) +
+                      " particles for an area of " + format_number("%.6g", area) + " m^2 (limit " +
+                      std::to_string(options.max_particles) +
                       "); choose a larger particle size or raise the limit");
   }
 }
@@ -168,7 +168,9 @@ void append(Assembly& into, Assembly&& part) {
 
 } // namespace
 
-double seed_spacing(double particle_size) { return spacing_factor * particle_size; }
+double seed_spacing(double particle_size) {
+  return spacing_factor * particle_size;
+}
 
 double estimated_particle_count(double area, double particle_size) {
   return area / (0.25 * std::numbers::pi * particle_size * particle_size);
@@ -187,16 +189,16 @@ Assembly mesh_grain(const Outline& outline, const MeshOptions& options, std::uin
                       "); the mesher refuses non-convex outlines (docs/mesher.md)");
   }
   const double outline_area = signed_area(outline.vertices);
-  check_count(estimated_particle_count(outline_area, options.particle_size), outline_area,
-              options, outline.source);
+  check_count(estimated_particle_count(outline_area, options.particle_size), outline_area, options,
+              outline.source);
 
   Assembly mesh;
   mesh.particle_size = options.particle_size;
   mesh.spacing = seed_spacing(options.particle_size);
   mesh.thickness = options.thickness;
 
-  const std::vector<Point> seeds = poisson_disk_samples(
-      outline.vertices, mesh.spacing, seed, boundary_margin_factor * mesh.spacing);
+  const std::vector<Point> seeds = poisson_disk_samples(outline.vertices, mesh.spacing, seed,
+                                                        boundary_margin_factor * mesh.spacing);
   const std::vector<std::vector<int>> neighbours = neighbours_of(seeds);
 
   double size = 0.0; // outline diameter, the scale of the rounding tolerance
@@ -279,7 +281,8 @@ Assembly mesh_assembly(const std::vector<Outline>& outlines, const MeshOptions& 
   double total_area = 0.0;
   for (const Outline& o : outlines) total_area += std::abs(signed_area(o.vertices));
   check_count(estimated_particle_count(total_area, options.particle_size), total_area, options,
-              std::to_string(outlines.size()) + " outline(s)");
+              outlines.size() == 1 ? outlines[0].source
+                                   : std::to_string(outlines.size()) + " outline(s)");
   Assembly assembly;
   assembly.particle_size = options.particle_size;
   assembly.spacing = seed_spacing(options.particle_size);

@@ -65,8 +65,8 @@ public:
 
 private:
   [[noreturn]] void fail(const std::string& message) const {
-    throw MesherError(std::string(origin_) + ":" + std::to_string(line_) + ": unreadable WKT: " +
-                      message);
+    throw MesherError(std::string(origin_) + ":" + std::to_string(line_) +
+                      ": unreadable WKT: " + message);
   }
 
   std::string found() const {
@@ -139,8 +139,8 @@ private:
       const double y = number();
       skip_space();
       if (pos_ < text_.size() && text_[pos_] != ',' && text_[pos_] != ')') {
-        fail("expected ',' or ')' after the point " + format_point({x, y}) + ", found " +
-             found() + " (only 2D coordinates x y are read)");
+        fail("expected ',' or ')' after the point " + format_point({x, y}) + ", found " + found() +
+             " (only 2D coordinates x y are read)");
       }
       points.push_back({x, y});
     } while (take(','));
@@ -178,7 +178,9 @@ double diagonal(const std::vector<Point>& ring) {
   return std::hypot(x_max - x_min, y_max - y_min);
 }
 
-Kernel::Point_2 to_cgal(Point p) { return {p.x, p.y}; }
+Kernel::Point_2 to_cgal(Point p) {
+  return {p.x, p.y};
+}
 
 } // namespace
 
@@ -268,21 +270,21 @@ Outline clean_outline(std::vector<Point> ring, std::string source) {
       }
       if (bad) {
         fail("self-intersection: edge " + std::to_string(i + 1) + " " + format_point(ring[i]) +
-             "-" + format_point(ring[(i + 1) % n]) + " meets edge " + std::to_string(j + 1) +
-             " " + format_point(ring[j]) + "-" + format_point(ring[(j + 1) % n]));
+             "-" + format_point(ring[(i + 1) % n]) + " meets edge " + std::to_string(j + 1) + " " +
+             format_point(ring[j]) + "-" + format_point(ring[(j + 1) % n]));
       }
     }
   }
 
   const double area = signed_area(ring);
   if (std::abs(area) <= 1e-9 * size * size) {
-    fail("zero or tiny area (" + std::to_string(std::abs(area)) +
-         " m^2 for a size of " + std::to_string(size) + " m)");
+    fail("zero or tiny area (" + std::to_string(std::abs(area)) + " m^2 for a size of " +
+         std::to_string(size) + " m)");
   }
   if (std::abs(area) < 1e-12) {
     char buffer[160];
-    std::snprintf(buffer, sizeof buffer,
-                  "tiny area %.3g m^2 (coordinates are read as metres)", std::abs(area));
+    std::snprintf(buffer, sizeof buffer, "tiny area %.3g m^2 (coordinates are read as metres)",
+                  std::abs(area));
     fail(buffer);
   }
   if (area < 0.0) {
@@ -297,8 +299,8 @@ Outline clean_outline(std::vector<Point> ring, std::string source) {
 bool is_convex(const std::vector<Point>& polygon, std::size_t* reflex_vertex) {
   const std::size_t n = polygon.size();
   for (std::size_t k = 0; k < n; ++k) {
-    const auto turn = CGAL::orientation(to_cgal(polygon[(k + n - 1) % n]),
-                                        to_cgal(polygon[k]), to_cgal(polygon[(k + 1) % n]));
+    const auto turn = CGAL::orientation(to_cgal(polygon[(k + n - 1) % n]), to_cgal(polygon[k]),
+                                        to_cgal(polygon[(k + 1) % n]));
     if (turn != CGAL::LEFT_TURN) {
       if (reflex_vertex != nullptr) *reflex_vertex = k;
       return false;

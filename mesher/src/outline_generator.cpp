@@ -42,8 +42,8 @@ std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& o
                           "] m^2 in 10000 draws; widen the band or change the diameters");
       }
       out.diameter = random.uniform(options.diameter_min, options.diameter_max);
-      const auto n = static_cast<std::size_t>(random.integer(options.vertices_min,
-                                                             options.vertices_max));
+      const auto n =
+          static_cast<std::size_t>(random.integer(options.vertices_min, options.vertices_max));
       // Gaps between successive vertex angles, relative weights in [0.1, 1.9]; redrawn while
       // one would span 0.9 pi or more, so the circle stays the smallest enclosing one.
       std::vector<double> gaps(n);
@@ -58,8 +58,8 @@ std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& o
       std::vector<Point> ring;
       const double radius = 0.5 * out.diameter;
       for (std::size_t k = 0; k < n; ++k) {
-        ring.push_back({out.centre.x + radius * std::cos(angle),
-                        out.centre.y + radius * std::sin(angle)});
+        ring.push_back(
+            {out.centre.x + radius * std::cos(angle), out.centre.y + radius * std::sin(angle)});
         angle += gaps[k];
       }
       const double area = signed_area(ring);

@@ -37,8 +37,8 @@ std::vector<Point> poisson_disk_samples(const std::vector<Point>& polygon, doubl
     for (std::size_t k = 0; k < n; ++k) {
       const Point a = polygon[k], b = polygon[(k + 1) % n];
       const double ex = b.x - a.x, ey = b.y - a.y;
-      const double t = std::clamp(((p.x - a.x) * ex + (p.y - a.y) * ey) / (ex * ex + ey * ey),
-                                  0.0, 1.0);
+      const double t =
+          std::clamp(((p.x - a.x) * ex + (p.y - a.y) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
       if (std::hypot(p.x - a.x - t * ex, p.y - a.y - t * ey) < boundary_margin) return false;
     }
     return true;
@@ -51,8 +51,7 @@ std::vector<Point> poisson_disk_samples(const std::vector<Point>& polygon, doubl
     std::int64_t ci = 0, cj = 0;
     cell_of(p, ci, cj);
     for (std::int64_t j = std::max<std::int64_t>(0, cj - 2); j <= std::min(ny - 1, cj + 2); ++j) {
-      for (std::int64_t i = std::max<std::int64_t>(0, ci - 2); i <= std::min(nx - 1, ci + 2);
-           ++i) {
+      for (std::int64_t i = std::max<std::int64_t>(0, ci - 2); i <= std::min(nx - 1, ci + 2); ++i) {
         const int k = grid[static_cast<std::size_t>(j * nx + i)];
         if (k < 0) continue;
         const double dx = samples[static_cast<std::size_t>(k)].x - p.x;
@@ -84,8 +83,8 @@ std::vector<Point> poisson_disk_samples(const std::vector<Point>& polygon, doubl
     }
   }
   while (!active.empty()) {
-    const auto slot = static_cast<std::size_t>(
-        random.integer(0, static_cast<std::int64_t>(active.size()) - 1));
+    const auto slot =
+        static_cast<std::size_t>(random.integer(0, static_cast<std::int64_t>(active.size()) - 1));
     const Point centre = samples[static_cast<std::size_t>(active[slot])];
     bool placed = false;
     for (int trial = 0; trial < candidates_per_point && !placed; ++trial) {

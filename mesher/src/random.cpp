@@ -10,8 +10,8 @@ std::int64_t Random::integer(std::int64_t low, std::int64_t high) {
   const std::uint64_t span = static_cast<std::uint64_t>(high - low) + 1u;
   if (span == 0) return static_cast<std::int64_t>(engine_()); // the full 64-bit range
   // Accept draws below the largest multiple of span, so every residue is equally likely.
-  const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() -
-                              std::numeric_limits<std::uint64_t>::max() % span;
+  const std::uint64_t limit =
+      std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % span;
   std::uint64_t draw = engine_();
   while (draw >= limit) draw = engine_();
   return low + static_cast<std::int64_t>(draw % span);

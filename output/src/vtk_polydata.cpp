@@ -18,8 +18,7 @@ namespace fracture::output {
 namespace {
 
 std::size_t tuples_of(const VtkArray& array) {
-  const std::size_t values =
-      std::visit([](const auto& v) { return v.size(); }, array.values);
+  const std::size_t values = std::visit([](const auto& v) { return v.size(); }, array.values);
   if (array.components < 1 || values % static_cast<std::size_t>(array.components) != 0) {
     throw std::invalid_argument("VTK array '" + array.name + "': " + std::to_string(values) +
                                 " values are not a whole number of " +
@@ -32,10 +31,9 @@ void add_arrays(const std::vector<VtkArray>& arrays, std::size_t expected, const
                 vtkDataSetAttributes* attributes) {
   for (const VtkArray& array : arrays) {
     if (tuples_of(array) != expected) {
-      throw std::invalid_argument(std::string("VTK ") + where + " array '" + array.name +
-                                  "' has " + std::to_string(tuples_of(array)) +
-                                  " tuples for " + std::to_string(expected) + " " + where +
-                                  "s");
+      throw std::invalid_argument(std::string("VTK ") + where + " array '" + array.name + "' has " +
+                                  std::to_string(tuples_of(array)) + " tuples for " +
+                                  std::to_string(expected) + " " + where + "s");
     }
     std::visit(
         [&](const auto& values) {
@@ -89,9 +87,15 @@ void write_vtp(const std::filesystem::path& path, const VtkPolyData& data) {
   vtkNew<vtkPolyData> poly;
   poly->SetPoints(points);
   switch (data.kind) {
-  case VtkCellKind::polygons: poly->SetPolys(cells); break;
-  case VtkCellKind::lines: poly->SetLines(cells); break;
-  case VtkCellKind::vertices: poly->SetVerts(cells); break;
+  case VtkCellKind::polygons:
+    poly->SetPolys(cells);
+    break;
+  case VtkCellKind::lines:
+    poly->SetLines(cells);
+    break;
+  case VtkCellKind::vertices:
+    poly->SetVerts(cells);
+    break;
   }
   add_arrays(data.cell_data, data.cells.size(), "cell", poly->GetCellData());
   add_arrays(data.point_data, data.points.size(), "point", poly->GetPointData());

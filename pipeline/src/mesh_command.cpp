@@ -63,9 +63,12 @@ output::VtkPolyData particles_polydata(const mesher::Assembly& assembly,
     diameter.push_back(mesher::equivalent_diameter(p.area));
     inertia.push_back(p.inertia_per_mass);
   }
-  data.cell_data = {{"particle_id", 1, id},        {"grain_id", 1, grain},
-                    {"area", 1, area},             {"equivalent_diameter", 1, diameter},
-                    {"neighbours", 1, neighbour_count}, {"inertia_per_mass", 1, inertia}};
+  data.cell_data = {{"particle_id", 1, id},
+                    {"grain_id", 1, grain},
+                    {"area", 1, area},
+                    {"equivalent_diameter", 1, diameter},
+                    {"neighbours", 1, neighbour_count},
+                    {"inertia_per_mass", 1, inertia}};
   return data;
 }
 
@@ -85,8 +88,11 @@ output::VtkPolyData interfaces_polydata(const mesher::Assembly& assembly) {
     b.push_back(i.b);
     grain.push_back(assembly.particles[static_cast<std::size_t>(i.a)].grain);
   }
-  data.cell_data = {{"length", 1, length}, {"area", 1, area}, {"particle_a", 1, a},
-                    {"particle_b", 1, b},  {"grain_id", 1, grain}};
+  data.cell_data = {{"length", 1, length},
+                    {"area", 1, area},
+                    {"particle_a", 1, a},
+                    {"particle_b", 1, b},
+                    {"grain_id", 1, grain}};
   return data;
 }
 
@@ -115,9 +121,9 @@ void run_mesh(const MeshCommandOptions& options) {
   const mesher::Assembly assembly = mesher::mesh_assembly(outlines, mesh_options, options.seed);
 
   const std::filesystem::path out =
-      options.out.empty()
-          ? std::filesystem::path("runs") / ("mesh_" + std::filesystem::path(options.shape).stem().string())
-          : std::filesystem::path(options.out);
+      options.out.empty() ? std::filesystem::path("runs") /
+                                ("mesh_" + std::filesystem::path(options.shape).stem().string())
+                          : std::filesystem::path(options.out);
   std::filesystem::create_directories(out);
 
   const std::vector<int> neighbours = neighbour_counts(assembly);

@@ -12,10 +12,14 @@
 
 namespace fracture::mesher::testing {
 
-inline std::string shapes_dir() { return FRACTURE_SHAPES_DIR; }
+inline std::string shapes_dir() {
+  return FRACTURE_SHAPES_DIR;
+}
 
 /// shapes/grain_55mm.wkt: an irregular hexagon inscribed in a 5.5 cm circle, 16.0 cm^2.
-inline Outline example_grain() { return read_outlines(shapes_dir() + "/grain_55mm.wkt").at(0); }
+inline Outline example_grain() {
+  return read_outlines(shapes_dir() + "/grain_55mm.wkt").at(0);
+}
 
 /// A hand-written outline (literal coordinates, no trigonometry anywhere).
 inline Outline literal_outline() {
@@ -30,7 +34,9 @@ inline std::vector<Point> intersect_convex(std::vector<Point> subject,
                                            const std::vector<Point>& clip) {
   for (std::size_t e = 0; e < clip.size() && !subject.empty(); ++e) {
     const Point a = clip[e], b = clip[(e + 1) % clip.size()];
-    const auto side = [&](Point p) { return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x); };
+    const auto side = [&](Point p) {
+      return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+    };
     std::vector<Point> out;
     for (std::size_t k = 0; k < subject.size(); ++k) {
       const Point p = subject[k], q = subject[(k + 1) % subject.size()];
@@ -51,6 +57,8 @@ inline double left_distance(Point a, Point b, Point p) {
   return ((b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x)) / std::hypot(b.x - a.x, b.y - a.y);
 }
 
-inline double distance(Point a, Point b) { return std::hypot(a.x - b.x, a.y - b.y); }
+inline double distance(Point a, Point b) {
+  return std::hypot(a.x - b.x, a.y - b.y);
+}
 
 } // namespace fracture::mesher::testing

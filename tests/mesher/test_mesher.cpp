@@ -79,8 +79,8 @@ TEST_P(MeshInvariants, CellsTileTheOutlineAndInterfacesAreTheSharedEdges) {
   // No overlaps: brute-force convex intersection for every pair.
   for (std::size_t i = 0; i < mesh.particles.size(); ++i) {
     for (std::size_t j = 0; j < i; ++j) {
-      const auto overlap = testing::intersect_convex(mesh.particles[i].polygon,
-                                                     mesh.particles[j].polygon);
+      const auto overlap =
+          testing::intersect_convex(mesh.particles[i].polygon, mesh.particles[j].polygon);
       const double area = overlap.size() >= 3 ? std::abs(signed_area(overlap)) : 0.0;
       ASSERT_LT(area, 1e-12 * mesh.particles[i].area) << i << " and " << j;
     }
@@ -121,16 +121,15 @@ TEST_P(MeshInvariants, CellsTileTheOutlineAndInterfacesAreTheSharedEdges) {
       if (j < 0) continue;
       const double length = distance(p.polygon[k], p.polygon[(k + 1) % p.polygon.size()]);
       internal_edge_length += length;
-      const auto pair = std::pair{std::min<int>(static_cast<int>(i), j),
-                                  std::max<int>(static_cast<int>(i), j)};
+      const auto pair =
+          std::pair{std::min<int>(static_cast<int>(i), j), std::max<int>(static_cast<int>(i), j)};
       if (length > 2.0 * options.min_interface_fraction * options.particle_size) {
         EXPECT_TRUE(by_pair.count(pair)) << "edge " << i << "-" << j << " has no interface";
       }
     }
   }
   const double dropped = mesh.grains.at(0).short_edge_length;
-  EXPECT_NEAR(interface_length, 0.5 * internal_edge_length - dropped,
-              1e-12 * internal_edge_length);
+  EXPECT_NEAR(interface_length, 0.5 * internal_edge_length - dropped, 1e-12 * internal_edge_length);
 
   // Voronoi property (brute force): a point belongs to the particle of its nearest seed.
   Random random(99);
@@ -192,8 +191,8 @@ TEST(Mesher, CountFollowsAreaOverDiskOfDiameterLOverAWideRange) {
     MeshOptions options;
     options.particle_size = size;
     const Assembly assembly = mesh_assembly(outlines, options, 5);
-    const double ratio = static_cast<double>(assembly.particles.size()) /
-                         estimated_particle_count(area, size);
+    const double ratio =
+        static_cast<double>(assembly.particles.size()) / estimated_particle_count(area, size);
     EXPECT_NEAR(ratio, 1.0, 0.06) << "L = " << size;
   }
 }
@@ -318,8 +317,9 @@ TEST(Mesher, ExplodingCountIsRefusedWithTheEstimate) {
 TEST(Mesher, BadParticleSizeOrThicknessIsRefused) {
   MeshOptions options;
   options.particle_size = 0.0;
-  EXPECT_NE(error_of(testing::example_grain(), options).find("particle size must be a positive length"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of(testing::example_grain(), options).find("particle size must be a positive length"),
+      std::string::npos);
   options.particle_size = std::nan("");
   EXPECT_NE(error_of(testing::example_grain(), options).find("particle size"), std::string::npos);
   options = {};

@@ -91,8 +91,9 @@ TEST(Outline, UnclosedRingIsClosedAndSaidSo) {
 TEST(Outline, UnreadableWktNamesFileLineAndProblem) {
   EXPECT_NE(error_of("POLYGON ((0 0, 1 0, 1 1").find("bad.wkt:1: unreadable WKT"),
             std::string::npos);
-  EXPECT_NE(error_of("\n\nPOLYGON ((0 0, 1 x, 1 1, 0 0))").find("bad.wkt:3: unreadable WKT: "
-                                                                  "expected a number"),
+  EXPECT_NE(error_of("\n\nPOLYGON ((0 0, 1 x, 1 1, 0 0))")
+                .find("bad.wkt:3: unreadable WKT: "
+                      "expected a number"),
             std::string::npos);
   EXPECT_NE(error_of("LINESTRING (0 0, 1 1)").find("unsupported WKT geometry 'LINESTRING'"),
             std::string::npos);

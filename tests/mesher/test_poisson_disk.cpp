@@ -36,7 +36,8 @@ TEST(PoissonDisk, NearlyMaximalNoLargeHoleLeft) {
       const Point p{x, y};
       bool deep_inside = true;
       for (std::size_t k = 0; k < outline.vertices.size(); ++k) {
-        const Point a = outline.vertices[k], b = outline.vertices[(k + 1) % outline.vertices.size()];
+        const Point a = outline.vertices[k],
+                    b = outline.vertices[(k + 1) % outline.vertices.size()];
         deep_inside = deep_inside && testing::left_distance(a, b, p) >= margin;
       }
       if (!deep_inside) continue;

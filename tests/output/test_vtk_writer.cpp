@@ -173,9 +173,8 @@ TEST_F(VtkWriter, CollectionListsFramesRelativeToItselfWithTimes) {
   EXPECT_EQ(pvd, series.to_string());
   // Every listed file opens.
   for (int k = 0; k < 3; ++k) {
-    EXPECT_EQ(read(dir_ / "frames" / ("particles_" + std::to_string(k) + ".vtp"))
-                  ->GetNumberOfPolys(),
-              2);
+    EXPECT_EQ(
+        read(dir_ / "frames" / ("particles_" + std::to_string(k) + ".vtp"))->GetNumberOfPolys(), 2);
   }
   EXPECT_THROW(series.add(0.25, dir_ / "frames" / "particles_0.vtp"), std::invalid_argument);
 }

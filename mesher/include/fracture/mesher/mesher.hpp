@@ -34,8 +34,8 @@ inline constexpr double spacing_factor = 0.6954;
 inline constexpr double boundary_margin_factor = 0.25;
 
 struct MeshOptions {
-  double particle_size = 0.0055;    ///< L, metres: diameter of the disk of the mean cell area
-  double thickness = 1.0;           ///< out-of-plane thickness e, metres (interface area = l e)
+  double particle_size = 0.0055; ///< L, metres: diameter of the disk of the mean cell area
+  double thickness = 1.0;        ///< out-of-plane thickness e, metres (interface area = l e)
   std::int64_t max_particles = 2'000'000; ///< refuse when the estimated count exceeds this
   /// Shared edges shorter than this fraction of L are not interfaces (the two cells touch at
   /// a near-point, typically four nearly cocircular seeds). Their length is reported.
@@ -44,35 +44,35 @@ struct MeshOptions {
 
 /// A rigid particle: a convex, counter-clockwise polygon.
 struct Particle {
-  std::vector<Point> polygon;     ///< vertices, metres, counter-clockwise, convex
+  std::vector<Point> polygon;      ///< vertices, metres, counter-clockwise, convex
   std::vector<int> edge_neighbour; ///< across edge k (polygon[k] -> polygon[k+1]): the particle
                                    ///< index there, or -1 on the outline
-  Point seed;                     ///< the Poisson-disk seed the cell belongs to, metres
-  double area = 0.0;              ///< m^2 (mass = density * area * thickness)
-  Point centroid;                 ///< metres
-  double inertia_per_mass = 0.0;  ///< polar moment about the centroid per unit mass, m^2
-  int grain = 0;                  ///< index of the grain (outline) it tiles
+  Point seed;                      ///< the Poisson-disk seed the cell belongs to, metres
+  double area = 0.0;               ///< m^2 (mass = density * area * thickness)
+  Point centroid;                  ///< metres
+  double inertia_per_mass = 0.0;   ///< polar moment about the centroid per unit mass, m^2
+  int grain = 0;                   ///< index of the grain (outline) it tiles
 };
 
 /// A glued interface: the edge shared by particles a < b of the same grain.
 struct Interface {
-  int a = 0, b = 0;      ///< particle indices, a < b
-  Point midpoint;        ///< centre of the shared edge, metres (the force acts here)
-  Point normal;          ///< unit normal from a to b
-  Point start, end;      ///< edge end points, metres, in particle a's counter-clockwise order
-  double length = 0.0;   ///< metres
-  double area = 0.0;     ///< length * thickness, m^2
+  int a = 0, b = 0;    ///< particle indices, a < b
+  Point midpoint;      ///< centre of the shared edge, metres (the force acts here)
+  Point normal;        ///< unit normal from a to b
+  Point start, end;    ///< edge end points, metres, in particle a's counter-clockwise order
+  double length = 0.0; ///< metres
+  double area = 0.0;   ///< length * thickness, m^2
 };
 
 struct GrainInfo {
   Outline outline;
-  double outline_area = 0.0;   ///< m^2
-  int first_particle = 0;      ///< particles [first_particle, first_particle + particles)
+  double outline_area = 0.0; ///< m^2
+  int first_particle = 0;    ///< particles [first_particle, first_particle + particles)
   int particles = 0;
-  int first_interface = 0;     ///< interfaces [first_interface, first_interface + interfaces)
+  int first_interface = 0; ///< interfaces [first_interface, first_interface + interfaces)
   int interfaces = 0;
-  std::uint64_t seed = 0;      ///< seed of this grain's sampling
-  int short_edges_dropped = 0; ///< shared edges below min_interface_fraction * L
+  std::uint64_t seed = 0;         ///< seed of this grain's sampling
+  int short_edges_dropped = 0;    ///< shared edges below min_interface_fraction * L
   double short_edge_length = 0.0; ///< their total length, metres
 };
 

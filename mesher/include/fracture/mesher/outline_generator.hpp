@@ -18,11 +18,11 @@
 namespace fracture::mesher {
 
 struct OutlineGeneratorOptions {
-  int count = 75;              ///< number of outlines
-  double diameter_min = 0.05;  ///< metres
-  double diameter_max = 0.06;  ///< metres
-  int vertices_min = 5;        ///< >= 3
-  int vertices_max = 6;        ///< >= vertices_min
+  int count = 75;             ///< number of outlines
+  double diameter_min = 0.05; ///< metres
+  double diameter_max = 0.06; ///< metres
+  int vertices_min = 5;       ///< >= 3
+  int vertices_max = 6;       ///< >= vertices_min
   std::uint64_t seed = 1;
   /// Accepted outline areas, m^2: a grain (diameter, vertex count and angles) is redrawn until
   /// its area falls in [area_min, area_max]. 0 and 0 accept every area. The paper's grains
