@@ -106,6 +106,7 @@ void write_vtp(const std::filesystem::path& path, const VtkPolyData& data) {
     writer->SetFileName(temporary.string().c_str());
     writer->SetDataModeToAppended();
     writer->SetCompressorTypeToZLib();
+    writer->SetHeaderTypeToUInt64(); // block sizes past 4 GiB for long solver outputs
     if (writer->Write() != 1) {
       throw std::runtime_error("cannot write " + path.string() + ": vtkXMLPolyDataWriter failed");
     }

@@ -1,0 +1,185 @@
+// `fracture mesh` and `fracture shapes generate` end to end: the real executable, its files read
+// back (summary.json with nlohmann::json, the .vtp files with VTK's reader, outlines.wkt with
+// the mesher's reader), and its errors (exit code 1, one message naming the file and grain).
+// By the mirror rule this belongs in tests/pipeline/; it lives here with the mesher's tests
+// because that directory is owned elsewhere.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <vtkCellData.h>
+#include <vtkDataArray.h>
+#include <vtkNew.h>
+#include <vtkPolyData.h>
+#include <vtkSmartPointer.h>
+#include <vtkXMLPolyDataReader.h>
+
+#include "fracture/mesher/outline.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+class MeshCommand : public ::testing::Test {
+protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("fracture_mesh_command_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  /// Runs `fracture ARGS`, returns the exit status; stderr goes to err_.
+  int run(const std::string& args) {
+    const std::string command =
+        std::string(FRACTURE_EXE) + " " + args + " > /dev/null 2> " + (dir_ / "stderr").string();
+    const int status = std::system(command.c_str());
+    std::ifstream in(dir_ / "stderr");
+    std::stringstream text;
+    text << in.rdbuf();
+    err_ = text.str();
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+
+  static std::string text_of(const fs::path& path) {
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+
+  static vtkSmartPointer<vtkPolyData> read_vtp(const fs::path& path) {
+    vtkNew<vtkXMLPolyDataReader> reader;
+    reader->SetFileName(path.string().c_str());
+    reader->Update();
+    vtkSmartPointer<vtkPolyData> out = reader->GetOutput();
+    return out;
+  }
+
+  fs::path dir_;
+  std::string err_;
+};
+
+TEST_F(MeshCommand, WritesSummaryAndVtkFilesThatAgree) {
+  const fs::path out = dir_ / "mesh";
+  ASSERT_EQ(run("mesh " + std::string(FRACTURE_SHAPES_DIR) +
+                "/grain_55mm.wkt --particle-size 0.0055 --thickness 0.01 --out " + out.string()),
+            0)
+      << err_;
+  const auto summary = nlohmann::json::parse(text_of(out / "summary.json"));
+  const int particles = summary.at("particles");
+  const int interfaces = summary.at("interfaces");
+  EXPECT_GE(particles, 60);
+  EXPECT_LE(particles, 70);
+  EXPECT_NEAR(summary.at("particle_area_sum").get<double>() /
+                  summary.at("outline_area").get<double>(),
+              1.0, 1e-9);
+  const double mean_diameter = summary.at("equivalent_diameter").at("mean");
+  EXPECT_GT(mean_diameter, 0.005);
+  EXPECT_LT(mean_diameter, 0.006);
+  EXPECT_LE(summary.at("equivalent_diameter").at("min").get<double>(), mean_diameter);
+  EXPECT_TRUE(summary.at("warnings").empty());
+
+  const auto cells = read_vtp(out / "particles.vtp");
+  ASSERT_EQ(cells->GetNumberOfPolys(), particles);
+  for (const char* name : {"particle_id", "grain_id", "area", "equivalent_diameter", "neighbours",
+                           "inertia_per_mass"}) {
+    ASSERT_NE(cells->GetCellData()->GetArray(name), nullptr) << name;
+  }
+  double area_sum = 0.0;
+  vtkDataArray* area = cells->GetCellData()->GetArray("area");
+  for (vtkIdType k = 0; k < particles; ++k) area_sum += area->GetTuple1(k);
+  EXPECT_NEAR(area_sum, summary.at("particle_area_sum").get<double>(), 1e-15);
+  EXPECT_EQ(cells->GetCellData()->GetArray("particle_id")->GetTuple1(particles - 1), particles - 1);
+
+  const auto lines = read_vtp(out / "interfaces.vtp");
+  ASSERT_EQ(lines->GetNumberOfLines(), interfaces);
+  vtkDataArray* length = lines->GetCellData()->GetArray("length");
+  vtkDataArray* iface_area = lines->GetCellData()->GetArray("area");
+  ASSERT_NE(length, nullptr);
+  ASSERT_NE(iface_area, nullptr);
+  double length_sum = 0.0;
+  for (vtkIdType k = 0; k < interfaces; ++k) {
+    length_sum += length->GetTuple1(k);
+    EXPECT_NEAR(iface_area->GetTuple1(k), 0.01 * length->GetTuple1(k), 1e-18);
+  }
+  EXPECT_NEAR(length_sum, summary.at("interface_length_sum").get<double>(), 1e-12);
+  for (const auto& entry : fs::directory_iterator(out)) {
+    EXPECT_EQ(entry.path().string().find(".tmp."), std::string::npos) << entry.path();
+  }
+}
+
+TEST_F(MeshCommand, SameSeedSameFilesOtherSeedOtherFiles) {
+  const std::string shape = std::string(FRACTURE_SHAPES_DIR) + "/hand_drawn_grains.wkt";
+  ASSERT_EQ(run("mesh " + shape + " --particle-size 0.004 --seed 3 --out " + (dir_ / "a").string()),
+            0);
+  ASSERT_EQ(run("mesh " + shape + " --particle-size 0.004 --seed 3 --out " + (dir_ / "b").string()),
+            0);
+  ASSERT_EQ(run("mesh " + shape + " --particle-size 0.004 --seed 4 --out " + (dir_ / "c").string()),
+            0);
+  EXPECT_EQ(text_of(dir_ / "a" / "particles.vtp"), text_of(dir_ / "b" / "particles.vtp"));
+  EXPECT_EQ(text_of(dir_ / "a" / "interfaces.vtp"), text_of(dir_ / "b" / "interfaces.vtp"));
+  EXPECT_NE(text_of(dir_ / "a" / "particles.vtp"), text_of(dir_ / "c" / "particles.vtp"));
+}
+
+TEST_F(MeshCommand, WarningsArePrintedAndListed) {
+  const fs::path shape = dir_ / "cw.wkt";
+  std::ofstream(shape) << "POLYGON ((0 0, 0 0.02, 0.02 0.02, 0.02 0.01, 0.02 0, 0 0))\n";
+  ASSERT_EQ(run("mesh " + shape.string() + " --particle-size 0.005 --out " + (dir_ / "m").string()),
+            0);
+  EXPECT_NE(err_.find("warning: " + shape.string() + ":1: grain #1: vertices were clockwise"),
+            std::string::npos)
+      << err_;
+  const auto summary = nlohmann::json::parse(text_of(dir_ / "m" / "summary.json"));
+  ASSERT_EQ(summary.at("warnings").size(), 2u); // collinear vertex, clockwise
+}
+
+TEST_F(MeshCommand, BadInputsFailWithOneMessageAndNoFiles) {
+  const fs::path shape = dir_ / "bad.wkt";
+  const auto expect_error = [&](const std::string& wkt, const std::string& args,
+                                const std::string& message) {
+    std::ofstream(shape) << wkt;
+    EXPECT_EQ(run("mesh " + shape.string() + " " + args + " --out " + (dir_ / "out").string()), 1);
+    EXPECT_NE(err_.find("fracture: error: "), std::string::npos) << err_;
+    EXPECT_NE(err_.find(message), std::string::npos) << err_;
+    EXPECT_FALSE(fs::exists(dir_ / "out" / "summary.json"));
+  };
+  const std::string square = "POLYGON ((0 0, 0.02 0, 0.02 0.02, 0 0.02, 0 0))\n";
+  expect_error("POLYGON ((0 0, 1 0", "--particle-size 0.005", "bad.wkt:1: unreadable WKT");
+  expect_error(square + "POLYGON ((0 0, 0.02 0.02, 0.02 0, 0 0.02, 0 0))", "--particle-size 0.005",
+               "bad.wkt:2: grain #2: self-intersection");
+  expect_error("POLYGON ((0 0, 0.02 0, 0.02 0.01, 0.01 0.01, 0.01 0.02, 0 0.02, 0 0))",
+               "--particle-size 0.005", "outline is not convex at vertex 4");
+  expect_error(square, "--particle-size 1e-6", "would give about 5.09e+08 particles");
+  expect_error(square, "--particle-size 0", "particle size must be a positive length");
+}
+
+TEST_F(MeshCommand, ShapesGenerateWritesReadableDeterministicOutlines) {
+  const std::string args = "shapes generate --count 12 --diameter 0.05:0.06 --vertices 5:6 "
+                           "--area 0.0015:0.0017 --seed 7 --out ";
+  ASSERT_EQ(run(args + (dir_ / "a").string()), 0) << err_;
+  ASSERT_EQ(run(args + (dir_ / "b").string()), 0) << err_;
+  const std::string wkt = text_of(dir_ / "a" / "outlines.wkt");
+  EXPECT_EQ(wkt, text_of(dir_ / "b" / "outlines.wkt"));
+  const auto outlines = fracture::mesher::read_outlines(dir_ / "a" / "outlines.wkt");
+  ASSERT_EQ(outlines.size(), 12u);
+  for (const auto& o : outlines) {
+    EXPECT_TRUE(o.warnings.empty());
+    EXPECT_TRUE(fracture::mesher::is_convex(o.vertices));
+    EXPECT_GE(fracture::mesher::signed_area(o.vertices), 0.0015);
+  }
+  EXPECT_NE(wkt.find("# generated by: fracture shapes generate --count 12"), std::string::npos);
+  const auto summary = nlohmann::json::parse(text_of(dir_ / "a" / "summary.json"));
+  EXPECT_EQ(summary.at("count"), 12);
+  EXPECT_EQ(run("shapes generate --count 3 --diameter 0.05:oops --out " + (dir_ / "c").string()),
+            1);
+  EXPECT_NE(err_.find("--diameter: cannot read 'oops'"), std::string::npos) << err_;
+}
+
+} // namespace
