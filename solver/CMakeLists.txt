@@ -14,3 +14,7 @@ add_library(fracture_solver
 target_include_directories(fracture_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_solver PUBLIC Eigen3::Eigen PRIVATE box2d::box2d)
 fracture_set_warnings(fracture_solver)
+# The coloured NLGS order runs its colours on OpenMP threads; without OpenMP it runs serially.
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(fracture_solver PRIVATE OpenMP::OpenMP_CXX)
+endif()

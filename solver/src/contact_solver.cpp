@@ -1,6 +1,8 @@
 #include "fracture/solver/contact_solver.hpp"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -9,22 +11,27 @@
 namespace fracture::solver {
 namespace {
 
-// Body a loses, body b gains the impulse dn n + dt t.
+// Body a loses, body b gains the impulse dn n + dt t. Immobile bodies (zero inverse mass and
+// inertia) are not written at all, so rows of one colour that share a wall can run in parallel.
 inline void apply_delta(const ConstraintRow& row, double dn, double dt, BodyVelocity* v,
                         const InverseMass* inv) {
   const Vec2 t = perp(row.normal);
   const double px = dn * row.normal.x + dt * t.x;
   const double py = dn * row.normal.y + dt * t.y;
-  BodyVelocity& a = v[row.body_a];
-  BodyVelocity& b = v[row.body_b];
   const InverseMass ia = inv[row.body_a];
   const InverseMass ib = inv[row.body_b];
-  a.vx -= ia.mass * px;
-  a.vy -= ia.mass * py;
-  a.w -= ia.inertia * (row.ra_n * dn + row.ra_t * dt);
-  b.vx += ib.mass * px;
-  b.vy += ib.mass * py;
-  b.w += ib.inertia * (row.rb_n * dn + row.rb_t * dt);
+  if (ia.mass != 0.0 || ia.inertia != 0.0) {
+    BodyVelocity& a = v[row.body_a];
+    a.vx -= ia.mass * px;
+    a.vy -= ia.mass * py;
+    a.w -= ia.inertia * (row.ra_n * dn + row.ra_t * dt);
+  }
+  if (ib.mass != 0.0 || ib.inertia != 0.0) {
+    BodyVelocity& b = v[row.body_b];
+    b.vx += ib.mass * px;
+    b.vy += ib.mass * py;
+    b.w += ib.inertia * (row.rb_n * dn + row.rb_t * dt);
+  }
 }
 
 inline Vec2 relative_velocity(const ConstraintRow& row, const BodyVelocity* v) {
@@ -120,6 +127,10 @@ void validate(const NlgsOptions& o) {
   }
   if (!(o.tolerance > 0.0)) throw std::invalid_argument("NLGS: tolerance must be > 0");
   if (o.check_every < 1) throw std::invalid_argument("NLGS: check_every must be >= 1");
+  if (o.threads < 1 || o.threads > 256) {
+    throw std::invalid_argument("NLGS: threads must be in [1, 256], got " +
+                                std::to_string(o.threads));
+  }
   if (!(o.relaxation > 0.0 && o.relaxation < 2.0)) {
     throw std::invalid_argument("NLGS: relaxation must be in (0, 2), got " +
                                 std::to_string(o.relaxation));
@@ -132,53 +143,219 @@ struct SweepNorms {
   double sum_du2 = 0.0, max_du2 = 0.0, sum_wr2 = 0.0;
 };
 
-// One Gauss–Seidel sweep over the rows in `order`. Record: store each row's velocity on leaving
-// it (the sweep before a check needs it); Check: accumulate the norms against those values.
+// One row of a Gauss–Seidel sweep. Record: store the row's velocity on leaving it (the sweep
+// before a check needs it); Check: accumulate the norms against the stored value.
+template <bool Record, bool Check>
+inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel,
+                  const InverseMass* im, double omega, Vec2* last_u, SweepNorms& norms) {
+  // 1. Local velocity, and with this row's impulse removed plus the bias: U0.
+  const Vec2 u = relative_velocity(row, vel);
+  const double u0n = u.x - row.w_nn * row.impulse_n - row.w_nt * row.impulse_t + row.bias_n;
+  const double u0t = u.y - row.w_nt * row.impulse_n - row.w_tt * row.impulse_t + row.bias_t;
+  // 2. Exact local solution with the other rows frozen.
+  Vec2 r = row.kind == RowKind::contact ? solve_signorini_coulomb(row, u0n, u0t)
+                                        : solve_bilateral(row, u0n, u0t);
+  // 3. Relaxation (a convex combination keeps r in the Coulomb cone for omega <= 1).
+  if (omega != 1.0) {
+    r.x = omega * r.x + (1.0 - omega) * row.impulse_n;
+    r.y = omega * r.y + (1.0 - omega) * row.impulse_t;
+    if (row.kind == RowKind::contact) {
+      r.x = std::max(r.x, 0.0);
+      r.y = std::clamp(r.y, -row.friction * r.x, row.friction * r.x);
+    }
+  }
+  // 4. Apply the change to both bodies.
+  const double dn = r.x - row.impulse_n;
+  const double dt = r.y - row.impulse_t;
+  apply_delta(row, dn, dt, vel, im);
+  row.impulse_n = r.x;
+  row.impulse_t = r.y;
+  // 5. Velocity change since this row's previous visit, caused by the other rows: the row
+  // satisfied its law after that visit, so du measures how far it is from it now.
+  if constexpr (Check) {
+    const Vec2 du = u - last_u[index];
+    const double du2 = dot(du, du);
+    norms.sum_du2 += du2;
+    norms.max_du2 = std::max(norms.max_du2, du2);
+    const double wrn = row.w_nn * r.x + row.w_nt * r.y;
+    const double wrt = row.w_nt * r.x + row.w_tt * r.y;
+    norms.sum_wr2 += wrn * wrn + wrt * wrt;
+  }
+  if constexpr (Record) {
+    last_u[index] = {u.x + row.w_nn * dn + row.w_nt * dt, u.y + row.w_nt * dn + row.w_tt * dt};
+  }
+}
+
 template <bool Record, bool Check>
 SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n,
                  BodyVelocity* vel, const InverseMass* im, double omega, Vec2* last_u) {
   SweepNorms norms;
   for (std::size_t k = 0; k < n; ++k) {
-    const std::uint32_t index = order ? order[k] : static_cast<std::uint32_t>(k);
-    ConstraintRow& row = rows[index];
-    // 1. Local velocity, and with this row's impulse removed plus the bias: U0.
-    const Vec2 u = relative_velocity(row, vel);
-    const double u0n = u.x - row.w_nn * row.impulse_n - row.w_nt * row.impulse_t + row.bias_n;
-    const double u0t = u.y - row.w_nt * row.impulse_n - row.w_tt * row.impulse_t + row.bias_t;
-    // 2. Exact local solution with the other rows frozen.
-    Vec2 r = row.kind == RowKind::contact ? solve_signorini_coulomb(row, u0n, u0t)
-                                          : solve_bilateral(row, u0n, u0t);
-    // 3. Relaxation (a convex combination keeps r in the Coulomb cone for omega <= 1).
-    if (omega != 1.0) {
-      r.x = omega * r.x + (1.0 - omega) * row.impulse_n;
-      r.y = omega * r.y + (1.0 - omega) * row.impulse_t;
-      if (row.kind == RowKind::contact) {
-        r.x = std::max(r.x, 0.0);
-        r.y = std::clamp(r.y, -row.friction * r.x, row.friction * r.x);
-      }
-    }
-    // 4. Apply the change to both bodies.
-    const double dn = r.x - row.impulse_n;
-    const double dt = r.y - row.impulse_t;
-    apply_delta(row, dn, dt, vel, im);
-    row.impulse_n = r.x;
-    row.impulse_t = r.y;
-    // 5. Velocity change since this row's previous visit, caused by the other rows: the row
-    // satisfied its law after that visit, so du measures how far it is from it now.
-    if constexpr (Check) {
-      const Vec2 du = u - last_u[index];
-      const double du2 = dot(du, du);
-      norms.sum_du2 += du2;
-      norms.max_du2 = std::max(norms.max_du2, du2);
-      const double wrn = row.w_nn * r.x + row.w_nt * r.y;
-      const double wrt = row.w_nt * r.x + row.w_tt * r.y;
-      norms.sum_wr2 += wrn * wrn + wrt * wrt;
-    }
-    if constexpr (Record) {
-      last_u[index] = {u.x + row.w_nn * dn + row.w_nt * dt, u.y + row.w_nt * dn + row.w_tt * dt};
-    }
+    const std::size_t index = order ? order[k] : k;
+    visit<Record, Check>(rows[index], index, vel, im, omega, last_u, norms);
   }
   return norms;
+}
+
+// Multi-colour order: rows of one colour share no mobile body, so they can be solved at the
+// same time; colours are swept one after the other (a Gauss–Seidel order of its own, fixed for
+// a given row list, independent of the thread count). Greedy: the first colour free at both
+// bodies, at most 64 colours (more falls back to the last colour, solved serially).
+struct Colouring {
+  std::vector<std::uint32_t> row_of;  // rows sorted by colour
+  std::vector<std::size_t> start;     // colour c is row_of[start[c] .. start[c+1])
+  bool last_is_serial = false;
+};
+
+void colour_rows(std::span<const ConstraintRow> rows, std::span<const InverseMass> inv,
+                 std::size_t body_count, Colouring& out) {
+  thread_local std::vector<std::uint64_t> used;
+  thread_local std::vector<std::uint8_t> colour;
+  used.assign(body_count, 0);
+  colour.resize(rows.size());
+  constexpr int kMax = 64;
+  std::array<std::size_t, kMax + 1> count{};
+  out.last_is_serial = false;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const ConstraintRow& r = rows[k];
+    const bool mobile_a = inv[r.body_a].mass != 0.0 || inv[r.body_a].inertia != 0.0;
+    const bool mobile_b = inv[r.body_b].mass != 0.0 || inv[r.body_b].inertia != 0.0;
+    const std::uint64_t busy = (mobile_a ? used[r.body_a] : 0) | (mobile_b ? used[r.body_b] : 0);
+    int c = busy == ~0ULL ? kMax : std::countr_one(busy);
+    if (c >= kMax - 1) {
+      c = kMax - 1; // overflow colour: solved serially
+      out.last_is_serial = true;
+    }
+    if (mobile_a) used[r.body_a] |= 1ULL << c;
+    if (mobile_b) used[r.body_b] |= 1ULL << c;
+    colour[k] = static_cast<std::uint8_t>(c);
+    ++count[static_cast<std::size_t>(c) + 1];
+  }
+  int colours = 0;
+  for (int c = 0; c < kMax; ++c) {
+    if (count[static_cast<std::size_t>(c) + 1] > 0) colours = c + 1;
+  }
+  out.start.assign(static_cast<std::size_t>(colours) + 1, 0);
+  for (int c = 0; c < colours; ++c) {
+    out.start[static_cast<std::size_t>(c) + 1] =
+        out.start[static_cast<std::size_t>(c)] + count[static_cast<std::size_t>(c) + 1];
+  }
+  out.row_of.resize(rows.size());
+  std::vector<std::size_t> fill(out.start.begin(), out.start.end() - 1);
+  for (std::size_t k = 0; k < rows.size(); ++k) out.row_of[fill[colour[k]]++] = static_cast<std::uint32_t>(k);
+  if (colours < kMax) out.last_is_serial = false;
+}
+
+bool converged_by(const NlgsOptions& options, NlgsReport& report, const SweepNorms& norms,
+                  std::size_t n) {
+  if (norms.sum_wr2 > 0.0) {
+    report.quad = std::sqrt(norms.sum_du2 / norms.sum_wr2);
+    report.maxm = std::sqrt(norms.max_du2 / (norms.sum_wr2 / static_cast<double>(n)));
+  } else {
+    // No reaction anywhere: converged iff nothing moved.
+    report.quad = report.maxm = norms.sum_du2 > 0.0 ? 1.0 : 0.0;
+  }
+  if (options.record_history) report.quad_history.push_back(report.quad);
+  const bool quad_ok = report.quad < options.tolerance;
+  const bool maxm_ok = report.maxm < options.tolerance;
+  return options.norm == ConvergenceNorm::quad   ? quad_ok
+         : options.norm == ConvergenceNorm::maxm ? maxm_ok
+                                                 : quad_ok && maxm_ok;
+}
+
+bool is_check(const NlgsOptions& o, int iter) {
+  // The first sweep has no previous velocity to compare with: checks start at sweep 2.
+  return iter >= 2 && (iter % o.check_every == 0 || iter == o.max_iterations);
+}
+
+// The coloured sweeps, on `threads` OpenMP threads (serially without OpenMP).
+void solve_coloured(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
+                    std::span<const InverseMass> inv, const NlgsOptions& options,
+                    NlgsReport& report) {
+  thread_local Colouring colouring;
+  colour_rows(rows, inv, v.size(), colouring);
+  thread_local std::vector<Vec2> last_u;
+  last_u.assign(rows.size(), Vec2{});
+  ConstraintRow* row_data = rows.data();
+  BodyVelocity* vel = v.data();
+  const InverseMass* im = inv.data();
+  Vec2* last = last_u.data();
+  const double omega = options.relaxation;
+  const std::uint32_t* row_of = colouring.row_of.data();
+  const std::size_t colours = colouring.start.size() - 1;
+  const std::size_t* start = colouring.start.data();
+  const bool last_serial = colouring.last_is_serial;
+  const std::size_t n = rows.size();
+  double sum_du2 = 0.0, max_du2 = 0.0, sum_wr2 = 0.0;
+  bool stop = false;
+  int done = 0;
+  (void)last_serial;
+#if defined(_OPENMP)
+#pragma omp parallel num_threads(options.threads) default(none)                               \
+    shared(row_data, vel, im, last, row_of, start, colours, omega, options, report, stop, done, \
+               sum_du2, max_du2, sum_wr2, n, last_serial)
+#endif
+  for (int iter = 1; iter <= options.max_iterations; ++iter) {
+    const bool check = is_check(options, iter);
+    const bool record = is_check(options, iter + 1);
+    for (std::size_t c = 0; c < colours; ++c) {
+      const auto begin = static_cast<std::ptrdiff_t>(start[c]);
+      const auto end = static_cast<std::ptrdiff_t>(start[c + 1]);
+      const bool serial = last_serial && c + 1 == colours;
+      if (serial) {
+#if defined(_OPENMP)
+#pragma omp single
+#endif
+        {
+          SweepNorms norms;
+          for (std::ptrdiff_t k = begin; k < end; ++k) {
+            const std::uint32_t i = row_of[k];
+            if (check) {
+              visit<true, true>(row_data[i], i, vel, im, omega, last, norms);
+            } else if (record) {
+              visit<true, false>(row_data[i], i, vel, im, omega, last, norms);
+            } else {
+              visit<false, false>(row_data[i], i, vel, im, omega, last, norms);
+            }
+          }
+          sum_du2 += norms.sum_du2;
+          sum_wr2 += norms.sum_wr2;
+          max_du2 = std::max(max_du2, norms.max_du2);
+        }
+        continue;
+      }
+#if defined(_OPENMP)
+#pragma omp for schedule(static) reduction(+ : sum_du2, sum_wr2) reduction(max : max_du2)
+#endif
+      for (std::ptrdiff_t k = begin; k < end; ++k) {
+        const std::uint32_t i = row_of[k];
+        SweepNorms norms;
+        if (check) {
+          visit<true, true>(row_data[i], i, vel, im, omega, last, norms);
+          sum_du2 += norms.sum_du2;
+          sum_wr2 += norms.sum_wr2;
+          max_du2 = std::max(max_du2, norms.max_du2);
+        } else if (record) {
+          visit<true, false>(row_data[i], i, vel, im, omega, last, norms);
+        } else {
+          visit<false, false>(row_data[i], i, vel, im, omega, last, norms);
+        }
+      }
+    }
+#if defined(_OPENMP)
+#pragma omp single
+#endif
+    {
+      done = iter;
+      if (check) {
+        stop = converged_by(options, report, SweepNorms{sum_du2, max_du2, sum_wr2}, n);
+        sum_du2 = max_du2 = sum_wr2 = 0.0;
+      }
+    }
+    if (stop) break;
+  }
+  report.iterations = done;
+  report.converged = stop;
 }
 
 } // namespace
@@ -192,6 +369,10 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
     report.converged = true;
     return report;
   }
+  if (options.order == RowOrder::coloured) {
+    solve_coloured(rows, v, inv, options, report);
+    return report;
+  }
   thread_local std::vector<Vec2> last_u; // local velocity when the row was last left
   thread_local std::vector<std::uint32_t> order;
   last_u.assign(n, Vec2{});
@@ -201,9 +382,6 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
     std::iota(order.begin(), order.end(), 0u);
   }
   std::uint64_t seed = options.shuffle_seed;
-  const auto is_check = [&](int iter) {
-    return iter >= 2 && (iter % options.check_every == 0 || iter == options.max_iterations);
-  };
 
   for (int iter = 1; iter <= options.max_iterations; ++iter) {
     if (shuffled) {
@@ -212,9 +390,8 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
         std::swap(order[i], order[j]);
       }
     }
-    // The first sweep has no previous velocity to compare with: checks start at sweep 2.
-    const bool check = is_check(iter);
-    const bool record = is_check(iter + 1);
+    const bool check = is_check(options, iter);
+    const bool record = is_check(options, iter + 1);
     const std::uint32_t* ord = shuffled ? order.data() : nullptr;
     SweepNorms norms;
     if (check && record) {
@@ -232,20 +409,7 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
     }
     report.iterations = iter;
     if (!check) continue;
-    if (norms.sum_wr2 > 0.0) {
-      report.quad = std::sqrt(norms.sum_du2 / norms.sum_wr2);
-      report.maxm = std::sqrt(norms.max_du2 / (norms.sum_wr2 / static_cast<double>(n)));
-    } else {
-      // No reaction anywhere: converged iff nothing moved.
-      report.quad = report.maxm = norms.sum_du2 > 0.0 ? 1.0 : 0.0;
-    }
-    if (options.record_history) report.quad_history.push_back(report.quad);
-    const bool quad_ok = report.quad < options.tolerance;
-    const bool maxm_ok = report.maxm < options.tolerance;
-    const bool ok = options.norm == ConvergenceNorm::quad   ? quad_ok
-                    : options.norm == ConvergenceNorm::maxm ? maxm_ok
-                                                            : quad_ok && maxm_ok;
-    if (ok) {
+    if (converged_by(options, report, norms, n)) {
       report.converged = true;
       break;
     }

@@ -72,6 +72,10 @@ void validate(const WorldOptions& o) {
     bad("NSCD: anticipation_distance must be >= 0 m, got " + num(o.anticipation_distance));
   }
   if (!(o.reference_face_tolerance >= 0.0)) bad("NSCD: reference_face_tolerance must be >= 0");
+  if (!(o.interface_drift_correction >= 0.0 && o.interface_drift_correction <= 1.0)) {
+    bad("NSCD: interface_drift_correction must be in [0, 1], got " +
+        num(o.interface_drift_correction));
+  }
   if (!finite(o.gravity)) bad("NSCD: gravity is not finite");
   validate(o.nlgs);
 }
@@ -351,8 +355,9 @@ void World::prepare_stage(std::span<const Transform> predicted) {
     row.body_b = g.body_b;
     row.normal = rotate(xa.q, g.normal_a);
     const Vec2 jump = pb - pa;
-    row.bias_n = dot(jump, row.normal) / h_theta;
-    row.bias_t = dot(jump, perp(row.normal)) / h_theta;
+    const double beta = options_.interface_drift_correction;
+    row.bias_n = beta * dot(jump, row.normal) / h_theta;
+    row.bias_t = beta * dot(jump, perp(row.normal)) / h_theta;
     row.compliance = g.compliance / (g.area * h * h_theta);
     row.impulse_n = g.impulse_n;
     row.impulse_t = g.impulse_t;

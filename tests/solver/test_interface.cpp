@@ -221,8 +221,13 @@ TEST(Interface, ShedLoadBreaksTheNeighbourOnTheNextStep) {
 // Spurious compliance: a glued 6 x 6 cluster resting on a floor and pressed from above. With
 // a small iteration cap, NLGS leaves the intact interfaces opening/sliding (the cluster behaves
 // as if elastic); the violation falls as the cap grows.
-double cluster_violation(int cap) {
+struct ClusterRun {
+  double residual_first = 0; ///< rms interface residual after the first step, m/s
+  double settlement = 0;     ///< downward motion of the top row after all steps, m
+};
+ClusterRun glued_cluster(int cap, int steps, bool warm_start) {
   WorldOptions o;
+  o.warm_start = warm_start;
   o.nlgs.max_iterations = cap;
   o.nlgs.tolerance = 1e-300; // run to the cap
   World w(o);
@@ -250,9 +255,17 @@ double cluster_violation(int cap) {
     }
   }
   for (int i = 0; i < n; ++i) w.set_applied_force(id[i * n + n - 1], {0, -50.0}, 0); // press
-  w.step();
-  return w.interface_residual().rms;
+  const double top0 = w.position(id[n - 1]).y;
+  ClusterRun r;
+  for (int k = 0; k < steps; ++k) {
+    w.step();
+    if (k == 0) r.residual_first = w.interface_residual().rms;
+  }
+  r.settlement = top0 - w.position(id[n - 1]).y;
+  return r;
 }
+
+double cluster_violation(int cap) { return glued_cluster(cap, 1, true).residual_first; }
 
 TEST(Interface, GluedClusterRigidityViolationFallsWithTheIterationCap) {
   const double v5 = cluster_violation(5);
@@ -264,6 +277,19 @@ TEST(Interface, GluedClusterRigidityViolationFallsWithTheIterationCap) {
   EXPECT_LT(v500, v50);
   EXPECT_LT(v5000, v500);
   EXPECT_LT(v5000, 1e-3 * v5);
+}
+
+// Over many steps the unconverged part shows as settlement of a grain that should be rigid.
+// With the defaults (warm start, drift correction 0.2) it shrinks with the cap and stays
+// bounded; docs/solver.md charts it, including the small caps where warm start diverges.
+TEST(Interface, GluedClusterSettlementShrinksWithTheCapAtTheDefaults) {
+  const double s50 = glued_cluster(50, 100, true).settlement;
+  const double s500 = glued_cluster(500, 100, true).settlement;
+  const double s2000 = glued_cluster(2000, 100, true).settlement;
+  EXPECT_LT(std::abs(s50), 1e-3) << s50;
+  EXPECT_LT(std::abs(s500), std::abs(s50)) << s500;
+  EXPECT_LT(std::abs(s2000), std::abs(s500)) << s2000;
+  EXPECT_LT(std::abs(s2000), 1e-7) << s2000;
 }
 
 } // namespace

@@ -282,14 +282,15 @@ TEST(Nscd, PileEnergyNeverGrowsForThetaAtLeastHalf) {
 
 // --- determinism --------------------------------------------------------------------------
 
-std::uint64_t pile_hash(RowOrder order) {
+std::uint64_t pile_hash(RowOrder order, int threads = 1, int steps = 300) {
   WorldOptions o = defaults();
   o.nlgs.tolerance = 1e-5;
   o.nlgs.max_iterations = 100;
   o.nlgs.order = order;
+  o.nlgs.threads = threads;
   World w(o);
   testing::add_small_pile(w, 30, 6, 0.045, 11);
-  for (int k = 0; k < 300; ++k) w.step();
+  for (int k = 0; k < steps; ++k) w.step();
   return w.state_hash();
 }
 
@@ -303,6 +304,15 @@ TEST(Nscd, FinalStateHashIsBitIdenticalRunAfterRun) {
   // with a commit that says why the trajectory changed.
   RecordProperty("hash", std::to_string(a));
   EXPECT_EQ(a, 17046551103534912680u) << "reference hash: " << a;
+}
+
+// The coloured order is one fixed Gauss–Seidel order whatever the number of threads: rows of
+// a colour share no mobile body, so running them at once changes nothing.
+TEST(Nscd, ColouredOrderGivesTheSameStateOnOneAndTwoThreads) {
+  // (a short run: on a problem this small the threads mostly wait at the colour barriers)
+  const std::uint64_t one = pile_hash(RowOrder::coloured, 1, 60);
+  EXPECT_EQ(one, pile_hash(RowOrder::coloured, 2, 60));
+  EXPECT_NE(one, pile_hash(RowOrder::fixed, 1, 60));
 }
 
 } // namespace

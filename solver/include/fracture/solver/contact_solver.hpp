@@ -88,7 +88,12 @@ Vec2 solve_signorini_coulomb(const ConstraintRow& row, double u0_n, double u0_t)
 Vec2 solve_bilateral(const ConstraintRow& row, double u0_n, double u0_t);
 
 enum class ConvergenceNorm { quad, maxm, both };
-enum class RowOrder { fixed, shuffled };
+/// fixed: row order as given; shuffled: a new permutation every sweep; coloured: rows grouped
+/// in colours that share no mobile body, colour after colour, rows of a colour in parallel on
+/// `threads` threads (OpenMP). Each order is a different Gauss–Seidel method; each is
+/// deterministic for a given problem (coloured: whatever the thread count, up to the rounding
+/// of the norm sums that decide when to stop).
+enum class RowOrder { fixed, shuffled, coloured };
 
 struct NlgsOptions {
   int max_iterations = 500;     ///< iteration cap (sweeps), >= 1
@@ -98,6 +103,7 @@ struct NlgsOptions {
   double relaxation = 1.0;      ///< omega in (0, 2), dimensionless; 1 = plain Gauss–Seidel
   RowOrder order = RowOrder::fixed; ///< shuffled: a new permutation every sweep
   std::uint64_t shuffle_seed = 1;   ///< seed of the (portable) shuffle
+  int threads = 1;              ///< OpenMP threads for the coloured order, [1, 256]
   bool record_history = false;  ///< keep Quad after every checked sweep
 };
 
