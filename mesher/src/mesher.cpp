@@ -109,7 +109,8 @@ void merge_close_vertices(LabelledPolygon& polygon, double tolerance) {
   for (std::size_t k = 0; polygon.vertices.size() >= 3 && k < polygon.vertices.size();) {
     const Point a = polygon.vertices[k];
     const Point b = polygon.vertices[(k + 1) % polygon.vertices.size()];
-    if (std::hypot(b.x - a.x, b.y - a.y) <= tolerance) {
+    const double dx = b.x - a.x, dy = b.y - a.y;
+    if (dx * dx + dy * dy <= tolerance * tolerance) {
       polygon.vertices.erase(polygon.vertices.begin() + static_cast<std::ptrdiff_t>(k));
       polygon.label.erase(polygon.label.begin() + static_cast<std::ptrdiff_t>(k));
     } else {
@@ -203,7 +204,8 @@ Assembly mesh_grain(const Outline& outline, const MeshOptions& options, std::uin
 
   double size = 0.0; // outline diameter, the scale of the rounding tolerance
   for (const Point& a : outline.vertices) {
-    for (const Point& b : outline.vertices) size = std::max(size, std::hypot(a.x - b.x, a.y - b.y));
+    for (const Point& b : outline.vertices)
+      size = std::max(size, std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y)));
   }
   const double same_point = 1e-12 * size;
   const double min_interface = options.min_interface_fraction * options.particle_size;
@@ -251,7 +253,7 @@ Assembly mesh_grain(const Outline& outline, const MeshOptions& options, std::uin
       const int j = p.edge_neighbour[k];
       if (j <= static_cast<int>(i)) continue;
       const Point a = p.polygon[k], b = p.polygon[(k + 1) % n];
-      const double length = std::hypot(b.x - a.x, b.y - a.y);
+      const double length = std::sqrt((b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y));
       if (length < min_interface) {
         ++info.short_edges_dropped;
         info.short_edge_length += length;

@@ -39,7 +39,8 @@ std::vector<Point> poisson_disk_samples(const std::vector<Point>& polygon, doubl
       const double ex = b.x - a.x, ey = b.y - a.y;
       const double t =
           std::clamp(((p.x - a.x) * ex + (p.y - a.y) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
-      if (std::hypot(p.x - a.x - t * ex, p.y - a.y - t * ey) < boundary_margin) return false;
+      const double dx = p.x - a.x - t * ex, dy = p.y - a.y - t * ey;
+      if (dx * dx + dy * dy < boundary_margin * boundary_margin) return false;
     }
     return true;
   };
