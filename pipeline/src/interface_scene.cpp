@@ -3,15 +3,20 @@
 // ramp, optionally held at a constant stress (creep). Writes summary.json (simulated next to
 // analytic fracture point) and series.csv.
 //
-// The loading stress is s(t) = min(stress_rate t, hold_stress). Over a step [t, t + dt] the
-// interface carries the step-average force S * mean(s) — the impulse over the step divided by
-// dt, which is what the NSCD solver hands the damage law — and d is advanced with the chosen
-// update. The effective stress ratio is x = s / sigma0 in tension and s / (mu sigma0) in shear.
+// The loading stress is s(t) = min(stress_rate t, hold_stress). Over a step [t, t + dt] the free
+// particle is pulled by the step-average force S * mean(s); the NSCD solve (solver.method =
+// "fragment", the default, or "particle") finds the interface impulse that holds it, and the
+// solver's damage update advances d with that impulse / dt. solver.method = "law" skips the
+// bodies and feeds S * mean(s) straight to the same update: the reference the solvers must
+// match (tests/pipeline/test_interface_scene.cpp). The effective stress ratio is
+// x = s / sigma0 in tension and s / (mu sigma0) in shear.
 #include "fracture/pipeline/scenes.hpp"
 
 #include "fracture/output/atomic_file.hpp"
 #include "fracture/output/csv_series.hpp"
+#include "fracture/solver/fragment_world.hpp"
 #include "fracture/solver/interface_law.hpp"
+#include "fracture/solver/nscd.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -19,12 +24,18 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <type_traits>
 #include <optional>
 
 namespace fracture::pipeline {
 namespace {
 
+enum class Method { fragment, particle, law };
+
 struct InterfaceScene {
+  Method method = Method::fragment;
+  int max_iterations = 50;     ///< NLGS cap
+  double tolerance = 1e-10;    ///< NLGS tolerance (Quad)
   law::Material material;
   double initial_damage = 0.0; ///< d0
   double area = 0.0;           ///< S, m^2
@@ -99,6 +110,20 @@ InterfaceScene read_scene(const SceneConfig& config) {
   if (check.level == law::StabilityCheck::Level::warning) {
     scene.warnings.push_back("solver.dt: damage update '" + update + "': " + check.reason);
   }
+  const std::string method = config.string_or("solver.method", "fragment");
+  if (method == "fragment") {
+    scene.method = Method::fragment;
+  } else if (method == "particle") {
+    scene.method = Method::particle;
+  } else if (method == "law") {
+    scene.method = Method::law;
+  } else {
+    config.fail("solver.method", "expected 'fragment', 'particle' or 'law', found '" + method + "'");
+  }
+  scene.max_iterations = static_cast<int>(config.integer_or("solver.max_iterations", 50));
+  if (scene.max_iterations < 1) config.fail("solver.max_iterations", "expected >= 1");
+  scene.tolerance = config.number_or("solver.tolerance", 1e-10, "1");
+  if (!(scene.tolerance > 0.0)) config.fail("solver.tolerance", "expected > 0");
   scene.output_interval = config.number_or("output.interval", 0.0, "s");
   if (scene.output_interval < 0.0) config.fail("output.interval", "expected >= 0 s");
   config.check_all_used();
@@ -135,43 +160,173 @@ struct Outcome {
   double critical_stress_ratio = 0.0;
   double rupture_time = 0.0;
   std::int64_t steps = 0;
+  double max_force_error = 0.0; ///< max |solver interface force - load| / load over the run
 };
 
-Outcome simulate(const InterfaceScene& scene, output::CsvSeries& series) {
+// One step of the single interface: under the step's load (newtons, in the loading direction),
+// returns the damage step and the interface force the solve produced (same direction).
+struct InterfaceStep {
+  law::DamageStep damage;
+  double force = 0.0;
+};
+
+// The law alone: the load is the interface force.
+class LawStepper {
+public:
+  explicit LawStepper(const InterfaceScene& scene) : scene_(scene), damage_(scene.initial_damage) {}
+  InterfaceStep step(double load, double dt) {
+    InterfaceStep out;
+    out.damage = law::update_damage(scene_.material, scene_.area, force_for_load(load), damage_,
+                                    dt, scene_.update);
+    out.force = load;
+    damage_ = out.damage.damage;
+    return out;
+  }
+
+private:
+  law::Force force_for_load(double load) const {
+    return scene_.shear ? law::Force{0.0, load} : law::Force{load, 0.0};
+  }
+  const InterfaceScene& scene_;
+  double damage_;
+};
+
+// Two particles in a solver: a (fixed) below, b (free, no gravity) glued on top of it by the
+// interface along their shared edge y = 0; b is pulled up (tension) or along +x (shear).
+template <class WorldT> class SolverStepper {
+public:
+  SolverStepper(const InterfaceScene& scene, solver::WorldOptions options)
+      : world_(make_options(options)), scene_(scene) {
+    const double side = scene.area / options.thickness; // edge length, m
+    solver::BodyDef fixed;
+    fixed.kind = solver::BodyKind::fixed;
+    fixed.vertices = {{0, -side}, {side, -side}, {side, 0}, {0, 0}};
+    solver::BodyDef free = fixed;
+    free.kind = solver::BodyKind::dynamic;
+    free.vertices = {{0, 0}, {side, 0}, {side, side}, {0, side}};
+    const auto a = world_.add_body(fixed);
+    free_ = world_.add_body(free);
+    solver::InterfaceDef glue;
+    glue.body_a = a;
+    glue.body_b = free_;
+    glue.point = {0.5 * side, 0.0};
+    interface_point_ = glue.point;
+    glue.normal = {0.0, 1.0};
+    glue.length = side;
+    glue.material = scene.material;
+    glue.damage = scene.initial_damage;
+    world_.add_interface(glue);
+  }
+  InterfaceStep step(double load, double dt) {
+    // The load acts along a line through the interface's centre, so that the interface sees
+    // pure tension or pure shear: at b's centroid that is the force plus the torque of its arm
+    // (an interface carries no moment, and a shear force at the centroid would turn b about it).
+    const solver::Vec2 pull = scene_.shear ? solver::Vec2{load, 0.0} : solver::Vec2{0.0, load};
+    const solver::Vec2 arm = interface_point_ - world_.position(free_);
+    world_.set_applied_force(free_, pull, solver::cross(arm, pull));
+    world_.step(); // with the world's dt, which is the scene's (whole steps only)
+    const solver::GluedInterface& g = world_.interfaces()[0];
+    InterfaceStep out;
+    const law::Force f = solver::interface_force(g.impulse_n, g.impulse_t, dt);
+    out.force = scene_.shear ? f.tangential : f.normal;
+    out.damage.damage = g.damage;
+    out.damage.fractured = !g.intact;
+    out.damage.critical_damage = g.critical_damage;
+    out.damage.fracture_fraction = g.fracture_time / dt;
+    return out;
+  }
+
+private:
+  static auto make_options(const solver::WorldOptions& o) {
+    if constexpr (std::is_same_v<WorldT, solver::FragmentWorld>) {
+      solver::FragmentWorldOptions f;
+      f.world = o;
+      return f;
+    } else {
+      return o;
+    }
+  }
+  WorldT world_;
+  const InterfaceScene& scene_;
+  std::uint32_t free_ = 0;
+  solver::Vec2 interface_point_; ///< centre of the shared edge, m (b does not move while glued)
+};
+
+template <class Stepper> Outcome simulate(const InterfaceScene& scene, Stepper& stepper,
+                                          output::CsvSeries& series) {
   Outcome out;
   double damage = scene.initial_damage;
   double next_output = 0.0;
+  double last_force = 0.0;
   auto record = [&](double t, double d, bool broken) {
     const double s = stress_at(scene, t);
     const law::Force f = force_for(scene, s);
     series.add_row({t, s, stress_ratio(scene, s), d,
                     broken ? 0.0 : law::damage_yield(scene.material, scene.area, f, d),
                     broken ? 0.0 : law::fracture_yield(scene.material, scene.area, f, d),
-                    broken ? 1.0 : 0.0});
+                    broken ? 0.0 : last_force, broken ? 1.0 : 0.0});
     next_output = t + scene.output_interval;
   };
   record(0.0, damage, false);
+  // Whole steps only, so that the solvers' fixed dt and the law see the same steps; the run
+  // ends at the first step boundary at or after the duration.
   const auto total_steps = static_cast<std::int64_t>(std::ceil(scene.duration / scene.dt - 1e-9));
   for (std::int64_t n = 0; n < total_steps; ++n) {
     const double t0 = static_cast<double>(n) * scene.dt;
-    const double t1 = std::min(t0 + scene.dt, scene.duration);
-    const law::Force force = force_for(scene, mean_stress(scene, t0, t1));
-    const law::DamageStep step =
-        law::update_damage(scene.material, scene.area, force, damage, t1 - t0, scene.update);
+    const double t1 = t0 + scene.dt;
+    const double load = scene.area * mean_stress(scene, t0, t1);
+    const InterfaceStep step = stepper.step(load, scene.dt);
     out.steps = n + 1;
-    if (step.fractured) {
+    if (load > 0.0 && !step.damage.fractured) {
+      out.max_force_error = std::max(out.max_force_error, std::abs(step.force / load - 1.0));
+    }
+    if (step.damage.fractured) {
+      // A broken interface carries nothing: the rows at fracture show the last intact step's
+      // interface force.
       out.fractured = true;
-      out.critical_damage = step.critical_damage;
-      out.rupture_time = t0 + step.fracture_fraction * (t1 - t0);
+      out.critical_damage = step.damage.critical_damage;
+      out.rupture_time = t0 + step.damage.fracture_fraction * scene.dt;
       out.critical_stress_ratio = stress_ratio(scene, stress_at(scene, out.rupture_time));
-      record(out.rupture_time, step.critical_damage, false); // last point of the evolution
-      record(out.rupture_time, step.damage, true);          // the jump to 1/m
+      record(out.rupture_time, step.damage.critical_damage, false); // last point of the evolution
+      record(out.rupture_time, step.damage.damage, true);          // the jump to 1/m
       return out;
     }
-    damage = step.damage;
+    damage = step.damage.damage;
+    last_force = step.force;
     if (t1 >= next_output - 1e-12 * scene.dt || n + 1 == total_steps) record(t1, damage, false);
   }
   return out;
+}
+
+Outcome run_method(const InterfaceScene& scene, output::CsvSeries& series) {
+  solver::WorldOptions options;
+  options.gravity = {0.0, 0.0};
+  options.dt = scene.dt;
+  options.damage_update = scene.update;
+  options.nlgs.tolerance = scene.tolerance;
+  options.nlgs.max_iterations = scene.max_iterations;
+  switch (scene.method) {
+  case Method::fragment: {
+    SolverStepper<solver::FragmentWorld> stepper(scene, options);
+    return simulate(scene, stepper, series);
+  }
+  case Method::particle: {
+    SolverStepper<solver::World> stepper(scene, options);
+    return simulate(scene, stepper, series);
+  }
+  case Method::law: break;
+  }
+  LawStepper stepper(scene);
+  return simulate(scene, stepper, series);
+}
+
+const char* method_name(Method m) {
+  switch (m) {
+  case Method::fragment: return "fragment";
+  case Method::particle: return "particle";
+  case Method::law: return "law";
+  }
+  return "?";
 }
 
 nlohmann::json fracture_json(bool fractures, double damage, double ratio, double time) {
@@ -197,9 +352,10 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
                             {"damage", "1"},
                             {"damage_yield", "N"},
                             {"fracture_yield", "N"},
+                            {"interface_force", "N"},
                             {"broken", "1"}});
   const auto start = std::chrono::steady_clock::now();
-  const Outcome sim = simulate(scene, series);
+  const Outcome sim = run_method(scene, series);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   // Closed forms in terms of the effective stress (tension: sigma_N; shear: |tau|/mu).
@@ -216,6 +372,8 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
   summary["kind"] = "interface";
   summary["loading_mode"] = scene.shear ? "shear" : "tension";
   summary["damage_update"] = std::string(law::to_string(scene.update));
+  summary["method"] = method_name(scene.method);
+  summary["max_interface_force_error"] = sim.max_force_error;
   summary["dt_s"] = scene.dt;
   summary["m_dt_over_eta"] = scene.material.m * scene.dt / scene.material.eta;
   summary["steps"] = sim.steps;
@@ -234,7 +392,8 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
   summary["warnings"] = scene.warnings;
   summary["units"] = {{"rupture_time", "s"}, {"critical_damage", "1"},
                       {"critical_stress_ratio", "1 (effective stress / sigma0)"},
-                      {"dt_s", "s"}, {"wall_time_s", "s"}};
+                      {"dt_s", "s"}, {"wall_time_s", "s"},
+                      {"max_interface_force_error", "1 (|solver force / load - 1|, max over steps)"}};
 
   series.write(context.out_dir / "series.csv");
   output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");

@@ -73,6 +73,32 @@ TEST(InterfaceScene, TwelveFigureOneCurvesMatchTheCorrectedEquationSix) {
   }
 }
 
+// Issue 5: the interface scene gives the same d_c with both solvers, and both match the law
+// fed with the load directly (the solve's interface force is the load, to the NLGS tolerance).
+TEST(InterfaceScene, FragmentParticleAndLawMethodsAgree) {
+  for (const std::vector<std::string>& extra :
+       {std::vector<std::string>{}, std::vector<std::string>{"material.m=4"},
+        std::vector<std::string>{"loading.mode=shear", "material.mu=0.5"},
+        std::vector<std::string>{"loading.hold_stress=1.1e6", "loading.duration=3"}}) {
+    std::vector<double> dc, tr;
+    for (const char* method : {"fragment", "particle", "law"}) {
+      std::vector<std::string> o = extra;
+      o.push_back(std::string("solver.method=") + method);
+      const nlohmann::json s = run_scene(o, std::string("m_") + method);
+      ASSERT_TRUE(s["simulated"]["fractured"].get<bool>()) << method;
+      EXPECT_EQ(s["method"], method);
+      EXPECT_LT(s["max_interface_force_error"].get<double>(), 1e-9) << method;
+      dc.push_back(s["simulated"]["critical_damage"]);
+      tr.push_back(s["simulated"]["rupture_time"]);
+      std::filesystem::remove_all(s["_dir"].get<std::string>());
+    }
+    EXPECT_NEAR(dc[0], dc[2], 1e-9);
+    EXPECT_NEAR(dc[1], dc[2], 1e-9);
+    EXPECT_NEAR(tr[0], tr[2], 1e-9);
+    EXPECT_NEAR(tr[1], tr[2], 1e-9);
+  }
+}
+
 TEST(InterfaceScene, HeldLoadCreepsToTheClosedFormRuptureTime) {
   const nlohmann::json s = run_scene({"loading.hold_stress=1.1e6", "loading.duration=5"}, "creep");
   ASSERT_TRUE(s["simulated"]["fractured"].get<bool>());
@@ -103,17 +129,29 @@ TEST(InterfaceScene, SeriesHasUnitsAndMonotonicDamageEndingWithTheJump) {
   std::string header;
   std::getline(in, header);
   EXPECT_EQ(header, "time [s],stress [Pa],stress_ratio [1],damage [1],damage_yield [N],"
-                    "fracture_yield [N],broken [1]");
-  std::string line;
-  double last_d = -1, last_t = -1, d = 0, broken = 0;
-  int rows = 0;
-  while (std::getline(in, line)) {
+                    "fracture_yield [N],interface_force [N],broken [1]");
+  std::vector<std::vector<double>> table;
+  for (std::string line; std::getline(in, line);) {
     std::vector<double> v;
     std::stringstream ls(line);
     for (std::string cell; std::getline(ls, cell, ',');) v.push_back(std::stod(cell));
-    ASSERT_EQ(v.size(), 7u);
+    table.push_back(v);
+  }
+  ASSERT_GT(table.size(), 2u);
+  double last_d = -1, last_t = -1, d = 0, broken = 0;
+  int rows = 0;
+  for (std::size_t i = 0; i < table.size(); ++i) {
+    const std::vector<double>& v = table[i];
+    const bool fracture_rows = i + 2 >= table.size(); // they repeat the last intact force
+    ASSERT_EQ(v.size(), 8u);
     d = v[3];
-    broken = v[6];
+    broken = v[7];
+    if (broken == 0.0 && v[0] > 0.0 && !fracture_rows) {
+      // The solve's interface force is the step's mean load, half a step of ramp below the
+      // row's (end of step) stress.
+      const double mean_load = 5.5e-3 * (v[1] - 0.5 * 2.3e6 * 1e-5);
+      EXPECT_NEAR(v[6], mean_load, 1e-9 * mean_load);
+    }
     EXPECT_GE(d, last_d);
     EXPECT_GE(v[0], last_t);
     if (broken == 0.0) {
@@ -167,6 +205,8 @@ TEST(InterfaceScene, CommandLineRefusesBadInputWithAClearMessage) {
   EXPECT_NE(slurp(log).find("warning"), std::string::npos) << slurp(log);
   EXPECT_NE(slurp(dir / "d" / "summary.json").find("forward Euler underestimates"), std::string::npos);
 
+  EXPECT_EQ(run_cli("run " + scene + " --set solver.method=magic --out " + (dir / "f").string(), log), 1);
+  EXPECT_NE(slurp(log).find("expected 'fragment', 'particle' or 'law', found 'magic'"), std::string::npos) << slurp(log);
   EXPECT_EQ(run_cli("run " + scene + " --set loading.mode=twist --out " + (dir / "e").string(), log), 1);
   EXPECT_NE(slurp(log).find("expected 'tension' or 'shear', found 'twist'"), std::string::npos) << slurp(log);
   EXPECT_NE(run_cli("run /nonexistent.toml", log), 0);
