@@ -4,6 +4,7 @@ add_library(fracture_pipeline
   src/scene_config.cpp
   src/interface_scene.cpp
   src/pile_scene.cpp
+  src/grain_crush_scene.cpp
   src/run_command.cpp
   src/mesh_command.cpp
   src/shapes_command.cpp

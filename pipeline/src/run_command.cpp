@@ -22,6 +22,7 @@ const std::map<std::string, SceneRunner>& scene_kinds() {
   static const std::map<std::string, SceneRunner> kinds = {
       {"interface", run_interface_scene},
       {"pile", run_pile_scene},
+      {"grain_crush", run_grain_crush_scene},
   };
   return kinds;
 }

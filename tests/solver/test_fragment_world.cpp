@@ -96,7 +96,7 @@ template <class W> void add_grain(W& world, const GridGrain& g, std::uint32_t fi
 
 // Force on body b from interface g (World's convention: impulse on b), newtons, world frame.
 template <class W> Vec2 interface_force_on(const W& world, const GluedInterface& g, std::uint32_t b) {
-  const double h = world.options().world.dt;
+  const double h = world.options().dt;
   const Vec2 n = rotate(Rotation::from_angle(world.angle(g.body_a)), g.normal_a);
   const Vec2 on_b = (1.0 / h) * (g.impulse_n * n + g.impulse_t * perp(n));
   return b == g.body_b ? on_b : -on_b;
@@ -134,7 +134,7 @@ TEST(FragmentWorld, GluedParticlesFormOneFragmentWithTheirMassCentroidAndInertia
   EXPECT_EQ(world.factorizations(), 1u);
   // Free fall is the rigid motion of the whole: every particle has the same velocity.
   for (std::uint32_t b = 0; b < 6; ++b) {
-    EXPECT_NEAR(world.velocity(b).y, -9.81 * world.options().world.dt, 1e-15);
+    EXPECT_NEAR(world.velocity(b).y, -9.81 * world.options().dt, 1e-15);
   }
 }
 

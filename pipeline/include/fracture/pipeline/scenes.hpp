@@ -20,4 +20,8 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context);
 /// kind = "pile": the reference polygon pile through the NSCD solver (issue 3 benchmark).
 void run_pile_scene(const SceneConfig& config, const RunContext& context);
 
+/// kind = "grain_crush": one meshed grain (or a column of a few) between a floor and a platen
+/// under a ramp-and-hold stress, fragment or particle solver (issue 5).
+void run_grain_crush_scene(const SceneConfig& config, const RunContext& context);
+
 } // namespace fracture::pipeline

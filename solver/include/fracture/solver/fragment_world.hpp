@@ -136,7 +136,10 @@ public:
   BodyKind kind(std::uint32_t b) const { return particles_[b].kind; }
   const Polygon& polygon(std::uint32_t b) const { return particles_[b].polygon; }
   Transform transform(std::uint32_t b) const;
-  const FragmentWorldOptions& options() const { return options_; }
+  /// The WorldOptions part, as World::options() (so code driving either solver reads
+  /// options().dt alike); fragment_options() has the fragment-level choices too.
+  const WorldOptions& options() const { return options_.world; }
+  const FragmentWorldOptions& fragment_options() const { return options_; }
 
   /// Interfaces in the same form as World::interfaces(): damage, intact, broken_at_step, and
   /// impulse_n/t = the last step's force times dt in World's sign convention (impulse on b,
