@@ -29,7 +29,7 @@ WorldOptions reference_options() {
 }
 
 struct PileRun {
-  double contacts_final = 0, iterations_mean = 0, ns_per_contact_iteration = 0;
+  double contacts_final = 0, active_final = 0, iterations_mean = 0, ns_per_contact_iteration = 0;
   double contact_iterations = 0;
   Profile profile;
 };
@@ -48,6 +48,7 @@ PileRun run_pile(int steps, const WorldOptions& options, int count) {
                             static_cast<double>(s.contact_points + s.interface_rows);
     r.contacts_final = static_cast<double>(s.contact_points);
   }
+  for (const ConstraintRow& row : world.rows()) r.active_final += row.impulse_n > 0.0 ? 1.0 : 0.0;
   r.iterations_mean = iterations / steps;
   r.profile = world.total_profile();
   r.ns_per_contact_iteration = 1e9 * r.profile.iterate / r.contact_iterations;
@@ -56,6 +57,7 @@ PileRun run_pile(int steps, const WorldOptions& options, int count) {
 
 void report(benchmark::State& state, const PileRun& r) {
   state.counters["contacts_final"] = r.contacts_final;
+  state.counters["active_final"] = r.active_final;
   state.counters["iterations_mean"] = r.iterations_mean;
   state.counters["ns_per_contact_iteration"] = r.ns_per_contact_iteration;
   state.counters["s_broad_phase"] = r.profile.broad_phase;
@@ -104,6 +106,24 @@ void BM_ReferencePileShuffled(benchmark::State& state) {
   report(state, r);
 }
 BENCHMARK(BM_ReferencePileShuffled)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
+// Partitioned order (two body ranges swept at once, then the rows between them) on 1 and 2
+// OpenMP threads: the same result, so the ratio is the parallel gain.
+void BM_ReferencePilePartitioned(benchmark::State& state) {
+  WorldOptions o = reference_options();
+  o.nlgs.order = RowOrder::partitioned;
+  o.nlgs.threads = static_cast<int>(state.range(0));
+  PileRun r;
+  for (auto _ : state) r = run_pile(400, o, 2000);
+  report(state, r);
+}
+BENCHMARK(BM_ReferencePilePartitioned)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 } // namespace
 

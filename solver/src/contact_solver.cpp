@@ -1,8 +1,6 @@
 #include "fracture/solver/contact_solver.hpp"
 
 #include <algorithm>
-#include <array>
-#include <bit>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -12,7 +10,7 @@ namespace fracture::solver {
 namespace {
 
 // Body a loses, body b gains the impulse dn n + dt t. Immobile bodies (zero inverse mass and
-// inertia) are not written at all, so rows of one colour that share a wall can run in parallel.
+// inertia) are not written at all, so rows of two parts that share a wall can run in parallel.
 inline void apply_delta(const ConstraintRow& row, double dn, double dt, BodyVelocity* v,
                         const InverseMass* inv) {
   const Vec2 t = perp(row.normal);
@@ -127,6 +125,10 @@ void validate(const NlgsOptions& o) {
   }
   if (!(o.tolerance > 0.0)) throw std::invalid_argument("NLGS: tolerance must be > 0");
   if (o.check_every < 1) throw std::invalid_argument("NLGS: check_every must be >= 1");
+  if (o.partitions < 1 || o.partitions > 256) {
+    throw std::invalid_argument("NLGS: partitions must be in [1, 256], got " +
+                                std::to_string(o.partitions));
+  }
   if (o.threads < 1 || o.threads > 256) {
     throw std::invalid_argument("NLGS: threads must be in [1, 256], got " +
                                 std::to_string(o.threads));
@@ -197,55 +199,6 @@ SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n,
   return norms;
 }
 
-// Multi-colour order: rows of one colour share no mobile body, so they can be solved at the
-// same time; colours are swept one after the other (a Gauss–Seidel order of its own, fixed for
-// a given row list, independent of the thread count). Greedy: the first colour free at both
-// bodies, at most 64 colours (more falls back to the last colour, solved serially).
-struct Colouring {
-  std::vector<std::uint32_t> row_of;  // rows sorted by colour
-  std::vector<std::size_t> start;     // colour c is row_of[start[c] .. start[c+1])
-  bool last_is_serial = false;
-};
-
-void colour_rows(std::span<const ConstraintRow> rows, std::span<const InverseMass> inv,
-                 std::size_t body_count, Colouring& out) {
-  thread_local std::vector<std::uint64_t> used;
-  thread_local std::vector<std::uint8_t> colour;
-  used.assign(body_count, 0);
-  colour.resize(rows.size());
-  constexpr int kMax = 64;
-  std::array<std::size_t, kMax + 1> count{};
-  out.last_is_serial = false;
-  for (std::size_t k = 0; k < rows.size(); ++k) {
-    const ConstraintRow& r = rows[k];
-    const bool mobile_a = inv[r.body_a].mass != 0.0 || inv[r.body_a].inertia != 0.0;
-    const bool mobile_b = inv[r.body_b].mass != 0.0 || inv[r.body_b].inertia != 0.0;
-    const std::uint64_t busy = (mobile_a ? used[r.body_a] : 0) | (mobile_b ? used[r.body_b] : 0);
-    int c = busy == ~0ULL ? kMax : std::countr_one(busy);
-    if (c >= kMax - 1) {
-      c = kMax - 1; // overflow colour: solved serially
-      out.last_is_serial = true;
-    }
-    if (mobile_a) used[r.body_a] |= 1ULL << c;
-    if (mobile_b) used[r.body_b] |= 1ULL << c;
-    colour[k] = static_cast<std::uint8_t>(c);
-    ++count[static_cast<std::size_t>(c) + 1];
-  }
-  int colours = 0;
-  for (int c = 0; c < kMax; ++c) {
-    if (count[static_cast<std::size_t>(c) + 1] > 0) colours = c + 1;
-  }
-  out.start.assign(static_cast<std::size_t>(colours) + 1, 0);
-  for (int c = 0; c < colours; ++c) {
-    out.start[static_cast<std::size_t>(c) + 1] =
-        out.start[static_cast<std::size_t>(c)] + count[static_cast<std::size_t>(c) + 1];
-  }
-  out.row_of.resize(rows.size());
-  std::vector<std::size_t> fill(out.start.begin(), out.start.end() - 1);
-  for (std::size_t k = 0; k < rows.size(); ++k) out.row_of[fill[colour[k]]++] = static_cast<std::uint32_t>(k);
-  if (colours < kMax) out.last_is_serial = false;
-}
-
 bool converged_by(const NlgsOptions& options, NlgsReport& report, const SweepNorms& norms,
                   std::size_t n) {
   if (norms.sum_wr2 > 0.0) {
@@ -268,88 +221,122 @@ bool is_check(const NlgsOptions& o, int iter) {
   return iter >= 2 && (iter % o.check_every == 0 || iter == o.max_iterations);
 }
 
-// The coloured sweeps, on `threads` OpenMP threads (serially without OpenMP).
-void solve_coloured(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
-                    std::span<const InverseMass> inv, const NlgsOptions& options,
-                    NlgsReport& report) {
-  thread_local Colouring colouring;
-  colour_rows(rows, inv, v.size(), colouring);
+// Partitioned order: the mobile bodies are cut into `partitions` contiguous index ranges with
+// about as many rows each; a row whose mobile bodies lie in one range belongs to that part,
+// any other row to the boundary. A sweep solves the parts (at the same time, one per thread),
+// then the boundary rows serially. The parts share no mobile body, so the result does not
+// depend on the thread count; it is its own Gauss–Seidel order (parts, then boundary).
+// One barrier per sweep, where a multi-colour order would need one per colour.
+struct Partition {
+  std::vector<std::vector<std::uint32_t>> part; // row indices, in row order
+  std::vector<std::uint32_t> boundary;
+};
+
+void partition_rows(std::span<const ConstraintRow> rows, std::span<const InverseMass> inv,
+                    std::size_t body_count, int parts, Partition& out) {
+  auto mobile = [&](std::uint32_t b) { return inv[b].mass != 0.0 || inv[b].inertia != 0.0; };
+  // Rows per body (at their lower mobile body), then cut the body range by cumulative count.
+  std::vector<std::size_t> load(body_count + 1, 0);
+  for (const ConstraintRow& r : rows) {
+    const std::uint32_t key = mobile(r.body_a) && mobile(r.body_b) ? std::min(r.body_a, r.body_b)
+                              : mobile(r.body_a)                  ? r.body_a
+                                                                  : r.body_b;
+    ++load[key];
+  }
+  std::vector<int> part_of(body_count, 0);
+  const double per_part = static_cast<double>(rows.size()) / parts;
+  std::size_t seen = 0;
+  for (std::size_t b = 0; b < body_count; ++b) {
+    part_of[b] = std::min(parts - 1, static_cast<int>(static_cast<double>(seen) / per_part));
+    seen += load[b];
+  }
+  out.part.assign(static_cast<std::size_t>(parts), {});
+  out.boundary.clear();
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const ConstraintRow& r = rows[k];
+    const int pa = mobile(r.body_a) ? part_of[r.body_a] : -1;
+    const int pb = mobile(r.body_b) ? part_of[r.body_b] : -1;
+    const int p = pa < 0 ? pb : (pb < 0 || pb == pa ? pa : -2);
+    if (p >= 0) {
+      out.part[static_cast<std::size_t>(p)].push_back(static_cast<std::uint32_t>(k));
+    } else {
+      out.boundary.push_back(static_cast<std::uint32_t>(k));
+    }
+  }
+}
+
+template <bool Record, bool Check>
+SweepNorms sweep_list(ConstraintRow* rows, const std::vector<std::uint32_t>& list,
+                      BodyVelocity* vel, const InverseMass* im, double omega, Vec2* last_u) {
+  SweepNorms norms;
+  for (const std::uint32_t i : list) visit<Record, Check>(rows[i], i, vel, im, omega, last_u, norms);
+  return norms;
+}
+
+SweepNorms sweep_list(bool record, bool check, ConstraintRow* rows,
+                      const std::vector<std::uint32_t>& list, BodyVelocity* vel,
+                      const InverseMass* im, double omega, Vec2* last_u) {
+  if (check && record) return sweep_list<true, true>(rows, list, vel, im, omega, last_u);
+  if (check) return sweep_list<false, true>(rows, list, vel, im, omega, last_u);
+  if (record) return sweep_list<true, false>(rows, list, vel, im, omega, last_u);
+  return sweep_list<false, false>(rows, list, vel, im, omega, last_u);
+}
+
+void solve_partitioned(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
+                       std::span<const InverseMass> inv, const NlgsOptions& options,
+                       NlgsReport& report) {
+  thread_local Partition partition;
+  partition_rows(rows, inv, v.size(), options.partitions, partition);
   thread_local std::vector<Vec2> last_u;
   last_u.assign(rows.size(), Vec2{});
+  thread_local std::vector<SweepNorms> part_norms;
+  part_norms.assign(partition.part.size(), SweepNorms{});
   ConstraintRow* row_data = rows.data();
   BodyVelocity* vel = v.data();
   const InverseMass* im = inv.data();
   Vec2* last = last_u.data();
   const double omega = options.relaxation;
-  const std::uint32_t* row_of = colouring.row_of.data();
-  const std::size_t colours = colouring.start.size() - 1;
-  const std::size_t* start = colouring.start.data();
-  const bool last_serial = colouring.last_is_serial;
   const std::size_t n = rows.size();
-  double sum_du2 = 0.0, max_du2 = 0.0, sum_wr2 = 0.0;
+  const int parts = options.partitions;
+  Partition& pt = partition;
+  std::vector<SweepNorms>& pn = part_norms;
   bool stop = false;
   int done = 0;
-  (void)last_serial;
 #if defined(_OPENMP)
-#pragma omp parallel num_threads(options.threads) default(none)                               \
-    shared(row_data, vel, im, last, row_of, start, colours, omega, options, report, stop, done, \
-               sum_du2, max_du2, sum_wr2, n, last_serial)
+#pragma omp parallel num_threads(std::min(options.threads, parts)) default(none) \
+    shared(row_data, vel, im, last, omega, options, report, stop, done, n, parts, pt, pn)
 #endif
   for (int iter = 1; iter <= options.max_iterations; ++iter) {
     const bool check = is_check(options, iter);
     const bool record = is_check(options, iter + 1);
-    for (std::size_t c = 0; c < colours; ++c) {
-      const auto begin = static_cast<std::ptrdiff_t>(start[c]);
-      const auto end = static_cast<std::ptrdiff_t>(start[c + 1]);
-      const bool serial = last_serial && c + 1 == colours;
-      if (serial) {
+    // 1. The parts, one per thread (they share no mobile body).
 #if defined(_OPENMP)
-#pragma omp single
+#pragma omp for schedule(static, 1)
 #endif
-        {
-          SweepNorms norms;
-          for (std::ptrdiff_t k = begin; k < end; ++k) {
-            const std::uint32_t i = row_of[k];
-            if (check) {
-              visit<true, true>(row_data[i], i, vel, im, omega, last, norms);
-            } else if (record) {
-              visit<true, false>(row_data[i], i, vel, im, omega, last, norms);
-            } else {
-              visit<false, false>(row_data[i], i, vel, im, omega, last, norms);
-            }
-          }
-          sum_du2 += norms.sum_du2;
-          sum_wr2 += norms.sum_wr2;
-          max_du2 = std::max(max_du2, norms.max_du2);
-        }
-        continue;
-      }
-#if defined(_OPENMP)
-#pragma omp for schedule(static) reduction(+ : sum_du2, sum_wr2) reduction(max : max_du2)
-#endif
-      for (std::ptrdiff_t k = begin; k < end; ++k) {
-        const std::uint32_t i = row_of[k];
-        SweepNorms norms;
-        if (check) {
-          visit<true, true>(row_data[i], i, vel, im, omega, last, norms);
-          sum_du2 += norms.sum_du2;
-          sum_wr2 += norms.sum_wr2;
-          max_du2 = std::max(max_du2, norms.max_du2);
-        } else if (record) {
-          visit<true, false>(row_data[i], i, vel, im, omega, last, norms);
-        } else {
-          visit<false, false>(row_data[i], i, vel, im, omega, last, norms);
-        }
-      }
+    for (int p = 0; p < parts; ++p) {
+      pn[static_cast<std::size_t>(p)] = sweep_list(record, check, row_data,
+                                                   pt.part[static_cast<std::size_t>(p)], vel, im,
+                                                   omega, last);
     }
+    // 2. The boundary rows, then the convergence test, on one thread; norms summed in part
+    // order so the decision does not depend on the thread count.
 #if defined(_OPENMP)
 #pragma omp single
 #endif
     {
+      const SweepNorms b = sweep_list(record, check, row_data, pt.boundary, vel, im, omega, last);
       done = iter;
       if (check) {
-        stop = converged_by(options, report, SweepNorms{sum_du2, max_du2, sum_wr2}, n);
-        sum_du2 = max_du2 = sum_wr2 = 0.0;
+        SweepNorms total;
+        for (const SweepNorms& x : pn) {
+          total.sum_du2 += x.sum_du2;
+          total.sum_wr2 += x.sum_wr2;
+          total.max_du2 = std::max(total.max_du2, x.max_du2);
+        }
+        total.sum_du2 += b.sum_du2;
+        total.sum_wr2 += b.sum_wr2;
+        total.max_du2 = std::max(total.max_du2, b.max_du2);
+        stop = converged_by(options, report, total, n);
       }
     }
     if (stop) break;
@@ -369,8 +356,8 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
     report.converged = true;
     return report;
   }
-  if (options.order == RowOrder::coloured) {
-    solve_coloured(rows, v, inv, options, report);
+  if (options.order == RowOrder::partitioned) {
+    solve_partitioned(rows, v, inv, options, report);
     return report;
   }
   thread_local std::vector<Vec2> last_u; // local velocity when the row was last left

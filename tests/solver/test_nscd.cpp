@@ -306,12 +306,12 @@ TEST(Nscd, FinalStateHashIsBitIdenticalRunAfterRun) {
   EXPECT_EQ(a, 17046551103534912680u) << "reference hash: " << a;
 }
 
-// The coloured order is one fixed Gauss–Seidel order whatever the number of threads: rows of
-// a colour share no mobile body, so running them at once changes nothing.
-TEST(Nscd, ColouredOrderGivesTheSameStateOnOneAndTwoThreads) {
-  // (a short run: on a problem this small the threads mostly wait at the colour barriers)
-  const std::uint64_t one = pile_hash(RowOrder::coloured, 1, 60);
-  EXPECT_EQ(one, pile_hash(RowOrder::coloured, 2, 60));
+// The partitioned order is one fixed Gauss–Seidel order whatever the number of threads: the
+// parts share no mobile body, so sweeping them at once changes nothing.
+TEST(Nscd, PartitionedOrderGivesTheSameStateOnOneAndTwoThreads) {
+  // (a short run: on a problem this small the threads mostly wait at the barriers)
+  const std::uint64_t one = pile_hash(RowOrder::partitioned, 1, 60);
+  EXPECT_EQ(one, pile_hash(RowOrder::partitioned, 2, 60));
   EXPECT_NE(one, pile_hash(RowOrder::fixed, 1, 60));
 }
 

@@ -88,12 +88,12 @@ Vec2 solve_signorini_coulomb(const ConstraintRow& row, double u0_n, double u0_t)
 Vec2 solve_bilateral(const ConstraintRow& row, double u0_n, double u0_t);
 
 enum class ConvergenceNorm { quad, maxm, both };
-/// fixed: row order as given; shuffled: a new permutation every sweep; coloured: rows grouped
-/// in colours that share no mobile body, colour after colour, rows of a colour in parallel on
-/// `threads` threads (OpenMP). Each order is a different Gauss–Seidel method; each is
-/// deterministic for a given problem (coloured: whatever the thread count, up to the rounding
-/// of the norm sums that decide when to stop).
-enum class RowOrder { fixed, shuffled, coloured };
+/// fixed: row order as given; shuffled: a new permutation every sweep; partitioned: the mobile
+/// bodies are cut into `partitions` index ranges, the rows inside each range are swept (the
+/// ranges at the same time, on up to `threads` OpenMP threads), then the rows that join two
+/// ranges. Each order is its own Gauss–Seidel method; each is deterministic, and partitioned
+/// gives the same bits whatever the thread count.
+enum class RowOrder { fixed, shuffled, partitioned };
 
 struct NlgsOptions {
   int max_iterations = 500;     ///< iteration cap (sweeps), >= 1
@@ -103,7 +103,8 @@ struct NlgsOptions {
   double relaxation = 1.0;      ///< omega in (0, 2), dimensionless; 1 = plain Gauss–Seidel
   RowOrder order = RowOrder::fixed; ///< shuffled: a new permutation every sweep
   std::uint64_t shuffle_seed = 1;   ///< seed of the (portable) shuffle
-  int threads = 1;              ///< OpenMP threads for the coloured order, [1, 256]
+  int partitions = 2;           ///< body ranges of the partitioned order, [1, 256]
+  int threads = 1;              ///< OpenMP threads for the partitioned order, [1, 256]
   bool record_history = false;  ///< keep Quad after every checked sweep
 };
 
