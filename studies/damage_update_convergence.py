@@ -11,9 +11,12 @@ from common import FIGURES, SCRATCH, pyplot, run_scene
 
 METHODS = ["exact", "explicit", "implicit"]
 DTS = [3e-2, 1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6]
+# solver.method=law isolates the update scheme (the two-body solve returns the load as the
+# interface force to 1e-9, tests/pipeline/test_interface_scene.cpp) and keeps dt = 1e-6 cheap.
 CASES = {
-    "ramp": ["output.interval=0.05"],
-    "creep": ["loading.hold_stress=1.1e6", "loading.duration=3", "output.interval=0.05"],
+    "ramp": ["output.interval=0.05", "solver.method=law"],
+    "creep": ["loading.hold_stress=1.1e6", "loading.duration=3", "output.interval=0.05",
+              "solver.method=law"],
 }
 
 

@@ -29,7 +29,8 @@ def main():
             s, _, stderr = run_scene("pipeline/scenes/interface_tension.toml", out,
                                      [f"solver.dt={dt!r}", f"solver.damage_update={method}",
                                       "loading.stress_rate=1e12", "loading.hold_stress=1.1e6",
-                                      "loading.duration=20", "output.interval=0"], check=False)
+                                      "loading.duration=20", "output.interval=0",
+                                      "solver.method=law"], check=False)
             if s is None:
                 rows.append(f"| {method} | {k:g} | refused: {stderr.strip().splitlines()[-1][:90]}... | | |")
                 ax.axvline(k, color="tab:green", alpha=0.15, lw=6)

@@ -65,7 +65,7 @@ def main():
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
     fig.suptitle("Single interface in tension (paper Fig. 1): lines corrected Eq. (6), "
-                 "markers `fracture run` (exact update, dt = 1e-5 s), dashed the jump to 1/m", fontsize=10)
+                 "markers `fracture run` (two glued particles, fragment solver, exact update, dt = 1e-5 s), dashed the jump to 1/m", fontsize=10)
     fig.tight_layout()
     fig.savefig(FIGURES / "fig1_single_interface.png", dpi=110)
     (FIGURES / "fig1_table.md").write_text(
