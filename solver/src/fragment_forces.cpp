@@ -18,6 +18,7 @@ struct FragmentForceSolver::Impl {
   Eigen::SparseMatrix<double> stiffness;   ///< K = B W B^T
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor; ///< of K + eps I
   Eigen::Matrix<double, Eigen::Dynamic, 3> rigid_modes;      ///< orthonormal, 3P x 3
+  std::size_t mechanisms = 0; ///< near-zero pivots of the factor beyond the 3 rigid modes
 };
 
 FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
@@ -89,6 +90,15 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     throw std::runtime_error("fragment force system could not be factored (" +
                              std::to_string(s.particles) + " particles)");
   }
+  {
+    // K is positive semi-definite: LDL^T of K + eps I has a pivot ~eps per null direction.
+    const Eigen::VectorXd pivots = s.factor.vectorD();
+    std::size_t null = 0;
+    for (Eigen::Index i = 0; i < pivots.size(); ++i) {
+      if (pivots[i] < 1e-5 * mean_diagonal) ++null;
+    }
+    s.mechanisms = null > 3 ? null - 3 : 0;
+  }
 
   // Rigid virtual velocities in the scaled space: translations, and the rotation about the mean
   // centroid whose moment component is L (so that u . (B F) is the virtual work, zero).
@@ -120,6 +130,7 @@ FragmentForceSolver& FragmentForceSolver::operator=(FragmentForceSolver&&) noexc
 
 std::size_t FragmentForceSolver::particle_count() const { return impl_->particles; }
 std::size_t FragmentForceSolver::interface_count() const { return impl_->interfaces; }
+std::size_t FragmentForceSolver::mechanism_modes() const { return impl_->mechanisms; }
 
 FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> required) const {
   const Impl& s = *impl_;

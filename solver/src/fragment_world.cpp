@@ -328,9 +328,106 @@ void FragmentWorld::form_fragment(Fragment& f, const std::vector<Vec2>& world_po
   inv_mass_[index] = {1.0 / mass, 1.0 / inertia};
 }
 
-// Groups bodies into fragments through the interfaces that hold rigidly (all intact ones, or
-// the 2-core of them with HingePolicy::joint). A fragment whose bodies are unchanged keeps its
-// frame and state; its force system is rebuilt only if its set of interfaces changed.
+// Bridges of the graph of particles joined by the interfaces marked in `rigid`: the interfaces
+// whose removal disconnects it (Tarjan's low-link, iterative). A bridge pins two otherwise
+// separate parts together at one point: a hinge.
+std::vector<std::uint32_t> find_bridges(std::size_t n, std::span<const GluedInterface> glue,
+                                        const std::vector<char>& rigid) {
+  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> adjacent(n); // (body, interface)
+  for (std::uint32_t k = 0; k < glue.size(); ++k) {
+    if (!rigid[k]) continue;
+    adjacent[glue[k].body_a].push_back({glue[k].body_b, k});
+    adjacent[glue[k].body_b].push_back({glue[k].body_a, k});
+  }
+  std::vector<std::uint32_t> bridges;
+  std::vector<int> order(n, -1), low(n, 0);
+  int counter = 0;
+  struct Frame {
+    std::uint32_t body, via; // via: interface used to reach body (UINT32_MAX at a root)
+    std::size_t next;        // next adjacency entry to visit
+  };
+  std::vector<Frame> stack;
+  for (std::uint32_t root = 0; root < n; ++root) {
+    if (order[root] >= 0 || adjacent[root].empty()) continue;
+    order[root] = low[root] = counter++;
+    stack.push_back({root, UINT32_MAX, 0});
+    while (!stack.empty()) {
+      Frame& f = stack.back();
+      if (f.next < adjacent[f.body].size()) {
+        const auto [to, k] = adjacent[f.body][f.next++];
+        if (k == f.via) continue;
+        if (order[to] < 0) {
+          order[to] = low[to] = counter++;
+          stack.push_back({to, k, 0});
+        } else {
+          low[f.body] = std::min(low[f.body], order[to]);
+        }
+        continue;
+      }
+      const Frame done = f;
+      stack.pop_back();
+      if (!stack.empty()) {
+        const std::uint32_t parent = stack.back().body;
+        low[parent] = std::min(low[parent], low[done.body]);
+        if (low[done.body] > order[parent]) bridges.push_back(done.via);
+      }
+    }
+  }
+  std::sort(bridges.begin(), bridges.end());
+  return bridges;
+}
+
+// Force system of a set of bodies and interfaces, in the world frame at the current state
+// (the frame of a newly formed fragment, whose frame angle is then 0).
+std::shared_ptr<const FragmentForceSolver>
+FragmentWorld::make_force_solver(const std::vector<std::uint32_t>& bodies,
+                                 const std::vector<std::uint32_t>& glue,
+                                 const std::vector<Vec2>& pos, const std::vector<double>& ang) const {
+  std::vector<Vec2> centroids;
+  centroids.reserve(bodies.size());
+  for (std::uint32_t b : bodies) centroids.push_back(pos[b]);
+  std::vector<FragmentInterface> fi;
+  fi.reserve(glue.size());
+  const auto local = [&](std::uint32_t b) {
+    return static_cast<std::uint32_t>(std::lower_bound(bodies.begin(), bodies.end(), b) -
+                                      bodies.begin());
+  };
+  for (std::uint32_t k : glue) {
+    const GluedInterface& g = interfaces_[k];
+    const Rotation qa = Rotation::from_angle(ang[g.body_a]);
+    fi.push_back({local(g.body_a), local(g.body_b), pos[g.body_a] + rotate(qa, g.anchor_a),
+                  rotate(qa, g.normal_a), g.area});
+  }
+  return std::make_shared<const FragmentForceSolver>(centroids, fi);
+}
+
+// The same in a formed fragment's own frame, from its bodies' local positions and angles.
+std::shared_ptr<const FragmentForceSolver>
+FragmentWorld::local_force_solver(const Fragment& f, const std::vector<std::uint32_t>& glue) const {
+  std::vector<Vec2> centroids;
+  centroids.reserve(f.bodies.size());
+  for (std::uint32_t b : f.bodies) centroids.push_back(particles_[b].local_position);
+  std::vector<FragmentInterface> fi;
+  fi.reserve(glue.size());
+  const auto local = [&](std::uint32_t b) {
+    return static_cast<std::uint32_t>(std::lower_bound(f.bodies.begin(), f.bodies.end(), b) -
+                                      f.bodies.begin());
+  };
+  for (std::uint32_t k : glue) {
+    const GluedInterface& g = interfaces_[k];
+    const Particle& pa = particles_[g.body_a];
+    const Rotation qa = Rotation::from_angle(pa.local_angle);
+    fi.push_back({local(g.body_a), local(g.body_b), pa.local_position + rotate(qa, g.anchor_a),
+                  rotate(qa, g.normal_a), g.area});
+  }
+  return std::make_shared<const FragmentForceSolver>(centroids, fi);
+}
+
+// Groups bodies into fragments through the interfaces that hold rigidly: all intact interfaces
+// between dynamic bodies (HingePolicy::rigid), or (joint) those minus the bridges, and minus
+// every interface of a component that is still a mechanism (its bodies then become single-body
+// fragments joined by joint rows, i.e. that part is solved at particle level). A fragment whose
+// bodies and interfaces are unchanged keeps its frame, state and factorisation.
 void FragmentWorld::rebuild_fragments() {
   const std::size_t n = body_count();
   // 1. World state of every body from the current fragments.
@@ -343,7 +440,7 @@ void FragmentWorld::rebuild_fragments() {
     const Vec2 v = velocity(b);
     vel[b] = {v.x, v.y, angular_velocity(b)};
   }
-  // 2. Interfaces that hold rigidly.
+  // 2. Interfaces that may hold rigidly.
   std::vector<char> rigid(interfaces_.size(), 0);
   for (std::size_t k = 0; k < interfaces_.size(); ++k) {
     const GluedInterface& g = interfaces_[k];
@@ -352,58 +449,51 @@ void FragmentWorld::rebuild_fragments() {
                    ? 1
                    : 0;
   }
-  if (options_.hinges == HingePolicy::joint) {
-    // Peel particles held by a single rigid interface until none is left (the 2-core, which is
-    // unique: the result does not depend on the order of peeling).
-    std::vector<std::vector<std::uint32_t>> incident(n);
-    std::vector<int> degree(n, 0);
+  const bool joint = options_.hinges == HingePolicy::joint;
+  if (joint) {
+    for (std::uint32_t k : find_bridges(n, interfaces_, rigid)) rigid[k] = 0;
+  }
+  // 3. Components, their interfaces, and (joint) the removal of mechanisms, until stable.
+  std::vector<Fragment> next;
+  std::vector<std::uint32_t> component_of(n, 0);
+  for (;;) {
+    DisjointSets sets(n);
     for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
-      if (!rigid[k]) continue;
-      incident[interfaces_[k].body_a].push_back(k);
-      incident[interfaces_[k].body_b].push_back(k);
-      ++degree[interfaces_[k].body_a];
-      ++degree[interfaces_[k].body_b];
+      if (rigid[k]) sets.unite(interfaces_[k].body_a, interfaces_[k].body_b);
     }
-    std::vector<std::uint32_t> stack;
+    std::vector<std::uint32_t> root_index(n, UINT32_MAX);
+    next.clear();
     for (std::uint32_t b = 0; b < n; ++b) {
-      if (degree[b] == 1) stack.push_back(b);
+      const std::uint32_t root = sets.find(b);
+      if (root_index[root] == UINT32_MAX) {
+        root_index[root] = static_cast<std::uint32_t>(next.size());
+        next.emplace_back();
+      }
+      component_of[b] = root_index[root];
+      next[root_index[root]].bodies.push_back(b); // ascending
     }
-    while (!stack.empty()) {
-      const std::uint32_t b = stack.back();
-      stack.pop_back();
-      if (degree[b] != 1) continue;
-      for (std::uint32_t k : incident[b]) {
-        if (!rigid[k]) continue;
-        rigid[k] = 0;
-        const std::uint32_t other =
-            interfaces_[k].body_a == b ? interfaces_[k].body_b : interfaces_[k].body_a;
-        --degree[b];
-        if (--degree[other] == 1) stack.push_back(other);
-        break;
+    for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
+      if (rigid[k]) next[component_of[interfaces_[k].body_a]].interfaces.push_back(k);
+    }
+    bool dissolved = false;
+    for (Fragment& f : next) {
+      if (f.interfaces.empty()) continue;
+      const Fragment& was = fragments_[particles_[f.bodies.front()].fragment];
+      if (was.bodies == f.bodies && was.interfaces == f.interfaces && was.forces) {
+        f.forces = was.forces; // unchanged: its factorisation stays valid in its frame
+        continue;
+      }
+      f.forces = make_force_solver(f.bodies, f.interfaces, pos, ang);
+      ++factorizations_;
+      if (joint && f.forces->mechanism_modes() > 0) {
+        for (std::uint32_t k : f.interfaces) rigid[k] = 0;
+        dissolved = true;
       }
     }
+    if (!dissolved) break;
   }
-  // 3. Components.
-  DisjointSets sets(n);
-  for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
-    if (rigid[k]) sets.unite(interfaces_[k].body_a, interfaces_[k].body_b);
-  }
-  std::vector<std::uint32_t> component_of(n, 0);
-  std::vector<std::uint32_t> root_index(n, UINT32_MAX);
-  std::vector<Fragment> next;
-  for (std::uint32_t b = 0; b < n; ++b) {
-    const std::uint32_t root = sets.find(b);
-    if (root_index[root] == UINT32_MAX) {
-      root_index[root] = static_cast<std::uint32_t>(next.size());
-      next.emplace_back();
-    }
-    component_of[b] = root_index[root];
-    next[root_index[root]].bodies.push_back(b); // ascending
-  }
-  for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
-    if (rigid[k]) next[component_of[interfaces_[k].body_a]].interfaces.push_back(k);
-  }
-  // 4. Keep unchanged fragments, form the others from the bodies' state.
+  // 4. Keep unchanged fragments, form the others (frame angle 0: their force system was built
+  // in the world frame).
   std::vector<Fragment> old = std::move(fragments_);
   const std::vector<BodyVelocity> old_velocity = velocity_;
   const std::vector<InverseMass> old_inv = inv_mass_;
@@ -414,46 +504,33 @@ void FragmentWorld::rebuild_fragments() {
     Fragment& f = fragments_[fi];
     const std::uint32_t previous = particles_[f.bodies.front()].fragment;
     Fragment& was = old[previous];
-    if (was.bodies == f.bodies) {
+    if (was.bodies == f.bodies && (f.bodies.size() == 1 || f.forces == was.forces)) {
+      f.crack_solvers = std::move(was.crack_solvers);
       f.position = was.position;
       f.angle = was.angle;
       f.mass = was.mass;
       f.inertia = was.inertia;
       f.kind = was.kind;
-      if (was.interfaces == f.interfaces) f.forces = std::move(was.forces);
       velocity_[fi] = old_velocity[previous];
       inv_mass_[fi] = old_inv[previous];
     } else {
-      // A split keeps the old frame's orientation, so each particle's local angle is unchanged.
-      form_fragment(f, pos, ang, vel, was.angle);
+      form_fragment(f, pos, ang, vel, f.bodies.size() == 1 ? ang[f.bodies.front()] : 0.0);
     }
   }
   for (std::uint32_t fi = 0; fi < fragments_.size(); ++fi) {
     for (std::uint32_t b : fragments_[fi].bodies) particles_[b].fragment = fi;
   }
-  // 5. Force systems in the fragment frame for fragments with interfaces and none yet.
-  for (Fragment& f : fragments_) {
-    if (f.interfaces.empty() || f.forces) continue;
-    std::vector<Vec2> centroids;
-    centroids.reserve(f.bodies.size());
-    for (std::uint32_t b : f.bodies) centroids.push_back(particles_[b].local_position);
-    std::vector<FragmentInterface> glue;
-    glue.reserve(f.interfaces.size());
-    for (std::uint32_t k : f.interfaces) {
-      const GluedInterface& g = interfaces_[k];
-      const Particle& pa = particles_[g.body_a];
-      const Rotation qa = Rotation::from_angle(pa.local_angle);
-      const auto local = [&](std::uint32_t b) {
-        return static_cast<std::uint32_t>(
-            std::lower_bound(f.bodies.begin(), f.bodies.end(), b) - f.bodies.begin());
-      };
-      glue.push_back({local(g.body_a), local(g.body_b), pa.local_position + rotate(qa, g.anchor_a),
-                      rotate(qa, g.normal_a), g.area});
-    }
-    f.forces = std::make_shared<const FragmentForceSolver>(centroids, glue);
-    ++factorizations_;
+  // Closed cracks: broken interfaces inside one fragment.
+  for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
+    const GluedInterface& g = interfaces_[k];
+    if (g.intact || particles_[g.body_a].fragment != particles_[g.body_b].fragment) continue;
+    Fragment& f = fragments_[particles_[g.body_a].fragment];
+    if (f.bodies.size() > 1) f.cracks.push_back(k);
   }
-  // 6. Intact interfaces between fragments are bilateral rows of the contact problem.
+  for (Fragment& f : fragments_) {
+    if (f.cracks.empty()) f.crack_solvers.clear();
+  }
+  // 5. Intact interfaces between fragments are bilateral rows of the contact problem.
   first_interface_rows_.clear();
   for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
     if (interfaces_[k].intact && !rigid[k]) first_interface_rows_.push_back(k);
@@ -800,7 +877,39 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
       const Wrench& w = required[fr.bodies[i]];
       local[i] = {inverse_rotate(q, w.force), w.moment};
     }
-    const FragmentForceSolver::Result res = fr.forces->solve(local);
+    FragmentForceSolver::Result res;
+    if (fr.cracks.empty()) {
+      res = fr.forces->solve(local);
+    } else {
+      // Active set on the closed cracks (header): open those in tension, re-solve.
+      Fragment& mf = fragments_[f];
+      std::vector<std::uint32_t> closed = mf.cracks;
+      for (;;) {
+        std::shared_ptr<const FragmentForceSolver> solver;
+        for (const auto& [key, cached] : mf.crack_solvers) {
+          if (key == closed) solver = cached;
+        }
+        if (!solver) {
+          if (closed.empty()) {
+            solver = mf.forces;
+          } else {
+            std::vector<std::uint32_t> glue = mf.interfaces;
+            glue.insert(glue.end(), closed.begin(), closed.end());
+            solver = local_force_solver(mf, glue);
+            ++factorizations_;
+          }
+          if (mf.crack_solvers.size() >= 16) mf.crack_solvers.clear();
+          mf.crack_solvers.push_back({closed, solver});
+        }
+        res = solver->solve(local);
+        std::vector<std::uint32_t> still;
+        for (std::size_t j = 0; j < closed.size(); ++j) {
+          if (!(res.forces[mf.interfaces.size() + j].normal > 0.0)) still.push_back(closed[j]);
+        }
+        if (still.size() == closed.size()) break;
+        closed = std::move(still);
+      }
+    }
     report.force_residual = std::max(report.force_residual, res.residual);
     report.force_imbalance = std::max(report.force_imbalance, res.imbalance);
     for (std::size_t i = 0; i < fr.interfaces.size(); ++i) {

@@ -116,7 +116,9 @@ TEST(FragmentWorld, RefusesBadOptionsAndPolicies) {
 }
 
 TEST(FragmentWorld, GluedParticlesFormOneFragmentWithTheirMassCentroidAndInertia) {
-  FragmentWorld world(FragmentWorldOptions{});
+  FragmentWorldOptions o;
+  o.hinges = HingePolicy::rigid; // a grid of pinned rectangles is a mechanism (test below)
+  FragmentWorld world(o);
   const GridGrain g = grid_grain({0.004, 0.006, 0.005}, {0.005, 0.003}, {0.0, 0.0}, strong());
   add_grain(world, g, 0);
   const std::uint32_t loose = world.add_body(testing::dynamic_polygon(rectangle(0.1, 0, 0.11, 0.01)));
@@ -253,16 +255,59 @@ TEST(FragmentWorld, GrainAtRestOnAWallCarriesTheWeightAboveEveryCut) {
   EXPECT_NEAR(-world.constraint_force_on(floor).y, weight, 1e-6 * weight);
 }
 
-// A plain grid of rectangles pinned at edge midpoints is a mechanism: the force solver says so
-// through force_residual (the part of the particles' wrenches no pin forces can balance).
-TEST(FragmentWorld, PinnedRectangleGridIsAMechanismAndReportsItsResidual) {
-  FragmentWorld world(FragmentWorldOptions{});
+// A plain grid of rectangles pinned at edge midpoints is a mechanism. HingePolicy::rigid carries
+// it rigidly and says so through force_residual (the part of the particles' wrenches no pin
+// forces can balance); joint finds its null modes and solves it at particle level (every
+// particle its own fragment, every interface a joint row), where the residual is zero.
+TEST(FragmentWorld, PinnedRectangleGridIsAMechanismRigidReportsItJointDissolvesIt) {
   const GridGrain g = grid_grain({0.004, 0.006, 0.005, 0.0055}, {0.005, 0.004, 0.006}, {0, 0}, strong());
-  world.add_body(fixed_box(-0.01, -0.01, 0.03, 0.0));
-  add_grain(world, g, 1);
-  double residual = 0.0;
-  for (int s = 0; s < 50; ++s) residual = std::max(residual, world.step().force_residual);
-  EXPECT_GT(residual, 1e-3);
+  for (HingePolicy policy : {HingePolicy::rigid, HingePolicy::joint}) {
+    FragmentWorldOptions o;
+    o.hinges = policy;
+    FragmentWorld world(o);
+    world.add_body(fixed_box(-0.01, -0.01, 0.03, 0.0));
+    add_grain(world, g, 1);
+    double residual = 0.0;
+    FragmentStepReport r;
+    for (int s = 0; s < 50; ++s) {
+      r = world.step();
+      residual = std::max(residual, r.force_residual);
+    }
+    if (policy == HingePolicy::rigid) {
+      EXPECT_GT(residual, 1e-3);
+      EXPECT_EQ(world.fragment_count(), 2u);
+    } else {
+      EXPECT_EQ(residual, 0.0);
+      EXPECT_EQ(world.fragment_count(), 13u);
+      EXPECT_EQ(r.interface_rows, g.interfaces.size());
+    }
+  }
+}
+
+// A hinge between two rigid parts (two brick blocks joined by a single interface) is a bridge:
+// with joint it is a joint row between two rigid fragments, each with its own factorisation.
+TEST(FragmentWorld, BridgeBetweenTwoRigidBlocksIsAJointRow) {
+  FragmentWorldOptions o;
+  static_cast<void>(o);
+  FragmentWorld world(o);
+  const GridGrain left = brick_grain(3, 0.006, {0.005, 0.005, 0.005}, {0.0, 0.0}, strong());
+  const GridGrain right = brick_grain(3, 0.006, {0.005, 0.005, 0.005}, {0.018, 0.0}, strong());
+  add_grain(world, left, 0);
+  const auto first_right = static_cast<std::uint32_t>(world.body_count());
+  add_grain(world, right, first_right);
+  InterfaceDef hinge;
+  hinge.body_a = 2; // bottom row, right brick of the left block: [0.012, 0.018] x [0, 0.005]
+  hinge.body_b = first_right;
+  hinge.point = {0.018, 0.0025};
+  hinge.normal = {1.0, 0.0};
+  hinge.length = 0.005;
+  hinge.material = strong();
+  world.add_interface(hinge);
+  const FragmentStepReport r = world.step();
+  EXPECT_EQ(world.fragment_count(), 2u);
+  EXPECT_EQ(r.interface_rows, 1u);
+  EXPECT_EQ(world.factorizations(), 2u);
+  EXPECT_NE(world.fragment_of(0), world.fragment_of(first_right));
 }
 
 // --- A brick wall pulled at both ends: hyperstatic, symmetric ------------------------------

@@ -78,6 +78,11 @@ public:
 
   std::size_t particle_count() const;
   std::size_t interface_count() const;
+  /// Independent motions of the particles, beyond the fragment's 3 rigid ones, that the
+  /// interfaces do not resist (pin mechanisms): the number of pivots of the factor of K + eps I
+  /// below 1e3 eps, minus 3. 0 for a rigid fragment. Near-mechanisms (an eigenvalue of K below
+  /// 1e-5 of its mean diagonal) count too.
+  std::size_t mechanism_modes() const;
 
 private:
   struct Impl;

@@ -35,17 +35,31 @@
 //           interfaces that survive is recomputed with the forces of the last pass.
 // docs/fragment-solver.md compares both against dt.
 //
-// Hinges (HingePolicy). The paper's interface carries no moment (model-notes §1). A particle held
-// by a single intact interface is then a pin: the moment on it cannot be balanced and the
-// particle-level solver lets it turn about the pin. Two choices:
-//   joint (default) the fragments are the 2-cores of the intact-interface graph: particles (and
-//           chains) hanging by one interface are peeled off into their own fragments and that
-//           interface becomes a bilateral row in NLGS, solved like the particle-level World
-//           (same prepare, bias and law). A fragment is then rigid in the generic case;
-//   rigid   fragments are the plain connected components; a hinged particle is carried
-//           rigidly and the unbalanced part of its wrench is reported as force_residual.
-// Mechanisms that survive the 2-core (chains of three or more particles each held by two
-// interfaces) are reported by force_residual in both policies.
+// Closed cracks. An interface that broke while its two particles stay in one fragment (held by
+// other paths) is a crack inside a rigid body: its faces cannot move apart or slide, but it still
+// carries compression (the particle-level solver makes it a frictional contact). Its force joins
+// the least-energy problem as a unilateral unknown, by a small active set each step: all cracks
+// start closed (carrying N and T like an interface); those that come out in tension open, and
+// the problem is solved again until none changes (at most once per crack, since a crack never
+// re-closes within the step). Each set of closed cracks has its own factorisation, cached per
+// fragment. A closed crack whose |T| exceeds mu |N| is kept closed: sliding would be a relative
+// motion, which the rigid fragment excludes as it excludes mechanisms (documented approximation).
+//
+// Hinges and mechanisms (HingePolicy). The paper's interface carries no moment (model-notes §1):
+// it is a pin. A particle held by a single intact interface, or two parts of a grain held
+// together by one interface (a crack about to run through), can turn about that pin, and the
+// particle-level solver lets them; a set of particles joined by pins is rigid only if the pins
+// leave no mechanism. Two choices:
+//   joint (default) bridges of the intact-interface graph (interfaces whose removal disconnects
+//           it: every hinge between two parts) are not part of any fragment; each becomes a
+//           bilateral row of NLGS, solved exactly like the particle-level World's interfaces
+//           (same prepare, bias and law). A component that is still a mechanism (the force
+//           system has null modes beyond the 3 rigid ones, FragmentForceSolver::mechanism_modes,
+//           e.g. two parts joined by two chains) is dissolved: its particles become single-body
+//           fragments joined by joint rows, i.e. that part is solved at particle level;
+//   rigid   fragments are the plain connected components, carried rigidly whatever their
+//           pins; the part of a particle's wrench no pin forces can balance is reported as
+//           force_residual (and the interface forces are the least-squares ones).
 //
 // Alternatives set aside: reduced coordinates for a whole grain with a moment-carrying
 // interface (a different model from the paper's), and re-factoring the force system after every
@@ -186,6 +200,10 @@ private:
     double mass = 0.0, inertia = 0.0;      ///< kg, kg m^2 (about X_f)
     BodyKind kind = BodyKind::dynamic;
     std::shared_ptr<const FragmentForceSolver> forces; ///< built at formation (>= 1 interface)
+    std::vector<std::uint32_t> cracks;     ///< broken interfaces with both bodies inside, sorted
+    /// Force systems with some cracks closed (key: the closed ones), fragment frame.
+    std::vector<std::pair<std::vector<std::uint32_t>, std::shared_ptr<const FragmentForceSolver>>>
+        crack_solvers;
   };
   struct RowContact {                      ///< per row: which particles it joins, where
     std::uint32_t particle_a = 0, particle_b = 0;
@@ -203,6 +221,11 @@ private:
   void form_fragment(Fragment& f, const std::vector<Vec2>& world_pos,
                      const std::vector<double>& world_angle, const std::vector<BodyVelocity>& world_vel,
                      double frame_angle);
+  std::shared_ptr<const FragmentForceSolver>
+  make_force_solver(const std::vector<std::uint32_t>& bodies, const std::vector<std::uint32_t>& glue,
+                    const std::vector<Vec2>& pos, const std::vector<double>& ang) const;
+  std::shared_ptr<const FragmentForceSolver> local_force_solver(const Fragment& f,
+                                                              const std::vector<std::uint32_t>& glue) const;
   void solve_pass(FragmentStepReport& report);
   void interface_force_stage(FragmentStepReport& report);
   Transform particle_transform(std::uint32_t b, const Transform& fragment) const;
