@@ -107,6 +107,15 @@ void BM_ReferencePileShuffled(benchmark::State& state) {
 }
 BENCHMARK(BM_ReferencePileShuffled)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 
+void BM_ReferencePileSymmetric(benchmark::State& state) {
+  WorldOptions o = reference_options();
+  o.nlgs.order = RowOrder::symmetric;
+  PileRun r;
+  for (auto _ : state) r = run_pile(400, o, 2000);
+  report(state, r);
+}
+BENCHMARK(BM_ReferencePileSymmetric)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+
 // Partitioned order (two body ranges swept at once, then the rows between them) on 1 and 2
 // OpenMP threads: the same result, so the ratio is the parallel gain.
 void BM_ReferencePilePartitioned(benchmark::State& state) {

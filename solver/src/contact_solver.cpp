@@ -190,8 +190,13 @@ inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel,
 
 template <bool Record, bool Check>
 SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n,
-                 BodyVelocity* vel, const InverseMass* im, double omega, Vec2* last_u) {
+                 BodyVelocity* vel, const InverseMass* im, double omega, Vec2* last_u,
+                 bool backward) {
   SweepNorms norms;
+  if (backward) {
+    for (std::size_t k = n; k-- > 0;) visit<Record, Check>(rows[k], k, vel, im, omega, last_u, norms);
+    return norms;
+  }
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t index = order ? order[k] : k;
     visit<Record, Check>(rows[index], index, vel, im, omega, last_u, norms);
@@ -380,19 +385,20 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
     const bool check = is_check(options, iter);
     const bool record = is_check(options, iter + 1);
     const std::uint32_t* ord = shuffled ? order.data() : nullptr;
+    const bool backward = options.order == RowOrder::symmetric && iter % 2 == 0;
     SweepNorms norms;
     if (check && record) {
       norms = sweep<true, true>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                                last_u.data());
+                                last_u.data(), backward);
     } else if (check) {
       norms = sweep<false, true>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                                 last_u.data());
+                                 last_u.data(), backward);
     } else if (record) {
       sweep<true, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                         last_u.data());
+                         last_u.data(), backward);
     } else {
       sweep<false, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                          last_u.data());
+                          last_u.data(), backward);
     }
     report.iterations = iter;
     if (!check) continue;

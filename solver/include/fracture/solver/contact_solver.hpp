@@ -88,12 +88,13 @@ Vec2 solve_signorini_coulomb(const ConstraintRow& row, double u0_n, double u0_t)
 Vec2 solve_bilateral(const ConstraintRow& row, double u0_n, double u0_t);
 
 enum class ConvergenceNorm { quad, maxm, both };
-/// fixed: row order as given; shuffled: a new permutation every sweep; partitioned: the mobile
+/// fixed: row order as given; symmetric: forward, then backward, alternately; shuffled: a new
+/// permutation every sweep; partitioned: the mobile
 /// bodies are cut into `partitions` index ranges, the rows inside each range are swept (the
 /// ranges at the same time, on up to `threads` OpenMP threads), then the rows that join two
 /// ranges. Each order is its own Gauss–Seidel method; each is deterministic, and partitioned
 /// gives the same bits whatever the thread count.
-enum class RowOrder { fixed, shuffled, partitioned };
+enum class RowOrder { fixed, symmetric, shuffled, partitioned };
 
 struct NlgsOptions {
   int max_iterations = 500;     ///< iteration cap (sweeps), >= 1
