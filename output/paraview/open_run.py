@@ -35,14 +35,14 @@ def open_run(run_dir):
 
     cracks = PVDReader(registrationName="cracks", FileName=os.path.join(vtk, "cracks.pvd"))
     crack_view = Show(cracks, view)
-    ColorBy(crack_view, None)
+    crack_view.ColorArrayName = ["CELLS", ""]
     crack_view.AmbientColor = [0.0, 0.0, 0.0]
     crack_view.DiffuseColor = [0.0, 0.0, 0.0]
     crack_view.LineWidth = 3.0
 
     walls = PVDReader(registrationName="walls", FileName=os.path.join(vtk, "walls.pvd"))
     wall_view = Show(walls, view)
-    ColorBy(wall_view, None)
+    wall_view.ColorArrayName = ["CELLS", ""]
     wall_view.DiffuseColor = [0.6, 0.6, 0.6]
 
     scene = GetAnimationScene()
