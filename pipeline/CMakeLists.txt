@@ -5,6 +5,8 @@ add_library(fracture_pipeline
   src/interface_scene.cpp
   src/pile_scene.cpp
   src/grain_crush_scene.cpp
+  src/oedometer_scene.cpp
+  src/oedometer_sample.cpp
   src/run_command.cpp
   src/mesh_command.cpp
   src/shapes_command.cpp

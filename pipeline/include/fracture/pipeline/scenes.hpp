@@ -12,6 +12,7 @@ namespace fracture::pipeline {
 struct RunContext {
   std::filesystem::path out_dir; ///< created before the scene runs
   bool interactive = false;      ///< stderr is a terminal: progress lines are welcome
+  bool resume = false;           ///< continue the interrupted run in out_dir (`--resume DIR`)
 };
 
 /// kind = "interface": one glued interface between two particles (paper §3.1).
@@ -23,5 +24,9 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context);
 /// kind = "grain_crush": one meshed grain (or a column of a few) between a floor and a platen
 /// under a ramp-and-hold stress, fragment or particle solver (issue 5).
 void run_grain_crush_scene(const SceneConfig& config, const RunContext& context);
+
+/// kind = "oedometer": crushable grains under oedometric ramp-and-hold loading (paper §3.2,
+/// Fig. 2; issue 6). Supports context.resume.
+void run_oedometer_scene(const SceneConfig& config, const RunContext& context);
 
 } // namespace fracture::pipeline

@@ -1,0 +1,64 @@
+// The oedometric crushing scene (paper §3.2, Fig. 2; issue 6): its parts that tests and other
+// scenes may reuse. pipeline/src/oedometer_scene.cpp runs the scene; docs/oedometer.md lists
+// every key with its unit.
+//
+// A run goes through three stages, each timed into summary.json:
+//   prepare  outlines (files, a glob, or generated) placed without overlap in the box
+//            (place_grains), meshed (mesh_assembly), deposited under gravity with cohesion on by
+//            the same solver until at rest; the settled state is written as sample.json;
+//   load     a new world is built from sample.json (so a run that loads a saved sample and one
+//            that deposits its own start from the same doubles): fixed floor and side walls, a
+//            rigid top platen driven by T(t) = sigma(t) e W (ramp at loading.stress_rate, then
+//            held at loading.hold_stress);
+//   output   series.csv, summary.json, the VTK series, pictures.
+// Checkpoints are by replay: the run writes checkpoint.json (steps done, state hash at that step,
+// frame times) at every checkpoint interval and on a clean stop; `fracture run --resume DIR`
+// rebuilds the loading world from DIR/sample.json, steps silently up to the checkpoint, checks
+// the state hash there, then continues writing. Steps are deterministic, so the resumed run ends
+// bit-identical to an uninterrupted one. The alternative, serialising the solvers' full state
+// (fragments, warm-start impulses, factorisations), would skip the replay's cost; it is not done.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace fracture::pipeline {
+
+/// A deposited sample: what sample.json holds. World frame, metres; the box's inner floor is
+/// y = 0 between the side walls x = 0 and x = box_width.
+struct PreparedSample {
+  struct Particle {
+    int grain = 0;
+    std::vector<std::array<double, 2>> vertices; ///< world, counter-clockwise, metres
+  };
+  struct Interface {
+    std::uint32_t a = 0, b = 0;          ///< particle indices
+    std::array<double, 2> start{}, end{}; ///< shared edge end points, world, metres
+    std::array<double, 2> normal{};       ///< unit, from a to b
+    double length = 0.0;                  ///< m
+    double damage = 0.0;                  ///< d after the deposit
+    bool broken = false;                  ///< broke during the deposit (not glued when loading)
+  };
+  double box_width = 0.0;      ///< m
+  double thickness = 1.0;      ///< m
+  double settled_height = 0.0; ///< highest particle vertex after the deposit, m
+  int grains = 0;
+  double deposit_time = 0.0;   ///< simulated s
+  std::int64_t deposit_steps = 0;
+  std::vector<Particle> particles;
+  std::vector<Interface> interfaces;
+};
+
+/// Writes / reads sample.json (doubles round-trip exactly). read throws std::runtime_error
+/// naming the file for a missing or malformed one.
+void write_prepared_sample(const std::filesystem::path& file, const PreparedSample& sample);
+PreparedSample read_prepared_sample(const std::filesystem::path& file);
+
+/// Files of a directory whose name matches `pattern`'s last component ('*' any run of
+/// characters, '?' one character), sorted. The directory part has no wildcards.
+std::vector<std::filesystem::path> glob_files(const std::filesystem::path& pattern);
+
+} // namespace fracture::pipeline

@@ -1,0 +1,129 @@
+// sample.json (a deposited oedometer sample) and the file glob of the grain keys; see
+// fracture/pipeline/oedometer.hpp.
+#include "fracture/pipeline/oedometer.hpp"
+
+#include "fracture/output/atomic_file.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <fstream>
+#include <stdexcept>
+
+namespace fracture::pipeline {
+namespace {
+
+bool matches(std::string_view pattern, std::string_view name) {
+  // Iterative wildcard match with one backtrack point for the last '*'.
+  std::size_t p = 0, n = 0, star = std::string_view::npos, mark = 0;
+  while (n < name.size()) {
+    if (p < pattern.size() && (pattern[p] == '?' || pattern[p] == name[n])) {
+      ++p;
+      ++n;
+    } else if (p < pattern.size() && pattern[p] == '*') {
+      star = p++;
+      mark = n;
+    } else if (star != std::string_view::npos) {
+      p = star + 1;
+      n = ++mark;
+    } else {
+      return false;
+    }
+  }
+  while (p < pattern.size() && pattern[p] == '*') ++p;
+  return p == pattern.size();
+}
+
+} // namespace
+
+std::vector<std::filesystem::path> glob_files(const std::filesystem::path& pattern) {
+  const std::filesystem::path dir = pattern.has_parent_path() ? pattern.parent_path() : ".";
+  const std::string name = pattern.filename().string();
+  std::vector<std::filesystem::path> out;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    if (entry.is_regular_file() && matches(name, entry.path().filename().string())) {
+      out.push_back(entry.path());
+    }
+  }
+  if (ec) throw std::runtime_error("cannot list directory " + dir.string() + ": " + ec.message());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+void write_prepared_sample(const std::filesystem::path& file, const PreparedSample& s) {
+  nlohmann::json j;
+  j["format"] = "fracture oedometer sample 1";
+  j["units"] = "metres, world frame, inner floor y = 0 between x = 0 and x = box_width";
+  j["box_width"] = s.box_width;
+  j["thickness"] = s.thickness;
+  j["settled_height"] = s.settled_height;
+  j["grains"] = s.grains;
+  j["deposit_time"] = s.deposit_time;
+  j["deposit_steps"] = s.deposit_steps;
+  nlohmann::json particles = nlohmann::json::array();
+  for (const PreparedSample::Particle& p : s.particles) {
+    particles.push_back({{"grain", p.grain}, {"vertices", p.vertices}});
+  }
+  j["particles"] = std::move(particles);
+  nlohmann::json interfaces = nlohmann::json::array();
+  for (const PreparedSample::Interface& f : s.interfaces) {
+    interfaces.push_back({{"a", f.a},
+                          {"b", f.b},
+                          {"start", f.start},
+                          {"end", f.end},
+                          {"normal", f.normal},
+                          {"length", f.length},
+                          {"damage", f.damage},
+                          {"broken", f.broken}});
+  }
+  j["interfaces"] = std::move(interfaces);
+  output::write_file_atomically(file, j.dump() + "\n");
+}
+
+PreparedSample read_prepared_sample(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error("cannot read prepared sample " + file.string());
+  try {
+    const nlohmann::json j = nlohmann::json::parse(in);
+    if (j.at("format").get<std::string>() != "fracture oedometer sample 1") {
+      throw std::runtime_error("unknown format '" + j.at("format").get<std::string>() + "'");
+    }
+    PreparedSample s;
+    s.box_width = j.at("box_width").get<double>();
+    s.thickness = j.at("thickness").get<double>();
+    s.settled_height = j.at("settled_height").get<double>();
+    s.grains = j.at("grains").get<int>();
+    s.deposit_time = j.at("deposit_time").get<double>();
+    s.deposit_steps = j.at("deposit_steps").get<std::int64_t>();
+    for (const nlohmann::json& p : j.at("particles")) {
+      PreparedSample::Particle q;
+      q.grain = p.at("grain").get<int>();
+      q.vertices = p.at("vertices").get<std::vector<std::array<double, 2>>>();
+      s.particles.push_back(std::move(q));
+    }
+    for (const nlohmann::json& f : j.at("interfaces")) {
+      PreparedSample::Interface g;
+      g.a = f.at("a").get<std::uint32_t>();
+      g.b = f.at("b").get<std::uint32_t>();
+      g.start = f.at("start").get<std::array<double, 2>>();
+      g.end = f.at("end").get<std::array<double, 2>>();
+      g.normal = f.at("normal").get<std::array<double, 2>>();
+      g.length = f.at("length").get<double>();
+      g.damage = f.at("damage").get<double>();
+      g.broken = f.at("broken").get<bool>();
+      if (g.a >= s.particles.size() || g.b >= s.particles.size()) {
+        throw std::runtime_error("interface refers to a particle that does not exist");
+      }
+      s.interfaces.push_back(g);
+    }
+    if (s.particles.empty()) throw std::runtime_error("no particles");
+    return s;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error("prepared sample " + file.string() + " is malformed: " + e.what());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("prepared sample " + file.string() + ": " + e.what());
+  }
+}
+
+} // namespace fracture::pipeline
