@@ -71,6 +71,9 @@ double positive(const SceneConfig& config, std::string_view key, double fallback
 
 CrushScene read_scene(const SceneConfig& config) {
   CrushScene s;
+  if (config.string_or("kind", "grain_crush") != "grain_crush") {
+    config.fail("kind", "expected 'grain_crush'");
+  }
   const std::filesystem::path file = config.string("grains.file");
   s.shapes = file.is_absolute() ? file : config.directory() / file;
   s.count = int_in(config, "grains.count", 1, 1, 100);
@@ -105,6 +108,12 @@ CrushScene read_scene(const SceneConfig& config) {
   w.nlgs.max_iterations = int_in(config, "solver.max_iterations", 500, 1, 100'000'000);
   w.nlgs.tolerance = positive(config, "solver.tolerance", 1e-4, "1");
   w.nlgs.check_every = int_in(config, "solver.check_every", 1, 1, 1'000'000);
+  const std::string order = config.string_or("solver.order", "fixed");
+  if (order != "fixed" && order != "shuffled") {
+    config.fail("solver.order", "expected 'fixed' or 'shuffled', found '" + order + "'");
+  }
+  w.nlgs.order = order == "fixed" ? solver::RowOrder::fixed : solver::RowOrder::shuffled;
+  w.nlgs.shuffle_seed = static_cast<std::uint64_t>(int_in(config, "solver.shuffle_seed", 1, 0, 1'000'000'000));
   try {
     w.damage_update = law::parse_damage_update(config.string_or("solver.damage_update", "exact"));
   } catch (const std::invalid_argument& e) {

@@ -5,3 +5,4 @@ target_compile_definitions(test_interface_scene PRIVATE FRACTURE_EXE="$<TARGET_F
 add_dependencies(test_interface_scene fracture)
 fracture_add_test(test_sample_preparation SOURCES test_sample_preparation.cpp LIBS fracture_pipeline LABELS pipeline)
 fracture_add_test(test_run_control SOURCES test_run_control.cpp LIBS fracture_pipeline LABELS pipeline)
+fracture_add_test(test_grain_crush_scene SOURCES test_grain_crush_scene.cpp LIBS fracture_pipeline LABELS "pipeline;slow")

@@ -1,0 +1,117 @@
+// The `grain_crush` scene end to end (pipeline/src/grain_crush_scene.cpp): the summary and series
+// it writes, its key errors, and the fragment and particle methods against each other on a
+// coarse grain (17 particles) and a column of three (46 particles).
+//
+// Tolerances, and why (docs/fragment-solver.md has the numbers):
+//  - the particle method is run with a small glue compliance (c = 1e-11 m^3/N, cap 20000 sweeps,
+//    tolerance 1e-8): rigid glue at a 500-sweep cap breaks interfaces far too early (spurious
+//    compliance), and c -> 0 needs sweeps in proportion to 1/c;
+//  - single grain: first fracture within 15 %. The fragment method's own first fracture moves by
+//    up to 15 % with the NLGS row order, because the contact problem of a rigid grain on a flat
+//    platen (several contact points) is hyperstatic: NLGS picks one of many admissible contact
+//    force sets and the interface forces near the supports follow it;
+//  - column: the broken fraction at the end (0.1 s) within 0.05 (three stacked grains touch at
+//    single points, so their contact forces are determined and the methods agree better on nu
+//    than on the instant of the first break, which the particle method's compliance advances).
+#include "fracture/pipeline/scenes.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <unistd.h>
+
+namespace fracture::pipeline {
+namespace {
+
+std::filesystem::path scene(const std::string& name) {
+  return std::filesystem::path(FRACTURE_SOURCE_DIR) / "pipeline/scenes" / (name + ".toml");
+}
+
+nlohmann::json run_scene(const std::string& file, std::vector<std::string> overrides,
+                         const std::string& name) {
+  RunContext context;
+  context.out_dir = std::filesystem::temp_directory_path() /
+                    ("fracture_crush_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(context.out_dir);
+  std::filesystem::create_directories(context.out_dir);
+  // Coarse, fast version of the scene: 11 mm particles, eta = 0.05 s, a ramp 10x faster.
+  std::vector<std::string> all = {"grains.particle_size=0.011", "material.eta=0.05",
+                                  "loading.stress_rate=2.3e7", "loading.duration=0.1",
+                                  "output.interval=0.01"};
+  all.insert(all.end(), overrides.begin(), overrides.end());
+  run_grain_crush_scene(SceneConfig::load(scene(file), all), context);
+  std::ifstream in(context.out_dir / "summary.json");
+  nlohmann::json summary = nlohmann::json::parse(in);
+  summary["_dir"] = context.out_dir.string();
+  return summary;
+}
+
+const std::vector<std::string> kCompliantParticle = {
+    "solver.method=particle", "solver.compliance=1e-11", "solver.max_iterations=20000",
+    "solver.tolerance=1e-8"};
+
+TEST(GrainCrushScene, WritesSummaryAndSeriesWithUnits) {
+  const nlohmann::json s = run_scene("grain_crush", {}, "files");
+  EXPECT_EQ(s["kind"], "grain_crush");
+  EXPECT_EQ(s["method"], "fragment");
+  EXPECT_EQ(s["steps"], 200);
+  EXPECT_GT(s["particles"].get<int>(), 10);
+  EXPECT_TRUE(s["first_fracture_time"].is_number());
+  EXPECT_GT(s["wall_time_s"].get<double>(), 0.0);
+  for (const char* key : {"broken_fraction", "strain", "stress", "fragments", "time"}) {
+    EXPECT_TRUE(s["final"].contains(key)) << key;
+  }
+  const double nu = s["final"]["broken_fraction"];
+  EXPECT_GT(nu, 0.0);
+  EXPECT_LE(nu, 1.0);
+  std::ifstream csv(std::filesystem::path(s["_dir"].get<std::string>()) / "series.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "time [s],stress [Pa],strain [1],broken_fraction [1],fragments [1],"
+                    "iterations [1],quad [1]");
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 11); // t = 0, 0.01, ..., 0.1
+}
+
+TEST(GrainCrushScene, RefusesUnknownMethodAndComplianceWithTheFragmentMethod) {
+  EXPECT_THROW(run_scene("grain_crush", {"solver.method=cluster"}, "bad1"), ConfigError);
+  EXPECT_THROW(run_scene("grain_crush", {"solver.compliance=1e-9"}, "bad2"), ConfigError);
+  EXPECT_THROW(run_scene("grain_crush", {"grains.count=2"}, "bad3"), ConfigError); // 1 outline
+  EXPECT_THROW(run_scene("grain_crush", {"solver.misspelt=1"}, "bad4"), ConfigError);
+}
+
+TEST(GrainCrushScene, FragmentAndCompliantParticleMethodsBreakTheGrainAtTheSameTime) {
+  const nlohmann::json f = run_scene("grain_crush", {}, "grain_f");
+  const nlohmann::json p = run_scene("grain_crush", kCompliantParticle, "grain_p");
+  ASSERT_TRUE(f["first_fracture_time"].is_number());
+  ASSERT_TRUE(p["first_fracture_time"].is_number());
+  const double tf = f["first_fracture_time"], tp = p["first_fracture_time"];
+  EXPECT_LT(std::abs(tf - tp) / tp, 0.15) << "fragment " << tf << " s, particle " << tp << " s";
+  EXPECT_GT(f["final"]["broken_fraction"].get<double>(), 0.0);
+  EXPECT_GT(p["final"]["broken_fraction"].get<double>(), 0.0);
+  // The glue compliance adds strain that the rigid fragments do not have.
+  EXPECT_LT(f["final"]["strain"].get<double>(), p["final"]["strain"].get<double>());
+}
+
+TEST(GrainCrushScene, FragmentAndCompliantParticleMethodsBreakTheSameFractionOfAColumn) {
+  const nlohmann::json f = run_scene("grain_crush_column", {}, "column_f");
+  const nlohmann::json p = run_scene("grain_crush_column", kCompliantParticle, "column_p");
+  EXPECT_EQ(f["grains"], 3);
+  const double nf = f["final"]["broken_fraction"], np = p["final"]["broken_fraction"];
+  EXPECT_GT(nf, 0.05);
+  EXPECT_NEAR(nf, np, 0.05) << "fragment " << nf << ", particle " << np;
+  // Point contacts between stacked grains: the fragment method's first break does not move
+  // with the NLGS row order (to within a step).
+  const nlohmann::json shuffled =
+      run_scene("grain_crush_column", {"solver.order=shuffled", "solver.shuffle_seed=3"}, "column_s");
+  EXPECT_NEAR(f["first_fracture_time"].get<double>(), shuffled["first_fracture_time"].get<double>(),
+              1.01 * 5e-4);
+}
+
+} // namespace
+} // namespace fracture::pipeline
