@@ -177,7 +177,7 @@ TEST(Mesher, PaperGrainGivesSixtyToSeventyParticlesOfFiveToSixMillimetres) {
 }
 
 TEST(Mesher, CountFollowsAreaOverDiskOfDiameterLOverAWideRange) {
-  // From 7 to about 2900 particles per grain; summed over 8 grains to average seed noise.
+  // From 7 to about 2500 particles per grain; summed over 8 grains to average seed noise.
   OutlineGeneratorOptions generator;
   generator.count = 8;
   generator.grid_layout = false;
