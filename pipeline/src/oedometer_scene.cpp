@@ -124,6 +124,7 @@ std::filesystem::path resolve(const SceneConfig& config, const std::string& p) {
 
 OedometerScene read_scene(const SceneConfig& config) {
   OedometerScene s;
+  if (config.string_or("kind", "oedometer") != "oedometer") config.fail("kind", "expected 'oedometer'");
   // --- grains: files, a glob, or generated -----------------------------------------------
   const bool has_files = config.has("grains.files"), has_glob = config.has("grains.glob");
   s.generated = config.boolean_or("grains.generate", false);

@@ -1,0 +1,348 @@
+// The `oedometer` scene end to end (pipeline/src/oedometer_scene.cpp, oedometer_sample.cpp) on
+// a tiny sample: the shipped small scene cut down to three grains of about 14 particles. Checks
+// the written files' structure, the physics of a ramp-and-hold run (nu never decreases, creep
+// breakage under the constant load, mass conserved, nothing leaves the box), the VTK frames read
+// back by VTK, the saved sample reused, resume == uninterrupted (state hash, series), and the
+// errors for bad input.
+#include "fracture/pipeline/oedometer.hpp"
+#include "fracture/pipeline/scenes.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <unistd.h>
+
+#include <vtkCellData.h>
+#include <vtkDataArray.h>
+#include <vtkNew.h>
+#include <vtkPolyData.h>
+#include <vtkXMLPolyDataReader.h>
+
+namespace fracture::pipeline {
+namespace {
+
+const std::filesystem::path kScene =
+    std::filesystem::path(FRACTURE_SOURCE_DIR) / "pipeline/scenes/oedometer_small.toml";
+
+// Three grains of ~14 particles, weak interfaces, a short ramp and a hold: breakage starts in
+// the ramp and goes on in the hold.
+const std::vector<std::string> kTiny = {
+    "grains.count=3",           "box.width=0.13",          "grains.particle_size=0.012",
+    "material.sigma0=0.2e6",    "material.eta=0.2",        "loading.hold_stress=150e3",
+    "loading.duration=0.5",     "output.interval=0.01",
+    "output.frame_interval=0.1", "output.checkpoint_interval=0.2", "output.pictures=false"};
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("fracture_oed_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+std::vector<std::string> with(std::vector<std::string> base, const std::vector<std::string>& more) {
+  base.insert(base.end(), more.begin(), more.end());
+  return base;
+}
+
+nlohmann::json read_json(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  return nlohmann::json::parse(in);
+}
+
+std::string read_text(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+nlohmann::json run(const std::vector<std::string>& overrides, const std::filesystem::path& dir,
+                   bool resume = false) {
+  RunContext context;
+  context.out_dir = dir;
+  context.resume = resume;
+  run_oedometer_scene(SceneConfig::load(kScene, overrides), context);
+  return read_json(dir / "summary.json");
+}
+
+struct Series {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  std::size_t column(const std::string& name) const {
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      if (header[i].rfind(name + " [", 0) == 0) return i;
+    }
+    ADD_FAILURE() << "no column " << name;
+    return 0;
+  }
+};
+
+Series read_series(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  Series s;
+  std::string line, cell;
+  std::getline(in, line);
+  std::stringstream h(line);
+  while (std::getline(h, cell, ',')) s.header.push_back(cell);
+  while (std::getline(in, line)) {
+    std::stringstream r(line);
+    std::vector<double> row;
+    while (std::getline(r, cell, ',')) row.push_back(std::stod(cell));
+    s.rows.push_back(row);
+  }
+  return s;
+}
+
+vtkSmartPointer<vtkPolyData> read_vtp(const std::filesystem::path& path) {
+  vtkNew<vtkXMLPolyDataReader> reader;
+  reader->SetFileName(path.string().c_str());
+  reader->Update();
+  return reader->GetOutput();
+}
+
+// One uninterrupted tiny run shared by several tests.
+class OedometerRun : public ::testing::Test {
+protected:
+  static void SetUpTestSuite() {
+    dir_ = new std::filesystem::path(fresh_dir("full"));
+    summary_ = new nlohmann::json(run(kTiny, *dir_));
+  }
+  static void TearDownTestSuite() {
+    std::filesystem::remove_all(*dir_);
+    delete dir_;
+    delete summary_;
+  }
+  static std::filesystem::path* dir_;
+  static nlohmann::json* summary_;
+};
+std::filesystem::path* OedometerRun::dir_ = nullptr;
+nlohmann::json* OedometerRun::summary_ = nullptr;
+
+TEST_F(OedometerRun, SummaryHasTheIssueFields) {
+  const nlohmann::json& s = *summary_;
+  for (const char* key : {"grains", "particles", "interfaces_initial", "sample_height", "sample_width",
+                          "steps", "wall_time_s", "first_fracture_time", "timing", "t_F"}) {
+    EXPECT_TRUE(s.contains(key)) << key;
+  }
+  EXPECT_EQ(s["grains"].get<int>(), 3);
+  EXPECT_GT(s["particles"].get<int>(), 3 * 8);
+  EXPECT_LT(s["particles"].get<int>(), 3 * 30);
+  EXPECT_EQ(s["steps"].get<int>(), 1000); // 0.5 s / 5e-4 s
+  EXPECT_TRUE(s["completed"].get<bool>());
+  EXPECT_DOUBLE_EQ(s["sample_width"].get<double>(), 0.13);
+  // Three grains of 5-6 cm in a 13 cm box settle two below, one on top: higher than one grain,
+  // lower than three.
+  EXPECT_GT(s["sample_height"].get<double>(), 0.06);
+  EXPECT_LT(s["sample_height"].get<double>(), 0.18);
+  for (const char* key : {"mesh_s", "deposit_s", "prepare_s", "loading_s"}) {
+    EXPECT_TRUE(s["timing"].contains(key)) << key;
+  }
+  EXPECT_TRUE(s["first_fracture_time"].is_number());
+  EXPECT_TRUE(std::filesystem::exists(*dir_ / "sample.json"));
+  EXPECT_TRUE(std::filesystem::exists(*dir_ / "pictures/start.json"));
+  EXPECT_TRUE(std::filesystem::exists(*dir_ / "pictures/end.json"));
+}
+
+TEST_F(OedometerRun, SeriesHasUnitsAndThePhysicsOfRampAndHold) {
+  const Series s = read_series(*dir_ / "series.csv");
+  const std::vector<std::string> expected = {
+      "time [s]",         "stress [Pa]",    "strain [1]",     "broken_fraction [1]",
+      "platen_displacement [m]", "fragments [1]", "contacts [1]", "iterations [1]", "residual [1]"};
+  ASSERT_GE(s.header.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(s.header[i], expected[i]);
+  ASSERT_EQ(s.rows.size(), 51u); // t = 0 and every 0.01 s
+  const std::size_t t = s.column("time"), sigma = s.column("stress"), nu = s.column("broken_fraction");
+  const std::size_t frag = s.column("fragments");
+  double hold_start_nu = -1.0, hold_start_strain = -1.0;
+  const std::size_t eps = s.column("strain");
+  for (std::size_t r = 1; r < s.rows.size(); ++r) {
+    EXPECT_GE(s.rows[r][nu], s.rows[r - 1][nu]) << "nu decreased at t = " << s.rows[r][t];
+    EXPECT_GE(s.rows[r][frag], s.rows[r - 1][frag]);
+    EXPECT_LE(s.rows[r][sigma], 150e3 * (1 + 1e-12));
+    if (hold_start_nu < 0 && s.rows[r][sigma] >= 150e3 * (1 - 1e-12)) {
+      hold_start_nu = s.rows[r][nu];
+      hold_start_strain = s.rows[r][eps];
+    }
+  }
+  // The ramp reaches the hold at 150e3 / 2.3e6 = 0.065 s; interfaces go on breaking at
+  // constant load (delayed fracture), and grains split.
+  ASSERT_GE(hold_start_nu, 0.0);
+  EXPECT_GT(s.rows.back()[nu], hold_start_nu + 0.05);
+  EXPECT_GT(s.rows.back()[frag], 3.0);
+  // Strain creeps under the constant load as grains break (here by a collapse of the layer).
+  EXPECT_GT(s.rows.back()[eps], hold_start_strain + 0.01);
+  EXPECT_EQ(s.rows.back()[nu], (*summary_)["final"]["broken_fraction"].get<double>());
+}
+
+TEST_F(OedometerRun, MassIsConservedAndNoParticleLeavesTheBox) {
+  const nlohmann::json& s = *summary_;
+  EXPECT_NEAR(s["mass_final_kg"].get<double>(), s["mass_initial_kg"].get<double>(),
+              1e-12 * s["mass_initial_kg"].get<double>());
+  EXPECT_GT(s["mass_initial_kg"].get<double>(), 0.0);
+  // A vertex may overlap a wall in a contact; a particle that left the box would be outside by
+  // more than its own size. Bound: half the particle size (12 mm here). Measured: 3 mm during
+  // the collapse, 0.05 mm at rest.
+  EXPECT_LT(s["max_outside_box_m"].get<double>(), 0.006);
+  EXPECT_LT(std::abs(s["final"]["platen_angle"].get<double>()), 0.01);
+}
+
+TEST_F(OedometerRun, VtkFramesReadBackWithTheExpectedArrays) {
+  const std::filesystem::path vtk = *dir_ / "vtk";
+  ASSERT_TRUE(std::filesystem::exists(vtk / "series.pvd"));
+  EXPECT_EQ((*summary_)["vtk_frames"].get<int>(), 6); // t = 0, 0.1, ..., 0.5
+  const int particles = (*summary_)["particles"].get<int>();
+  auto p = read_vtp(vtk / "particles_000005.vtp");
+  ASSERT_EQ(p->GetNumberOfCells(), particles);
+  for (const char* name : {"grain_id", "fragment_id", "velocity"}) {
+    EXPECT_NE(p->GetCellData()->GetArray(name), nullptr) << name;
+  }
+  double max_fragment = 0.0;
+  for (vtkIdType c = 0; c < p->GetNumberOfCells(); ++c) {
+    max_fragment = std::max(max_fragment, p->GetCellData()->GetArray("fragment_id")->GetTuple1(c));
+  }
+  EXPECT_EQ(max_fragment + 1.0, (*summary_)["final"]["fragments"].get<double>());
+  auto f = read_vtp(vtk / "interfaces_000005.vtp");
+  for (const char* name : {"damage", "broken", "normal_force", "tangential_force", "area", "break_time"}) {
+    EXPECT_NE(f->GetCellData()->GetArray(name), nullptr) << name;
+  }
+  // Cracks: the broken interfaces, each with a break time inside the run.
+  auto cracks = read_vtp(vtk / "cracks_000005.vtp");
+  ASSERT_GT(cracks->GetNumberOfCells(), 0);
+  for (vtkIdType c = 0; c < cracks->GetNumberOfCells(); ++c) {
+    const double tb = cracks->GetCellData()->GetArray("break_time")->GetTuple1(c);
+    EXPECT_GE(tb, 0.0);
+    EXPECT_LE(tb, 0.5);
+  }
+  EXPECT_EQ(read_vtp(vtk / "cracks_000000.vtp")->GetNumberOfCells(), 0);
+  EXPECT_EQ(read_vtp(vtk / "walls_000005.vtp")->GetNumberOfCells(), 4); // floor, 2 walls, platen
+}
+
+TEST_F(OedometerRun, ASavedSampleReusedSkipsTheDepositAndGivesTheSameRun) {
+  const auto dir = fresh_dir("reuse");
+  const nlohmann::json s =
+      run(with(kTiny, {"sample.load=\"" + (*dir_ / "sample.json").string() + "\""}), dir);
+  EXPECT_FALSE(s["timing"].contains("deposit_s"));
+  EXPECT_EQ(s["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
+  EXPECT_EQ(read_text(dir / "series.csv"), read_text(*dir_ / "series.csv"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
+  const auto dir = fresh_dir("resume");
+  const auto stop = with(kTiny, {"output.stop_at_step=437"});
+  const nlohmann::json stopped = run(stop, dir);
+  EXPECT_FALSE(stopped["completed"].get<bool>());
+  EXPECT_EQ(stopped["steps"].get<int>(), 437);
+  // Every file is valid after the stop.
+  EXPECT_EQ(read_series(dir / "series.csv").rows.size(), 22u); // t = 0 and every 20 steps
+  EXPECT_EQ(read_json(dir / "checkpoint.json")["steps"].get<int>(), 437);
+  EXPECT_GT(read_vtp(dir / "vtk/particles_000002.vtp")->GetNumberOfCells(), 0); // steps 0, 200, 400
+  EXPECT_FALSE(std::filesystem::exists(dir / "vtk/particles_000003.vtp"));
+
+  const nlohmann::json resumed = run(stop, dir, /*resume=*/true);
+  EXPECT_TRUE(resumed["completed"].get<bool>());
+  EXPECT_EQ(resumed["resumed_from_step"].get<int>(), 437);
+  EXPECT_EQ(resumed["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
+  EXPECT_EQ(resumed["final"]["broken_fraction"], (*summary_)["final"]["broken_fraction"]);
+  EXPECT_EQ(read_text(dir / "series.csv"), read_text(*dir_ / "series.csv"));
+  EXPECT_EQ(resumed["vtk_frames"], (*summary_)["vtk_frames"]);
+  std::filesystem::remove_all(dir);
+}
+
+#ifdef FRACTURE_EXE
+TEST(OedometerCommand, ResumeDirContinuesTheRunFromTheCommandLine) {
+  const auto dir = fresh_dir("cli");
+  std::string command = std::string(FRACTURE_EXE) + " run " + kScene.string() + " --out " + dir.string();
+  for (const std::string& o : with(kTiny, {"output.stop_at_step=300", "loading.duration=0.2"})) {
+    command += " --set '" + o + "'";
+  }
+  ASSERT_EQ(std::system((command + " > /dev/null").c_str()), 0);
+  EXPECT_EQ(read_json(dir / "summary.json")["steps"].get<int>(), 300);
+  ASSERT_EQ(std::system((std::string(FRACTURE_EXE) + " run --resume " + dir.string() + " > /dev/null").c_str()), 0);
+  const nlohmann::json s = read_json(dir / "summary.json");
+  EXPECT_EQ(s["steps"].get<int>(), 400);
+  EXPECT_EQ(s["resumed_from_step"].get<int>(), 300);
+  EXPECT_TRUE(s["completed"].get<bool>());
+  std::filesystem::remove_all(dir);
+}
+#endif
+
+// --- bad input ------------------------------------------------------------------------------
+
+std::string error_of(const std::vector<std::string>& overrides) {
+  const auto dir = fresh_dir("error");
+  try {
+    run(overrides, dir);
+  } catch (const ConfigError& e) {
+    std::filesystem::remove_all(dir);
+    return e.what();
+  }
+  std::filesystem::remove_all(dir);
+  return "no error";
+}
+
+TEST(OedometerErrors, MissingShapeFileIsNamed) {
+  const std::string e = error_of(with(kTiny, {"grains.files=[\"no_such_grains.wkt\"]"}));
+  EXPECT_NE(e.find("grains.files"), std::string::npos) << e;
+  EXPECT_NE(e.find("no_such_grains.wkt"), std::string::npos) << e;
+}
+
+TEST(OedometerErrors, OverlappingShapesAsGivenAreRefused) {
+  const auto dir = fresh_dir("overlap");
+  std::ofstream(dir / "two.wkt") << "POLYGON ((0.01 0.01, 0.05 0.01, 0.05 0.05, 0.01 0.05, 0.01 0.01))\n"
+                                    "POLYGON ((0.03 0.03, 0.07 0.03, 0.07 0.07, 0.03 0.07, 0.03 0.03))\n";
+  const std::string e = error_of(with(kTiny, {"grains.files=[\"" + (dir / "two.wkt").string() + "\"]",
+                                              "grains.count=0", "box.placement=\"as_given\""}));
+  EXPECT_NE(e.find("overlap"), std::string::npos) << e;
+  EXPECT_NE(e.find("box.placement"), std::string::npos) << e;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(OedometerErrors, BoxNarrowerThanAGrainIsRefused) {
+  const std::string e = error_of(with(kTiny, {"box.width=0.03"}));
+  EXPECT_NE(e.find("box.width"), std::string::npos) << e;
+}
+
+TEST(OedometerErrors, NegativeHoldStressIsRefused) {
+  const std::string e = error_of(with(kTiny, {"loading.hold_stress=-1e5"}));
+  EXPECT_NE(e.find("loading.hold_stress"), std::string::npos) << e;
+  EXPECT_NE(e.find("expected > 0"), std::string::npos) << e;
+}
+
+TEST(OedometerErrors, UnknownKeyIsRefused) {
+  const std::string e = error_of(with(kTiny, {"loading.hold_strss=1e5"}));
+  EXPECT_NE(e.find("loading.hold_strss"), std::string::npos) << e;
+}
+
+TEST(OedometerErrors, BothSigma0AndSigmaFAreRefused) {
+  const std::string e = error_of(with(kTiny, {"material.sigma_f=1e6"}));
+  EXPECT_NE(e.find("sigma_f"), std::string::npos) << e;
+}
+
+TEST(OedometerErrors, ResumeWithoutCheckpointIsRefused) {
+  const auto dir = fresh_dir("nockpt");
+  RunContext context;
+  context.out_dir = dir;
+  context.resume = true;
+  EXPECT_THROW(run_oedometer_scene(SceneConfig::load(kScene, kTiny), context), ConfigError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(OedometerGlob, MatchesWildcardsInTheFileName) {
+  const auto dir = fresh_dir("glob");
+  for (const char* name : {"a1.wkt", "a2.wkt", "b1.wkt", "a1.txt"}) std::ofstream(dir / name) << "x";
+  const auto files = glob_files(dir / "a?.wkt");
+  ASSERT_EQ(files.size(), 2u);
+  EXPECT_EQ(files[0].filename(), "a1.wkt");
+  EXPECT_EQ(glob_files(dir / "*1*").size(), 3u);
+  EXPECT_TRUE(glob_files(dir / "c*").empty());
+  std::filesystem::remove_all(dir);
+}
+
+} // namespace
+} // namespace fracture::pipeline
