@@ -44,10 +44,11 @@ def main():
     a.grid(True, which="both", alpha=0.3)
     a.legend()
     colors = {0.0: "tab:blue", 0.2: "tab:green", 1.0: "tab:red"}
-    for beta in BETAS:
+    for series, beta in enumerate(BETAS):
         for warm in (0, 1):
             rows = [r for r in data[beta] if r["warm_start"] == warm]
             caps = [r["cap"] for r in rows]
+            lane = 2 * series + warm  # diverged markers in their own row, so none hides another
             settle = [abs(r["settlement"]) if math.isfinite(r["settlement"]) else math.inf for r in rows]
             ok = [(c, s) for c, s in zip(caps, settle) if s < DIVERGED]
             bad = [c for c, s in zip(caps, settle) if not s < DIVERGED]
@@ -57,11 +58,13 @@ def main():
                 b.loglog([c for c, _ in ok], [max(s, 1e-12) for _, s in ok], style, marker="o",
                          color=colors[beta], label=label, ms=4)
             if bad:
-                b.loglog(bad, [3e-2] * len(bad), "x", color=colors[beta], ms=8)
+                b.loglog(bad, [2e-2 * 1.35 ** lane] * len(bad), "x" if warm else "+",
+                         color=colors[beta], ms=7)
     b.axhline(DIVERGED, color="k", lw=0.5)
-    b.text(1.1, 1.3e-2, "x: collapsed or diverged (> 1 cm)", fontsize=8)
+    b.text(1.1, 1.2e-2, "x warm / + cold: collapsed or diverged (> 1 cm)", fontsize=7)
     b.set_xlabel("NLGS iteration cap (sweeps per step)")
     b.set_ylabel(f"|settlement| of the top after {STEPS} steps (m)")
+    b.set_ylim(1e-10, 0.5)
     b.set_title("(b) 200 steps: spurious compliance")
     b.grid(True, which="both", alpha=0.3)
     b.legend(fontsize=7)

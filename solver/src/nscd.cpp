@@ -1,10 +1,10 @@
 #include "fracture/solver/nscd.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstring>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -29,11 +29,11 @@ bool finite(Vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
 
 [[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
 
+// Shortest text that reads back as the same double ("0.3", not "0.29999999999999999").
 std::string num(double x) {
-  std::ostringstream os;
-  os.precision(17);
-  os << x;
-  return os.str();
+  char buffer[32];
+  const auto end = std::to_chars(buffer, buffer + sizeof buffer, x).ptr;
+  return std::string(buffer, end);
 }
 
 } // namespace
