@@ -355,7 +355,9 @@ void World::prepare_stage(std::span<const Transform> predicted) {
     row.body_b = g.body_b;
     row.normal = rotate(xa.q, g.normal_a);
     const Vec2 jump = pb - pa;
-    const double beta = options_.interface_drift_correction;
+    // A compliant interface's jump is its elastic opening (c/S) F: it enters in full. Only a
+    // rigid interface's jump is drift, recovered at the rate beta.
+    const double beta = g.compliance > 0.0 ? 1.0 : options_.interface_drift_correction;
     row.bias_n = beta * dot(jump, row.normal) / h_theta;
     row.bias_t = beta * dot(jump, perp(row.normal)) / h_theta;
     row.compliance = g.compliance / (g.area * h * h_theta);

@@ -61,6 +61,28 @@ TEST(Interface, HangingParticleCarriesItsWeightRigidly) {
   EXPECT_EQ(w.rows().size(), 1u);
 }
 
+// Compliance c/S: the interface is a stiff spring, so a hanging particle settles at the
+// static opening (c/S) m g (theta = 1 damps the oscillation of the discrete spring).
+TEST(Interface, CompliantInterfaceSettlesAtTheElasticOpening) {
+  WorldOptions o;
+  o.theta = 1.0;
+  o.nlgs.tolerance = 1e-12;
+  o.nlgs.max_iterations = 100;
+  World w(o);
+  const auto top = w.add_body(fixed_box(0, 0, kSide, kSide));
+  const auto hanging = w.add_body(dynamic_polygon(rectangle(0, -kSide, kSide, 0)));
+  law::Material strong;
+  strong.sigma0 = 1e9;
+  InterfaceDef d = glue(top, hanging, {0.5 * kSide, 0}, {0, -1}, kSide, strong);
+  d.compliance = 2e-7; // m^3/N: stiffness S/c = 2.5e4 N/m, period ~ 10 ms = 20 steps
+  w.add_interface(d);
+  for (int k = 0; k < 2000; ++k) w.step();
+  const double area = kSide * o.thickness;
+  const double opening = d.compliance / area * w.mass(hanging) * 9.81;
+  EXPECT_NEAR((-0.5 * kSide - w.position(hanging).y) / opening, 1.0, 1e-6);
+  EXPECT_NEAR(w.position(hanging).x, 0.5 * kSide, 1e-12);
+}
+
 TEST(Interface, RefusesBadDefinitions) {
   World w(WorldOptions{});
   const auto a = w.add_body(fixed_box(0, 0, kSide, kSide));

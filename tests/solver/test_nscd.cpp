@@ -280,6 +280,35 @@ TEST(Nscd, PileEnergyNeverGrowsForThetaAtLeastHalf) {
   EXPECT_GT(below.largest_increase, 1e-5 * below.initial);
 }
 
+// --- driven bodies ----------------------------------------------------------------------------
+
+// A velocity-driven platen pushes a block along a frictional floor: the platen follows its
+// imposed motion exactly, whatever the contact force, and the block moves with it.
+TEST(Nscd, ImposedVelocityPlatenPushesABlock) {
+  WorldOptions o = defaults();
+  o.nlgs.tolerance = 1e-10;
+  World w(o);
+  w.add_body(fixed_box(-0.5, -0.005, 0.5, 0));
+  BodyDef platen;
+  platen.kind = BodyKind::imposed_velocity;
+  platen.vertices = rectangle(-0.011, 0.0005, -0.001, 0.0045); // 1 mm left of the block
+  platen.velocity = {0.1, 0.0};
+  const auto p = w.add_body(platen);
+  const auto block = w.add_body(dynamic_polygon(rectangle(0, 0, 0.005, 0.005)));
+  const double x0 = w.position(p).x;
+  for (int k = 0; k < 400; ++k) w.step();
+  EXPECT_NEAR(w.position(p).x, x0 + 0.1 * w.time(), 1e-12);
+  EXPECT_NEAR(w.velocity(block).x, 0.1, 1e-6);
+  // in contact: centroids 5 + 2.5 mm apart, less the impact overshoot h (1 - theta) |v|
+  const double apart = w.position(block).x - w.position(p).x;
+  EXPECT_LE(apart, 0.0075 + 1e-12);
+  EXPECT_GE(apart, 0.0075 - o.dt * (1.0 - o.theta) * 0.1 - 1e-12);
+  EXPECT_THROW(w.set_imposed_velocity(block, {0, 0}, 0), std::invalid_argument);
+  w.set_imposed_velocity(p, {0.0, 0.0}, 0.0);
+  for (int k = 0; k < 400; ++k) w.step();
+  EXPECT_NEAR(w.velocity(block).x, 0.0, 1e-9); // friction stops it once the platen stops
+}
+
 // --- determinism --------------------------------------------------------------------------
 
 std::uint64_t pile_hash(RowOrder order, int threads = 1, int steps = 300) {

@@ -43,10 +43,11 @@ struct WorldOptions {
   double anticipation_distance = 5e-4; ///< contact points kept while gap < this, metres
   double reference_face_tolerance = 1e-7; ///< narrow phase tie-break, metres (manifold.hpp)
   bool warm_start = true;       ///< start NLGS from the previous step's impulses
-  /// Fraction beta of an intact interface's jump at the predicted configuration that the step
+  /// Fraction beta of a rigid interface's jump at the predicted configuration that the step
   /// closes (bias = beta delta_m / (h theta)), in [0, 1]. 1 closes it fully each step when
   /// NLGS converges; 0 is the pure velocity-level constraint, whose drift is never recovered.
-  /// See docs/solver.md for the stability of each with a small iteration cap.
+  /// See docs/solver.md for the stability of each with a small iteration cap. Compliant
+  /// interfaces (c > 0) always use the full jump: it is their elastic opening, not drift.
   double interface_drift_correction = 0.2;
   NlgsOptions nlgs;             ///< iteration cap, tolerance, norm, order, relaxation
   law::DamageUpdate damage_update = law::DamageUpdate::exact; ///< scheme for d over a step
