@@ -123,13 +123,15 @@ void BM_ReferencePilePartitioned(benchmark::State& state) {
   o.nlgs.order = RowOrder::partitioned;
   o.nlgs.threads = static_cast<int>(state.range(0));
   PileRun r;
-  for (auto _ : state) r = run_pile(400, o, 2000);
+  for (auto _ : state) r = run_pile(static_cast<int>(state.range(1)), o, 2000);
   report(state, r);
 }
 BENCHMARK(BM_ReferencePilePartitioned)
-    ->Arg(1)
-    ->Arg(2)
-    ->ArgName("threads")
+    ->Args({1, 120}) // the light first steps (few rows)
+    ->Args({2, 120})
+    ->Args({1, 400}) // the reference run
+    ->Args({2, 400})
+    ->ArgNames({"threads", "steps"})
     ->Unit(benchmark::kSecond)
     ->Iterations(1)
     ->UseRealTime();
