@@ -176,6 +176,23 @@ TEST(Mesher, PaperGrainGivesSixtyToSeventyParticlesOfFiveToSixMillimetres) {
   EXPECT_LE(count_sum / 20.0, 70.0);
 }
 
+TEST(Mesher, PaperSampleHasThePapersCount) {
+  // shapes/paper_75_grains.wkt at 5.5 mm: the paper reports 4980 particles, 60-70 per grain.
+  const auto outlines = read_outlines(testing::shapes_dir() + "/paper_75_grains.wkt");
+  ASSERT_EQ(outlines.size(), 75u);
+  MeshOptions options;
+  options.particle_size = 0.0055;
+  const Assembly assembly = mesh_assembly(outlines, options, 1);
+  EXPECT_NEAR(static_cast<double>(assembly.particles.size()), 4980.0, 0.03 * 4980.0);
+  double per_grain_sum = 0.0;
+  for (const GrainInfo& g : assembly.grains) {
+    EXPECT_GE(g.particles, 55) << g.outline.source;
+    EXPECT_LE(g.particles, 78) << g.outline.source;
+    per_grain_sum += g.particles;
+  }
+  EXPECT_NEAR(per_grain_sum / 75.0, 66.4, 2.0);
+}
+
 TEST(Mesher, CountFollowsAreaOverDiskOfDiameterLOverAWideRange) {
   // From 7 to about 2500 particles per grain; summed over 8 grains to average seed noise.
   OutlineGeneratorOptions generator;
