@@ -393,12 +393,17 @@ std::vector<std::int64_t> fragment_ids(std::size_t particles,
   return id;
 }
 
-template <class W> double max_particle_speed(const W& world, std::size_t particles) {
+// Largest |v| + |w| R over the particles (R: largest vertex distance); `which` gets its body.
+template <class W>
+double max_particle_speed(const W& world, std::size_t particles, std::uint32_t* which = nullptr) {
   double vmax = 0.0;
   for (std::uint32_t b = kFirstParticle; b < kFirstParticle + particles; ++b) {
     const double v = solver::length(world.velocity(b)) +
                      std::abs(world.angular_velocity(b)) * world.polygon(b).radius;
-    vmax = std::max(vmax, v);
+    if (v > vmax) {
+      vmax = v;
+      if (which) *which = b;
+    }
   }
   return vmax;
 }
@@ -483,10 +488,17 @@ PreparedSample deposit(const OedometerScene& s, const SceneConfig& config, const
   // taken as at rest before they have fallen.
   while (quiet < rest_steps) {
     if (steps >= max_steps) {
+      std::uint32_t b = 0;
+      speed = max_particle_speed(world, n, &b);
+      const solver::Vec2 x = world.position(b);
       config.fail("deposit.max_duration",
                   "the sample did not come to rest within " + std::to_string(s.max_deposit) +
-                      " s (largest particle speed " + std::to_string(speed) + " m/s, rest speed " +
-                      std::to_string(s.rest_speed) + " m/s)");
+                      " s: largest particle speed " + std::to_string(speed) + " m/s (rest speed " +
+                      std::to_string(s.rest_speed) + " m/s), particle " +
+                      std::to_string(b - kFirstParticle) + " of grain " +
+                      std::to_string(raw.particles[b - kFirstParticle].grain) + " at (" +
+                      std::to_string(x.x) + ", " + std::to_string(x.y) + ") m, angular velocity " +
+                      std::to_string(world.angular_velocity(b)) + " rad/s");
     }
     if (stop.requested()) {
       stopped = true;

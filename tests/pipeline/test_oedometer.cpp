@@ -29,11 +29,12 @@ const std::filesystem::path kScene =
     std::filesystem::path(FRACTURE_SOURCE_DIR) / "pipeline/scenes/oedometer_small.toml";
 
 // Three grains of ~14 particles, weak interfaces, a short ramp and a hold: breakage starts in
-// the ramp and goes on in the hold.
+// the ramp and goes on in the hold. Hinges as joints (the solver's default): with the scene's
+// "rigid" a sample this small stays wedged (nu creeps, the strain does not move in 0.5 s).
 const std::vector<std::string> kTiny = {
     "grains.count=3",           "box.width=0.13",          "grains.particle_size=0.012",
     "material.sigma0=0.2e6",    "material.eta=0.2",        "loading.hold_stress=150e3",
-    "loading.duration=0.5",     "output.interval=0.01",
+    "loading.duration=0.5",     "solver.hinges=\"joint\"", "output.interval=0.01",
     "output.frame_interval=0.1", "output.checkpoint_interval=0.2", "output.pictures=false"};
 
 std::filesystem::path fresh_dir(const std::string& name) {

@@ -1,0 +1,158 @@
+#!/usr/bin/python3
+"""Fig. 2 (b), (c), (d) of Silvani, Bonelli & Desoyer (2007): the oedometric crushing runs.
+
+One command runs every curve of the chosen panels through `fracture run` with the scene
+pipeline/scenes/oedometer.toml, from ONE deposited sample (prepared once, then reused with
+sample.load, so every curve starts from the same grains), and draws docs/figures/fig2_<panel>.png
+(and a CSV of the plotted points next to it):
+  (b) strain eps against t / t_F for two loading rates (sigma0 = 900 kPa, r = 0.25);
+  (c) eps and nu against t / eta, sigma0 = 900 kPa, 2300 kPa/s, r = 0.25 and 0.5;
+  (d) the same with sigma_f = 5500 kPa, 180 kPa/s, r = 0.17 and 0.5.
+Usage:
+  /usr/bin/python3 studies/fig2_oedometer.py [--panels b,c,d] [--duration S] [--jobs 2]
+      [--exe build/pipeline/fracture] [--runs runs/fig2] [--set KEY=VALUE ...]
+--duration shortens every run (default: the scene's 20 s); the charts say which was used.
+"""
+import argparse
+import csv
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENE = ROOT / "pipeline" / "scenes" / "oedometer.toml"
+
+# Hold stresses (Pa) per panel: chosen so that breakage goes on through the creep phase
+# (docs/oedometer.md, "Hold stress"). Panel (d)'s interfaces are stronger for r = 0.5.
+PANELS = {
+    "b": [
+        {"label": "2300 kPa/s", "set": ["loading.stress_rate=2.3e6"]},
+        {"label": "230 kPa/s", "set": ["loading.stress_rate=2.3e5"]},
+    ],
+    "c": [
+        {"label": "r = 0.25", "set": ["material.r=0.25"]},
+        {"label": "r = 0.5", "set": ["material.r=0.5"]},
+    ],
+    "d": [
+        {"label": "r = 0.17", "set": ["material.r=0.17"]},
+        {"label": "r = 0.5", "set": ["material.r=0.5"]},
+    ],
+}
+PANEL_BASE = {
+    "b": ["material.sigma0=0.9e6"],
+    "c": ["material.sigma0=0.9e6", "loading.stress_rate=2.3e6"],
+    # sigma_f given, sigma0 = r sigma_f: the sigma0 key of the scene is replaced.
+    "d": ["loading.stress_rate=1.8e5"],
+}
+
+
+def run(exe, out, overrides, replace_sigma0=False):
+    args = [exe, "run", str(SCENE), "--out", str(out)]
+    scene_text = SCENE.read_text()
+    if replace_sigma0:
+        # The scene gives sigma0; panel (d) gives sigma_f: write a copy without sigma0.
+        copy = out.parent / (out.name + ".toml")
+        copy.write_text("\n".join(line for line in scene_text.splitlines()
+                                  if not line.strip().startswith("sigma0")).replace(
+            '"../../shapes/', f'"{ROOT}/shapes/'))
+        args[2] = str(copy)
+    for o in overrides:
+        args += ["--set", o]
+    with open(str(out) + ".log", "w") as log:
+        subprocess.run(args, check=True, stdout=log, stderr=subprocess.STDOUT)
+    return out
+
+
+def read_series(run_dir):
+    with open(run_dir / "series.csv") as f:
+        rows = list(csv.reader(f))
+    header = [h.split(" [")[0] for h in rows[0]]
+    cols = {h: [float(r[i]) for r in rows[1:]] for i, h in enumerate(header)}
+    with open(run_dir / "summary.json") as f:
+        summary = json.load(f)
+    return cols, summary
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--panels", default="b,c,d")
+    p.add_argument("--duration", type=float, default=None, help="loading duration, s")
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--exe", default=str(ROOT / "build" / "pipeline" / "fracture"))
+    p.add_argument("--runs", default=str(ROOT / "runs" / "fig2"))
+    p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
+    p.add_argument("--set", action="append", default=[], help="extra override for every run")
+    a = p.parse_args()
+    runs = Path(a.runs)
+    runs.mkdir(parents=True, exist_ok=True)
+    figures = Path(a.figures)
+    figures.mkdir(parents=True, exist_ok=True)
+    common = list(a.set) + ["output.pictures=false", "output.frame_interval=0"]
+    if a.duration:
+        common.append(f"loading.duration={a.duration}")
+
+    # One deposit for every curve.
+    sample = runs / "sample" / "sample.json"
+    if not sample.exists():
+        print("depositing the sample ...", flush=True)
+        run(a.exe, runs / "sample", common + ["loading.duration=0.001"])
+    common.append(f'sample.load="{sample}"')
+
+    jobs = []
+    for panel in a.panels.split(","):
+        for k, curve in enumerate(PANELS[panel]):
+            overrides = PANEL_BASE[panel] + curve["set"] + common
+            if panel == "d":
+                overrides.append("material.sigma_f=5.5e6")
+            jobs.append((panel, k, curve["label"], runs / f"{panel}{k}", overrides))
+    with ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        futures = [pool.submit(run, a.exe, out, ov, panel == "d") for panel, _, _, out, ov in jobs]
+        for f in futures:
+            f.result()
+
+    for panel in a.panels.split(","):
+        curves = [(label, *read_series(out)) for pp, _, label, out, _ in jobs if pp == panel]
+        fig, ax = plt.subplots(figsize=(6, 4.2), dpi=150)
+        table = []
+        for label, cols, summary in curves:
+            t = cols["time"]
+            if panel == "b":
+                x = [ti / summary["t_F"] for ti in t]
+                ax.plot(x, cols["strain"], label=label)
+            else:
+                eta = summary["material"]["eta"]
+                x = [ti / eta for ti in t]
+                line, = ax.plot(x, cols["strain"], label=f"strain, {label}")
+                ax.plot(x, cols["broken_fraction"], "--", color=line.get_color(), label=f"nu, {label}")
+            table.append((label, x, cols["strain"], cols["broken_fraction"]))
+        s0 = curves[0][2]
+        hold = s0["loading"]["hold_stress"]
+        dur = s0["loading"]["duration"]
+        ax.set_xlabel("t / t_F" if panel == "b" else "t / eta")
+        ax.set_ylabel("axial strain" if panel == "b" else "axial strain, nu")
+        ax.set_title(f"Fig. 2({panel}): {s0['grains']} grains, {s0['particles']} particles, "
+                     f"hold {hold / 1e3:.0f} kPa, {dur:g} s", fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(figures / f"fig2_{panel}.png")
+        plt.close(fig)
+        with open(figures / f"fig2_{panel}.csv", "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["curve", "t_over_tF" if panel == "b" else "t_over_eta", "strain", "broken_fraction"])
+            for label, x, eps, nu in table:
+                for row in zip(x, eps, nu):
+                    w.writerow([label, *row])
+        print(f"docs/figures/fig2_{panel}.png", flush=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
