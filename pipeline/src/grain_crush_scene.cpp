@@ -363,9 +363,13 @@ Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::C
     last_iterations = report.solve.iterations;
     last_quad = report.solve.quad;
     if (report.broken_this_step > 0 && !out.first_fracture_time) {
-      // The law's fracture instant within the step is not exposed per interface; the step's end
-      // is used (resolution dt).
-      out.first_fracture_time = world.time();
+      // The law's fracture instant within the step (GluedInterface::fracture_time, seconds into
+      // the step) of the earliest interface broken in it.
+      double within = w.dt;
+      for (const solver::GluedInterface& g : world.interfaces()) {
+        if (!g.intact && g.broken_at_step == report.step) within = std::min(within, g.fracture_time);
+      }
+      out.first_fracture_time = world.time() - w.dt + within;
     }
     broken += report.broken_this_step;
     out.steps = n + 1;
