@@ -91,7 +91,7 @@ def main():
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     p.add_argument("--set", action="append", default=[], help="extra override for every run")
     a = p.parse_args()
-    runs = Path(a.runs)
+    runs = Path(a.runs).resolve()
     runs.mkdir(parents=True, exist_ok=True)
     figures = Path(a.figures)
     figures.mkdir(parents=True, exist_ok=True)

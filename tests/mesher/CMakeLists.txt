@@ -10,11 +10,3 @@ fracture_add_test(test_mesher SOURCES test_mesher.cpp LIBS fracture_mesher LABEL
 foreach(target test_outline test_poisson_disk test_mesher)
   target_compile_definitions(${target} PRIVATE FRACTURE_SHAPES_DIR="${PROJECT_SOURCE_DIR}/shapes")
 endforeach()
-# The commands end to end (runs the fracture executable; see the file's header).
-fracture_add_test(test_mesh_command SOURCES test_mesh_command.cpp
-                  LIBS fracture_mesher nlohmann_json::nlohmann_json VTK::CommonCore
-                       VTK::CommonDataModel VTK::IOXML
-                  LABELS mesher)
-add_dependencies(test_mesh_command fracture)
-target_compile_definitions(test_mesh_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>"
-                                                     FRACTURE_SHAPES_DIR="${PROJECT_SOURCE_DIR}/shapes")

@@ -9,3 +9,11 @@ fracture_add_test(test_grain_crush_scene SOURCES test_grain_crush_scene.cpp LIBS
 fracture_add_test(test_oedometer SOURCES test_oedometer.cpp LIBS fracture_pipeline VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS pipeline)
 target_compile_definitions(test_oedometer PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
 add_dependencies(test_oedometer fracture)
+# `fracture mesh` and `fracture shapes generate` end to end (runs the fracture executable).
+fracture_add_test(test_mesh_command SOURCES test_mesh_command.cpp
+                  LIBS fracture_mesher nlohmann_json::nlohmann_json VTK::CommonCore
+                       VTK::CommonDataModel VTK::IOXML
+                  LABELS pipeline)
+add_dependencies(test_mesh_command fracture)
+target_compile_definitions(test_mesh_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>"
+                                                     FRACTURE_SHAPES_DIR="${PROJECT_SOURCE_DIR}/shapes")
