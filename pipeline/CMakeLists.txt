@@ -12,6 +12,7 @@ add_library(fracture_pipeline
   src/shapes_command.cpp
   src/run_control.cpp
   src/sample_preparation.cpp
+  src/scene_common.cpp
 )
 target_include_directories(fracture_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_pipeline

@@ -10,6 +10,7 @@ add_library(fracture_solver
   src/reference_pile.cpp
   src/fragment_forces.cpp
   src/fragment_world.cpp
+  src/step_common.cpp
 )
 target_include_directories(fracture_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_solver PUBLIC Eigen3::Eigen PRIVATE box2d::box2d)

@@ -16,6 +16,8 @@
 // stress, time}, steps, wall_time_s, the stage profile and the options used.
 #include "fracture/pipeline/scenes.hpp"
 
+#include "scene_common.hpp"
+
 #include "fracture/mesher/mesher.hpp"
 #include "fracture/mesher/outline.hpp"
 #include "fracture/output/atomic_file.hpp"
@@ -29,7 +31,6 @@
 #include <chrono>
 #include <cmath>
 #include <iostream>
-#include <numeric>
 #include <optional>
 #include <string>
 
@@ -95,10 +96,7 @@ CrushScene read_scene(const SceneConfig& config) {
   s.hold_stress = positive(config, "loading.hold_stress", 1.0, "Pa");
   s.duration = positive(config, "loading.duration", 1.0, "s");
 
-  s.method = config.string_or("solver.method", "fragment");
-  if (s.method != "fragment" && s.method != "particle") {
-    config.fail("solver.method", "expected 'fragment' or 'particle', found '" + s.method + "'");
-  }
+  s.method = detail::read_solver_method(config);
   solver::WorldOptions& w = s.options.world;
   w.dt = positive(config, "solver.dt", 5e-4, "s");
   w.theta = config.number_or("solver.theta", w.theta, "1");
@@ -114,41 +112,13 @@ CrushScene read_scene(const SceneConfig& config) {
   }
   w.nlgs.order = order == "fixed" ? solver::RowOrder::fixed : solver::RowOrder::shuffled;
   w.nlgs.shuffle_seed = static_cast<std::uint64_t>(int_in(config, "solver.shuffle_seed", 1, 0, 1'000'000'000));
-  try {
-    w.damage_update = law::parse_damage_update(config.string_or("solver.damage_update", "exact"));
-  } catch (const std::invalid_argument& e) {
-    config.fail("solver.damage_update", e.what());
-  }
-  try {
-    s.options.fracture = solver::parse_fracture_policy(config.string_or("solver.fracture_policy", "defer"));
-  } catch (const std::invalid_argument& e) {
-    config.fail("solver.fracture_policy", e.what());
-  }
-  try {
-    s.options.hinges = solver::parse_hinge_policy(config.string_or("solver.hinges", "joint"));
-  } catch (const std::invalid_argument& e) {
-    config.fail("solver.hinges", e.what());
-  }
+  detail::read_solver_policies(config, s.options);
   s.compliance = config.number_or("solver.compliance", 0.0, "m^3/N");
   if (!(s.compliance >= 0.0)) config.fail("solver.compliance", "expected >= 0 m^3/N");
-  if (s.compliance > 0.0 && s.method == "fragment") {
-    config.fail("solver.compliance", "the fragment method has rigid interfaces by construction; "
-                                     "glue compliance is a particle-method option");
-  }
+  detail::check_compliance_method(config, s.compliance, s.method);
   s.output_interval = config.number_or("output.interval", 0.0, "s");
   if (!(s.output_interval >= 0.0)) config.fail("output.interval", "expected >= 0 s");
-  config.check_all_used();
-  try {
-    law::validate(s.material, 1.0, 0.0);
-    solver::validate(s.options);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(config.file().string() + ": " + e.what());
-  }
-  const law::StabilityCheck check = law::stability_check(s.material, w.dt, w.damage_update);
-  if (check.level == law::StabilityCheck::Level::error) {
-    config.fail("solver.dt", "damage update refused: " + check.reason);
-  }
-  if (s.duration / w.dt > 1e8) config.fail("solver.dt", "duration / dt exceeds 1e8 steps");
+  detail::check_solver_setup(config, s.material, s.options, s.duration, "duration");
   return s;
 }
 
@@ -248,40 +218,9 @@ struct Outcome {
 // same for both methods).
 std::size_t count_fragments(std::size_t particles, std::span<const solver::GluedInterface> glue,
                             std::uint32_t first_particle) {
-  std::vector<std::uint32_t> parent(particles);
-  std::iota(parent.begin(), parent.end(), 0u);
-  auto find = [&](std::uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  std::size_t count = particles;
-  for (const solver::GluedInterface& g : glue) {
-    if (!g.intact) continue;
-    const std::uint32_t a = find(g.body_a - first_particle), b = find(g.body_b - first_particle);
-    if (a != b) {
-      parent[std::max(a, b)] = std::min(a, b);
-      --count;
-    }
-  }
+  std::size_t count = 0;
+  detail::fragment_ids(particles, glue, first_particle, &count);
   return count;
-}
-
-nlohmann::json profile_json(const solver::Profile& p) {
-  return {{"free_velocity_s", p.free_velocity}, {"broad_phase_s", p.broad_phase},
-          {"narrow_phase_s", p.narrow_phase},   {"prepare_s", p.prepare},
-          {"warm_start_s", p.warm_start},       {"iterate_s", p.iterate},
-          {"integrate_s", p.integrate},         {"update_damage_s", p.update_damage},
-          {"store_impulses_s", p.store_impulses}, {"total_s", p.total}};
-}
-
-nlohmann::json profile_json(const solver::FragmentProfile& p) {
-  return {{"topology_s", p.topology},         {"free_velocity_s", p.free_velocity},
-          {"broad_phase_s", p.broad_phase},   {"narrow_phase_s", p.narrow_phase},
-          {"prepare_s", p.prepare},           {"warm_start_s", p.warm_start},
-          {"iterate_s", p.iterate},           {"integrate_s", p.integrate},
-          {"interface_forces_s", p.interface_forces}, {"update_damage_s", p.update_damage},
-          {"split_s", p.split},               {"store_impulses_s", p.store_impulses},
-          {"total_s", p.total}};
 }
 
 // The same bodies, interfaces and loading for either solver (they share add_body,
@@ -381,7 +320,7 @@ Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::C
   out.stress = stress_at(world.time());
   out.iterations_mean = out.steps > 0 ? iterations / static_cast<double>(out.steps) : 0.0;
   out.fragments = count_fragments(col.assembly.particles.size(), world.interfaces(), first_particle);
-  out.profile = profile_json(world.total_profile());
+  out.profile = detail::profile_json(world.total_profile());
   out.state_hash = std::to_string(world.state_hash());
   return out;
 }

@@ -22,6 +22,8 @@
 #include "fracture/pipeline/sample_preparation.hpp"
 #include "fracture/pipeline/scenes.hpp"
 
+#include "scene_common.hpp"
+
 #include "fracture/mesher/mesher.hpp"
 #include "fracture/mesher/outline.hpp"
 #include "fracture/mesher/outline_generator.hpp"
@@ -39,7 +41,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
-#include <numeric>
 #include <optional>
 #include <string>
 
@@ -219,37 +220,16 @@ OedometerScene read_scene(const SceneConfig& config) {
   if (config.has("sample.load")) s.sample_file = resolve(config, config.string("sample.load"));
 
   // --- solver ------------------------------------------------------------------------
-  s.method = config.string_or("solver.method", "fragment");
-  if (s.method != "fragment" && s.method != "particle") {
-    config.fail("solver.method", "expected 'fragment' or 'particle', found '" + s.method + "'");
-  }
+  s.method = detail::read_solver_method(config);
   w.dt = positive(config, "solver.dt", 5e-4, "s");
   w.theta = config.number_or("solver.theta", w.theta, "1");
   w.gravity = {0.0, -non_negative(config, "solver.gravity", 9.81, "m/s^2")};
   w.nlgs.max_iterations = int_in(config, "solver.max_iterations", 200, 1, 100'000'000);
   w.nlgs.tolerance = positive(config, "solver.tolerance", 1e-4, "1");
   w.nlgs.check_every = int_in(config, "solver.check_every", 1, 1, 1'000'000);
-  try {
-    w.damage_update = law::parse_damage_update(config.string_or("solver.damage_update", "exact"));
-  } catch (const std::invalid_argument& e) {
-    config.fail("solver.damage_update", e.what());
-  }
-  try {
-    s.options.fracture =
-        solver::parse_fracture_policy(config.string_or("solver.fracture_policy", "defer"));
-  } catch (const std::invalid_argument& e) {
-    config.fail("solver.fracture_policy", e.what());
-  }
-  try {
-    s.options.hinges = solver::parse_hinge_policy(config.string_or("solver.hinges", "joint"));
-  } catch (const std::invalid_argument& e) {
-    config.fail("solver.hinges", e.what());
-  }
+  detail::read_solver_policies(config, s.options);
   s.compliance = non_negative(config, "solver.compliance", 0.0, "m^3/N");
-  if (s.compliance > 0.0 && s.method == "fragment") {
-    config.fail("solver.compliance", "the fragment method has rigid interfaces by construction; "
-                                     "glue compliance is a particle-method option");
-  }
+  detail::check_compliance_method(config, s.compliance, s.method);
 
   // --- output ------------------------------------------------------------------------
   s.output_interval = non_negative(config, "output.interval", 0.0, "s");
@@ -258,18 +238,7 @@ OedometerScene read_scene(const SceneConfig& config) {
   s.pictures = config.boolean_or("output.pictures", true);
   s.stop_at_step = int_in(config, "output.stop_at_step", 0, 0, 2'000'000'000);
 
-  config.check_all_used();
-  try {
-    law::validate(s.material, 1.0, 0.0);
-    solver::validate(s.options);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(config.file().string() + ": " + e.what());
-  }
-  const law::StabilityCheck check = law::stability_check(s.material, w.dt, w.damage_update);
-  if (check.level == law::StabilityCheck::Level::error) {
-    config.fail("solver.dt", "damage update refused: " + check.reason);
-  }
-  if (s.duration / w.dt > 1e8) config.fail("solver.dt", "loading.duration / dt exceeds 1e8 steps");
+  detail::check_solver_setup(config, s.material, s.options, s.duration, "loading.duration");
   return s;
 }
 
@@ -364,33 +333,6 @@ std::vector<std::int64_t> add_sample(W& world, const OedometerScene& s, const Pr
     index[k] = static_cast<std::int64_t>(world.add_interface(d));
   }
   return index;
-}
-
-// Connected components of particles through intact interfaces, as compact ids in particle
-// order (the same count for both solvers).
-std::vector<std::int64_t> fragment_ids(std::size_t particles,
-                                       std::span<const solver::GluedInterface> glue,
-                                       std::size_t* count) {
-  std::vector<std::uint32_t> parent(particles);
-  std::iota(parent.begin(), parent.end(), 0u);
-  auto find = [&](std::uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  for (const solver::GluedInterface& g : glue) {
-    if (!g.intact) continue;
-    const std::uint32_t a = find(g.body_a - kFirstParticle), b = find(g.body_b - kFirstParticle);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
-  std::vector<std::int64_t> id(particles, -1), compact(particles, -1);
-  std::int64_t next = 0;
-  for (std::uint32_t p = 0; p < particles; ++p) {
-    const std::uint32_t root = find(p);
-    if (compact[root] < 0) compact[root] = next++;
-    id[p] = compact[root];
-  }
-  if (count) *count = static_cast<std::size_t>(next);
-  return id;
 }
 
 // Largest |v| + |w| R over the particles (R: largest vertex distance); `which` gets its body.
@@ -574,24 +516,6 @@ Checkpoint read_checkpoint(const std::filesystem::path& dir) {
   }
 }
 
-nlohmann::json profile_json(const solver::Profile& p) {
-  return {{"free_velocity_s", p.free_velocity}, {"broad_phase_s", p.broad_phase},
-          {"narrow_phase_s", p.narrow_phase},   {"prepare_s", p.prepare},
-          {"warm_start_s", p.warm_start},       {"iterate_s", p.iterate},
-          {"integrate_s", p.integrate},         {"update_damage_s", p.update_damage},
-          {"store_impulses_s", p.store_impulses}, {"total_s", p.total}};
-}
-
-nlohmann::json profile_json(const solver::FragmentProfile& p) {
-  return {{"topology_s", p.topology},         {"free_velocity_s", p.free_velocity},
-          {"broad_phase_s", p.broad_phase},   {"narrow_phase_s", p.narrow_phase},
-          {"prepare_s", p.prepare},           {"warm_start_s", p.warm_start},
-          {"iterate_s", p.iterate},           {"integrate_s", p.integrate},
-          {"interface_forces_s", p.interface_forces}, {"update_damage_s", p.update_damage},
-          {"split_s", p.split},               {"store_impulses_s", p.store_impulses},
-          {"total_s", p.total}};
-}
-
 struct Loading {
   const OedometerScene& scene;
   const PreparedSample& sample;
@@ -690,7 +614,8 @@ template <class W> LoadingOutcome run_loading(const Loading& L) {
   auto frame_of = [&]() {
     output::AssemblyFrame f;
     f.time = world.time();
-    const std::vector<std::int64_t> frag = fragment_ids(n, world.interfaces(), &fragments);
+    const std::vector<std::int64_t> frag =
+        detail::fragment_ids(n, world.interfaces(), kFirstParticle, &fragments);
     for (std::uint32_t p = 0; p < n; ++p) {
       const std::uint32_t b = kFirstParticle + p;
       std::vector<output::Xy> poly;
@@ -764,7 +689,7 @@ template <class W> LoadingOutcome run_loading(const Loading& L) {
   double output_time = 0.0;
   auto record = [&]() {
     const auto t0 = Clock::now();
-    fragment_ids(n, world.interfaces(), &fragments);
+    detail::fragment_ids(n, world.interfaces(), kFirstParticle, &fragments);
     const double u = platen_y0 - world.position(platen).y;
     series.add_row({world.time(), stress_at(world.time()), u / H,
                     static_cast<double>(broken_count()) / static_cast<double>(initial_intact), u,
@@ -883,7 +808,7 @@ template <class W> LoadingOutcome run_loading(const Loading& L) {
   j["max_outside_box_m"] = outside_max;
   j["iterations_mean"] = steps > 0 ? iterations_sum / static_cast<double>(steps) : 0.0;
   j["vtk_frames"] = frames.frames();
-  j["profile"] = profile_json(world.total_profile());
+  j["profile"] = detail::profile_json(world.total_profile());
   j["timing"] = {{"build_s", build_time},
                  {"loading_s", loop_time},
                  {"replay_s", replay_time},

@@ -5,6 +5,8 @@
 // series.csv one row per step (contacts, iterations, residual, kinetic energy).
 #include "fracture/pipeline/scenes.hpp"
 
+#include "scene_common.hpp"
+
 #include "fracture/output/atomic_file.hpp"
 #include "fracture/output/csv_series.hpp"
 #include "fracture/solver/nscd.hpp"
@@ -86,14 +88,6 @@ PileScene read_scene(const SceneConfig& config) {
   return s;
 }
 
-nlohmann::json stages_json(const solver::Profile& p) {
-  return {{"free_velocity_s", p.free_velocity}, {"broad_phase_s", p.broad_phase},
-          {"narrow_phase_s", p.narrow_phase},   {"prepare_s", p.prepare},
-          {"warm_start_s", p.warm_start},       {"iterate_s", p.iterate},
-          {"integrate_s", p.integrate},         {"update_damage_s", p.update_damage},
-          {"store_impulses_s", p.store_impulses}, {"total_s", p.total}};
-}
-
 } // namespace
 
 void run_pile_scene(const SceneConfig& config, const RunContext& context) {
@@ -153,7 +147,7 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
   summary["converged_steps"] = converged;
   summary["ns_per_contact_iteration"] =
       contact_iterations > 0.0 ? 1e9 * p.iterate / contact_iterations : 0.0;
-  summary["stages"] = stages_json(p);
+  summary["stages"] = detail::profile_json(p);
   summary["stage_groups"] = {{"broad_phase_s", p.broad_phase},
                              {"narrow_phase_s", p.narrow_phase},
                              {"solve_s", p.prepare + p.warm_start + p.iterate},

@@ -3,38 +3,20 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <numeric>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "step_common.hpp"
+
 namespace fracture::solver {
+
+using detail::bad;
+using detail::Clock;
+using detail::lap;
+using detail::num;
+
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-inline void lap(Clock::time_point& start, double& slot) {
-  const Clock::time_point now = Clock::now();
-  slot += std::chrono::duration<double>(now - start).count();
-  start = now;
-}
-
-inline std::uint64_t pair_key(std::uint32_t a, std::uint32_t b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(a) << 32) | b;
-}
-
-bool finite(Vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
-
-[[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
-
-std::string num(double x) {
-  std::ostringstream os;
-  os.precision(17);
-  os << x;
-  return os.str();
-}
 
 // Union-find with path halving; the representative is the smallest index of the set, so the
 // grouping does not depend on the order in which interfaces are visited.
@@ -102,30 +84,12 @@ FragmentWorld::~FragmentWorld() = default;
 
 std::uint32_t FragmentWorld::add_body(const BodyDef& def) {
   const std::string who = "body " + std::to_string(particles_.size());
-  CentredPolygon cp;
-  try {
-    cp = make_convex_polygon(def.vertices);
-  } catch (const std::invalid_argument& e) {
-    bad(who + ": " + e.what());
-  }
-  if (!finite(def.velocity) || !std::isfinite(def.angular_velocity) ||
-      !std::isfinite(def.angle)) {
-    bad(who + ": initial velocity or angle is not finite");
-  }
+  CentredPolygon cp = detail::checked_body_polygon(def, who);
+  const detail::BodyMass m = detail::checked_body_mass(def, cp.mass, options_.world.thickness, who);
   Particle p;
   p.kind = def.kind;
-  if (def.kind == BodyKind::dynamic) {
-    if (!(def.density > 0.0 && std::isfinite(def.density))) {
-      bad(who + ": density must be > 0 kg/m^3, got " + num(def.density));
-    }
-    p.mass = def.density * cp.mass.area * options_.world.thickness;
-    p.inertia = def.density * cp.mass.polar_area_moment * options_.world.thickness;
-    if (!(p.mass > 0.0 && p.inertia > 0.0 && std::isfinite(p.mass) &&
-          std::isfinite(1.0 / p.inertia))) {
-      bad(who + ": mass " + num(p.mass) + " kg or inertia " + num(p.inertia) +
-          " kg m^2 is not positive and finite");
-    }
-  }
+  p.mass = m.mass;
+  p.inertia = m.inertia;
   const BodyVelocity v = def.kind == BodyKind::fixed
                              ? BodyVelocity{}
                              : BodyVelocity{def.velocity.x, def.velocity.y, def.angular_velocity};
@@ -144,9 +108,7 @@ std::uint32_t FragmentWorld::add_body(const BodyDef& def) {
   f.kind = def.kind;
   fragments_.push_back(std::move(f));
   velocity_.push_back(v);
-  inv_mass_.push_back(def.kind == BodyKind::dynamic
-                          ? InverseMass{1.0 / particles_.back().mass, 1.0 / particles_.back().inertia}
-                          : InverseMass{});
+  inv_mass_.push_back(m.inv);
   broad_phase_.add(polygon_box(particles_.back().polygon, transform(index)));
   topology_dirty_ = true;
   return index;
@@ -154,76 +116,32 @@ std::uint32_t FragmentWorld::add_body(const BodyDef& def) {
 
 std::uint32_t FragmentWorld::add_interface(const InterfaceDef& def) {
   const std::string who = "interface " + std::to_string(interfaces_.size());
-  const std::size_t n = body_count();
-  if (def.body_a >= n || def.body_b >= n || def.body_a == def.body_b) {
-    bad(who + ": bodies " + std::to_string(def.body_a) + ", " + std::to_string(def.body_b) +
-        " are not two distinct existing bodies");
-  }
-  if (particles_[def.body_a].kind != BodyKind::dynamic &&
-      particles_[def.body_b].kind != BodyKind::dynamic) {
-    bad(who + ": glues two immobile bodies");
-  }
-  if (!finite(def.point) || !finite(def.normal) || std::abs(length(def.normal) - 1.0) > 1e-9) {
-    bad(who + ": point must be finite and normal a unit vector");
-  }
-  if (!(def.length > 0.0 && std::isfinite(def.length))) {
-    bad(who + ": length must be > 0 m, got " + num(def.length));
-  }
-  if (!(def.compliance >= 0.0 && std::isfinite(def.compliance))) {
-    bad(who + ": compliance must be >= 0 m^3/N, got " + num(def.compliance));
-  }
-  const double area = def.length * options_.world.thickness;
-  try {
-    law::validate(def.material, area, def.damage);
-  } catch (const std::invalid_argument& e) {
-    bad(who + ": " + e.what());
-  }
-  if (interface_of(def.body_a, def.body_b) >= 0) bad(who + ": the two bodies are already glued");
-
-  GluedInterface g;
-  g.body_a = def.body_a;
-  g.body_b = def.body_b;
-  const Transform xa = transform(def.body_a);
-  const Transform xb = transform(def.body_b);
-  g.anchor_a = apply_inverse(xa, def.point);
-  g.anchor_b = apply_inverse(xb, def.point);
-  g.normal_a = inverse_rotate(xa.q, def.normal);
-  g.area = area;
-  g.compliance = def.compliance; // kept for the record; a fragment is rigid by construction
-  g.material = def.material;
-  g.damage = def.damage;
-  interfaces_.push_back(g);
+  const double area = detail::checked_interface_area(
+      def, body_count(), [this](std::uint32_t b) { return particles_[b].kind; },
+      options_.world.thickness, interface_by_pair_, who);
+  // The compliance is kept for the record; a fragment is rigid by construction.
+  interfaces_.push_back(
+      detail::make_glued_interface(def, transform(def.body_a), transform(def.body_b), area));
   forces_.push_back({});
   const auto index = static_cast<std::uint32_t>(interfaces_.size() - 1);
-  const auto key = pair_key(def.body_a, def.body_b);
-  interface_by_pair_.insert(std::lower_bound(interface_by_pair_.begin(), interface_by_pair_.end(),
-                                             std::make_pair(key, 0u)),
-                            {key, index});
+  detail::insert_interface(interface_by_pair_, def.body_a, def.body_b, index);
   topology_dirty_ = true;
   return index;
 }
 
 std::int64_t FragmentWorld::interface_of(std::uint32_t a, std::uint32_t b) const {
-  const auto key = pair_key(a, b);
-  const auto it = std::lower_bound(interface_by_pair_.begin(), interface_by_pair_.end(),
-                                   std::make_pair(key, 0u));
-  if (it != interface_by_pair_.end() && it->first == key) return it->second;
-  return -1;
+  return detail::find_interface(interface_by_pair_, a, b);
 }
 
 void FragmentWorld::set_imposed_velocity(std::uint32_t body, Vec2 v, double w) {
-  if (body >= body_count() || particles_[body].kind != BodyKind::imposed_velocity) {
-    bad("set_imposed_velocity: body " + std::to_string(body) + " is not velocity-driven");
-  }
-  if (!finite(v) || !std::isfinite(w)) bad("set_imposed_velocity: velocity is not finite");
+  detail::check_imposed_velocity(
+      body, body < body_count() && particles_[body].kind == BodyKind::imposed_velocity, v, w);
   particles_[body].imposed = {v.x, v.y, w};
 }
 
 void FragmentWorld::set_applied_force(std::uint32_t body, Vec2 f, double torque) {
-  if (body >= body_count() || particles_[body].kind != BodyKind::dynamic) {
-    bad("set_applied_force: body " + std::to_string(body) + " is not dynamic");
-  }
-  if (!finite(f) || !std::isfinite(torque)) bad("set_applied_force: force is not finite");
+  detail::check_applied_force(
+      body, body < body_count() && particles_[body].kind == BodyKind::dynamic, f, torque);
   particles_[body].force = f;
   particles_[body].torque = torque;
 }
@@ -609,11 +527,8 @@ FragmentStepReport FragmentWorld::step() {
   lap(clock, prof.split);
 
   // Stage 11 — store contact impulses for the next warm start.
-  for (std::size_t k = 0; k < keys_.size(); ++k) {
-    keys_[k].impulse_n = rows_[joint_rows_ + k].impulse_n;
-    keys_[k].impulse_t = rows_[joint_rows_ + k].impulse_t;
-  }
-  previous_.swap(keys_);
+  detail::store_contact_impulses(keys_, std::span<const ConstraintRow>(rows_), joint_rows_,
+                                 previous_);
   lap(clock, prof.store_impulses);
 
   report.fragments = fragments_.size();
@@ -648,10 +563,8 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
     }
     v_begin_[f] = velocity_[f];
     angle_begin_[f] = fragments_[f].angle;
-    const BodyVelocity& v0 = v_begin_[f];
-    const double s = h * (1.0 - theta);
-    predicted_fragment_[f] = {fragments_[f].position + s * Vec2{v0.vx, v0.vy},
-                              Rotation::from_angle(fragments_[f].angle + s * v0.w)};
+    predicted_fragment_[f] = detail::predicted_transform(
+        fragments_[f].position, fragments_[f].angle, v_begin_[f], h, theta);
   }
   predicted_particle_.resize(n);
   for (std::uint32_t b = 0; b < n; ++b) {
@@ -668,10 +581,7 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
       force = force + p.force;
       torque += p.torque + cross(predicted_particle_[b].p - predicted_fragment_[f].p, p.force);
     }
-    BodyVelocity& v = velocity_[f];
-    v.vx += h * inv_mass_[f].mass * force.x;
-    v.vy += h * inv_mass_[f].mass * force.y;
-    v.w += h * inv_mass_[f].inertia * torque;
+    detail::add_free_velocity(velocity_[f], inv_mass_[f], force, torque, h);
   }
   lap(clock, prof.free_velocity);
 
@@ -680,10 +590,7 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
   displacement_.resize(n);
   const double margin = o.anticipation_distance;
   for (std::uint32_t b = 0; b < n; ++b) {
-    Aabb box = polygon_box(particles_[b].polygon, predicted_particle_[b]);
-    box.lower = box.lower - Vec2{margin, margin};
-    box.upper = box.upper + Vec2{margin, margin};
-    boxes_[b] = box;
+    boxes_[b] = detail::widened_box(particles_[b].polygon, predicted_particle_[b], margin);
     const std::uint32_t f = particles_[b].fragment;
     const BodyVelocity& v = velocity_[f];
     const Vec2 arm = predicted_particle_[b].p - predicted_fragment_[f].p;
@@ -697,9 +604,7 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
   keys_.clear();
   manifolds_.clear();
   manifold_pairs_.clear();
-  ManifoldOptions mo;
-  mo.anticipation_distance = o.anticipation_distance;
-  mo.reference_face_tolerance = o.reference_face_tolerance;
+  const ManifoldOptions mo = detail::manifold_options(o);
   for (const BodyPair& pr : broad_phase_.pairs()) {
     const Particle& pa = particles_[pr.first];
     const Particle& pb = particles_[pr.second];
@@ -713,9 +618,7 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
     if (m.count == 0) continue;
     manifolds_.push_back(m);
     manifold_pairs_.push_back(pr);
-    for (int k = 0; k < m.count; ++k) {
-      keys_.push_back({pair_key(pr.first, pr.second), m.points[k].feature, 0.0, 0.0});
-    }
+    detail::append_contact_keys(keys_, pr.first, pr.second, m);
   }
   lap(clock, prof.narrow_phase);
 
@@ -726,22 +629,12 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
   joint_rows_ = 0;
   for (std::uint32_t k : first_interface_rows_) {
     const GluedInterface& g = interfaces_[k];
-    const Transform& xa = predicted_particle_[g.body_a];
-    const Transform& xb = predicted_particle_[g.body_b];
-    const Vec2 pa = apply(xa, g.anchor_a);
-    const Vec2 pb = apply(xb, g.anchor_b);
-    const Vec2 point = 0.5 * (pa + pb);
-    ConstraintRow row;
-    row.kind = RowKind::interface;
+    // Joint rows close their whole jump each step (beta = 1).
+    Vec2 point;
+    ConstraintRow row = detail::interface_row(
+        g, predicted_particle_[g.body_a], predicted_particle_[g.body_b], 1.0, h, h_theta, point);
     row.body_a = particles_[g.body_a].fragment;
     row.body_b = particles_[g.body_b].fragment;
-    row.normal = rotate(xa.q, g.normal_a);
-    const Vec2 jump = pb - pa;
-    row.bias_n = dot(jump, row.normal) / h_theta;
-    row.bias_t = dot(jump, perp(row.normal)) / h_theta;
-    row.compliance = g.compliance / (g.area * h * h_theta);
-    row.impulse_n = g.impulse_n;
-    row.impulse_t = g.impulse_t;
     prepare_row(row, point - predicted_fragment_[row.body_a].p,
                 point - predicted_fragment_[row.body_b].p, inv_mass_);
     rows_.push_back(row);
@@ -752,17 +645,11 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
     const Manifold& m = manifolds_[i];
     const std::uint32_t a = manifold_pairs_[i].first;
     const std::uint32_t b = manifold_pairs_[i].second;
-    const std::int64_t glued = interface_of(a, b);
-    const double mu =
-        glued >= 0 ? interfaces_[static_cast<std::size_t>(glued)].material.mu : o.friction;
+    const double mu = detail::contact_friction(interfaces_, interface_of(a, b), o.friction);
     for (int k = 0; k < m.count; ++k) {
-      ConstraintRow row;
-      row.kind = RowKind::contact;
+      ConstraintRow row = detail::contact_row(m, k, mu, h_theta);
       row.body_a = particles_[a].fragment;
       row.body_b = particles_[b].fragment;
-      row.normal = m.normal;
-      row.friction = mu;
-      row.bias_n = std::max(m.points[k].gap, 0.0) / h_theta;
       prepare_row(row, m.points[k].point - predicted_fragment_[row.body_a].p,
                   m.points[k].point - predicted_fragment_[row.body_b].p, inv_mass_);
       rows_.push_back(row);
@@ -773,24 +660,8 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
 
   // Stage 5 — warm start: contact keys merge-walked against the previous step's (both sorted by
   // particle pair); joint rows carry their interface's last impulse.
-  if (!o.warm_start) {
-    for (ConstraintRow& r : rows_) r.impulse_n = r.impulse_t = 0.0;
-  } else {
-    std::size_t j = 0;
-    for (std::size_t k = 0; k < keys_.size(); ++k) {
-      const ContactKey& key = keys_[k];
-      while (j < previous_.size() && previous_[j].pair < key.pair) ++j;
-      ConstraintRow& row = rows_[joint_rows_ + k];
-      for (std::size_t i = j; i < previous_.size() && previous_[i].pair == key.pair; ++i) {
-        if (previous_[i].feature == key.feature) {
-          row.impulse_n = previous_[i].impulse_n;
-          row.impulse_t = previous_[i].impulse_t;
-          break;
-        }
-      }
-    }
-    apply_impulses(rows_, velocity_, inv_mass_);
-  }
+  detail::warm_start_rows(o.warm_start, std::span<ConstraintRow>(rows_), joint_rows_, keys_,
+                          previous_, velocity_, inv_mass_);
   lap(clock, prof.warm_start);
 
   // Stage 6 — iterate: the particle-level NLGS on fragment bodies.
@@ -801,13 +672,7 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
   for (std::size_t f = 0; f < nf; ++f) {
     Fragment& fr = fragments_[f];
     if (fr.kind == BodyKind::fixed) continue;
-    const BodyVelocity& a = v_begin_[f];
-    const BodyVelocity& b = velocity_[f];
-    fr.position.x += h * ((1.0 - theta) * a.vx + theta * b.vx);
-    fr.position.y += h * ((1.0 - theta) * a.vy + theta * b.vy);
-    fr.angle += h * ((1.0 - theta) * a.w + theta * b.w);
-    if (!finite(fr.position) || !std::isfinite(fr.angle) || !std::isfinite(b.vx) ||
-        !std::isfinite(b.vy) || !std::isfinite(b.w)) {
+    if (!detail::integrate_pose(fr.position, fr.angle, v_begin_[f], velocity_[f], h, theta)) {
       throw std::runtime_error("fragment NSCD: non-finite state at step " + std::to_string(step_) +
                                " (t = " + num(time_) + " s) in the fragment of body " +
                                std::to_string(fr.bodies.front()) + " (" +
@@ -850,7 +715,7 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
   for (std::size_t k = 0; k < rows_.size(); ++k) {
     const ConstraintRow& r = rows_[k];
     const RowContact& c = row_contacts_[k];
-    const Vec2 on_b = inv_h * (r.impulse_n * r.normal + r.impulse_t * perp(r.normal));
+    const Vec2 on_b = inv_h * detail::row_impulse(r);
     if (fragments_[r.body_b].forces) {
       required[c.particle_b].force = required[c.particle_b].force - on_b;
       required[c.particle_b].moment -= cross(c.point - predicted_particle_[c.particle_b].p, on_b);
@@ -926,8 +791,7 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
 Vec2 FragmentWorld::constraint_force_on(std::uint32_t body) const {
   Vec2 f;
   for (std::size_t k = 0; k < rows_.size(); ++k) {
-    const ConstraintRow& r = rows_[k];
-    const Vec2 p = r.impulse_n * r.normal + r.impulse_t * perp(r.normal);
+    const Vec2 p = detail::row_impulse(rows_[k]);
     if (row_contacts_[k].particle_b == body) f = f + p;
     if (row_contacts_[k].particle_a == body) f = f - p;
   }
@@ -938,33 +802,24 @@ double FragmentWorld::kinetic_energy() const {
   double e = 0.0;
   for (std::size_t f = 0; f < fragments_.size(); ++f) {
     if (fragments_[f].kind != BodyKind::dynamic) continue;
-    const BodyVelocity& v = velocity_[f];
-    e += 0.5 * (fragments_[f].mass * (v.vx * v.vx + v.vy * v.vy) + fragments_[f].inertia * v.w * v.w);
+    e += detail::kinetic_energy(fragments_[f].mass, fragments_[f].inertia, velocity_[f]);
   }
   return e;
 }
 
 std::uint64_t FragmentWorld::state_hash() const {
-  std::uint64_t hash = 0xcbf29ce484222325ULL;
-  auto mix = [&hash](double x) {
-    std::uint64_t bits;
-    std::memcpy(&bits, &x, sizeof bits);
-    for (int k = 0; k < 8; ++k) {
-      hash ^= (bits >> (8 * k)) & 0xffu;
-      hash *= 0x100000001b3ULL;
-    }
-  };
+  detail::StateHash hash;
   for (std::uint32_t b = 0; b < body_count(); ++b) {
     const Vec2 x = position(b);
     const Vec2 v = velocity(b);
-    mix(x.x);
-    mix(x.y);
-    mix(angle(b));
-    mix(v.x);
-    mix(v.y);
-    mix(angular_velocity(b));
+    hash.mix(x.x);
+    hash.mix(x.y);
+    hash.mix(angle(b));
+    hash.mix(v.x);
+    hash.mix(v.y);
+    hash.mix(angular_velocity(b));
   }
-  return hash;
+  return hash.value();
 }
 
 } // namespace fracture::solver

@@ -1,42 +1,20 @@
 #include "fracture/solver/nscd.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <stdexcept>
 #include <string>
 
+#include "step_common.hpp"
+
 namespace fracture::solver {
-namespace {
 
-using Clock = std::chrono::steady_clock;
-
-// Adds the seconds since `start` to `slot` and restarts the clock.
-inline void lap(Clock::time_point& start, double& slot) {
-  const Clock::time_point now = Clock::now();
-  slot += std::chrono::duration<double>(now - start).count();
-  start = now;
-}
-
-inline std::uint64_t pair_key(std::uint32_t a, std::uint32_t b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(a) << 32) | b;
-}
-
-bool finite(Vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
-
-[[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
-
-// Shortest text that reads back as the same double ("0.3", not "0.29999999999999999").
-std::string num(double x) {
-  char buffer[32];
-  const auto end = std::to_chars(buffer, buffer + sizeof buffer, x).ptr;
-  return std::string(buffer, end);
-}
-
-} // namespace
+using detail::bad;
+using detail::Clock;
+using detail::finite;
+using detail::lap;
+using detail::num;
 
 Profile& Profile::operator+=(const Profile& o) {
   free_velocity += o.free_velocity;
@@ -86,39 +64,17 @@ World::World(const WorldOptions& options) : options_(options), broad_phase_(opti
 
 std::uint32_t World::add_body(const BodyDef& def) {
   const std::string who = "body " + std::to_string(position_.size());
-  CentredPolygon cp;
-  try {
-    cp = make_convex_polygon(def.vertices);
-  } catch (const std::invalid_argument& e) {
-    bad(who + ": " + e.what());
-  }
-  if (!finite(def.velocity) || !std::isfinite(def.angular_velocity) ||
-      !std::isfinite(def.angle)) {
-    bad(who + ": initial velocity or angle is not finite");
-  }
-  double mass = 0.0, inertia = 0.0;
-  InverseMass inv;
-  if (def.kind == BodyKind::dynamic) {
-    if (!(def.density > 0.0 && std::isfinite(def.density))) {
-      bad(who + ": density must be > 0 kg/m^3, got " + num(def.density));
-    }
-    mass = def.density * cp.mass.area * options_.thickness;
-    inertia = def.density * cp.mass.polar_area_moment * options_.thickness;
-    if (!(mass > 0.0 && inertia > 0.0 && std::isfinite(mass) && std::isfinite(1.0 / inertia))) {
-      bad(who + ": mass " + num(mass) + " kg or inertia " + num(inertia) +
-          " kg m^2 is not positive and finite");
-    }
-    inv = {1.0 / mass, 1.0 / inertia};
-  }
+  CentredPolygon cp = detail::checked_body_polygon(def, who);
+  const detail::BodyMass m = detail::checked_body_mass(def, cp.mass, options_.thickness, who);
   // Apply the initial rotation about the centroid to the body-frame polygon: the body frame
   // is the input frame translated to the centroid; `angle` rotates it.
   position_.push_back(cp.centroid);
   angle_.push_back(def.angle);
   polygon_.push_back(std::move(cp.polygon));
   kind_.push_back(def.kind);
-  mass_.push_back(mass);
-  inertia_.push_back(inertia);
-  inv_mass_.push_back(inv);
+  mass_.push_back(m.mass);
+  inertia_.push_back(m.inertia);
+  inv_mass_.push_back(m.inv);
   const BodyVelocity v{def.kind == BodyKind::fixed ? 0.0 : def.velocity.x,
                        def.kind == BodyKind::fixed ? 0.0 : def.velocity.y,
                        def.kind == BodyKind::fixed ? 0.0 : def.angular_velocity};
@@ -133,74 +89,29 @@ std::uint32_t World::add_body(const BodyDef& def) {
 
 std::uint32_t World::add_interface(const InterfaceDef& def) {
   const std::string who = "interface " + std::to_string(interfaces_.size());
-  const std::size_t n = body_count();
-  if (def.body_a >= n || def.body_b >= n || def.body_a == def.body_b) {
-    bad(who + ": bodies " + std::to_string(def.body_a) + ", " + std::to_string(def.body_b) +
-        " are not two distinct existing bodies");
-  }
-  if (kind_[def.body_a] != BodyKind::dynamic && kind_[def.body_b] != BodyKind::dynamic) {
-    bad(who + ": glues two immobile bodies");
-  }
-  if (!finite(def.point) || !finite(def.normal) || std::abs(length(def.normal) - 1.0) > 1e-9) {
-    bad(who + ": point must be finite and normal a unit vector");
-  }
-  if (!(def.length > 0.0 && std::isfinite(def.length))) {
-    bad(who + ": length must be > 0 m, got " + num(def.length));
-  }
-  if (!(def.compliance >= 0.0 && std::isfinite(def.compliance))) {
-    bad(who + ": compliance must be >= 0 m^3/N, got " + num(def.compliance));
-  }
-  const double area = def.length * options_.thickness;
-  try {
-    law::validate(def.material, area, def.damage);
-  } catch (const std::invalid_argument& e) {
-    bad(who + ": " + e.what());
-  }
-  if (interface_of(def.body_a, def.body_b) >= 0) bad(who + ": the two bodies are already glued");
-
-  GluedInterface g;
-  g.body_a = def.body_a;
-  g.body_b = def.body_b;
-  const Transform xa = transform(def.body_a);
-  const Transform xb = transform(def.body_b);
-  g.anchor_a = apply_inverse(xa, def.point);
-  g.anchor_b = apply_inverse(xb, def.point);
-  g.normal_a = inverse_rotate(xa.q, def.normal);
-  g.area = area;
-  g.compliance = def.compliance;
-  g.material = def.material;
-  g.damage = def.damage;
-  interfaces_.push_back(g);
+  const double area = detail::checked_interface_area(
+      def, body_count(), [this](std::uint32_t b) { return kind_[b]; }, options_.thickness,
+      interface_by_pair_, who);
+  interfaces_.push_back(
+      detail::make_glued_interface(def, transform(def.body_a), transform(def.body_b), area));
   const auto index = static_cast<std::uint32_t>(interfaces_.size() - 1);
-  const auto key = pair_key(def.body_a, def.body_b);
-  interface_by_pair_.insert(
-      std::lower_bound(interface_by_pair_.begin(), interface_by_pair_.end(),
-                       std::make_pair(key, 0u)),
-      {key, index});
+  detail::insert_interface(interface_by_pair_, def.body_a, def.body_b, index);
   return index;
 }
 
 std::int64_t World::interface_of(std::uint32_t a, std::uint32_t b) const {
-  const auto key = pair_key(a, b);
-  const auto it = std::lower_bound(interface_by_pair_.begin(), interface_by_pair_.end(),
-                                   std::make_pair(key, 0u));
-  if (it != interface_by_pair_.end() && it->first == key) return it->second;
-  return -1;
+  return detail::find_interface(interface_by_pair_, a, b);
 }
 
 void World::set_imposed_velocity(std::uint32_t body, Vec2 v, double w) {
-  if (body >= body_count() || kind_[body] != BodyKind::imposed_velocity) {
-    bad("set_imposed_velocity: body " + std::to_string(body) + " is not velocity-driven");
-  }
-  if (!finite(v) || !std::isfinite(w)) bad("set_imposed_velocity: velocity is not finite");
+  detail::check_imposed_velocity(
+      body, body < body_count() && kind_[body] == BodyKind::imposed_velocity, v, w);
   imposed_[body] = {v.x, v.y, w};
 }
 
 void World::set_applied_force(std::uint32_t body, Vec2 f, double torque) {
-  if (body >= body_count() || kind_[body] != BodyKind::dynamic) {
-    bad("set_applied_force: body " + std::to_string(body) + " is not dynamic");
-  }
-  if (!finite(f) || !std::isfinite(torque)) bad("set_applied_force: force is not finite");
+  detail::check_applied_force(body, body < body_count() && kind_[body] == BodyKind::dynamic, f,
+                              torque);
   applied_force_[body] = f;
   applied_torque_[body] = torque;
 }
@@ -228,9 +139,7 @@ StepReport World::step() {
     switch (kind_[i]) {
     case BodyKind::dynamic: {
       const Vec2 f = applied_force_[i] + mass_[i] * options_.gravity;
-      v.vx += h * inv_mass_[i].mass * f.x;
-      v.vy += h * inv_mass_[i].mass * f.y;
-      v.w += h * inv_mass_[i].inertia * applied_torque_[i];
+      detail::add_free_velocity(v, inv_mass_[i], f, applied_torque_[i], h);
       break;
     }
     case BodyKind::imposed_velocity:
@@ -239,10 +148,7 @@ StepReport World::step() {
       break;
     case BodyKind::fixed: break;
     }
-    const BodyVelocity& v0 = v_begin_[i];
-    const double s = h * (1.0 - theta);
-    predicted_[i] = {position_[i] + s * Vec2{v0.vx, v0.vy},
-                     Rotation::from_angle(angle_[i] + s * v0.w)};
+    predicted_[i] = detail::predicted_transform(position_[i], angle_[i], v_begin_[i], h, theta);
   }
   lap(clock, prof.free_velocity);
 
@@ -304,10 +210,7 @@ void World::broad_phase_stage(std::span<const Transform> predicted) {
   displacement_.resize(n);
   const double margin = options_.anticipation_distance;
   for (std::size_t i = 0; i < n; ++i) {
-    Aabb b = polygon_box(polygon_[i], predicted[i]);
-    b.lower = b.lower - Vec2{margin, margin};
-    b.upper = b.upper + Vec2{margin, margin};
-    boxes_[i] = b;
+    boxes_[i] = detail::widened_box(polygon_[i], predicted[i], margin);
     displacement_[i] = options_.dt * Vec2{velocity_[i].vx, velocity_[i].vy};
   }
   broad_phase_.update(boxes_, displacement_);
@@ -316,9 +219,7 @@ void World::broad_phase_stage(std::span<const Transform> predicted) {
 void World::narrow_phase_stage(std::span<const Transform> predicted) {
   keys_.clear();
   manifolds_.clear();
-  ManifoldOptions mo;
-  mo.anticipation_distance = options_.anticipation_distance;
-  mo.reference_face_tolerance = options_.reference_face_tolerance;
+  const ManifoldOptions mo = detail::manifold_options(options_);
   for (const BodyPair& p : broad_phase_.pairs()) {
     if (kind_[p.first] != BodyKind::dynamic && kind_[p.second] != BodyKind::dynamic) continue;
     // Tight boxes first: the fat ones overlap far more often than the polygons.
@@ -330,9 +231,7 @@ void World::narrow_phase_stage(std::span<const Transform> predicted) {
     if (m.count == 0) continue;
     manifolds_.push_back(m);
     // One key per point; the manifold index is recovered from the running count.
-    for (int k = 0; k < m.count; ++k) {
-      keys_.push_back({pair_key(p.first, p.second), m.points[k].feature, 0.0, 0.0});
-    }
+    detail::append_contact_keys(keys_, p.first, p.second, m);
   }
 }
 
@@ -346,23 +245,13 @@ void World::prepare_stage(std::span<const Transform> predicted) {
     if (!g.intact) continue;
     const Transform& xa = predicted[g.body_a];
     const Transform& xb = predicted[g.body_b];
-    const Vec2 pa = apply(xa, g.anchor_a);
-    const Vec2 pb = apply(xb, g.anchor_b);
-    const Vec2 point = 0.5 * (pa + pb);
-    ConstraintRow row;
-    row.kind = RowKind::interface;
-    row.body_a = g.body_a;
-    row.body_b = g.body_b;
-    row.normal = rotate(xa.q, g.normal_a);
-    const Vec2 jump = pb - pa;
     // A compliant interface's jump is its elastic opening (c/S) F: it enters in full. Only a
     // rigid interface's jump is drift, recovered at the rate beta.
     const double beta = g.compliance > 0.0 ? 1.0 : options_.interface_drift_correction;
-    row.bias_n = beta * dot(jump, row.normal) / h_theta;
-    row.bias_t = beta * dot(jump, perp(row.normal)) / h_theta;
-    row.compliance = g.compliance / (g.area * h * h_theta);
-    row.impulse_n = g.impulse_n;
-    row.impulse_t = g.impulse_t;
+    Vec2 point;
+    ConstraintRow row = detail::interface_row(g, xa, xb, beta, h, h_theta, point);
+    row.body_a = g.body_a;
+    row.body_b = g.body_b;
     prepare_row(row, point - xa.p, point - xb.p, inv_mass_);
     rows_.push_back(row);
     ++interface_rows_;
@@ -373,17 +262,11 @@ void World::prepare_stage(std::span<const Transform> predicted) {
     const std::uint64_t pk = keys_[key].pair;
     const auto a = static_cast<std::uint32_t>(pk >> 32);
     const auto b = static_cast<std::uint32_t>(pk & 0xffffffffu);
-    const std::int64_t glued = interface_of(a, b);
-    const double mu = glued >= 0 ? interfaces_[static_cast<std::size_t>(glued)].material.mu
-                                 : options_.friction;
+    const double mu = detail::contact_friction(interfaces_, interface_of(a, b), options_.friction);
     for (int k = 0; k < m.count; ++k, ++key) {
-      ConstraintRow row;
-      row.kind = RowKind::contact;
+      ConstraintRow row = detail::contact_row(m, k, mu, h_theta);
       row.body_a = a;
       row.body_b = b;
-      row.normal = m.normal;
-      row.friction = mu;
-      row.bias_n = std::max(m.points[k].gap, 0.0) / h_theta;
       prepare_row(row, m.points[k].point - predicted[a].p, m.points[k].point - predicted[b].p,
                   inv_mass_);
       rows_.push_back(row);
@@ -392,25 +275,9 @@ void World::prepare_stage(std::span<const Transform> predicted) {
 }
 
 void World::warm_start_stage() {
-  if (!options_.warm_start) {
-    for (ConstraintRow& r : rows_) r.impulse_n = r.impulse_t = 0.0;
-    return;
-  }
-  // Both key lists are sorted by pair (the broad phase reports sorted pairs): merge-walk.
-  std::size_t j = 0;
-  for (std::size_t k = 0; k < keys_.size(); ++k) {
-    const ContactKey& key = keys_[k];
-    while (j < previous_.size() && previous_[j].pair < key.pair) ++j;
-    ConstraintRow& row = rows_[interface_rows_ + k];
-    for (std::size_t i = j; i < previous_.size() && previous_[i].pair == key.pair; ++i) {
-      if (previous_[i].feature == key.feature) {
-        row.impulse_n = previous_[i].impulse_n;
-        row.impulse_t = previous_[i].impulse_t;
-        break;
-      }
-    }
-  }
-  apply_impulses(rows_, velocity_, inv_mass_);
+  // Both key lists are sorted by pair (the broad phase reports sorted pairs).
+  detail::warm_start_rows(options_.warm_start, std::span<ConstraintRow>(rows_), interface_rows_,
+                          keys_, previous_, velocity_, inv_mass_);
 }
 
 void World::integrate_stage(std::span<const BodyVelocity> v_begin) {
@@ -418,14 +285,8 @@ void World::integrate_stage(std::span<const BodyVelocity> v_begin) {
   const double theta = options_.theta;
   for (std::size_t i = 0; i < body_count(); ++i) {
     if (kind_[i] == BodyKind::fixed) continue;
-    const BodyVelocity& a = v_begin[i];
     const BodyVelocity& b = velocity_[i];
-    position_[i].x += h * ((1.0 - theta) * a.vx + theta * b.vx);
-    position_[i].y += h * ((1.0 - theta) * a.vy + theta * b.vy);
-    angle_[i] += h * ((1.0 - theta) * a.w + theta * b.w);
-    if (!std::isfinite(position_[i].x) || !std::isfinite(position_[i].y) ||
-        !std::isfinite(angle_[i]) || !std::isfinite(b.vx) || !std::isfinite(b.vy) ||
-        !std::isfinite(b.w)) {
+    if (!detail::integrate_pose(position_[i], angle_[i], v_begin[i], b, h, theta)) {
       throw std::runtime_error("NSCD: non-finite state at step " + std::to_string(step_) +
                                " (t = " + num(time_) + " s) in body " + std::to_string(i) +
                                ": x = (" + num(position_[i].x) + ", " + num(position_[i].y) +
@@ -436,17 +297,14 @@ void World::integrate_stage(std::span<const BodyVelocity> v_begin) {
 }
 
 void World::store_impulses_stage() {
-  for (std::size_t k = 0; k < keys_.size(); ++k) {
-    keys_[k].impulse_n = rows_[interface_rows_ + k].impulse_n;
-    keys_[k].impulse_t = rows_[interface_rows_ + k].impulse_t;
-  }
-  previous_.swap(keys_);
+  detail::store_contact_impulses(keys_, std::span<const ConstraintRow>(rows_), interface_rows_,
+                                 previous_);
 }
 
 Vec2 World::constraint_force_on(std::uint32_t body) const {
   Vec2 f;
   for (const ConstraintRow& r : rows_) {
-    const Vec2 p = r.impulse_n * r.normal + r.impulse_t * perp(r.normal);
+    const Vec2 p = detail::row_impulse(r);
     if (r.body_b == body) f = f + p;
     if (r.body_a == body) f = f - p;
   }
@@ -474,8 +332,7 @@ double World::kinetic_energy() const {
   double e = 0.0;
   for (std::size_t i = 0; i < body_count(); ++i) {
     if (kind_[i] != BodyKind::dynamic) continue;
-    const BodyVelocity& v = velocity_[i];
-    e += 0.5 * (mass_[i] * (v.vx * v.vx + v.vy * v.vy) + inertia_[i] * v.w * v.w);
+    e += detail::kinetic_energy(mass_[i], inertia_[i], velocity_[i]);
   }
   return e;
 }
@@ -489,24 +346,16 @@ double World::potential_energy() const {
 }
 
 std::uint64_t World::state_hash() const {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  auto mix = [&h](double x) {
-    std::uint64_t bits;
-    std::memcpy(&bits, &x, sizeof bits);
-    for (int k = 0; k < 8; ++k) {
-      h ^= (bits >> (8 * k)) & 0xffu;
-      h *= 0x100000001b3ULL;
-    }
-  };
+  detail::StateHash h;
   for (std::size_t i = 0; i < body_count(); ++i) {
-    mix(position_[i].x);
-    mix(position_[i].y);
-    mix(angle_[i]);
-    mix(velocity_[i].vx);
-    mix(velocity_[i].vy);
-    mix(velocity_[i].w);
+    h.mix(position_[i].x);
+    h.mix(position_[i].y);
+    h.mix(angle_[i]);
+    h.mix(velocity_[i].vx);
+    h.mix(velocity_[i].vy);
+    h.mix(velocity_[i].w);
   }
-  return h;
+  return h.value();
 }
 
 } // namespace fracture::solver

@@ -1,0 +1,281 @@
+// What the two NSCD steppers share: World (particle level, nscd.cpp) and FragmentWorld
+// (fragment level, fragment_world.cpp). Internal to solver/src; no public header includes it.
+//
+// Each helper is what both steppers did inline, with the same arithmetic in the same order, so
+// either solver gives the same bits as before. The helpers work on one body, row or list and
+// leave the choice of bodies (particles or fragments) and of arms to the caller.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "fracture/solver/nscd.hpp"
+
+namespace fracture::solver::detail {
+
+using Clock = std::chrono::steady_clock;
+
+// Adds the seconds since `start` to `slot` and restarts the clock.
+inline void lap(Clock::time_point& start, double& slot) {
+  const Clock::time_point now = Clock::now();
+  slot += std::chrono::duration<double>(now - start).count();
+  start = now;
+}
+
+// Key of an unordered body pair: the smaller index in the high 32 bits.
+inline std::uint64_t pair_key(std::uint32_t a, std::uint32_t b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(a) << 32) | b;
+}
+
+// True when both components are finite.
+inline bool finite(Vec2 v) {
+  return std::isfinite(v.x) && std::isfinite(v.y);
+}
+
+// Throws std::invalid_argument(what).
+[[noreturn]] void bad(const std::string& what);
+
+// Shortest text that reads back as the same double ("0.3", not "0.29999999999999999").
+std::string num(double x);
+
+// --- building -------------------------------------------------------------------------------
+
+// The convex polygon of a body definition, with its initial velocity and angle checked finite.
+// Errors start with `who` ("body 3").
+CentredPolygon checked_body_polygon(const BodyDef& def, const std::string& who);
+
+struct BodyMass {
+  double mass = 0.0, inertia = 0.0; ///< kg, kg m^2 about the centroid (0 for immobile bodies)
+  InverseMass inv;                  ///< 0 for immobile bodies
+};
+// Mass, inertia and their inverses of a body of thickness `thickness`; zero for fixed and
+// velocity-driven bodies. Throws for a density, mass or inertia that is not positive and finite.
+BodyMass checked_body_mass(const BodyDef& def, const MassProperties& shape, double thickness,
+                           const std::string& who);
+
+// Sorted (pair_key, interface index) list: the interface that glues two bodies, by bisection.
+using InterfaceIndex = std::vector<std::pair<std::uint64_t, std::uint32_t>>;
+
+// Index of the interface between a and b, -1 if none.
+inline std::int64_t find_interface(const InterfaceIndex& index, std::uint32_t a, std::uint32_t b) {
+  const auto key = pair_key(a, b);
+  const auto it = std::lower_bound(index.begin(), index.end(), std::make_pair(key, 0u));
+  if (it != index.end() && it->first == key) return it->second;
+  return -1;
+}
+
+// Records interface k between a and b, keeping the list sorted.
+void insert_interface(InterfaceIndex& index, std::uint32_t a, std::uint32_t b, std::uint32_t k);
+
+// Checks the body indices and kinds (kind_of(b) gives a body's kind), geometry, compliance and
+// law of an interface definition, and that its bodies are not glued yet. Returns its area
+// S = length x thickness, m^2. Errors start with `who` ("interface 7").
+template <class KindOf>
+double checked_interface_area(const InterfaceDef& def, std::size_t bodies, KindOf kind_of,
+                              double thickness, const InterfaceIndex& index,
+                              const std::string& who) {
+  if (def.body_a >= bodies || def.body_b >= bodies || def.body_a == def.body_b) {
+    bad(who + ": bodies " + std::to_string(def.body_a) + ", " + std::to_string(def.body_b) +
+        " are not two distinct existing bodies");
+  }
+  if (kind_of(def.body_a) != BodyKind::dynamic && kind_of(def.body_b) != BodyKind::dynamic) {
+    bad(who + ": glues two immobile bodies");
+  }
+  if (!finite(def.point) || !finite(def.normal) || std::abs(length(def.normal) - 1.0) > 1e-9) {
+    bad(who + ": point must be finite and normal a unit vector");
+  }
+  if (!(def.length > 0.0 && std::isfinite(def.length))) {
+    bad(who + ": length must be > 0 m, got " + num(def.length));
+  }
+  if (!(def.compliance >= 0.0 && std::isfinite(def.compliance))) {
+    bad(who + ": compliance must be >= 0 m^3/N, got " + num(def.compliance));
+  }
+  const double area = def.length * thickness;
+  try {
+    law::validate(def.material, area, def.damage);
+  } catch (const std::invalid_argument& e) {
+    bad(who + ": " + e.what());
+  }
+  if (find_interface(index, def.body_a, def.body_b) >= 0) {
+    bad(who + ": the two bodies are already glued");
+  }
+  return area;
+}
+
+// The glued interface of `def` between bodies placed at xa and xb: anchors in each body's
+// frame, normal in a's frame, area S.
+GluedInterface make_glued_interface(const InterfaceDef& def, const Transform& xa,
+                                    const Transform& xb, double area);
+
+// Checks set_imposed_velocity's arguments; `velocity_driven`: the body exists and is
+// imposed_velocity.
+void check_imposed_velocity(std::uint32_t body, bool velocity_driven, Vec2 v, double w);
+// Checks set_applied_force's arguments; `dynamic`: the body exists and is dynamic.
+void check_applied_force(std::uint32_t body, bool dynamic, Vec2 force, double torque);
+
+// --- stepping -------------------------------------------------------------------------------
+
+// The predicted configuration q_m = q- + h (1 - theta) v- of a body (or fragment) at q-.
+inline Transform predicted_transform(Vec2 position, double angle, const BodyVelocity& v0, double h,
+                                     double theta) {
+  const double s = h * (1.0 - theta);
+  return {position + s * Vec2{v0.vx, v0.vy}, Rotation::from_angle(angle + s * v0.w)};
+}
+
+// Free velocity: v += h M^-1 (force, torque).
+inline void add_free_velocity(BodyVelocity& v, const InverseMass& inv, Vec2 force, double torque,
+                              double h) {
+  v.vx += h * inv.mass * force.x;
+  v.vy += h * inv.mass * force.y;
+  v.w += h * inv.inertia * torque;
+}
+
+// Tight box of a placed polygon widened by `margin` on every side (the broad phase's input).
+inline Aabb widened_box(const Polygon& polygon, const Transform& x, double margin) {
+  Aabb b = polygon_box(polygon, x);
+  b.lower = b.lower - Vec2{margin, margin};
+  b.upper = b.upper + Vec2{margin, margin};
+  return b;
+}
+
+// The narrow phase's options from the world's.
+inline ManifoldOptions manifold_options(const WorldOptions& o) {
+  ManifoldOptions mo;
+  mo.anticipation_distance = o.anticipation_distance;
+  mo.reference_face_tolerance = o.reference_face_tolerance;
+  return mo;
+}
+
+// Appends one warm-start key (pair, feature, zero impulses) per point of the manifold of a, b.
+template <class Key>
+void append_contact_keys(std::vector<Key>& keys, std::uint32_t a, std::uint32_t b,
+                         const Manifold& m) {
+  for (int k = 0; k < m.count; ++k) keys.push_back({pair_key(a, b), m.points[k].feature, 0.0, 0.0});
+}
+
+// Friction of a contact between two bodies: that of their (broken) interface `glued` if they
+// were glued, else the default.
+inline double contact_friction(std::span<const GluedInterface> interfaces, std::int64_t glued,
+                               double friction) {
+  return glued >= 0 ? interfaces[static_cast<std::size_t>(glued)].material.mu : friction;
+}
+
+// Bilateral row of an intact interface whose bodies are placed at xa and xb (predicted): the
+// jump delta_m enters the bias as beta delta_m / (h theta), the compliance as
+// c / (S h^2 theta); the row starts from the interface's last impulse. Its bodies and arms are
+// the caller's (prepare_row); `point` receives the midpoint of the two anchors, world.
+inline ConstraintRow interface_row(const GluedInterface& g, const Transform& xa,
+                                   const Transform& xb, double beta, double h, double h_theta,
+                                   Vec2& point) {
+  const Vec2 pa = apply(xa, g.anchor_a);
+  const Vec2 pb = apply(xb, g.anchor_b);
+  point = 0.5 * (pa + pb);
+  ConstraintRow row;
+  row.kind = RowKind::interface;
+  row.normal = rotate(xa.q, g.normal_a);
+  const Vec2 jump = pb - pa;
+  row.bias_n = beta * dot(jump, row.normal) / h_theta;
+  row.bias_t = beta * dot(jump, perp(row.normal)) / h_theta;
+  row.compliance = g.compliance / (g.area * h * h_theta);
+  row.impulse_n = g.impulse_n;
+  row.impulse_t = g.impulse_t;
+  return row;
+}
+
+// Signorini–Coulomb row of point k of a manifold, friction mu, bias max(gap, 0) / (h theta).
+// Its bodies and arms are the caller's (prepare_row).
+inline ConstraintRow contact_row(const Manifold& m, int k, double mu, double h_theta) {
+  ConstraintRow row;
+  row.kind = RowKind::contact;
+  row.normal = m.normal;
+  row.friction = mu;
+  row.bias_n = std::max(m.points[k].gap, 0.0) / h_theta;
+  return row;
+}
+
+// Warm start. Off: every row starts from zero. On: contact row first_contact + k takes the
+// previous step's impulse of keys[k]'s (pair, feature), found by a merge-walk (both key lists
+// are sorted by pair), then every row's impulse is applied to the velocities.
+template <class Key>
+void warm_start_rows(bool warm_start, std::span<ConstraintRow> rows, std::size_t first_contact,
+                     const std::vector<Key>& keys, const std::vector<Key>& previous,
+                     std::span<BodyVelocity> velocity, std::span<const InverseMass> inv_mass) {
+  if (!warm_start) {
+    for (ConstraintRow& r : rows) r.impulse_n = r.impulse_t = 0.0;
+    return;
+  }
+  std::size_t j = 0;
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    const Key& key = keys[k];
+    while (j < previous.size() && previous[j].pair < key.pair) ++j;
+    ConstraintRow& row = rows[first_contact + k];
+    for (std::size_t i = j; i < previous.size() && previous[i].pair == key.pair; ++i) {
+      if (previous[i].feature == key.feature) {
+        row.impulse_n = previous[i].impulse_n;
+        row.impulse_t = previous[i].impulse_t;
+        break;
+      }
+    }
+  }
+  apply_impulses(rows, velocity, inv_mass);
+}
+
+// Stores the contact rows' impulses (from first_contact on) in their keys, which become the
+// previous step's for the next warm start.
+template <class Key>
+void store_contact_impulses(std::vector<Key>& keys, std::span<const ConstraintRow> rows,
+                            std::size_t first_contact, std::vector<Key>& previous) {
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    keys[k].impulse_n = rows[first_contact + k].impulse_n;
+    keys[k].impulse_t = rows[first_contact + k].impulse_t;
+  }
+  previous.swap(keys);
+}
+
+// q+ = q- + h ((1 - theta) a + theta b) for one pose (a: v-, b: v+). Returns whether the new
+// pose and b are finite.
+inline bool integrate_pose(Vec2& position, double& angle, const BodyVelocity& a,
+                           const BodyVelocity& b, double h, double theta) {
+  position.x += h * ((1.0 - theta) * a.vx + theta * b.vx);
+  position.y += h * ((1.0 - theta) * a.vy + theta * b.vy);
+  angle += h * ((1.0 - theta) * a.w + theta * b.w);
+  return finite(position) && std::isfinite(angle) && std::isfinite(b.vx) && std::isfinite(b.vy) &&
+         std::isfinite(b.w);
+}
+
+// Impulse r_n n + r_t t of a row on its body b (the opposite acts on a), N s.
+inline Vec2 row_impulse(const ConstraintRow& r) {
+  return r.impulse_n * r.normal + r.impulse_t * perp(r.normal);
+}
+
+// Kinetic energy 1/2 (m |v|^2 + I w^2) of one body, J.
+inline double kinetic_energy(double mass, double inertia, const BodyVelocity& v) {
+  return 0.5 * (mass * (v.vx * v.vx + v.vy * v.vy) + inertia * v.w * v.w);
+}
+
+// FNV-1a hash of the bit patterns of a sequence of doubles (the state_hash of both worlds).
+class StateHash {
+public:
+  void mix(double x) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &x, sizeof bits);
+    for (int k = 0; k < 8; ++k) {
+      hash_ ^= (bits >> (8 * k)) & 0xffu;
+      hash_ *= 0x100000001b3ULL;
+    }
+  }
+  std::uint64_t value() const { return hash_; }
+
+private:
+  std::uint64_t hash_ = 0xcbf29ce484222325ULL;
+};
+
+} // namespace fracture::solver::detail
