@@ -32,6 +32,14 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
   } catch (const std::invalid_argument& e) {
     config.fail("solver.hinges", e.what());
   }
+  // Threads of the fragment method's interface-force stage. The results are the same bits for
+  // any count, so the default uses both cores of the reference machine.
+  const std::int64_t threads = config.integer_or("solver.force_threads", 2);
+  if (threads < 1 || threads > 256) {
+    config.fail("solver.force_threads", "expected an integer in [1, 256], found " +
+                                            std::to_string(threads));
+  }
+  options.force_threads = static_cast<int>(threads);
 }
 
 void check_compliance_method(const SceneConfig& config, double compliance,

@@ -24,7 +24,8 @@ namespace fracture::pipeline::detail {
 std::string read_solver_method(const SceneConfig& config);
 
 // solver.damage_update (default "exact"), solver.fracture_policy ("defer") and solver.hinges
-// ("joint") into `options`; a bad value fails naming its key.
+// ("joint") and solver.force_threads (2; threads of the fragment method's interface-force
+// stage, same results for any count) into `options`; a bad value fails naming its key.
 void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOptions& options);
 
 // Fails on solver.compliance when a glue compliance is asked of the fragment method (its

@@ -3,6 +3,7 @@
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -15,11 +16,28 @@ struct FragmentForceSolver::Impl {
   double length_scale = 1.0; ///< L, metres: moment rows are divided by it
   Eigen::SparseMatrix<double> equilibrium; ///< B, 3P x 2K (scaled moment rows)
   Eigen::VectorXd weights;                 ///< W diagonal, S_k / mean S (per N and T column)
-  Eigen::SparseMatrix<double> stiffness;   ///< K = B W B^T
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor; ///< of K + eps I
-  Eigen::Matrix<double, Eigen::Dynamic, 3> rigid_modes;      ///< orthonormal, 3P x 3
+  Eigen::Matrix<double, Eigen::Dynamic, 3> rigid_modes; ///< orthonormal, 3P x 3
   std::size_t mechanisms = 0; ///< near-zero pivots of the factor beyond the 3 rigid modes
+  /// Pinned path (no mechanism): K with particle `pinned`'s rows and columns replaced by
+  /// mean_diagonal x identity, positive definite, factored exactly.
+  bool pinned_path = false;
+  Eigen::Index pinned = 0;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor; ///< of K' (pinned) or K + eps I
+  Eigen::SparseMatrix<double> stiffness; ///< K = B W B^T, kept for the regularized path only
 };
+
+namespace {
+
+// Pivots of an LDL^T factor below `floor` (or not finite).
+std::size_t small_pivots(const Eigen::VectorXd& pivots, double floor) {
+  std::size_t n = 0;
+  for (Eigen::Index i = 0; i < pivots.size(); ++i) {
+    if (!(pivots[i] >= floor)) ++n;
+  }
+  return n;
+}
+
+} // namespace
 
 FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
                                          std::span<const FragmentInterface> interfaces)
@@ -78,25 +96,56 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
   s.equilibrium.resize(n_rows, n_cols);
   s.equilibrium.setFromTriplets(entries.begin(), entries.end());
 
-  s.stiffness = s.equilibrium * s.weights.asDiagonal() * s.equilibrium.transpose();
+  const Eigen::SparseMatrix<double> stiffness =
+      s.equilibrium * s.weights.asDiagonal() * s.equilibrium.transpose();
   double mean_diagonal = 0.0;
-  for (Eigen::Index i = 0; i < n_rows; ++i) mean_diagonal += s.stiffness.coeff(i, i);
+  for (Eigen::Index i = 0; i < n_rows; ++i) mean_diagonal += stiffness.coeff(i, i);
   mean_diagonal = n_rows > 0 ? mean_diagonal / static_cast<double>(n_rows) : 1.0;
   if (!(mean_diagonal > 0.0)) mean_diagonal = 1.0; // no interfaces: K = 0
-  Eigen::SparseMatrix<double> regularized = s.stiffness;
-  for (Eigen::Index i = 0; i < n_rows; ++i) regularized.coeffRef(i, i) += 1e-8 * mean_diagonal;
-  s.factor.compute(regularized);
-  if (s.factor.info() != Eigen::Success) {
-    throw std::runtime_error("fragment force system could not be factored (" +
-                             std::to_string(s.particles) + " particles)");
-  }
-  {
-    // K is positive semi-definite: LDL^T of K + eps I has a pivot ~eps per null direction.
-    const Eigen::VectorXd pivots = s.factor.vectorD();
-    std::size_t null = 0;
-    for (Eigen::Index i = 0; i < pivots.size(); ++i) {
-      if (pivots[i] < 1e-5 * mean_diagonal) ++null;
+  const double pivot_floor = 1e-5 * mean_diagonal;
+
+  // Pinned path. Internal forces do no work on rigid motions, so lambda is defined up to one
+  // (B^T kills it); fixing the three unknowns of one particle picks one representative. If the
+  // fragment has no mechanism the remaining matrix is positive definite and one exact solve
+  // gives lambda: no regularization, no refinement. The pinned particle is the one with the
+  // most interfaces (smallest index on ties), which keeps the reduced matrix best conditioned.
+  if (s.interfaces > 0) {
+    std::vector<int> degree(s.particles, 0);
+    for (const FragmentInterface& f : interfaces) {
+      ++degree[f.a];
+      ++degree[f.b];
     }
+    s.pinned = static_cast<Eigen::Index>(
+        std::max_element(degree.begin(), degree.end()) - degree.begin());
+    const Eigen::Index lo = 3 * s.pinned, hi = lo + 3;
+    std::vector<Eigen::Triplet<double>> kept;
+    kept.reserve(static_cast<std::size_t>(stiffness.nonZeros()));
+    for (Eigen::Index c = 0; c < stiffness.outerSize(); ++c) {
+      for (Eigen::SparseMatrix<double>::InnerIterator it(stiffness, c); it; ++it) {
+        const bool pinned_row = it.row() >= lo && it.row() < hi;
+        const bool pinned_col = it.col() >= lo && it.col() < hi;
+        if (!pinned_row && !pinned_col) kept.emplace_back(it.row(), it.col(), it.value());
+      }
+    }
+    for (Eigen::Index i = lo; i < hi; ++i) kept.emplace_back(i, i, mean_diagonal);
+    Eigen::SparseMatrix<double> reduced(n_rows, n_rows);
+    reduced.setFromTriplets(kept.begin(), kept.end());
+    s.factor.compute(reduced);
+    s.pinned_path = s.factor.info() == Eigen::Success &&
+                    small_pivots(s.factor.vectorD(), pivot_floor) == 0;
+  }
+  if (!s.pinned_path) {
+    // Regularized path (a mechanism, or no interfaces): K + eps I, eps = 1e-8 mean diagonal.
+    s.stiffness = stiffness;
+    Eigen::SparseMatrix<double> regularized = stiffness;
+    for (Eigen::Index i = 0; i < n_rows; ++i) regularized.coeffRef(i, i) += 1e-8 * mean_diagonal;
+    s.factor.compute(regularized);
+    if (s.factor.info() != Eigen::Success) {
+      throw std::runtime_error("fragment force system could not be factored (" +
+                               std::to_string(s.particles) + " particles)");
+    }
+    // K is positive semi-definite: LDL^T of K + eps I has a pivot ~eps per null direction.
+    const std::size_t null = small_pivots(s.factor.vectorD(), pivot_floor);
     s.mechanisms = null > 3 ? null - 3 : 0;
   }
 
@@ -155,11 +204,18 @@ FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> r
   const Eigen::VectorXd balanced = w - s.rigid_modes * net;
   result.imbalance = net.norm() / w_norm;
 
-  // 2. K lambda = w with the regularized factor and iterative refinement.
-  Eigen::VectorXd lambda = s.factor.solve(balanced);
-  for (int pass = 0; pass < 2; ++pass) {
-    const Eigen::VectorXd correction = balanced - s.stiffness * lambda;
-    lambda += s.factor.solve(correction);
+  // 2. K lambda = w: pinned exact solve, or the regularized factor with iterative refinement.
+  Eigen::VectorXd lambda;
+  if (s.pinned_path) {
+    Eigen::VectorXd rhs = balanced;
+    rhs.segment<3>(3 * s.pinned).setZero();
+    lambda = s.factor.solve(rhs);
+  } else {
+    lambda = s.factor.solve(balanced);
+    for (int pass = 0; pass < 2; ++pass) {
+      const Eigen::VectorXd correction = balanced - s.stiffness * lambda;
+      lambda += s.factor.solve(correction);
+    }
   }
 
   // 3. F = W B^T lambda.

@@ -61,6 +61,9 @@ FragmentProfile& FragmentProfile::operator+=(const FragmentProfile& o) {
 void validate(const FragmentWorldOptions& o) {
   validate(o.world);
   if (o.max_resolves < 1) bad("fragment NSCD: max_resolves must be >= 1");
+  if (o.force_threads < 1 || o.force_threads > 256) {
+    bad("fragment NSCD: force_threads must be in [1, 256], got " + std::to_string(o.force_threads));
+  }
 }
 
 FracturePolicy parse_fracture_policy(std::string_view name) {
@@ -732,10 +735,38 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
     }
   }
   // Per fragment, in its frame (rotated by the predicted angle: the arms above are at q_m).
+  // Fragments are independent: each writes only its own interfaces and caches, so they run on
+  // `force_threads` OpenMP threads with results identical for any thread count (the reductions
+  // are a max and a count).
+  const std::vector<Wrench>& wrenches = required; // thread_local: name this thread's copy
+  const auto count = static_cast<std::int64_t>(fragments_.size());
+  double residual = report.force_residual, imbalance = report.force_imbalance;
+  std::size_t new_factors = 0;
+  std::exception_ptr failure;
+#pragma omp parallel for num_threads(options_.force_threads) schedule(dynamic, 4) \
+    reduction(max : residual, imbalance) reduction(+ : new_factors)
+  for (std::int64_t f = 0; f < count; ++f) {
+    try {
+      fragment_forces(static_cast<std::size_t>(f), wrenches, residual, imbalance, new_factors);
+    } catch (...) {
+#pragma omp critical(fragment_force_failure)
+      if (!failure) failure = std::current_exception();
+    }
+  }
+  if (failure) std::rethrow_exception(failure);
+  report.force_residual = residual;
+  report.force_imbalance = imbalance;
+  factorizations_ += new_factors;
+}
+
+void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& required,
+                                    double& residual, double& imbalance,
+                                    std::size_t& new_factors) {
+  const double h = options_.world.dt;
   thread_local std::vector<Wrench> local;
-  for (std::size_t f = 0; f < fragments_.size(); ++f) {
+  {
     const Fragment& fr = fragments_[f];
-    if (!fr.forces) continue;
+    if (!fr.forces) return;
     const Rotation q = predicted_fragment_[f].q;
     local.resize(fr.bodies.size());
     for (std::size_t i = 0; i < fr.bodies.size(); ++i) {
@@ -761,7 +792,7 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
             std::vector<std::uint32_t> glue = mf.interfaces;
             glue.insert(glue.end(), closed.begin(), closed.end());
             solver = local_force_solver(mf, glue);
-            ++factorizations_;
+            ++new_factors;
           }
           if (mf.crack_solvers.size() >= 16) mf.crack_solvers.clear();
           mf.crack_solvers.push_back({closed, solver});
@@ -775,8 +806,8 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
         closed = std::move(still);
       }
     }
-    report.force_residual = std::max(report.force_residual, res.residual);
-    report.force_imbalance = std::max(report.force_imbalance, res.imbalance);
+    residual = std::max(residual, res.residual);
+    imbalance = std::max(imbalance, res.imbalance);
     for (std::size_t i = 0; i < fr.interfaces.size(); ++i) {
       // FragmentForceSolver: N n + T t acts on a; World's impulse acts on b: r = -(N, T) h.
       const law::Force& F = res.forces[i];

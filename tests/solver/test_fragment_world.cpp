@@ -787,6 +787,42 @@ TEST(FragmentWorld, ResolvePolicyCompletesACascadeWithinTheStepDeferSpreadsIt) {
               static_cast<long long>(first_defer), n_defer, n_resolve, passes_resolve);
 }
 
+// The interface-force stage runs fragments on force_threads OpenMP threads; each fragment is
+// solved alone, so one and two threads give the same fracture sequence and the same final bits
+// on a wall that splits into many fragments (which is when several run at once).
+TEST(FragmentWorld, OneAndTwoForceThreadsGiveTheSameFracturesAndBits) {
+  const PulledWall w = pulled_wall(4, 3, 1.0, weak(), 1.15);
+  const Ordering identity = ordering(w.grain.bodies.size(), w.grain.interfaces.size(), 0);
+  std::vector<FractureRun> runs;
+  for (int threads : {1, 2}) {
+    FragmentWorldOptions fo;
+    fo.world = no_gravity();
+    fo.force_threads = threads;
+    runs.push_back(pulled_wall_fractures<FragmentWorld>(fo, identity.perm, identity.order,
+                                                        identity.swap, 700, 4e5));
+  }
+  ASSERT_GE(runs[0].events.size(), 4u) << "the wall must split into several fragments";
+  EXPECT_EQ(runs[0].events, runs[1].events) << describe(runs[0].events) << " vs "
+                                            << describe(runs[1].events);
+  auto hash = [](int threads) {
+    FragmentWorldOptions o;
+    o.force_threads = threads;
+    FragmentWorld world(o);
+    world.add_body(fixed_box(-0.01, -0.01, 0.04, 0.0));
+    for (int k = 0; k < 3; ++k) {
+      const GridGrain g =
+          brick_grain(4, 0.006, {0.005, 0.004, 0.006}, {0.0, 0.0005 + 0.02 * k}, weak());
+      add_grain(world, g, static_cast<std::uint32_t>(world.body_count()));
+    }
+    for (int s = 0; s < 300; ++s) world.step();
+    return world.state_hash();
+  };
+  EXPECT_EQ(hash(1), hash(2));
+  FragmentWorldOptions bad;
+  bad.force_threads = 0;
+  EXPECT_THROW(FragmentWorld{bad}, std::invalid_argument);
+}
+
 TEST(FragmentWorld, FinalStateHashIsBitIdenticalRunAfterRun) {
   auto run = [] {
     FragmentWorldOptions o;

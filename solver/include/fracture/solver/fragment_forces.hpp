@@ -19,8 +19,13 @@
 // on them) and, for a particle hinged by a single interface, mechanism modes. So:
 //  1. w is projected onto the self-balanced subspace (net force and net moment removed; the
 //     fragment's own balance makes them zero up to round-off, and `imbalance` reports them);
-//  2. K + eps I (eps = 1e-8 of K's mean diagonal) is factored once (Eigen SimplicialLDLT), and two
-//     steps of iterative refinement remove the regularization's bias on the consistent part;
+//  2. lambda is fixed up to a rigid motion (B^T kills those), so the three unknowns of one
+//     particle (the one with most interfaces) are pinned to zero: the rest of K is positive
+//     definite when the fragment has no mechanism, and is factored once (Eigen SimplicialLDLT)
+//     and solved exactly, one solve per call. If a pivot of that factor falls below 1e-5 of K's
+//     mean diagonal (a mechanism or near-mechanism), K + eps I (eps = 1e-8 of the mean diagonal)
+//     is factored instead and two steps of iterative refinement remove the regularization's bias
+//     on the consistent part (three solves per call). docs/fragment-solver.md has the timings;
 //  3. F = W B^T lambda is blind to null-space components of lambda (B^T kills them).
 // A load along a mechanism mode cannot be balanced by pin forces: `residual` reports how much of
 // w is left unbalanced (zero for fragments in which every particle is held by two interfaces
@@ -79,9 +84,9 @@ public:
   std::size_t particle_count() const;
   std::size_t interface_count() const;
   /// Independent motions of the particles, beyond the fragment's 3 rigid ones, that the
-  /// interfaces do not resist (pin mechanisms): the number of pivots of the factor of K + eps I
-  /// below 1e3 eps, minus 3. 0 for a rigid fragment. Near-mechanisms (an eigenvalue of K below
-  /// 1e-5 of its mean diagonal) count too.
+  /// interfaces do not resist (pin mechanisms). 0 when the pinned factor is positive definite
+  /// (every pivot at least 1e-5 of K's mean diagonal); otherwise the number of pivots of the
+  /// factor of K + eps I below 1e3 eps, minus 3. Near-mechanisms count too.
   std::size_t mechanism_modes() const;
 
 private:

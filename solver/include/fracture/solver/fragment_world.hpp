@@ -94,6 +94,9 @@ struct FragmentWorldOptions {
   FracturePolicy fracture = FracturePolicy::defer; ///< several breaks in one step
   HingePolicy hinges = HingePolicy::joint;      ///< particles held by one interface
   int max_resolves = 100;                       ///< cap of restarts per step (resolve), >= 1
+  /// OpenMP threads for the per-fragment interface force solves, in [1, 256]; the results are
+  /// bit-identical for any count (each fragment is solved alone).
+  int force_threads = 1;
 };
 
 /// Wall-clock seconds per stage (the particle World's stages plus the fragment ones).
@@ -228,6 +231,10 @@ private:
                                                               const std::vector<std::uint32_t>& glue) const;
   void solve_pass(FragmentStepReport& report);
   void interface_force_stage(FragmentStepReport& report);
+  // One fragment's least-energy solve (and its closed-crack active set) into interfaces_ and
+  // forces_; safe to run concurrently for different fragments.
+  void fragment_forces(std::size_t fragment, const std::vector<Wrench>& required, double& residual,
+                       double& imbalance, std::size_t& new_factors);
   Transform particle_transform(std::uint32_t b, const Transform& fragment) const;
   Transform fragment_transform(std::uint32_t f) const;
   std::int64_t interface_of(std::uint32_t a, std::uint32_t b) const;
