@@ -49,8 +49,10 @@ PANELS = {
 PANEL_BASE = {
     "b": ["material.sigma0=0.9e6"],
     "c": ["material.sigma0=0.9e6", "loading.stress_rate=2.3e6"],
-    # sigma_f given, sigma0 = r sigma_f: the sigma0 key of the scene is replaced.
-    "d": ["loading.stress_rate=1.8e5"],
+    # sigma_f given, sigma0 = r sigma_f: the sigma0 key of the scene is replaced. The hold is
+    # scaled with the fracture strength: 0.3 MPa x 5.5 / 3.6 = 0.46 MPa keeps hold / sigma_f at
+    # panel (c)'s r = 0.25 value, so that the two panels load the grains alike.
+    "d": ["loading.stress_rate=1.8e5", "loading.hold_stress=4.6e5"],
 }
 
 
@@ -79,6 +81,35 @@ def read_series(run_dir):
     with open(run_dir / "summary.json") as f:
         summary = json.load(f)
     return cols, summary
+
+
+def value_at(cols, name, t):
+    """The series value of column `name` at the last row with time <= t (None past the end)."""
+    times = cols["time"]
+    if not times or t > times[-1] + 1e-9:
+        return None
+    i = max(j for j, tj in enumerate(times) if tj <= t + 1e-9)
+    return cols[name][i]
+
+
+def write_table(jobs, path):
+    """One row per curve: the figures docs/oedometer.md compares with the paper's statements."""
+    lines = ["| panel | curve | first fracture (s) | ramp end (s) | strain / nu at ramp end | "
+             "at 2 s | at 5 s | at 10 s | at 20 s | fragments | steps | wall time (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for panel, _, label, out, _ in jobs:
+        cols, s = read_series(out)
+        te = s["loading"]["ramp_end_time"]
+        cells = []
+        for t in (te, 2.0, 5.0, 10.0, 20.0):
+            eps, nu = value_at(cols, "strain", t), value_at(cols, "broken_fraction", t)
+            cells.append("—" if eps is None else f"{eps:.4f} / {nu:.4f}")
+        first = s.get("first_fracture_time")
+        lines.append(f"| {panel} | {label} | {first if first is not None else '—'} | {te:.3f} | "
+                     + " | ".join(cells)
+                     + f" | {s['final']['fragments']} | {s['steps']} | {s['wall_time_s']:.0f} |")
+    Path(path).write_text("\n".join(lines) + "\n")
+    print(path, flush=True)
 
 
 def main():
@@ -113,10 +144,22 @@ def main():
             if panel == "d":
                 overrides.append("material.sigma_f=5.5e6")
             jobs.append((panel, k, curve["label"], runs / f"{panel}{k}", overrides))
+    # A curve that another panel also draws (same overrides) is run once: (b)'s 2300 kPa/s is
+    # (c)'s r = 0.25.
+    first_of = {}
+    unique = []
+    for i, (panel, k, label, out, ov) in enumerate(jobs):
+        key = (panel == "d", tuple(sorted(set(ov))))
+        if key in first_of:
+            jobs[i] = (panel, k, label, jobs[first_of[key]][3], ov)
+        else:
+            first_of[key] = i
+            unique.append((panel, out, ov))
     with ThreadPoolExecutor(max_workers=a.jobs) as pool:
-        futures = [pool.submit(run, a.exe, out, ov, panel == "d") for panel, _, _, out, ov in jobs]
+        futures = [pool.submit(run, a.exe, out, ov, panel == "d") for panel, out, ov in unique]
         for f in futures:
             f.result()
+    write_table(jobs, figures / "fig2_table.md")
 
     for panel in a.panels.split(","):
         curves = [(label, *read_series(out)) for pp, _, label, out, _ in jobs if pp == panel]
@@ -149,8 +192,9 @@ def main():
             w = csv.writer(f)
             w.writerow(["curve", "t_over_tF" if panel == "b" else "t_over_eta", "strain", "broken_fraction"])
             for label, x, eps, nu in table:
-                for row in zip(x, eps, nu):
-                    w.writerow([label, *row])
+                for i, row in enumerate(zip(x, eps, nu)):
+                    if i % 10 == 0 or i == len(x) - 1:  # every 10th series row, and the last
+                        w.writerow([label, *row])
         print(f"docs/figures/fig2_{panel}.png", flush=True)
 
 

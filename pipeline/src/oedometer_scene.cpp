@@ -227,6 +227,8 @@ OedometerScene read_scene(const SceneConfig& config) {
   w.nlgs.max_iterations = int_in(config, "solver.max_iterations", 200, 1, 100'000'000);
   w.nlgs.tolerance = positive(config, "solver.tolerance", 1e-4, "1");
   w.nlgs.check_every = int_in(config, "solver.check_every", 1, 1, 1'000'000);
+  w.overlap_correction = non_negative(config, "solver.overlap_correction", 0.0, "1");
+  w.overlap_slop = non_negative(config, "solver.overlap_slop", w.overlap_slop, "m");
   detail::read_solver_policies(config, s.options);
   s.compliance = non_negative(config, "solver.compliance", 0.0, "m^3/N");
   detail::check_compliance_method(config, s.compliance, s.method);
@@ -604,7 +606,8 @@ template <class W> LoadingOutcome run_loading(const Loading& L) {
                             {"iterations", "1"},
                             {"residual", "1"},
                             {"kinetic_energy", "J"},
-                            {"platen_velocity", "m/s"}});
+                            {"platen_velocity", "m/s"},
+                            {"max_overlap", "m"}});
   std::vector<double> previous_frames;
   if (L.resume_from) previous_frames = L.resume_from->frame_times;
   output::AssemblyFrameWriter frames(L.context.out_dir / "vtk", previous_frames);
@@ -653,15 +656,12 @@ template <class W> LoadingOutcome run_loading(const Loading& L) {
                                       : static_cast<double>(g.broken_at_step) * dt + g.fracture_time);
       f.broken.push_back(g.intact ? 0 : 1);
     }
-    // The contact force network: only the particle World exposes its rows (body to body).
-    if constexpr (requires { world.rows(); }) {
-      const auto rows = world.rows();
-      for (std::size_t r = world.interface_row_count(); r < rows.size(); ++r) {
-        const solver::Vec2 a = world.position(rows[r].body_a), b = world.position(rows[r].body_b);
-        f.contact_segments.push_back({output::Xy{a.x, a.y}, output::Xy{b.x, b.y}});
-        f.contact_normal_force.push_back(rows[r].impulse_n / dt);
-        f.contact_tangential_force.push_back(rows[r].impulse_t / dt);
-      }
+    // The contact force network, body centroid to body centroid (a wall's centroid is its own).
+    for (const solver::ContactPoint& c : world.contacts()) {
+      const solver::Vec2 a = world.position(c.body_a), b = world.position(c.body_b);
+      f.contact_segments.push_back({output::Xy{a.x, a.y}, output::Xy{b.x, b.y}});
+      f.contact_normal_force.push_back(c.normal_force);
+      f.contact_tangential_force.push_back(c.tangential_force);
     }
     for (std::uint32_t b : {kFloor, kLeftWall, kRightWall, platen}) {
       std::vector<output::Xy> poly;
@@ -671,6 +671,16 @@ template <class W> LoadingOutcome run_loading(const Loading& L) {
       f.wall_polygons.push_back(std::move(poly));
     }
     return f;
+  };
+  // Deepest overlap of the last step's contact points (-gap at the predicted configuration):
+  // the velocity-level Signorini condition does not push overlaps out, so NLGS residuals leave
+  // a drift that this column and summary.max_overlap_m measure (docs/oedometer.md).
+  double overlap_max = 0.0;
+  auto overlap_now = [&]() {
+    double worst = 0.0;
+    for (const solver::ContactPoint& c : world.contacts()) worst = std::max(worst, -c.gap);
+    overlap_max = std::max(overlap_max, worst);
+    return worst;
   };
   auto check_inside = [&]() {
     const double top = world.position(platen).y - 0.5 * s.platen_thickness;
@@ -695,7 +705,7 @@ template <class W> LoadingOutcome run_loading(const Loading& L) {
                     static_cast<double>(broken_count()) / static_cast<double>(initial_intact), u,
                     static_cast<double>(fragments), static_cast<double>(last_contacts),
                     static_cast<double>(last_iterations), last_residual, world.kinetic_energy(),
-                    world.velocity(platen).y});
+                    world.velocity(platen).y, overlap_now()});
     check_inside();
     output_time += seconds_since(t0);
   };
@@ -806,7 +816,11 @@ template <class W> LoadingOutcome run_loading(const Loading& L) {
   j["mass_initial_kg"] = mass_initial;
   j["mass_final_kg"] = mass_final;
   j["max_outside_box_m"] = outside_max;
+  j["max_overlap_m"] = overlap_max;
   j["iterations_mean"] = steps > 0 ? iterations_sum / static_cast<double>(steps) : 0.0;
+  if constexpr (requires { world.factorizations(); }) {
+    j["force_factorizations"] = world.factorizations(); // fragments formed + closed-crack sets
+  }
   j["vtk_frames"] = frames.frames();
   j["profile"] = detail::profile_json(world.total_profile());
   j["timing"] = {{"build_s", build_time},

@@ -650,13 +650,13 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
     const std::uint32_t b = manifold_pairs_[i].second;
     const double mu = detail::contact_friction(interfaces_, interface_of(a, b), o.friction);
     for (int k = 0; k < m.count; ++k) {
-      ConstraintRow row = detail::contact_row(m, k, mu, h_theta);
+      ConstraintRow row = detail::contact_row(m, k, mu, h_theta, o);
       row.body_a = particles_[a].fragment;
       row.body_b = particles_[b].fragment;
       prepare_row(row, m.points[k].point - predicted_fragment_[row.body_a].p,
                   m.points[k].point - predicted_fragment_[row.body_b].p, inv_mass_);
       rows_.push_back(row);
-      row_contacts_.push_back({a, b, m.points[k].point, -1});
+      row_contacts_.push_back({a, b, m.points[k].point, -1, m.points[k].gap});
     }
   }
   lap(clock, prof.prepare);
@@ -817,6 +817,17 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
       forces_[fr.interfaces[i]] = interface_force(g.impulse_n, g.impulse_t, h);
     }
   }
+}
+
+std::vector<ContactPoint> FragmentWorld::contacts() const {
+  std::vector<ContactPoint> out;
+  const double inv_h = 1.0 / options_.world.dt;
+  for (std::size_t k = joint_rows_; k < rows_.size(); ++k) {
+    const RowContact& c = row_contacts_[k];
+    out.push_back({c.particle_a, c.particle_b, c.point, rows_[k].normal, c.gap,
+                   rows_[k].impulse_n * inv_h, rows_[k].impulse_t * inv_h});
+  }
+  return out;
 }
 
 Vec2 FragmentWorld::constraint_force_on(std::uint32_t body) const {

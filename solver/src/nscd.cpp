@@ -50,6 +50,12 @@ void validate(const WorldOptions& o) {
     bad("NSCD: anticipation_distance must be >= 0 m, got " + num(o.anticipation_distance));
   }
   if (!(o.reference_face_tolerance >= 0.0)) bad("NSCD: reference_face_tolerance must be >= 0");
+  if (!(o.overlap_correction >= 0.0 && o.overlap_correction <= 1.0)) {
+    bad("NSCD: overlap_correction must be in [0, 1], got " + num(o.overlap_correction));
+  }
+  if (!(o.overlap_slop >= 0.0 && std::isfinite(o.overlap_slop))) {
+    bad("NSCD: overlap_slop must be >= 0 m, got " + num(o.overlap_slop));
+  }
   if (!(o.interface_drift_correction >= 0.0 && o.interface_drift_correction <= 1.0)) {
     bad("NSCD: interface_drift_correction must be in [0, 1], got " +
         num(o.interface_drift_correction));
@@ -264,7 +270,7 @@ void World::prepare_stage(std::span<const Transform> predicted) {
     const auto b = static_cast<std::uint32_t>(pk & 0xffffffffu);
     const double mu = detail::contact_friction(interfaces_, interface_of(a, b), options_.friction);
     for (int k = 0; k < m.count; ++k, ++key) {
-      ConstraintRow row = detail::contact_row(m, k, mu, h_theta);
+      ConstraintRow row = detail::contact_row(m, k, mu, h_theta, options_);
       row.body_a = a;
       row.body_b = b;
       prepare_row(row, m.points[k].point - predicted[a].p, m.points[k].point - predicted[b].p,
@@ -299,6 +305,20 @@ void World::integrate_stage(std::span<const BodyVelocity> v_begin) {
 void World::store_impulses_stage() {
   detail::store_contact_impulses(keys_, std::span<const ConstraintRow>(rows_), interface_rows_,
                                  previous_);
+}
+
+std::vector<ContactPoint> World::contacts() const {
+  std::vector<ContactPoint> out;
+  const double inv_h = 1.0 / options_.dt;
+  std::size_t r = interface_rows_;
+  for (const Manifold& m : manifolds_) {
+    for (int k = 0; k < m.count; ++k, ++r) {
+      const ConstraintRow& row = rows_[r];
+      out.push_back({row.body_a, row.body_b, m.points[k].point, row.normal, m.points[k].gap,
+                     row.impulse_n * inv_h, row.impulse_t * inv_h});
+    }
+  }
+  return out;
 }
 
 Vec2 World::constraint_force_on(std::uint32_t body) const {

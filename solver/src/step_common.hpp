@@ -190,14 +190,19 @@ inline ConstraintRow interface_row(const GluedInterface& g, const Transform& xa,
   return row;
 }
 
-// Signorini–Coulomb row of point k of a manifold, friction mu, bias max(gap, 0) / (h theta).
+// Signorini–Coulomb row of point k of a manifold, friction mu. Bias gap / (h theta) for an
+// open gap (the point may close it within the step); for an overlap deeper than the slop,
+// overlap_correction (gap + slop) / (h theta) < 0 (the point must separate); else 0.
 // Its bodies and arms are the caller's (prepare_row).
-inline ConstraintRow contact_row(const Manifold& m, int k, double mu, double h_theta) {
+inline ConstraintRow contact_row(const Manifold& m, int k, double mu, double h_theta,
+                                 const WorldOptions& o) {
   ConstraintRow row;
   row.kind = RowKind::contact;
   row.normal = m.normal;
   row.friction = mu;
-  row.bias_n = std::max(m.points[k].gap, 0.0) / h_theta;
+  const double gap = m.points[k].gap;
+  row.bias_n = gap >= 0.0 ? gap / h_theta
+                          : o.overlap_correction * std::min(gap + o.overlap_slop, 0.0) / h_theta;
   return row;
 }
 

@@ -235,6 +235,45 @@ TEST(Nscd, ImpactIsInelasticWithoutBounce) {
   }
 }
 
+// A square that starts 0.2 mm into the floor. The velocity-level law (overlap_correction = 0,
+// the default) keeps the overlap for ever: nothing pushes bodies apart, which is what lets an
+// unconverged NLGS accumulate overlap under a long held load (docs/oedometer.md). With a
+// correction fraction beta the overlap beyond the slop shrinks by (1 - beta) per step at a
+// separation speed beta (overlap - slop) / (h theta) (0.15 m/s here at first), and the body
+// comes to rest within the slop.
+TEST(Nscd, OverlapCorrectionRemovesAnOverlapThatTheVelocityLawKeeps) {
+  auto settle = [](double beta, double* fastest_up) {
+    WorldOptions o = defaults();
+    o.overlap_correction = beta;
+    World w(o);
+    w.add_body(fixed_box(-0.05, -0.01, 0.05, 0.0));
+    const auto b = w.add_body(dynamic_polygon(rectangle(0.0, -0.0002, 0.005, 0.0048)));
+    *fastest_up = 0.0;
+    for (int k = 0; k < 2000; ++k) {
+      w.step();
+      *fastest_up = std::max(*fastest_up, w.velocity(b).y);
+    }
+    EXPECT_LT(std::abs(w.velocity(b).y), 1e-6) << "beta " << beta << ": at rest";
+    return w.position(b).y - 0.0025; // bottom, m
+  };
+  double up0 = 0.0, up = 0.0;
+  EXPECT_NEAR(settle(0.0, &up0), -0.0002, 1e-7) << "the velocity-level law keeps the overlap";
+  EXPECT_LT(up0, 1e-9);
+  const double bottom = settle(0.2, &up);
+  const WorldOptions o = defaults();
+  EXPECT_GT(bottom, -o.overlap_slop - 1e-7) << "overlap reduced to the slop";
+  EXPECT_LT(bottom, 1e-5) << "the body did not fly off";
+  EXPECT_LE(up, 0.2 * (0.0002 - o.overlap_slop) / (o.dt * o.theta) * 1.001);
+  EXPECT_GT(up, 0.0);
+
+  WorldOptions bad = defaults();
+  bad.overlap_correction = 1.5;
+  EXPECT_THROW(World{bad}, std::invalid_argument);
+  bad = defaults();
+  bad.overlap_slop = -1e-6;
+  EXPECT_THROW(World{bad}, std::invalid_argument);
+}
+
 struct EnergyRecord {
   double initial = 0, final = 0;
   double largest_increase = -1e300; ///< largest single-step increase, J

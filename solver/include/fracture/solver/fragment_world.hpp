@@ -176,6 +176,10 @@ public:
   /// Number of force factorisations done so far (one per fragment formed with interfaces).
   std::size_t factorizations() const { return factorizations_; }
 
+  /// Contact points of the last step (between particles of different fragments, or with
+  /// walls; joint rows excluded).
+  std::vector<ContactPoint> contacts() const;
+
   /// Sum of the forces (N) the last step's rows (contacts, joints) applied to a body.
   Vec2 constraint_force_on(std::uint32_t body) const;
   double kinetic_energy() const;
@@ -212,6 +216,7 @@ private:
     std::uint32_t particle_a = 0, particle_b = 0;
     Vec2 point;                            ///< world, predicted configuration, m
     std::int64_t interface = -1;           ///< joint rows: the interface index
+    double gap = 0.0;                      ///< contact rows: gap at the predicted configuration, m
   };
   struct ContactKey {
     std::uint64_t pair = 0;

@@ -49,6 +49,12 @@ struct WorldOptions {
   /// See docs/solver.md for the stability of each with a small iteration cap. Compliant
   /// interfaces (c > 0) always use the full jump: it is their elastic opening, not drift.
   double interface_drift_correction = 0.2;
+  /// Fraction of a contact overlap deeper than `overlap_slop` that a step removes, in [0, 1]
+  /// (bias = fraction (gap + slop) / (h theta) < 0: the contact must separate that fast).
+  /// 0 is the inelastic velocity-level law: an overlap left by an unconverged NLGS is never
+  /// recovered, and under a long held load it accumulates (docs/oedometer.md measures it).
+  double overlap_correction = 0.0;
+  double overlap_slop = 1e-5; ///< overlap left alone, metres, >= 0
   NlgsOptions nlgs;             ///< iteration cap, tolerance, norm, order, relaxation
   law::DamageUpdate damage_update = law::DamageUpdate::exact; ///< scheme for d over a step
   BroadPhaseOptions broad_phase; ///< tree scaling (broad_phase.hpp)
@@ -66,6 +72,16 @@ struct InterfaceDef {
 };
 
 /// Wall-clock seconds per stage.
+/// One contact point of a step, as World::contacts() and FragmentWorld::contacts() report it.
+struct ContactPoint {
+  std::uint32_t body_a = 0, body_b = 0; ///< particles or walls
+  Vec2 point;                           ///< world, predicted configuration, m
+  Vec2 normal;                          ///< unit, from a to b
+  double gap = 0.0;                     ///< at the predicted configuration, m (< 0: overlap)
+  double normal_force = 0.0;            ///< N, compression > 0
+  double tangential_force = 0.0;        ///< N
+};
+
 struct Profile {
   double free_velocity = 0, broad_phase = 0, narrow_phase = 0, prepare = 0, warm_start = 0,
          iterate = 0, integrate = 0, update_damage = 0, store_impulses = 0, total = 0;
@@ -121,6 +137,8 @@ public:
   /// Rows of the last step: intact interfaces first, then contact points.
   std::span<const ConstraintRow> rows() const { return rows_; }
   std::size_t interface_row_count() const { return interface_rows_; }
+  /// Contact points of the last step (the rows after the interface rows), with their gaps.
+  std::vector<ContactPoint> contacts() const;
   /// Sum of the forces (N) that the last step's rows applied to a body (impulses / h).
   Vec2 constraint_force_on(std::uint32_t body) const;
 
