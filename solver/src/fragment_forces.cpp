@@ -1,5 +1,6 @@
 #include "fracture/solver/fragment_forces.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
@@ -13,7 +14,7 @@ namespace fracture::solver {
 struct FragmentForceSolver::Impl {
   std::size_t particles = 0;
   std::size_t interfaces = 0;
-  double length_scale = 1.0; ///< L, metres: moment rows are divided by it
+  double length_scale = 1.0;               ///< L, metres: moment rows are divided by it
   Eigen::SparseMatrix<double> equilibrium; ///< B, 3P x 2K (scaled moment rows)
   Eigen::VectorXd weights;                 ///< W diagonal, S_k / mean S (per N and T column)
   Eigen::Matrix<double, Eigen::Dynamic, 3> rigid_modes; ///< orthonormal, 3P x 3
@@ -24,6 +25,13 @@ struct FragmentForceSolver::Impl {
   Eigen::Index pinned = 0;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor; ///< of K' (pinned) or K + eps I
   Eigen::SparseMatrix<double> stiffness; ///< K = B W B^T, kept for the regularized path only
+  // Switchable extra interfaces (closed cracks), pinned path only. U = B_e W_e^1/2 with the
+  // pinned rows zeroed; Z = K'^-1 U and G = U^T Z, so that closing a subset S of them solves
+  // (K' + U_S U_S^T) lambda = b by Woodbury: lambda = x - Z_S (I + G_SS)^-1 U_S^T x, x = K'^-1 b.
+  std::size_t extras = 0;
+  Eigen::SparseMatrix<double> extra_equilibrium; ///< B_e, 3P x 2E
+  Eigen::VectorXd extra_weights;                 ///< W_e diagonal
+  Eigen::MatrixXd extra_u, extra_z, extra_g;     ///< U, Z (3P x 2E), G (2E x 2E)
 };
 
 namespace {
@@ -40,7 +48,8 @@ std::size_t small_pivots(const Eigen::VectorXd& pivots, double floor) {
 } // namespace
 
 FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
-                                         std::span<const FragmentInterface> interfaces)
+                                         std::span<const FragmentInterface> interfaces,
+                                         std::span<const FragmentInterface> extra)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.particles = centroids.size();
@@ -49,9 +58,11 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
   const auto n_cols = static_cast<Eigen::Index>(2 * s.interfaces);
 
   double mean_area = 0.0, mean_arm = 0.0;
-  for (std::size_t k = 0; k < interfaces.size(); ++k) {
-    const FragmentInterface& f = interfaces[k];
-    const std::string where = "fragment interface " + std::to_string(k);
+  for (std::size_t k = 0; k < interfaces.size() + extra.size(); ++k) {
+    const bool is_extra = k >= interfaces.size();
+    const FragmentInterface& f = is_extra ? extra[k - interfaces.size()] : interfaces[k];
+    const std::string where = is_extra ? "fragment crack " + std::to_string(k - interfaces.size())
+                                       : "fragment interface " + std::to_string(k);
     if (f.a >= s.particles || f.b >= s.particles || f.a == f.b) {
       throw std::invalid_argument(where + ": particles " + std::to_string(f.a) + ", " +
                                   std::to_string(f.b) + " are not two distinct particles of " +
@@ -63,6 +74,7 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     if (!(std::abs(length(f.normal) - 1.0) < 1e-9)) {
       throw std::invalid_argument(where + ": normal is not a unit vector");
     }
+    if (is_extra) continue;
     mean_area += f.area;
     mean_arm += length(f.point - centroids[f.a]) + length(f.point - centroids[f.b]);
   }
@@ -74,27 +86,32 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
   const double inv_l = 1.0 / s.length_scale;
 
   // B: column 2k is the unit N of interface k, column 2k+1 the unit T.
-  std::vector<Eigen::Triplet<double>> entries;
-  entries.reserve(12 * interfaces.size());
-  s.weights.resize(n_cols);
-  for (std::size_t k = 0; k < interfaces.size(); ++k) {
-    const FragmentInterface& f = interfaces[k];
-    const Vec2 dirs[2] = {f.normal, perp(f.normal)};
-    for (int c = 0; c < 2; ++c) {
-      const auto col = static_cast<Eigen::Index>(2 * k + c);
-      const Vec2 d = dirs[c];
-      const auto ra = static_cast<Eigen::Index>(3 * f.a), rb = static_cast<Eigen::Index>(3 * f.b);
-      entries.emplace_back(ra, col, d.x);
-      entries.emplace_back(ra + 1, col, d.y);
-      entries.emplace_back(ra + 2, col, cross(f.point - centroids[f.a], d) * inv_l);
-      entries.emplace_back(rb, col, -d.x);
-      entries.emplace_back(rb + 1, col, -d.y);
-      entries.emplace_back(rb + 2, col, -cross(f.point - centroids[f.b], d) * inv_l);
-      s.weights[col] = f.area / mean_area;
+  const auto equilibrium = [&](std::span<const FragmentInterface> list, Eigen::VectorXd& weights) {
+    std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(12 * list.size());
+    weights.resize(static_cast<Eigen::Index>(2 * list.size()));
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      const FragmentInterface& f = list[k];
+      const Vec2 dirs[2] = {f.normal, perp(f.normal)};
+      for (int c = 0; c < 2; ++c) {
+        const auto col = static_cast<Eigen::Index>(2 * k + c);
+        const Vec2 d = dirs[c];
+        const auto ra = static_cast<Eigen::Index>(3 * f.a), rb = static_cast<Eigen::Index>(3 * f.b);
+        entries.emplace_back(ra, col, d.x);
+        entries.emplace_back(ra + 1, col, d.y);
+        entries.emplace_back(ra + 2, col, cross(f.point - centroids[f.a], d) * inv_l);
+        entries.emplace_back(rb, col, -d.x);
+        entries.emplace_back(rb + 1, col, -d.y);
+        entries.emplace_back(rb + 2, col, -cross(f.point - centroids[f.b], d) * inv_l);
+        weights[col] = f.area / mean_area;
+      }
     }
-  }
-  s.equilibrium.resize(n_rows, n_cols);
-  s.equilibrium.setFromTriplets(entries.begin(), entries.end());
+    Eigen::SparseMatrix<double> m(n_rows, static_cast<Eigen::Index>(2 * list.size()));
+    m.setFromTriplets(entries.begin(), entries.end());
+    return m;
+  };
+  s.equilibrium = equilibrium(interfaces, s.weights);
+  (void)n_cols;
 
   const Eigen::SparseMatrix<double> stiffness =
       s.equilibrium * s.weights.asDiagonal() * s.equilibrium.transpose();
@@ -115,8 +132,8 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
       ++degree[f.a];
       ++degree[f.b];
     }
-    s.pinned = static_cast<Eigen::Index>(
-        std::max_element(degree.begin(), degree.end()) - degree.begin());
+    s.pinned =
+        static_cast<Eigen::Index>(std::max_element(degree.begin(), degree.end()) - degree.begin());
     const Eigen::Index lo = 3 * s.pinned, hi = lo + 3;
     std::vector<Eigen::Triplet<double>> kept;
     kept.reserve(static_cast<std::size_t>(stiffness.nonZeros()));
@@ -131,8 +148,8 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     Eigen::SparseMatrix<double> reduced(n_rows, n_rows);
     reduced.setFromTriplets(kept.begin(), kept.end());
     s.factor.compute(reduced);
-    s.pinned_path = s.factor.info() == Eigen::Success &&
-                    small_pivots(s.factor.vectorD(), pivot_floor) == 0;
+    s.pinned_path =
+        s.factor.info() == Eigen::Success && small_pivots(s.factor.vectorD(), pivot_floor) == 0;
   }
   if (!s.pinned_path) {
     // Regularized path (a mechanism, or no interfaces): K + eps I, eps = 1e-8 mean diagonal.
@@ -147,6 +164,15 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     // K is positive semi-definite: LDL^T of K + eps I has a pivot ~eps per null direction.
     const std::size_t null = small_pivots(s.factor.vectorD(), pivot_floor);
     s.mechanisms = null > 3 ? null - 3 : 0;
+  }
+
+  s.extras = extra.size();
+  if (s.extras > 0) {
+    s.extra_equilibrium = equilibrium(extra, s.extra_weights);
+    s.extra_u = Eigen::MatrixXd(s.extra_equilibrium) * s.extra_weights.cwiseSqrt().asDiagonal();
+    if (s.pinned_path) s.extra_u.middleRows<3>(3 * s.pinned).setZero();
+    s.extra_z = s.factor.solve(s.extra_u);
+    s.extra_g = s.extra_u.transpose() * s.extra_z;
   }
 
   // Rigid virtual velocities in the scaled space: translations, and the rotation about the mean
@@ -177,18 +203,45 @@ FragmentForceSolver::~FragmentForceSolver() = default;
 FragmentForceSolver::FragmentForceSolver(FragmentForceSolver&&) noexcept = default;
 FragmentForceSolver& FragmentForceSolver::operator=(FragmentForceSolver&&) noexcept = default;
 
-std::size_t FragmentForceSolver::particle_count() const { return impl_->particles; }
-std::size_t FragmentForceSolver::interface_count() const { return impl_->interfaces; }
-std::size_t FragmentForceSolver::mechanism_modes() const { return impl_->mechanisms; }
+std::size_t FragmentForceSolver::particle_count() const {
+  return impl_->particles;
+}
+std::size_t FragmentForceSolver::interface_count() const {
+  return impl_->interfaces;
+}
+std::size_t FragmentForceSolver::mechanism_modes() const {
+  return impl_->mechanisms;
+}
+
+std::size_t FragmentForceSolver::extra_count() const {
+  return impl_->extras;
+}
 
 FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> required) const {
+  return solve(required, {});
+}
+
+FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> required,
+                                                       std::span<const std::uint8_t> closed) const {
   const Impl& s = *impl_;
   if (required.size() != s.particles) {
     throw std::invalid_argument("fragment force solve: " + std::to_string(required.size()) +
                                 " wrenches for " + std::to_string(s.particles) + " particles");
   }
+  std::vector<Eigen::Index> on; // columns of the closed extras
+  if (!closed.empty()) {
+    if (closed.size() != s.extras) {
+      throw std::invalid_argument("fragment force solve: " + std::to_string(closed.size()) +
+                                  " crack flags for " + std::to_string(s.extras) + " cracks");
+    }
+    for (std::size_t j = 0; j < s.extras; ++j) {
+      if (closed[j] == 0) continue;
+      on.push_back(static_cast<Eigen::Index>(2 * j));
+      on.push_back(static_cast<Eigen::Index>(2 * j + 1));
+    }
+  }
   Result result;
-  result.forces.assign(s.interfaces, law::Force{});
+  result.forces.assign(s.interfaces + s.extras, law::Force{});
   Eigen::VectorXd w(static_cast<Eigen::Index>(3 * s.particles));
   for (std::size_t p = 0; p < s.particles; ++p) {
     const auto r = static_cast<Eigen::Index>(3 * p);
@@ -197,34 +250,66 @@ FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> r
     w[r + 2] = required[p].moment / s.length_scale;
   }
   const double w_norm = w.norm();
-  if (w_norm == 0.0 || s.interfaces == 0) return result;
+  if (w_norm == 0.0 || s.interfaces + on.size() == 0) return result;
 
   // 1. Self-balanced part of w.
   const Eigen::Vector3d net = s.rigid_modes.transpose() * w;
   const Eigen::VectorXd balanced = w - s.rigid_modes * net;
   result.imbalance = net.norm() / w_norm;
 
-  // 2. K lambda = w: pinned exact solve, or the regularized factor with iterative refinement.
-  Eigen::VectorXd lambda;
-  if (s.pinned_path) {
-    Eigen::VectorXd rhs = balanced;
-    rhs.segment<3>(3 * s.pinned).setZero();
-    lambda = s.factor.solve(rhs);
-  } else {
-    lambda = s.factor.solve(balanced);
+  // 2. K lambda = w: pinned exact solve, or the regularized factor with iterative refinement;
+  // closed cracks enter both by Woodbury, through the small capacitance matrix I + G_SS.
+  const auto m = static_cast<Eigen::Index>(on.size());
+  Eigen::LDLT<Eigen::MatrixXd> capacitance;
+  if (m > 0) {
+    Eigen::MatrixXd c(m, m);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      for (Eigen::Index j = 0; j < m; ++j) {
+        c(i, j) = s.extra_g(on[static_cast<std::size_t>(i)], on[static_cast<std::size_t>(j)]);
+      }
+      c(i, i) += 1.0;
+    }
+    capacitance.compute(c);
+  }
+  const auto inverse = [&](Eigen::VectorXd rhs) {
+    if (s.pinned_path) rhs.segment<3>(3 * s.pinned).setZero();
+    Eigen::VectorXd x = s.factor.solve(rhs);
+    if (m > 0) {
+      Eigen::VectorXd y(m);
+      for (Eigen::Index i = 0; i < m; ++i) y[i] = s.extra_u.col(on[static_cast<std::size_t>(i)]).dot(x);
+      const Eigen::VectorXd z = capacitance.solve(y);
+      for (Eigen::Index i = 0; i < m; ++i) x -= z[i] * s.extra_z.col(on[static_cast<std::size_t>(i)]);
+    }
+    return x;
+  };
+  Eigen::VectorXd lambda = inverse(balanced);
+  if (!s.pinned_path) {
     for (int pass = 0; pass < 2; ++pass) {
-      const Eigen::VectorXd correction = balanced - s.stiffness * lambda;
-      lambda += s.factor.solve(correction);
+      Eigen::VectorXd k_lambda = s.stiffness * lambda;
+      for (Eigen::Index c : on) k_lambda += s.extra_u.col(c) * s.extra_u.col(c).dot(lambda);
+      lambda += inverse(balanced - k_lambda);
     }
   }
 
-  // 3. F = W B^T lambda.
+  // 3. F = W B^T lambda (closed cracks: W_e B_e^T lambda; open ones carry nothing).
   const Eigen::VectorXd forces = s.weights.asDiagonal() * (s.equilibrium.transpose() * lambda);
   for (std::size_t k = 0; k < s.interfaces; ++k) {
     result.forces[k] = law::Force{forces[static_cast<Eigen::Index>(2 * k)],
                                   forces[static_cast<Eigen::Index>(2 * k + 1)]};
   }
-  result.residual = (s.equilibrium * forces - balanced).norm() / w_norm;
+  Eigen::VectorXd carried = s.equilibrium * forces;
+  if (!on.empty()) {
+    Eigen::VectorXd crack(static_cast<Eigen::Index>(2 * s.extras));
+    crack.setZero();
+    for (Eigen::Index c : on)
+      crack[c] = s.extra_weights[c] * s.extra_equilibrium.col(c).dot(lambda);
+    for (std::size_t j = 0; j < s.extras; ++j) {
+      result.forces[s.interfaces + j] = law::Force{crack[static_cast<Eigen::Index>(2 * j)],
+                                                   crack[static_cast<Eigen::Index>(2 * j + 1)]};
+    }
+    carried += s.extra_equilibrium * crack;
+  }
+  result.residual = (carried - balanced).norm() / w_norm;
   return result;
 }
 

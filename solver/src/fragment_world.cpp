@@ -324,7 +324,8 @@ FragmentWorld::make_force_solver(const std::vector<std::uint32_t>& bodies,
 
 // The same in a formed fragment's own frame, from its bodies' local positions and angles.
 std::shared_ptr<const FragmentForceSolver>
-FragmentWorld::local_force_solver(const Fragment& f, const std::vector<std::uint32_t>& glue) const {
+FragmentWorld::local_force_solver(const Fragment& f, const std::vector<std::uint32_t>& glue,
+                                  const std::vector<std::uint32_t>& extra) const {
   std::vector<Vec2> centroids;
   centroids.reserve(f.bodies.size());
   for (std::uint32_t b : f.bodies) centroids.push_back(particles_[b].local_position);
@@ -334,14 +335,19 @@ FragmentWorld::local_force_solver(const Fragment& f, const std::vector<std::uint
     return static_cast<std::uint32_t>(std::lower_bound(f.bodies.begin(), f.bodies.end(), b) -
                                       f.bodies.begin());
   };
-  for (std::uint32_t k : glue) {
+  const auto describe = [&](std::uint32_t k) {
     const GluedInterface& g = interfaces_[k];
     const Particle& pa = particles_[g.body_a];
     const Rotation qa = Rotation::from_angle(pa.local_angle);
-    fi.push_back({local(g.body_a), local(g.body_b), pa.local_position + rotate(qa, g.anchor_a),
-                  rotate(qa, g.normal_a), g.area});
-  }
-  return std::make_shared<const FragmentForceSolver>(centroids, fi);
+    return FragmentInterface{local(g.body_a), local(g.body_b),
+                             pa.local_position + rotate(qa, g.anchor_a), rotate(qa, g.normal_a),
+                             g.area};
+  };
+  for (std::uint32_t k : glue) fi.push_back(describe(k));
+  std::vector<FragmentInterface> fe;
+  fe.reserve(extra.size());
+  for (std::uint32_t k : extra) fe.push_back(describe(k));
+  return std::make_shared<const FragmentForceSolver>(centroids, fi, fe);
 }
 
 // Groups bodies into fragments through the interfaces that hold rigidly: all intact interfaces
@@ -426,7 +432,8 @@ void FragmentWorld::rebuild_fragments() {
     const std::uint32_t previous = particles_[f.bodies.front()].fragment;
     Fragment& was = old[previous];
     if (was.bodies == f.bodies && (f.bodies.size() == 1 || f.forces == was.forces)) {
-      f.crack_solvers = std::move(was.crack_solvers);
+      f.cracked = std::move(was.cracked);
+      f.cracked_for = std::move(was.cracked_for);
       f.position = was.position;
       f.angle = was.angle;
       f.mass = was.mass;
@@ -449,7 +456,10 @@ void FragmentWorld::rebuild_fragments() {
     if (f.bodies.size() > 1) f.cracks.push_back(k);
   }
   for (Fragment& f : fragments_) {
-    if (f.cracks.empty()) f.crack_solvers.clear();
+    if (f.cracks.empty()) {
+      f.cracked.reset();
+      f.cracked_for.clear();
+    }
   }
   // 5. Intact interfaces between fragments are bilateral rows of the contact problem.
   first_interface_rows_.clear();
@@ -777,33 +787,25 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
     if (fr.cracks.empty()) {
       res = fr.forces->solve(local);
     } else {
-      // Active set on the closed cracks (header): open those in tension, re-solve.
+      // Active set on the closed cracks (header): open those in tension, re-solve; every set
+      // is solved from the one factorisation of `cracked` (Woodbury on the cracks).
       Fragment& mf = fragments_[f];
-      std::vector<std::uint32_t> closed = mf.cracks;
+      if (!mf.cracked || mf.cracked_for != mf.cracks) {
+        mf.cracked = local_force_solver(mf, mf.interfaces, mf.cracks);
+        mf.cracked_for = mf.cracks;
+        ++new_factors;
+      }
+      std::vector<std::uint8_t> on(mf.cracks.size(), 1);
       for (;;) {
-        std::shared_ptr<const FragmentForceSolver> solver;
-        for (const auto& [key, cached] : mf.crack_solvers) {
-          if (key == closed) solver = cached;
-        }
-        if (!solver) {
-          if (closed.empty()) {
-            solver = mf.forces;
-          } else {
-            std::vector<std::uint32_t> glue = mf.interfaces;
-            glue.insert(glue.end(), closed.begin(), closed.end());
-            solver = local_force_solver(mf, glue);
-            ++new_factors;
+        res = mf.cracked->solve(local, on);
+        bool opened = false;
+        for (std::size_t j = 0; j < on.size(); ++j) {
+          if (on[j] != 0 && res.forces[mf.interfaces.size() + j].normal > 0.0) {
+            on[j] = 0;
+            opened = true;
           }
-          if (mf.crack_solvers.size() >= 16) mf.crack_solvers.clear();
-          mf.crack_solvers.push_back({closed, solver});
         }
-        res = solver->solve(local);
-        std::vector<std::uint32_t> still;
-        for (std::size_t j = 0; j < closed.size(); ++j) {
-          if (!(res.forces[mf.interfaces.size() + j].normal > 0.0)) still.push_back(closed[j]);
-        }
-        if (still.size() == closed.size()) break;
-        closed = std::move(still);
+        if (!opened) break;
       }
     }
     residual = std::max(residual, res.residual);

@@ -236,6 +236,66 @@ TEST(FragmentForces, AHingedPairBalancesForcesAndReportsAnUnbalancedMoment) {
   EXPECT_GT(net.imbalance, 0.5);
 }
 
+// Closed cracks switched on per solve (Woodbury on the one factorisation) give the forces of a
+// solver factored with those cracks as ordinary interfaces, for any subset; the open ones carry
+// nothing. Tested on a lattice with every fifth interface made a crack (pinned path), and on
+// the same lattice with one more particle hinged by a single interface (a mechanism: the
+// regularized path with refinement).
+TEST(FragmentForces, SwitchedCracksMatchASystemFactoredWithThem) {
+  for (bool hinged : {false, true}) {
+    const Cluster full = lattice(6, 5);
+    Cluster base;
+    base.centroids = full.centroids;
+    std::vector<FragmentInterface> cracks;
+    for (std::size_t k = 0; k < full.interfaces.size(); ++k) {
+      (k % 5 == 2 ? cracks : base.interfaces).push_back(full.interfaces[k]);
+    }
+    if (hinged) {
+      const auto extra = static_cast<std::uint32_t>(base.centroids.size());
+      base.centroids.push_back(base.centroids[0] + Vec2{0.0, -0.005});
+      base.interfaces.push_back({0, extra, base.centroids[0] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
+    }
+    const FragmentForceSolver switched(base.centroids, base.interfaces, cracks);
+    EXPECT_EQ(switched.mechanism_modes() > 0, hinged);
+    ASSERT_EQ(switched.extra_count(), cracks.size());
+    const std::vector<Wrench> load = balanced_load(base, 11);
+    std::mt19937_64 rng(5);
+    for (int trial = 0; trial < 6; ++trial) {
+      std::vector<std::uint8_t> on(cracks.size());
+      std::vector<FragmentInterface> glue = base.interfaces;
+      for (std::size_t j = 0; j < cracks.size(); ++j) {
+        on[j] = trial == 0 ? 0 : trial == 1 ? 1 : static_cast<std::uint8_t>(rng() & 1u);
+        if (on[j] != 0) glue.push_back(cracks[j]);
+      }
+      const FragmentForceSolver direct(base.centroids, glue);
+      const auto a = switched.solve(load, on);
+      const auto b = direct.solve(load);
+      double scale = 0.0;
+      for (const law::Force& f : b.forces) scale = std::max(scale, std::hypot(f.normal, f.tangential));
+      const double tol = (hinged ? 1e-7 : 1e-9) * scale;
+      for (std::size_t k = 0; k < base.interfaces.size(); ++k) {
+        EXPECT_NEAR(a.forces[k].normal, b.forces[k].normal, tol) << hinged << trial << " " << k;
+        EXPECT_NEAR(a.forces[k].tangential, b.forces[k].tangential, tol) << hinged << trial << " " << k;
+      }
+      std::size_t closed = 0;
+      for (std::size_t j = 0; j < cracks.size(); ++j) {
+        const law::Force& f = a.forces[base.interfaces.size() + j];
+        if (on[j] == 0) {
+          EXPECT_EQ(f.normal, 0.0);
+          EXPECT_EQ(f.tangential, 0.0);
+          continue;
+        }
+        const law::Force& g = b.forces[base.interfaces.size() + closed++];
+        EXPECT_NEAR(f.normal, g.normal, tol) << hinged << trial << " crack " << j;
+        EXPECT_NEAR(f.tangential, g.tangential, tol) << hinged << trial << " crack " << j;
+      }
+      EXPECT_NEAR(a.residual, b.residual, 1e-7) << hinged << trial;
+    }
+    EXPECT_THROW(switched.solve(load, std::vector<std::uint8_t>(cracks.size() + 1, 1)),
+                 std::invalid_argument);
+  }
+}
+
 TEST(FragmentForces, RejectsBadGeometry) {
   const std::vector<Vec2> centroids = {{0, 0}, {1, 0}};
   EXPECT_THROW(FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 2, {}, {1, 0}, 1}}), std::invalid_argument);

@@ -68,7 +68,13 @@ public:
   /// Builds and factors K for particles with the given centroids (metres, fragment frame).
   /// Throws std::invalid_argument for an index out of range, a != b violated, area <= 0, or a
   /// normal that is not unit length.
-  FragmentForceSolver(std::span<const Vec2> centroids, std::span<const FragmentInterface> interfaces);
+  /// `extra`: interfaces that a solve may switch on (closed cracks inside the fragment). Any
+  /// subset of them is solved without refactoring, by the Woodbury identity on K + U_S U_S^T
+  /// (U: their W^1/2-scaled columns; K pinned or regularized as above), at the cost of 2 E
+  /// solves once here and a dense 2|S| x 2|S| system per solve.
+  FragmentForceSolver(std::span<const Vec2> centroids,
+                      std::span<const FragmentInterface> interfaces,
+                      std::span<const FragmentInterface> extra = {});
   ~FragmentForceSolver();
   FragmentForceSolver(FragmentForceSolver&&) noexcept;
   FragmentForceSolver& operator=(FragmentForceSolver&&) noexcept;
@@ -79,7 +85,13 @@ public:
     double residual = 0.0;  ///< |B F - w_balanced| / |w| (0 unless a mechanism is loaded)
   };
   /// `required[p]`: the wrench particle p must receive from its interfaces, fragment frame.
+  /// The extras are all open (carry nothing).
   Result solve(std::span<const Wrench> required) const;
+  /// The same with the extras flagged in `closed` (one flag per extra) carrying force too;
+  /// `forces` then holds the interfaces, then the extras (zero for open ones). An empty
+  /// `closed` means all open. Throws std::invalid_argument for a flag count other than E.
+  Result solve(std::span<const Wrench> required, std::span<const std::uint8_t> closed) const;
+  std::size_t extra_count() const;
 
   std::size_t particle_count() const;
   std::size_t interface_count() const;

@@ -208,9 +208,9 @@ private:
     BodyKind kind = BodyKind::dynamic;
     std::shared_ptr<const FragmentForceSolver> forces; ///< built at formation (>= 1 interface)
     std::vector<std::uint32_t> cracks;     ///< broken interfaces with both bodies inside, sorted
-    /// Force systems with some cracks closed (key: the closed ones), fragment frame.
-    std::vector<std::pair<std::vector<std::uint32_t>, std::shared_ptr<const FragmentForceSolver>>>
-        crack_solvers;
+    /// The force system with every crack switchable (Woodbury), built for `cracked_for`.
+    std::shared_ptr<const FragmentForceSolver> cracked;
+    std::vector<std::uint32_t> cracked_for;
   };
   struct RowContact {                      ///< per row: which particles it joins, where
     std::uint32_t particle_a = 0, particle_b = 0;
@@ -232,8 +232,9 @@ private:
   std::shared_ptr<const FragmentForceSolver>
   make_force_solver(const std::vector<std::uint32_t>& bodies, const std::vector<std::uint32_t>& glue,
                     const std::vector<Vec2>& pos, const std::vector<double>& ang) const;
-  std::shared_ptr<const FragmentForceSolver> local_force_solver(const Fragment& f,
-                                                              const std::vector<std::uint32_t>& glue) const;
+  std::shared_ptr<const FragmentForceSolver>
+  local_force_solver(const Fragment& f, const std::vector<std::uint32_t>& glue,
+                     const std::vector<std::uint32_t>& extra = {}) const;
   void solve_pass(FragmentStepReport& report);
   void interface_force_stage(FragmentStepReport& report);
   // One fragment's least-energy solve (and its closed-crack active set) into interfaces_ and
