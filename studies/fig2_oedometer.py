@@ -12,6 +12,7 @@ Usage:
   /usr/bin/python3 studies/fig2_oedometer.py [--panels b,c,d] [--duration S] [--jobs 2]
       [--exe build/pipeline/fracture] [--runs runs/fig2] [--set KEY=VALUE ...]
 --duration shortens every run (default: the scene's 20 s); the charts say which was used.
+--twins 2 (default) runs each curve twice, the second with the hold stress changed by 1e-9.
 """
 import argparse
 import csv
@@ -47,7 +48,7 @@ PANELS = {
     ],
 }
 PANEL_BASE = {
-    "b": ["material.sigma0=0.9e6"],
+    "b": ["material.sigma0=0.9e6", "material.r=0.25"],
     "c": ["material.sigma0=0.9e6", "loading.stress_rate=2.3e6"],
     # sigma_f given, sigma0 = r sigma_f: the sigma0 key of the scene is replaced. The hold is
     # scaled with the fracture strength: 0.3 MPa x 5.5 / 3.6 = 0.46 MPa keeps hold / sigma_f at
@@ -117,6 +118,7 @@ def main():
     p.add_argument("--panels", default="b,c,d")
     p.add_argument("--duration", type=float, default=None, help="loading duration, s")
     p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--twins", type=int, default=2, help="realisations per curve (1 = no twin)")
     p.add_argument("--exe", default=str(ROOT / "build" / "pipeline" / "fracture"))
     p.add_argument("--runs", default=str(ROOT / "runs" / "fig2"))
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
@@ -137,13 +139,23 @@ def main():
         run(a.exe, runs / "sample", common + ["loading.duration=0.001"])
     common.append(f'sample.load="{sample}"')
 
+    # Each curve is run twice: as given, and with the hold stress changed by 1e-9 (a
+    # rounding-level perturbation). The sample's response holds sudden collapses whose onset
+    # two such twins do not share (docs/oedometer.md, "Realisations"), so the chart draws both.
     jobs = []
     for panel in a.panels.split(","):
         for k, curve in enumerate(PANELS[panel]):
             overrides = PANEL_BASE[panel] + curve["set"] + common
             if panel == "d":
                 overrides.append("material.sigma_f=5.5e6")
-            jobs.append((panel, k, curve["label"], runs / f"{panel}{k}", overrides))
+            hold = next((float(o.split("=")[1]) for o in overrides if o.startswith("loading.hold_stress=")), 3e5)
+            for twin in range(a.twins):
+                ov = list(overrides)
+                label = curve["label"]
+                if twin > 0:
+                    ov.append(f"loading.hold_stress={hold * (1 + twin * 1e-9)!r}")
+                    label += f" (twin {twin})"
+                jobs.append((panel, k, label, runs / f"{panel}{k}{'' if twin == 0 else 't' + str(twin)}", ov))
     # A curve that another panel also draws (same overrides) is run once: (b)'s 2300 kPa/s is
     # (c)'s r = 0.25.
     first_of = {}
@@ -163,18 +175,23 @@ def main():
 
     for panel in a.panels.split(","):
         curves = [(label, *read_series(out)) for pp, _, label, out, _ in jobs if pp == panel]
+        colours = {}
         fig, ax = plt.subplots(figsize=(6, 4.2), dpi=150)
         table = []
         for label, cols, summary in curves:
             t = cols["time"]
+            base = label.split(" (twin")[0]
+            twin = base != label
+            colour = colours.setdefault(base, f"C{len(colours)}")
             if panel == "b":
                 x = [ti / summary["t_F"] for ti in t]
-                ax.plot(x, cols["strain"], label=label)
+                ax.plot(x, cols["strain"], ":" if twin else "-", color=colour, label=label)
             else:
                 eta = summary["material"]["eta"]
                 x = [ti / eta for ti in t]
-                line, = ax.plot(x, cols["strain"], label=f"strain, {label}")
-                ax.plot(x, cols["broken_fraction"], "--", color=line.get_color(), label=f"nu, {label}")
+                ax.plot(x, cols["strain"], ":" if twin else "-", color=colour, label=f"strain, {label}")
+                ax.plot(x, cols["broken_fraction"], "-." if twin else "--", color=colour,
+                        label=f"nu, {label}")
             table.append((label, x, cols["strain"], cols["broken_fraction"]))
         s0 = curves[0][2]
         hold = s0["loading"]["hold_stress"]
