@@ -225,6 +225,17 @@ TEST_F(OedometerRun, VtkFramesReadBackWithTheExpectedArrays) {
   }
   EXPECT_EQ(read_vtp(vtk / "cracks_000000.vtp")->GetNumberOfCells(), 0);
   EXPECT_EQ(read_vtp(vtk / "walls_000005.vtp")->GetNumberOfCells(), 4); // floor, 2 walls, platen
+  // The contact force network (fragment method): present, with compressive normal forces.
+  auto contacts = read_vtp(vtk / "contacts_000005.vtp");
+  ASSERT_GT(contacts->GetNumberOfCells(), 0);
+  vtkDataArray* fn = contacts->GetCellData()->GetArray("normal_force");
+  ASSERT_NE(fn, nullptr);
+  ASSERT_NE(contacts->GetCellData()->GetArray("tangential_force"), nullptr);
+  double min_normal = 0.0;
+  for (vtkIdType c = 0; c < contacts->GetNumberOfCells(); ++c) {
+    min_normal = std::min(min_normal, fn->GetTuple1(c));
+  }
+  EXPECT_GE(min_normal, 0.0) << "contacts push, never pull";
 }
 
 TEST_F(OedometerRun, ASavedSampleReusedSkipsTheDepositAndGivesTheSameRun) {
