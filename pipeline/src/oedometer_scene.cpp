@@ -82,6 +82,9 @@ struct OedometerScene {
   double rest_speed = 1e-3;      ///< m/s
   double rest_duration = 0.05;   ///< s
   double max_deposit = 5.0;      ///< s
+  bool deposit_breakable = false; ///< interfaces may break during the deposit
+  double deposit_tolerance = 1e-4; ///< NLGS tolerance of the deposit (it only prepares a packing)
+  int deposit_max_iterations = 200;
   std::filesystem::path sample_file; ///< load this sample instead of depositing (empty: deposit)
   // solver
   std::string method = "fragment";
@@ -217,6 +220,10 @@ OedometerScene read_scene(const SceneConfig& config) {
   s.rest_speed = positive(config, "deposit.rest_speed", s.rest_speed, "m/s");
   s.rest_duration = positive(config, "deposit.rest_duration", s.rest_duration, "s");
   s.max_deposit = positive(config, "deposit.max_duration", s.max_deposit, "s");
+  s.deposit_breakable = config.boolean_or("deposit.breakable", false);
+  s.deposit_tolerance = positive(config, "deposit.tolerance", s.deposit_tolerance, "1");
+  s.deposit_max_iterations =
+      int_in(config, "deposit.max_iterations", s.deposit_max_iterations, 1, 100'000'000);
   if (config.has("sample.load")) s.sample_file = resolve(config, config.string("sample.load"));
 
   // --- solver ------------------------------------------------------------------------
@@ -414,10 +421,18 @@ PreparedSample deposit(const OedometerScene& s, const SceneConfig& config, const
     g.length = f.length;
     raw.interfaces.push_back(g);
   }
-  W world = make_world<W>(s);
-  add_box(world, s, raw.box_width, placed.top * 1.5 + s.wall_thickness);
+  // Glue on and, unless deposit.breakable, unbreakable: grains dropped from the placement grid
+  // hit each other at up to ~1 m/s, and the impulsive contact forces of rigid impacts would
+  // break interfaces that the loading has not touched (441 of 12,855 in the paper sample at
+  // NLGS tolerance 1e-7). The deposit only prepares a packing, with its own NLGS settings.
+  OedometerScene ds = s;
+  if (!s.deposit_breakable) ds.material.sigma0 = 1e30; // Pa: g_d < 0 for any force
+  ds.options.world.nlgs.tolerance = s.deposit_tolerance;
+  ds.options.world.nlgs.max_iterations = s.deposit_max_iterations;
+  W world = make_world<W>(ds);
+  add_box(world, ds, raw.box_width, placed.top * 1.5 + s.wall_thickness);
   std::vector<std::array<solver::Vec2, 2>> edge_local;
-  const std::vector<std::int64_t> index = add_sample(world, s, raw, edge_local);
+  const std::vector<std::int64_t> index = add_sample(world, ds, raw, edge_local);
   const std::size_t n = raw.particles.size();
   const double dt = s.options.world.dt;
   const auto rest_steps = static_cast<std::int64_t>(std::ceil(s.rest_duration / dt - 1e-9));
