@@ -51,9 +51,9 @@ PANEL_BASE = {
     "b": ["material.sigma0=0.9e6", "material.r=0.25"],
     "c": ["material.sigma0=0.9e6", "loading.stress_rate=2.3e6"],
     # sigma_f given, sigma0 = r sigma_f: the sigma0 key of the scene is replaced. The hold is
-    # scaled with the fracture strength: 0.3 MPa x 5.5 / 3.6 = 0.46 MPa keeps hold / sigma_f at
+    # scaled with the fracture strength: 0.4 MPa x 5.5 / 3.6 = 0.61 MPa keeps hold / sigma_f at
     # panel (c)'s r = 0.25 value, so that the two panels load the grains alike.
-    "d": ["loading.stress_rate=1.8e5", "loading.hold_stress=4.6e5"],
+    "d": ["loading.stress_rate=1.8e5", "loading.hold_stress=6.1e5"],
 }
 
 
@@ -119,6 +119,7 @@ def main():
     p.add_argument("--duration", type=float, default=None, help="loading duration, s")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--twins", type=int, default=2, help="realisations per curve (1 = no twin)")
+    p.add_argument("--twin-panels", default="b,c,d", help="panels whose curves get twins")
     p.add_argument("--exe", default=str(ROOT / "build" / "pipeline" / "fracture"))
     p.add_argument("--runs", default=str(ROOT / "runs" / "fig2"))
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
@@ -148,8 +149,8 @@ def main():
             overrides = PANEL_BASE[panel] + curve["set"] + common
             if panel == "d":
                 overrides.append("material.sigma_f=5.5e6")
-            hold = next((float(o.split("=")[1]) for o in overrides if o.startswith("loading.hold_stress=")), 3e5)
-            for twin in range(a.twins):
+            hold = next((float(o.split("=")[1]) for o in overrides if o.startswith("loading.hold_stress=")), 4e5)
+            for twin in range(a.twins if panel in a.twin_panels.split(",") else 1):
                 ov = list(overrides)
                 label = curve["label"]
                 if twin > 0:

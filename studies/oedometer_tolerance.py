@@ -78,7 +78,9 @@ def main():
         for twin in ("", "p"):
             cols, s = results[(tol, twin)]
             style = "-" if twin == "" else ":"
-            left.plot(cols["time"], cols["strain"], style, label=f"tol {tol:g}{' (perturbed)' if twin else ''}")
+            colour = f"C{TOLERANCES.index((tol, cap))}"
+            left.plot(cols["time"], cols["strain"], style, color=colour,
+                      label=f"tol {tol:g}{' (perturbed)' if twin else ''}")
             d_eps = abs(s["final"]["strain"] - ref_cols["strain"][-1])
             d_nu = abs(s["final"]["broken_fraction"] - ref_cols["broken_fraction"][-1])
             wall = s["wall_time_s"]
