@@ -58,6 +58,11 @@ PANEL_BASE = {
 
 
 def run(exe, out, overrides, replace_sigma0=False):
+    if (out / "summary.json").exists():
+        # A finished (or cleanly stopped: summary.completed = false) run of an earlier call is
+        # reused; delete the folder to redo it.
+        print(f"reusing {out}", flush=True)
+        return out
     args = [exe, "run", str(SCENE), "--out", str(out)]
     scene_text = SCENE.read_text()
     if replace_sigma0:
@@ -96,19 +101,20 @@ def value_at(cols, name, t):
 def write_table(jobs, path):
     """One row per curve: the figures docs/oedometer.md compares with the paper's statements."""
     lines = ["| panel | curve | first fracture (s) | ramp end (s) | strain / nu at ramp end | "
-             "at 2 s | at 5 s | at 10 s | at 20 s | fragments | steps | wall time (s) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "at 1 s | at 2 s | at 4 s | at 20 s | fragments | steps | wall time (s) | simulated to (s) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for panel, _, label, out, _ in jobs:
         cols, s = read_series(out)
         te = s["loading"]["ramp_end_time"]
         cells = []
-        for t in (te, 2.0, 5.0, 10.0, 20.0):
+        for t in (te, 1.0, 2.0, 4.0, 20.0):
             eps, nu = value_at(cols, "strain", t), value_at(cols, "broken_fraction", t)
             cells.append("—" if eps is None else f"{eps:.4f} / {nu:.4f}")
         first = s.get("first_fracture_time")
         lines.append(f"| {panel} | {label} | {first if first is not None else '—'} | {te:.3f} | "
                      + " | ".join(cells)
-                     + f" | {s['final']['fragments']} | {s['steps']} | {s['wall_time_s']:.0f} |")
+                     + f" | {s['final']['fragments']} | {s['steps']} | {s['wall_time_s']:.0f} | "
+                     + f"{s['final']['time']:.2f}{'' if s.get('completed', True) else ' (stopped)'} |")
     Path(path).write_text("\n".join(lines) + "\n")
     print(path, flush=True)
 
@@ -172,7 +178,7 @@ def main():
         futures = [pool.submit(run, a.exe, out, ov, panel == "d") for panel, out, ov in unique]
         for f in futures:
             f.result()
-    write_table(jobs, figures / "fig2_table.md")
+    write_table(jobs, figures / f"fig2_table_{''.join(a.panels.split(','))}.md")
 
     for panel in a.panels.split(","):
         curves = [(label, *read_series(out)) for pp, _, label, out, _ in jobs if pp == panel]
