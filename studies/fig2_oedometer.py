@@ -202,11 +202,11 @@ def main():
             table.append((label, x, cols["strain"], cols["broken_fraction"]))
         s0 = curves[0][2]
         hold = s0["loading"]["hold_stress"]
-        dur = s0["loading"]["duration"]
+        dur = max(c[1]["time"][-1] for c in curves)  # simulated end (runs may have been stopped)
         ax.set_xlabel("t / t_F" if panel == "b" else "t / eta")
         ax.set_ylabel("axial strain" if panel == "b" else "axial strain, nu")
         ax.set_title(f"Fig. 2({panel}): {s0['grains']} grains, {s0['particles']} particles, "
-                     f"hold {hold / 1e3:.0f} kPa, {dur:g} s", fontsize=9)
+                     f"hold {hold / 1e3:.0f} kPa, up to {dur:.2f} s", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()
