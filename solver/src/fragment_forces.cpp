@@ -55,7 +55,6 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
   s.particles = centroids.size();
   s.interfaces = interfaces.size();
   const auto n_rows = static_cast<Eigen::Index>(3 * s.particles);
-  const auto n_cols = static_cast<Eigen::Index>(2 * s.interfaces);
 
   double mean_area = 0.0, mean_arm = 0.0;
   for (std::size_t k = 0; k < interfaces.size() + extra.size(); ++k) {
@@ -111,7 +110,6 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     return m;
   };
   s.equilibrium = equilibrium(interfaces, s.weights);
-  (void)n_cols;
 
   const Eigen::SparseMatrix<double> stiffness =
       s.equilibrium * s.weights.asDiagonal() * s.equilibrium.transpose();
