@@ -11,8 +11,10 @@ sample.load, so every curve starts from the same grains), and draws docs/figures
 Usage:
   /usr/bin/python3 studies/fig2_oedometer.py [--panels b,c,d] [--duration S] [--jobs 2]
       [--exe build/pipeline/fracture] [--runs runs/fig2] [--set KEY=VALUE ...]
---duration shortens every run (default: the scene's 20 s); the charts say which was used.
---twins 2 (default) runs each curve twice, the second with the hold stress changed by 1e-9.
+--duration sets every run's loading time (default 4 s; the scene's 20 s takes one to two hours
+per curve once the sample has collapsed); the charts say how far each run got. --twins 2 runs
+each curve twice, the second with the hold stress changed by 1e-9. Finished or cleanly stopped
+runs in --runs are reused.
 """
 import argparse
 import csv
@@ -122,9 +124,10 @@ def write_table(jobs, path):
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--panels", default="b,c,d")
-    p.add_argument("--duration", type=float, default=None, help="loading duration, s")
+    p.add_argument("--duration", type=float, default=4.0,
+                   help="loading duration, s (default 4; the paper's length is 20: hours per curve)")
     p.add_argument("--jobs", type=int, default=2)
-    p.add_argument("--twins", type=int, default=2, help="realisations per curve (1 = no twin)")
+    p.add_argument("--twins", type=int, default=1, help="realisations per curve (1 = no twin)")
     p.add_argument("--twin-panels", default="b,c,d", help="panels whose curves get twins")
     p.add_argument("--exe", default=str(ROOT / "build" / "pipeline" / "fracture"))
     p.add_argument("--runs", default=str(ROOT / "runs" / "fig2"))
