@@ -41,8 +41,8 @@
 // the least-energy problem as a unilateral unknown, by a small active set each step: all cracks
 // start closed (carrying N and T like an interface); those that come out in tension open, and
 // the problem is solved again until none changes (at most once per crack, since a crack never
-// re-closes within the step). Each set of closed cracks has its own factorisation, cached per
-// fragment. A closed crack whose |T| exceeds mu |N| is kept closed: sliding would be a relative
+// re-closes within the step). Every set is solved from one factorisation per fragment and crack
+// list, the cracks switched on by Woodbury (FragmentForceSolver extras). A closed crack whose |T| exceeds mu |N| is kept closed: sliding would be a relative
 // motion, which the rigid fragment excludes as it excludes mechanisms (documented approximation).
 //
 // Hinges and mechanisms (HingePolicy). The paper's interface carries no moment (model-notes §1):
@@ -234,7 +234,7 @@ private:
                     const std::vector<Vec2>& pos, const std::vector<double>& ang) const;
   std::shared_ptr<const FragmentForceSolver>
   local_force_solver(const Fragment& f, const std::vector<std::uint32_t>& glue,
-                     const std::vector<std::uint32_t>& extra = {}) const;
+                     const std::vector<std::uint32_t>& extra) const;
   void solve_pass(FragmentStepReport& report);
   void interface_force_stage(FragmentStepReport& report);
   // One fragment's least-energy solve (and its closed-crack active set) into interfaces_ and
