@@ -836,5 +836,58 @@ TEST(FragmentWorld, FinalStateHashIsBitIdenticalRunAfterRun) {
   EXPECT_EQ(run(), run());
 }
 
+// Fixed final states of reference scenes. x86-64, IEEE double, no fast-math. Change a value only
+// with a commit that says why the trajectory changed.
+// (1) Three brick grains dropped on a floor and stacked: contacts between fragments and walls.
+std::uint64_t dropped_bricks_hash() {
+  FragmentWorldOptions o;
+  FragmentWorld world(o);
+  world.add_body(fixed_box(-0.01, -0.01, 0.04, 0.0));
+  for (int k = 0; k < 3; ++k) {
+    const GridGrain g =
+        brick_grain(4, 0.006, {0.005, 0.004, 0.006}, {0.0, 0.0005 + 0.02 * k}, weak());
+    add_grain(world, g, static_cast<std::uint32_t>(world.body_count()));
+  }
+  std::size_t contacts = 0;
+  for (int s = 0; s < 300; ++s) contacts = std::max(contacts, world.step().contact_points);
+  EXPECT_GT(contacts, 8u);
+  return world.state_hash();
+}
+
+// (2) The pulled wall under a ramped pull, with each fracture and hinge policy: cascades
+// (resolve restarts), hinges between pieces (joint rows) or pinned pieces carried rigidly.
+std::uint64_t pulled_wall_hash(FracturePolicy fracture, HingePolicy hinges) {
+  const PulledWall w = pulled_wall(4, 3, 1.0, weak(), 1.15);
+  FragmentWorldOptions o;
+  o.fracture = fracture;
+  o.hinges = hinges;
+  FragmentWorld world(o);
+  add_grain(world, w.grain, 0);
+  std::size_t broken = 0, joints = 0;
+  for (int s = 0; s < 700; ++s) {
+    for (const auto& [b, f] : w.loads) world.set_applied_force(b, 4e5 * world.time() * f, 0.0);
+    const FragmentStepReport r = world.step();
+    broken += r.broken_this_step;
+    joints = std::max(joints, r.interface_rows);
+  }
+  EXPECT_GE(broken, 4u);
+  if (hinges == HingePolicy::joint) {
+    EXPECT_GT(joints, 0u) << "no joint row was exercised";
+  }
+  return world.state_hash();
+}
+
+TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
+  const std::uint64_t bricks = dropped_bricks_hash();
+  const std::uint64_t defer_joint = pulled_wall_hash(FracturePolicy::defer, HingePolicy::joint);
+  const std::uint64_t resolve_joint = pulled_wall_hash(FracturePolicy::resolve, HingePolicy::joint);
+  const std::uint64_t defer_rigid = pulled_wall_hash(FracturePolicy::defer, HingePolicy::rigid);
+  RecordProperty("dropped_bricks", std::to_string(bricks));
+  EXPECT_EQ(bricks, 16179301210400986819u) << "reference hash: " << bricks;
+  EXPECT_EQ(defer_joint, 2385072719874235086u) << "reference hash: " << defer_joint;
+  EXPECT_EQ(resolve_joint, 16863727977364857794u) << "reference hash: " << resolve_joint;
+  EXPECT_EQ(defer_rigid, 8284491173364640684u) << "reference hash: " << defer_rigid;
+}
+
 } // namespace
 } // namespace fracture::solver
