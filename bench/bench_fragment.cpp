@@ -157,22 +157,22 @@ template <class W, class Options> void run(benchmark::State& state, const Option
     const auto& p = world->total_profile();
     wall += p.total;
     total_steps += steps;
-    state.counters["broad_phase_s_per_step"] = p.broad_phase / steps;
-    state.counters["narrow_phase_s_per_step"] = p.narrow_phase / steps;
-    state.counters["iterate_s_per_step"] = p.iterate / steps;
-    state.counters["prepare_s_per_step"] = (p.prepare + p.warm_start) / steps;
+    state.counters["broad_phase_s_per_step"] = p[Stage::broad_phase] / steps;
+    state.counters["narrow_phase_s_per_step"] = p[Stage::narrow_phase] / steps;
+    state.counters["iterate_s_per_step"] = p[Stage::iterate] / steps;
+    state.counters["prepare_s_per_step"] = (p[Stage::prepare] + p[Stage::warm_start]) / steps;
     if constexpr (std::is_same_v<W, FragmentWorld>) {
-      state.counters["interface_forces_s_per_step"] = p.interface_forces / steps;
-      state.counters["update_damage_s_per_step"] = p.update_damage / steps;
-      state.counters["split_topology_s_per_step"] = (p.split + p.topology) / steps;
+      state.counters["interface_forces_s_per_step"] = p[Stage::interface_forces] / steps;
+      state.counters["update_damage_s_per_step"] = p[Stage::update_damage] / steps;
+      state.counters["split_topology_s_per_step"] = (p[Stage::split] + p[Stage::topology]) / steps;
       state.counters["other_s_per_step"] =
-          (p.free_velocity + p.integrate + p.store_impulses) / steps;
+          (p[Stage::free_velocity] + p[Stage::integrate] + p[Stage::store_impulses]) / steps;
       state.counters["fragments"] = static_cast<double>(world->fragment_count());
       state.counters["factorizations"] = static_cast<double>(world->factorizations());
     } else {
-      state.counters["update_damage_s_per_step"] = p.update_damage / steps;
+      state.counters["update_damage_s_per_step"] = p[Stage::update_damage] / steps;
       state.counters["other_s_per_step"] =
-          (p.free_velocity + p.integrate + p.store_impulses) / steps;
+          (p[Stage::free_velocity] + p[Stage::integrate] + p[Stage::store_impulses]) / steps;
     }
     world.reset();
     state.ResumeTiming();

@@ -51,7 +51,7 @@ PileRun run_pile(int steps, const WorldOptions& options, int count) {
   for (const ConstraintRow& row : world.rows()) r.active_final += row.impulse_n > 0.0 ? 1.0 : 0.0;
   r.iterations_mean = iterations / steps;
   r.profile = world.total_profile();
-  r.ns_per_contact_iteration = 1e9 * r.profile.iterate / r.contact_iterations;
+  r.ns_per_contact_iteration = 1e9 * r.profile[Stage::iterate] / r.contact_iterations;
   return r;
 }
 
@@ -60,12 +60,12 @@ void report(benchmark::State& state, const PileRun& r) {
   state.counters["active_final"] = r.active_final;
   state.counters["iterations_mean"] = r.iterations_mean;
   state.counters["ns_per_contact_iteration"] = r.ns_per_contact_iteration;
-  state.counters["s_broad_phase"] = r.profile.broad_phase;
-  state.counters["s_narrow_phase"] = r.profile.narrow_phase;
-  state.counters["s_prepare_warm"] = r.profile.prepare + r.profile.warm_start;
-  state.counters["s_iterate"] = r.profile.iterate;
-  state.counters["s_update"] = r.profile.free_velocity + r.profile.integrate +
-                               r.profile.update_damage + r.profile.store_impulses;
+  state.counters["s_broad_phase"] = r.profile[Stage::broad_phase];
+  state.counters["s_narrow_phase"] = r.profile[Stage::narrow_phase];
+  state.counters["s_prepare_warm"] = r.profile[Stage::prepare] + r.profile[Stage::warm_start];
+  state.counters["s_iterate"] = r.profile[Stage::iterate];
+  state.counters["s_update"] = r.profile[Stage::free_velocity] + r.profile[Stage::integrate] +
+                               r.profile[Stage::update_damage] + r.profile[Stage::store_impulses];
   state.counters["s_total"] = r.profile.total;
 }
 

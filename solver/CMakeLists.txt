@@ -5,6 +5,9 @@ add_library(fracture_solver
   src/broad_phase.cpp
   src/manifold.cpp
   src/contact_solver.cpp
+  src/contact_problem.cpp
+  src/step_profile.cpp
+  src/topology.cpp
   src/interface.cpp
   src/nscd.cpp
   src/reference_pile.cpp
@@ -15,7 +18,8 @@ add_library(fracture_solver
 target_include_directories(fracture_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_solver PUBLIC Eigen3::Eigen PRIVATE box2d::box2d)
 fracture_set_warnings(fracture_solver)
-# The coloured NLGS order runs its colours on OpenMP threads; without OpenMP it runs serially.
+# The partitioned NLGS order and the fragment force stage run on OpenMP threads; without OpenMP
+# they run serially (same results).
 if(OpenMP_CXX_FOUND)
   target_link_libraries(fracture_solver PRIVATE OpenMP::OpenMP_CXX)
 endif()

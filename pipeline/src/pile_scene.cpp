@@ -136,6 +136,7 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
   }
 
   const solver::Profile& p = world.total_profile();
+  using S = solver::Stage;
   nlohmann::json summary;
   summary["kind"] = "pile";
   summary["bodies"] = world.body_count();
@@ -146,13 +147,13 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
   summary["iterations_mean"] = iterations / static_cast<double>(scene.steps);
   summary["converged_steps"] = converged;
   summary["ns_per_contact_iteration"] =
-      contact_iterations > 0.0 ? 1e9 * p.iterate / contact_iterations : 0.0;
+      contact_iterations > 0.0 ? 1e9 * p[S::iterate] / contact_iterations : 0.0;
   summary["stages"] = detail::profile_json(p);
-  summary["stage_groups"] = {{"broad_phase_s", p.broad_phase},
-                             {"narrow_phase_s", p.narrow_phase},
-                             {"solve_s", p.prepare + p.warm_start + p.iterate},
-                             {"update_s", p.free_velocity + p.integrate + p.update_damage +
-                                              p.store_impulses}};
+  summary["stage_groups"] = {{"broad_phase_s", p[S::broad_phase]},
+                             {"narrow_phase_s", p[S::narrow_phase]},
+                             {"solve_s", p[S::prepare] + p[S::warm_start] + p[S::iterate]},
+                             {"update_s", p[S::free_velocity] + p[S::integrate] + p[S::update_damage] +
+                                              p[S::store_impulses]}};
   summary["final_state_hash"] = std::to_string(world.state_hash());
   output::write_file_atomically(context.out_dir / "series.csv", series.to_string());
   output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");

@@ -40,9 +40,9 @@ void check_solver_setup(const SceneConfig& config, const law::Material& material
                         const solver::FragmentWorldOptions& options, double duration,
                         std::string_view duration_key);
 
-// Seconds per solver stage, as written into summary.json ("<stage>_s" keys).
+// Seconds per solver stage, as written into summary.json ("<stage>_s" keys, step_profile.hpp;
+// the same keys for both solvers, 0 for a stage the solver does not need).
 nlohmann::json profile_json(const solver::Profile& p);
-nlohmann::json profile_json(const solver::FragmentProfile& p);
 
 // Connected components of the particles first_particle .. first_particle + particles - 1
 // through intact interfaces (the same for both solvers), as compact ids in particle order;

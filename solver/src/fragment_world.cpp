@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "fracture/solver/topology.hpp"
 #include "step_common.hpp"
 
 namespace fracture::solver {
@@ -15,48 +16,6 @@ using detail::bad;
 using detail::Clock;
 using detail::lap;
 using detail::num;
-
-namespace {
-
-// Union-find with path halving; the representative is the smallest index of the set, so the
-// grouping does not depend on the order in which interfaces are visited.
-struct DisjointSets {
-  std::vector<std::uint32_t> parent;
-  explicit DisjointSets(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-  std::uint32_t find(std::uint32_t x) {
-    while (parent[x] != x) {
-      parent[x] = parent[parent[x]];
-      x = parent[x];
-    }
-    return x;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return;
-    if (a < b) parent[b] = a;
-    else parent[a] = b;
-  }
-};
-
-} // namespace
-
-FragmentProfile& FragmentProfile::operator+=(const FragmentProfile& o) {
-  topology += o.topology;
-  free_velocity += o.free_velocity;
-  broad_phase += o.broad_phase;
-  narrow_phase += o.narrow_phase;
-  prepare += o.prepare;
-  warm_start += o.warm_start;
-  iterate += o.iterate;
-  integrate += o.integrate;
-  interface_forces += o.interface_forces;
-  update_damage += o.update_damage;
-  split += o.split;
-  store_impulses += o.store_impulses;
-  total += o.total;
-  return *this;
-}
 
 void validate(const FragmentWorldOptions& o) {
   validate(o.world);
@@ -90,17 +49,17 @@ std::uint32_t FragmentWorld::add_body(const BodyDef& def) {
   CentredPolygon cp = detail::checked_body_polygon(def, who);
   const detail::BodyMass m = detail::checked_body_mass(def, cp.mass, options_.world.thickness, who);
   Particle p;
-  p.kind = def.kind;
   p.mass = m.mass;
   p.inertia = m.inertia;
   const BodyVelocity v = def.kind == BodyKind::fixed
                              ? BodyVelocity{}
                              : BodyVelocity{def.velocity.x, def.velocity.y, def.angular_velocity};
   p.imposed = v;
-  p.polygon = std::move(cp.polygon);
   const auto index = static_cast<std::uint32_t>(particles_.size());
-  p.fragment = static_cast<std::uint32_t>(fragments_.size());
-  particles_.push_back(std::move(p));
+  particles_.push_back(p);
+  polygon_.push_back(std::move(cp.polygon));
+  kind_.push_back(def.kind);
+  fragment_of_.push_back(static_cast<std::uint32_t>(fragments_.size()));
   // Until the first step every body is its own fragment with its own frame.
   Fragment f;
   f.bodies = {index};
@@ -112,7 +71,7 @@ std::uint32_t FragmentWorld::add_body(const BodyDef& def) {
   fragments_.push_back(std::move(f));
   velocity_.push_back(v);
   inv_mass_.push_back(m.inv);
-  broad_phase_.add(polygon_box(particles_.back().polygon, transform(index)));
+  broad_phase_.add(polygon_box(polygon_.back(), transform(index)));
   topology_dirty_ = true;
   return index;
 }
@@ -120,31 +79,31 @@ std::uint32_t FragmentWorld::add_body(const BodyDef& def) {
 std::uint32_t FragmentWorld::add_interface(const InterfaceDef& def) {
   const std::string who = "interface " + std::to_string(interfaces_.size());
   const double area = detail::checked_interface_area(
-      def, body_count(), [this](std::uint32_t b) { return particles_[b].kind; },
+      def, body_count(), [this](std::uint32_t b) { return kind_[b]; },
       options_.world.thickness, interface_by_pair_, who);
   // The compliance is kept for the record; a fragment is rigid by construction.
   interfaces_.push_back(
       detail::make_glued_interface(def, transform(def.body_a), transform(def.body_b), area));
   forces_.push_back({});
   const auto index = static_cast<std::uint32_t>(interfaces_.size() - 1);
-  detail::insert_interface(interface_by_pair_, def.body_a, def.body_b, index);
+  interface_by_pair_.insert(def.body_a, def.body_b, index);
   topology_dirty_ = true;
   return index;
 }
 
 std::int64_t FragmentWorld::interface_of(std::uint32_t a, std::uint32_t b) const {
-  return detail::find_interface(interface_by_pair_, a, b);
+  return interface_by_pair_.find(a, b);
 }
 
 void FragmentWorld::set_imposed_velocity(std::uint32_t body, Vec2 v, double w) {
   detail::check_imposed_velocity(
-      body, body < body_count() && particles_[body].kind == BodyKind::imposed_velocity, v, w);
+      body, body < body_count() && kind_[body] == BodyKind::imposed_velocity, v, w);
   particles_[body].imposed = {v.x, v.y, w};
 }
 
 void FragmentWorld::set_applied_force(std::uint32_t body, Vec2 f, double torque) {
   detail::check_applied_force(
-      body, body < body_count() && particles_[body].kind == BodyKind::dynamic, f, torque);
+      body, body < body_count() && kind_[body] == BodyKind::dynamic, f, torque);
   particles_[body].force = f;
   particles_[body].torque = torque;
 }
@@ -161,33 +120,32 @@ Transform FragmentWorld::particle_transform(std::uint32_t b, const Transform& x)
 
 Transform FragmentWorld::transform(std::uint32_t b) const {
   const Particle& p = particles_[b];
-  const Fragment& f = fragments_[p.fragment];
-  return {apply(fragment_transform(p.fragment), p.local_position),
+  const Fragment& f = fragments_[fragment_of_[b]];
+  return {apply(fragment_transform(fragment_of_[b]), p.local_position),
           Rotation::from_angle(f.angle + p.local_angle)};
 }
 
 Vec2 FragmentWorld::position(std::uint32_t b) const {
-  const Particle& p = particles_[b];
-  return apply(fragment_transform(p.fragment), p.local_position);
+  return apply(fragment_transform(fragment_of_[b]), particles_[b].local_position);
 }
 
 double FragmentWorld::angle(std::uint32_t b) const {
-  const Particle& p = particles_[b];
-  return fragments_[p.fragment].angle + p.local_angle;
+  return fragments_[fragment_of_[b]].angle + particles_[b].local_angle;
 }
 
 Vec2 FragmentWorld::velocity(std::uint32_t b) const {
   const Particle& p = particles_[b];
-  const BodyVelocity& v = velocity_[p.fragment];
-  const Vec2 arm = rotate(Rotation::from_angle(fragments_[p.fragment].angle), p.local_position);
+  const std::uint32_t f = fragment_of_[b];
+  const BodyVelocity& v = velocity_[f];
+  const Vec2 arm = rotate(Rotation::from_angle(fragments_[f].angle), p.local_position);
   return Vec2{v.vx, v.vy} + v.w * perp(arm);
 }
 
 double FragmentWorld::angular_velocity(std::uint32_t b) const {
-  return velocity_[particles_[b].fragment].w;
+  return velocity_[fragment_of_[b]].w;
 }
 
-std::uint32_t FragmentWorld::fragment_of(std::uint32_t b) const { return particles_[b].fragment; }
+std::uint32_t FragmentWorld::fragment_of(std::uint32_t b) const { return fragment_of_[b]; }
 
 std::span<const std::uint32_t> FragmentWorld::fragment_bodies(std::uint32_t f) const {
   return fragments_[f].bodies;
@@ -203,7 +161,7 @@ void FragmentWorld::form_fragment(Fragment& f, const std::vector<Vec2>& world_po
                                   const std::vector<BodyVelocity>& world_vel, double frame_angle) {
   const auto index = static_cast<std::uint32_t>(&f - fragments_.data());
   const std::uint32_t first = f.bodies.front();
-  f.kind = particles_[first].kind;
+  f.kind = kind_[first];
   if (f.bodies.size() == 1) {
     // A single body keeps its own frame: no round-off from the mass-weighted means.
     Particle& p = particles_[first];
@@ -213,7 +171,7 @@ void FragmentWorld::form_fragment(Fragment& f, const std::vector<Vec2>& world_po
     f.inertia = p.inertia;
     p.local_position = {};
     p.local_angle = 0.0;
-    p.fragment = index;
+    fragment_of_[first] = index;
     velocity_[index] = world_vel[first];
     inv_mass_[index] = f.kind == BodyKind::dynamic ? InverseMass{1.0 / p.mass, 1.0 / p.inertia}
                                                    : InverseMass{};
@@ -239,7 +197,7 @@ void FragmentWorld::form_fragment(Fragment& f, const std::vector<Vec2>& world_po
     angular_momentum += p.inertia * world_vel[b].w + p.mass * cross(r, v);
     p.local_position = inverse_rotate(q, r);
     p.local_angle = world_angle[b] - frame_angle;
-    p.fragment = index;
+    fragment_of_[b] = index;
   }
   f.position = centre;
   f.angle = frame_angle;
@@ -247,55 +205,6 @@ void FragmentWorld::form_fragment(Fragment& f, const std::vector<Vec2>& world_po
   f.inertia = inertia;
   velocity_[index] = {momentum.x / mass, momentum.y / mass, angular_momentum / inertia};
   inv_mass_[index] = {1.0 / mass, 1.0 / inertia};
-}
-
-// Bridges of the graph of particles joined by the interfaces marked in `rigid`: the interfaces
-// whose removal disconnects it (Tarjan's low-link, iterative). A bridge pins two otherwise
-// separate parts together at one point: a hinge.
-std::vector<std::uint32_t> find_bridges(std::size_t n, std::span<const GluedInterface> glue,
-                                        const std::vector<char>& rigid) {
-  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> adjacent(n); // (body, interface)
-  for (std::uint32_t k = 0; k < glue.size(); ++k) {
-    if (!rigid[k]) continue;
-    adjacent[glue[k].body_a].push_back({glue[k].body_b, k});
-    adjacent[glue[k].body_b].push_back({glue[k].body_a, k});
-  }
-  std::vector<std::uint32_t> bridges;
-  std::vector<int> order(n, -1), low(n, 0);
-  int counter = 0;
-  struct Frame {
-    std::uint32_t body, via; // via: interface used to reach body (UINT32_MAX at a root)
-    std::size_t next;        // next adjacency entry to visit
-  };
-  std::vector<Frame> stack;
-  for (std::uint32_t root = 0; root < n; ++root) {
-    if (order[root] >= 0 || adjacent[root].empty()) continue;
-    order[root] = low[root] = counter++;
-    stack.push_back({root, UINT32_MAX, 0});
-    while (!stack.empty()) {
-      Frame& f = stack.back();
-      if (f.next < adjacent[f.body].size()) {
-        const auto [to, k] = adjacent[f.body][f.next++];
-        if (k == f.via) continue;
-        if (order[to] < 0) {
-          order[to] = low[to] = counter++;
-          stack.push_back({to, k, 0});
-        } else {
-          low[f.body] = std::min(low[f.body], order[to]);
-        }
-        continue;
-      }
-      const Frame done = f;
-      stack.pop_back();
-      if (!stack.empty()) {
-        const std::uint32_t parent = stack.back().body;
-        low[parent] = std::min(low[parent], low[done.body]);
-        if (low[done.body] > order[parent]) bridges.push_back(done.via);
-      }
-    }
-  }
-  std::sort(bridges.begin(), bridges.end());
-  return bridges;
 }
 
 // Force system of a set of bodies and interfaces, in the world frame at the current state
@@ -371,8 +280,8 @@ void FragmentWorld::rebuild_fragments() {
   std::vector<char> rigid(interfaces_.size(), 0);
   for (std::size_t k = 0; k < interfaces_.size(); ++k) {
     const GluedInterface& g = interfaces_[k];
-    rigid[k] = g.intact && particles_[g.body_a].kind == BodyKind::dynamic &&
-                       particles_[g.body_b].kind == BodyKind::dynamic
+    rigid[k] = g.intact && kind_[g.body_a] == BodyKind::dynamic &&
+                       kind_[g.body_b] == BodyKind::dynamic
                    ? 1
                    : 0;
   }
@@ -405,7 +314,7 @@ void FragmentWorld::rebuild_fragments() {
     bool dissolved = false;
     for (Fragment& f : next) {
       if (f.interfaces.empty()) continue;
-      const Fragment& was = fragments_[particles_[f.bodies.front()].fragment];
+      const Fragment& was = fragments_[fragment_of_[f.bodies.front()]];
       if (was.bodies == f.bodies && was.interfaces == f.interfaces && was.forces) {
         f.forces = was.forces; // unchanged: its factorisation stays valid in its frame
         continue;
@@ -429,7 +338,7 @@ void FragmentWorld::rebuild_fragments() {
   inv_mass_.assign(fragments_.size(), InverseMass{});
   for (std::uint32_t fi = 0; fi < fragments_.size(); ++fi) {
     Fragment& f = fragments_[fi];
-    const std::uint32_t previous = particles_[f.bodies.front()].fragment;
+    const std::uint32_t previous = fragment_of_[f.bodies.front()];
     Fragment& was = old[previous];
     if (was.bodies == f.bodies && (f.bodies.size() == 1 || f.forces == was.forces)) {
       f.cracked = std::move(was.cracked);
@@ -446,13 +355,13 @@ void FragmentWorld::rebuild_fragments() {
     }
   }
   for (std::uint32_t fi = 0; fi < fragments_.size(); ++fi) {
-    for (std::uint32_t b : fragments_[fi].bodies) particles_[b].fragment = fi;
+    for (std::uint32_t b : fragments_[fi].bodies) fragment_of_[b] = fi;
   }
   // Closed cracks: broken interfaces inside one fragment.
   for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
     const GluedInterface& g = interfaces_[k];
-    if (g.intact || particles_[g.body_a].fragment != particles_[g.body_b].fragment) continue;
-    Fragment& f = fragments_[particles_[g.body_a].fragment];
+    if (g.intact || fragment_of_[g.body_a] != fragment_of_[g.body_b]) continue;
+    Fragment& f = fragments_[fragment_of_[g.body_a]];
     if (f.bodies.size() > 1) f.cracks.push_back(k);
   }
   for (Fragment& f : fragments_) {
@@ -462,31 +371,36 @@ void FragmentWorld::rebuild_fragments() {
     }
   }
   // 5. Intact interfaces between fragments are bilateral rows of the contact problem.
-  first_interface_rows_.clear();
+  joint_interfaces_.clear();
   for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
-    if (interfaces_[k].intact && !rigid[k]) first_interface_rows_.push_back(k);
+    if (interfaces_[k].intact && !rigid[k]) joint_interfaces_.push_back(k);
   }
   topology_dirty_ = false;
 }
 
 struct FragmentWorld::Snapshot {
-  std::vector<Vec2> position;
-  std::vector<double> angle;
+  std::vector<Vec2> position;  ///< per fragment
+  std::vector<double> angle;   ///< per fragment
   std::vector<BodyVelocity> velocity;
-  std::vector<double> damage;
+  std::vector<double> damage;  ///< per interface
 };
+
+ParticleState FragmentWorld::particle_state() const {
+  return {polygon_, kind_, predicted_particle_, fragment_of_, predicted_fragment_};
+}
 
 FragmentStepReport FragmentWorld::step() {
   FragmentStepReport report;
   report.step = step_;
-  FragmentProfile& prof = report.profile;
+  Profile& prof = report.profile;
   const Clock::time_point begin = Clock::now();
   Clock::time_point clock = begin;
-  const double h = options_.world.dt;
+  const WorldOptions& o = options_.world;
+  const double h = o.dt;
+  const std::size_t n = body_count();
 
+  // Stage 0 — topology: fragments as the rigidly held components (rebuild_fragments).
   if (topology_dirty_) rebuild_fragments();
-  lap(clock, prof.topology);
-
   // With `resolve`, the state at the start of the step, to restart from after a fracture.
   Snapshot start;
   const bool resolve = options_.fracture == FracturePolicy::resolve;
@@ -498,55 +412,82 @@ FragmentStepReport FragmentWorld::step() {
     start.velocity = velocity_;
     for (const GluedInterface& g : interfaces_) start.damage.push_back(g.damage);
   }
+  lap(clock, prof[Stage::topology]);
 
+  // Stages 1-9 run once, or (resolve) again after each fracture from the step's start.
   for (;;) {
-    solve_pass(report); // stages 1-8, timed inside
-    clock = Clock::now();
+    // Stage 1 — free velocity of every fragment and the predicted configuration q_m of
+    // fragments and particles.
+    free_velocity_stage();
+    lap(clock, prof[Stage::free_velocity]);
+
+    // Stage 2 — broad phase over particles on q_m, boxes swept by the fragment's rigid motion.
+    const ParticleState particles = particle_state();
+    displacement_.resize(n);
+    for (std::uint32_t b = 0; b < n; ++b) {
+      const std::uint32_t f = fragment_of_[b];
+      const BodyVelocity& v = velocity_[f];
+      const Vec2 arm = predicted_particle_[b].p - predicted_fragment_[f].p;
+      displacement_[b] = h * (Vec2{v.vx, v.vy} + v.w * perp(arm));
+    }
+    problem_.update_broad_phase(broad_phase_, particles, displacement_, o.anticipation_distance);
+    lap(clock, prof[Stage::broad_phase]);
+
+    // Stage 3 — narrow phase: pairs of particles in different fragments, not both immobile,
+    // not joined by an intact interface (those are joint rows).
+    problem_.find_contacts(broad_phase_, particles, interfaces_, interface_by_pair_, o);
+    lap(clock, prof[Stage::narrow_phase]);
+
+    // Stage 4 — prepare rows on fragment bodies: joint rows (bilateral, as World's interfaces,
+    // closing their whole jump each step), then contact points; arms from the fragments'
+    // predicted centroids.
+    problem_.build_rows(particles, joint_interfaces_, interfaces_, interface_by_pair_, 1.0, o,
+                        inv_mass_);
+    lap(clock, prof[Stage::prepare]);
+
+    // Stage 5 — warm start from the previous step's impulses.
+    problem_.warm_start(o.warm_start, velocity_, inv_mass_);
+    lap(clock, prof[Stage::warm_start]);
+
+    // Stage 6 — iterate: the particle-level NLGS on fragment bodies.
+    report.solve = solve_nlgs(problem_.rows(), velocity_, inv_mass_, o.nlgs);
+    lap(clock, prof[Stage::iterate]);
+
+    // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.
+    integrate_stage();
+    lap(clock, prof[Stage::integrate]);
+
+    // Stage 8 — interface forces: particle balances, least complementary energy per fragment.
+    interface_force_stage(report);
+    lap(clock, prof[Stage::interface_forces]);
 
     // Stage 9 — damage update with this pass's interface forces (shared with World).
-    const std::size_t broken =
-        update_interface_damage(interfaces_, h, options_.world.damage_update, step_, broken_);
+    const std::size_t broken = update_interface_damage(interfaces_, h, o.damage_update, step_, broken_);
     for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) {
       forces_[broken_[i]] = {};
     }
     report.broken_this_step += broken;
     if (broken > 0) topology_dirty_ = true;
-    lap(clock, prof.update_damage);
+    lap(clock, prof[Stage::update_damage]);
     if (broken == 0 || !resolve || report.passes >= options_.max_resolves) break;
 
-    // Restart the step without the interfaces that just broke.
-    for (std::size_t f = 0; f < fragments_.size(); ++f) {
-      fragments_[f].position = start.position[f];
-      fragments_[f].angle = start.angle[f];
-    }
-    velocity_ = start.velocity;
-    for (std::size_t k = 0; k < interfaces_.size(); ++k) {
-      if (interfaces_[k].intact) interfaces_[k].damage = start.damage[k];
-    }
-    rebuild_fragments();
-    start.position.clear();
-    start.angle.clear();
-    for (const Fragment& f : fragments_) {
-      start.position.push_back(f.position);
-      start.angle.push_back(f.angle);
-    }
-    start.velocity = velocity_;
+    // Stage 10 (resolve) — restart the step without the interfaces that just broke.
+    restart_step(start);
     ++report.passes;
-    lap(clock, prof.split);
+    lap(clock, prof[Stage::split]);
   }
 
   // Stage 10 — split fragments whose interfaces broke (defer: with the end-of-step state).
   if (topology_dirty_) rebuild_fragments();
-  lap(clock, prof.split);
+  lap(clock, prof[Stage::split]);
 
   // Stage 11 — store contact impulses for the next warm start.
-  detail::store_contact_impulses(keys_, std::span<const ConstraintRow>(rows_), joint_rows_,
-                                 previous_);
-  lap(clock, prof.store_impulses);
+  problem_.store_impulses();
+  lap(clock, prof[Stage::store_impulses]);
 
   report.fragments = fragments_.size();
-  report.contact_points = rows_.size() - joint_rows_;
-  report.interface_rows = joint_rows_;
+  report.contact_points = problem_.contact_rows();
+  report.interface_rows = problem_.interface_rows();
   prof.total = std::chrono::duration<double>(Clock::now() - begin).count();
   total_profile_ += prof;
   time_ += h;
@@ -554,19 +495,34 @@ FragmentStepReport FragmentWorld::step() {
   return report;
 }
 
-void FragmentWorld::solve_pass(FragmentStepReport& report) {
-  FragmentProfile& prof = report.profile;
-  Clock::time_point clock = Clock::now();
+// Back to the state at the start of the step, damage included, with the fragments regrouped
+// without the interfaces that broke; `start` becomes the regrouped state.
+void FragmentWorld::restart_step(Snapshot& start) {
+  for (std::size_t f = 0; f < fragments_.size(); ++f) {
+    fragments_[f].position = start.position[f];
+    fragments_[f].angle = start.angle[f];
+  }
+  velocity_ = start.velocity;
+  for (std::size_t k = 0; k < interfaces_.size(); ++k) {
+    if (interfaces_[k].intact) interfaces_[k].damage = start.damage[k];
+  }
+  rebuild_fragments();
+  start.position.clear();
+  start.angle.clear();
+  for (const Fragment& f : fragments_) {
+    start.position.push_back(f.position);
+    start.angle.push_back(f.angle);
+  }
+  start.velocity = velocity_;
+}
+
+// Predicted configuration q_m = q- + h (1 - theta) v- of fragments and particles, then the free
+// velocity V_free = V- + h M^-1 F, F the fragment's weight, applied forces and their moments
+// about X_f at q_m (the same arms the particle balance of stage 8 uses).
+void FragmentWorld::free_velocity_stage() {
   const WorldOptions& o = options_.world;
   const double h = o.dt;
-  const double theta = o.theta;
-  const double h_theta = h * theta;
   const std::size_t nf = fragments_.size();
-  const std::size_t n = body_count();
-
-  // Stage 1 — predicted configuration q_m = q- + h (1 - theta) v- of fragments and particles,
-  // then free velocity V_free = V- + h M^-1 F, F the fragment's weight, applied forces and their
-  // moments about X_f at q_m (the same arms the particle balance of stage 8 uses).
   v_begin_.resize(nf);
   angle_begin_.resize(nf);
   predicted_fragment_.resize(nf);
@@ -577,11 +533,11 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
     v_begin_[f] = velocity_[f];
     angle_begin_[f] = fragments_[f].angle;
     predicted_fragment_[f] = detail::predicted_transform(
-        fragments_[f].position, fragments_[f].angle, v_begin_[f], h, theta);
+        fragments_[f].position, fragments_[f].angle, v_begin_[f], h, o.theta);
   }
-  predicted_particle_.resize(n);
-  for (std::uint32_t b = 0; b < n; ++b) {
-    predicted_particle_[b] = particle_transform(b, predicted_fragment_[particles_[b].fragment]);
+  predicted_particle_.resize(body_count());
+  for (std::uint32_t b = 0; b < body_count(); ++b) {
+    predicted_particle_[b] = particle_transform(b, predicted_fragment_[fragment_of_[b]]);
   }
   for (std::size_t f = 0; f < nf; ++f) {
     const Fragment& fr = fragments_[f];
@@ -596,93 +552,12 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
     }
     detail::add_free_velocity(velocity_[f], inv_mass_[f], force, torque, h);
   }
-  lap(clock, prof.free_velocity);
+}
 
-  // Stage 2 — broad phase over particles (the shared BroadPhase) on the predicted configuration.
-  boxes_.resize(n);
-  displacement_.resize(n);
-  const double margin = o.anticipation_distance;
-  for (std::uint32_t b = 0; b < n; ++b) {
-    boxes_[b] = detail::widened_box(particles_[b].polygon, predicted_particle_[b], margin);
-    const std::uint32_t f = particles_[b].fragment;
-    const BodyVelocity& v = velocity_[f];
-    const Vec2 arm = predicted_particle_[b].p - predicted_fragment_[f].p;
-    displacement_[b] = h * (Vec2{v.vx, v.vy} + v.w * perp(arm));
-  }
-  broad_phase_.update(boxes_, displacement_);
-  lap(clock, prof.broad_phase);
-
-  // Stage 3 — narrow phase: pairs of particles in different fragments, not both immobile, not
-  // joined by an intact interface (those are joint rows).
-  keys_.clear();
-  manifolds_.clear();
-  manifold_pairs_.clear();
-  const ManifoldOptions mo = detail::manifold_options(o);
-  for (const BodyPair& pr : broad_phase_.pairs()) {
-    const Particle& pa = particles_[pr.first];
-    const Particle& pb = particles_[pr.second];
-    if (pa.fragment == pb.fragment) continue;
-    if (pa.kind != BodyKind::dynamic && pb.kind != BodyKind::dynamic) continue;
-    if (!overlaps(boxes_[pr.first], boxes_[pr.second])) continue;
-    const std::int64_t glued = interface_of(pr.first, pr.second);
-    if (glued >= 0 && interfaces_[static_cast<std::size_t>(glued)].intact) continue;
-    const Manifold m = collide_polygons(pa.polygon, predicted_particle_[pr.first], pb.polygon,
-                                        predicted_particle_[pr.second], mo);
-    if (m.count == 0) continue;
-    manifolds_.push_back(m);
-    manifold_pairs_.push_back(pr);
-    detail::append_contact_keys(keys_, pr.first, pr.second, m);
-  }
-  lap(clock, prof.narrow_phase);
-
-  // Stage 4 — prepare rows on fragment bodies: joint rows (bilateral, as World's interfaces),
-  // then contact points. Arms are measured from the fragments' predicted centroids.
-  rows_.clear();
-  row_contacts_.clear();
-  joint_rows_ = 0;
-  for (std::uint32_t k : first_interface_rows_) {
-    const GluedInterface& g = interfaces_[k];
-    // Joint rows close their whole jump each step (beta = 1).
-    Vec2 point;
-    ConstraintRow row = detail::interface_row(
-        g, predicted_particle_[g.body_a], predicted_particle_[g.body_b], 1.0, h, h_theta, point);
-    row.body_a = particles_[g.body_a].fragment;
-    row.body_b = particles_[g.body_b].fragment;
-    prepare_row(row, point - predicted_fragment_[row.body_a].p,
-                point - predicted_fragment_[row.body_b].p, inv_mass_);
-    rows_.push_back(row);
-    row_contacts_.push_back({g.body_a, g.body_b, point, k});
-    ++joint_rows_;
-  }
-  for (std::size_t i = 0; i < manifolds_.size(); ++i) {
-    const Manifold& m = manifolds_[i];
-    const std::uint32_t a = manifold_pairs_[i].first;
-    const std::uint32_t b = manifold_pairs_[i].second;
-    const double mu = detail::contact_friction(interfaces_, interface_of(a, b), o.friction);
-    for (int k = 0; k < m.count; ++k) {
-      ConstraintRow row = detail::contact_row(m, k, mu, h_theta, o);
-      row.body_a = particles_[a].fragment;
-      row.body_b = particles_[b].fragment;
-      prepare_row(row, m.points[k].point - predicted_fragment_[row.body_a].p,
-                  m.points[k].point - predicted_fragment_[row.body_b].p, inv_mass_);
-      rows_.push_back(row);
-      row_contacts_.push_back({a, b, m.points[k].point, -1, m.points[k].gap});
-    }
-  }
-  lap(clock, prof.prepare);
-
-  // Stage 5 — warm start: contact keys merge-walked against the previous step's (both sorted by
-  // particle pair); joint rows carry their interface's last impulse.
-  detail::warm_start_rows(o.warm_start, std::span<ConstraintRow>(rows_), joint_rows_, keys_,
-                          previous_, velocity_, inv_mass_);
-  lap(clock, prof.warm_start);
-
-  // Stage 6 — iterate: the particle-level NLGS on fragment bodies.
-  report.solve = solve_nlgs(rows_, velocity_, inv_mass_, o.nlgs);
-  lap(clock, prof.iterate);
-
-  // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.
-  for (std::size_t f = 0; f < nf; ++f) {
+void FragmentWorld::integrate_stage() {
+  const double h = options_.world.dt;
+  const double theta = options_.world.theta;
+  for (std::size_t f = 0; f < fragments_.size(); ++f) {
     Fragment& fr = fragments_[f];
     if (fr.kind == BodyKind::fixed) continue;
     if (!detail::integrate_pose(fr.position, fr.angle, v_begin_[f], velocity_[f], h, theta)) {
@@ -692,11 +567,6 @@ void FragmentWorld::solve_pass(FragmentStepReport& report) {
                                std::to_string(fr.bodies.size()) + " bodies)");
     }
   }
-  lap(clock, prof.integrate);
-
-  // Stage 8 — interface forces: particle balances, least complementary energy per fragment.
-  interface_force_stage(report);
-  lap(clock, prof.interface_forces);
 }
 
 void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
@@ -725,9 +595,11 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
       required[b].moment = p.inertia * dw * inv_h - p.torque;
     }
   }
-  for (std::size_t k = 0; k < rows_.size(); ++k) {
-    const ConstraintRow& r = rows_[k];
-    const RowContact& c = row_contacts_[k];
+  const std::span<const ConstraintRow> rows = problem_.rows();
+  const std::span<const RowSite> sites = problem_.sites();
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const ConstraintRow& r = rows[k];
+    const RowSite& c = sites[k];
     const Vec2 on_b = inv_h * detail::row_impulse(r);
     if (fragments_[r.body_b].forces) {
       required[c.particle_b].force = required[c.particle_b].force - on_b;
@@ -822,24 +694,11 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
 }
 
 std::vector<ContactPoint> FragmentWorld::contacts() const {
-  std::vector<ContactPoint> out;
-  const double inv_h = 1.0 / options_.world.dt;
-  for (std::size_t k = joint_rows_; k < rows_.size(); ++k) {
-    const RowContact& c = row_contacts_[k];
-    out.push_back({c.particle_a, c.particle_b, c.point, rows_[k].normal, c.gap,
-                   rows_[k].impulse_n * inv_h, rows_[k].impulse_t * inv_h});
-  }
-  return out;
+  return problem_.contact_points(options_.world.dt);
 }
 
 Vec2 FragmentWorld::constraint_force_on(std::uint32_t body) const {
-  Vec2 f;
-  for (std::size_t k = 0; k < rows_.size(); ++k) {
-    const Vec2 p = detail::row_impulse(rows_[k]);
-    if (row_contacts_[k].particle_b == body) f = f + p;
-    if (row_contacts_[k].particle_a == body) f = f - p;
-  }
-  return (1.0 / options_.world.dt) * f;
+  return problem_.force_on(body, options_.world.dt);
 }
 
 double FragmentWorld::kinetic_energy() const {

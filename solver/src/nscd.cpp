@@ -16,20 +16,6 @@ using detail::finite;
 using detail::lap;
 using detail::num;
 
-Profile& Profile::operator+=(const Profile& o) {
-  free_velocity += o.free_velocity;
-  broad_phase += o.broad_phase;
-  narrow_phase += o.narrow_phase;
-  prepare += o.prepare;
-  warm_start += o.warm_start;
-  iterate += o.iterate;
-  integrate += o.integrate;
-  update_damage += o.update_damage;
-  store_impulses += o.store_impulses;
-  total += o.total;
-  return *this;
-}
-
 void validate(const WorldOptions& o) {
   if (!(o.dt > 0.0 && std::isfinite(o.dt))) bad("NSCD: dt must be > 0 s, got " + num(o.dt));
   if (o.allow_unstable_theta) {
@@ -101,12 +87,12 @@ std::uint32_t World::add_interface(const InterfaceDef& def) {
   interfaces_.push_back(
       detail::make_glued_interface(def, transform(def.body_a), transform(def.body_b), area));
   const auto index = static_cast<std::uint32_t>(interfaces_.size() - 1);
-  detail::insert_interface(interface_by_pair_, def.body_a, def.body_b, index);
+  interface_by_pair_.insert(def.body_a, def.body_b, index);
   return index;
 }
 
 std::int64_t World::interface_of(std::uint32_t a, std::uint32_t b) const {
-  return detail::find_interface(interface_by_pair_, a, b);
+  return interface_by_pair_.find(a, b);
 }
 
 void World::set_imposed_velocity(std::uint32_t body, Vec2 v, double w) {
@@ -126,6 +112,11 @@ Transform World::transform(std::uint32_t b) const {
   return {position_[b], Rotation::from_angle(angle_[b])};
 }
 
+ParticleState World::particle_state() const {
+  // Every particle is its own body: no body map, arms from its own predicted centroid.
+  return {polygon_, kind_, predicted_, {}, predicted_};
+}
+
 StepReport World::step() {
   StepReport report;
   report.step = step_;
@@ -135,6 +126,9 @@ StepReport World::step() {
   const double h = options_.dt;
   const double theta = options_.theta;
   const std::size_t n = body_count();
+
+  // Stage 0 — topology: every particle is a body of the contact problem; nothing to group.
+  lap(clock, prof[Stage::topology]);
 
   // Stage 1 — free velocity v_free = v- + h M^-1 F, and the predicted configuration
   // q_m = q- + h (1 - theta) v- on which contacts are detected.
@@ -156,53 +150,66 @@ StepReport World::step() {
     }
     predicted_[i] = detail::predicted_transform(position_[i], angle_[i], v_begin_[i], h, theta);
   }
-  lap(clock, prof.free_velocity);
+  lap(clock, prof[Stage::free_velocity]);
 
-  // Stage 2 — broad phase on the predicted configuration.
-  broad_phase_stage(predicted_);
-  lap(clock, prof.broad_phase);
+  // Stage 2 — broad phase on the predicted configuration, boxes swept by h v.
+  const ParticleState particles = particle_state();
+  displacement_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) displacement_[i] = h * Vec2{velocity_[i].vx, velocity_[i].vy};
+  problem_.update_broad_phase(broad_phase_, particles, displacement_,
+                              options_.anticipation_distance);
+  lap(clock, prof[Stage::broad_phase]);
 
   // Stage 3 — narrow phase: manifolds of candidate pairs, minus intact glued pairs.
-  narrow_phase_stage(predicted_);
-  lap(clock, prof.narrow_phase);
+  problem_.find_contacts(broad_phase_, particles, interfaces_, interface_by_pair_, options_);
+  lap(clock, prof[Stage::narrow_phase]);
 
-  // Stage 4 — prepare: rows of intact interfaces then contact points (arms, W, bias).
-  prepare_stage(predicted_);
-  lap(clock, prof.prepare);
+  // Stage 4 — prepare: rows of every intact interface, then contact points (arms, W, bias).
+  intact_.clear();
+  for (std::uint32_t k = 0; k < interfaces_.size(); ++k) {
+    if (interfaces_[k].intact) intact_.push_back(k);
+  }
+  problem_.build_rows(particles, intact_, interfaces_, interface_by_pair_,
+                      options_.interface_drift_correction, options_, inv_mass_);
+  lap(clock, prof[Stage::prepare]);
 
   // Stage 5 — warm start from the previous step's impulses.
-  warm_start_stage();
-  lap(clock, prof.warm_start);
+  problem_.warm_start(options_.warm_start, velocity_, inv_mass_);
+  lap(clock, prof[Stage::warm_start]);
 
   // Stage 6 — iterate: NLGS on the Signorini–Coulomb and bilateral rows.
-  report.solve = solve_nlgs(rows_, velocity_, inv_mass_, options_.nlgs);
-  lap(clock, prof.iterate);
+  report.solve = solve_nlgs(problem_.rows(), velocity_, inv_mass_, options_.nlgs);
+  lap(clock, prof[Stage::iterate]);
 
   // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on non-finite state.
-  integrate_stage(v_begin_);
-  lap(clock, prof.integrate);
+  integrate_stage();
+  lap(clock, prof[Stage::integrate]);
 
-  // Stage 8 — update damage with this step's interface forces; fractures at the step's end.
-  {
-    // Interface rows come first, in the order of the intact interfaces.
-    std::size_t row = 0;
-    for (GluedInterface& g : interfaces_) {
-      if (!g.intact) continue;
-      g.impulse_n = rows_[row].impulse_n;
-      g.impulse_t = rows_[row].impulse_t;
-      ++row;
-    }
+  // Stage 8 — interface forces: each intact interface's row impulse.
+  const std::span<const ConstraintRow> rows = problem_.rows();
+  const std::span<const RowSite> sites = problem_.sites();
+  for (std::size_t k = 0; k < problem_.interface_rows(); ++k) {
+    GluedInterface& g = interfaces_[static_cast<std::size_t>(sites[k].interface)];
+    g.impulse_n = rows[k].impulse_n;
+    g.impulse_t = rows[k].impulse_t;
   }
+  lap(clock, prof[Stage::interface_forces]);
+
+  // Stage 9 — update damage with this step's interface forces; fractures at the step's end.
   report.broken_this_step =
       update_interface_damage(interfaces_, h, options_.damage_update, step_, broken_);
-  lap(clock, prof.update_damage);
+  lap(clock, prof[Stage::update_damage]);
 
-  // Stage 9 — store contact impulses for the next warm start.
-  store_impulses_stage();
-  lap(clock, prof.store_impulses);
+  // Stage 10 — split: nothing to do; a broken interface's pair is an ordinary contact pair
+  // from the next step on.
+  lap(clock, prof[Stage::split]);
 
-  report.contact_points = rows_.size() - interface_rows_;
-  report.interface_rows = interface_rows_;
+  // Stage 11 — store contact impulses for the next warm start.
+  problem_.store_impulses();
+  lap(clock, prof[Stage::store_impulses]);
+
+  report.contact_points = problem_.contact_rows();
+  report.interface_rows = problem_.interface_rows();
   prof.total = std::chrono::duration<double>(Clock::now() - begin).count();
   total_profile_ += prof;
   time_ += h;
@@ -210,89 +217,13 @@ StepReport World::step() {
   return report;
 }
 
-void World::broad_phase_stage(std::span<const Transform> predicted) {
-  const std::size_t n = body_count();
-  boxes_.resize(n);
-  displacement_.resize(n);
-  const double margin = options_.anticipation_distance;
-  for (std::size_t i = 0; i < n; ++i) {
-    boxes_[i] = detail::widened_box(polygon_[i], predicted[i], margin);
-    displacement_[i] = options_.dt * Vec2{velocity_[i].vx, velocity_[i].vy};
-  }
-  broad_phase_.update(boxes_, displacement_);
-}
-
-void World::narrow_phase_stage(std::span<const Transform> predicted) {
-  keys_.clear();
-  manifolds_.clear();
-  const ManifoldOptions mo = detail::manifold_options(options_);
-  for (const BodyPair& p : broad_phase_.pairs()) {
-    if (kind_[p.first] != BodyKind::dynamic && kind_[p.second] != BodyKind::dynamic) continue;
-    // Tight boxes first: the fat ones overlap far more often than the polygons.
-    if (!overlaps(boxes_[p.first], boxes_[p.second])) continue;
-    const std::int64_t glued = interface_of(p.first, p.second);
-    if (glued >= 0 && interfaces_[static_cast<std::size_t>(glued)].intact) continue;
-    const Manifold m = collide_polygons(polygon_[p.first], predicted[p.first],
-                                        polygon_[p.second], predicted[p.second], mo);
-    if (m.count == 0) continue;
-    manifolds_.push_back(m);
-    // One key per point; the manifold index is recovered from the running count.
-    detail::append_contact_keys(keys_, p.first, p.second, m);
-  }
-}
-
-void World::prepare_stage(std::span<const Transform> predicted) {
-  const double h = options_.dt;
-  const double h_theta = h * options_.theta;
-  rows_.clear();
-  // Intact interfaces: jump delta_m at the predicted configuration, bias delta_m / (h theta).
-  interface_rows_ = 0;
-  for (const GluedInterface& g : interfaces_) {
-    if (!g.intact) continue;
-    const Transform& xa = predicted[g.body_a];
-    const Transform& xb = predicted[g.body_b];
-    // A compliant interface's jump is its elastic opening (c/S) F: it enters in full. Only a
-    // rigid interface's jump is drift, recovered at the rate beta.
-    const double beta = g.compliance > 0.0 ? 1.0 : options_.interface_drift_correction;
-    Vec2 point;
-    ConstraintRow row = detail::interface_row(g, xa, xb, beta, h, h_theta, point);
-    row.body_a = g.body_a;
-    row.body_b = g.body_b;
-    prepare_row(row, point - xa.p, point - xb.p, inv_mass_);
-    rows_.push_back(row);
-    ++interface_rows_;
-  }
-  // Contact points.
-  std::size_t key = 0;
-  for (const Manifold& m : manifolds_) {
-    const std::uint64_t pk = keys_[key].pair;
-    const auto a = static_cast<std::uint32_t>(pk >> 32);
-    const auto b = static_cast<std::uint32_t>(pk & 0xffffffffu);
-    const double mu = detail::contact_friction(interfaces_, interface_of(a, b), options_.friction);
-    for (int k = 0; k < m.count; ++k, ++key) {
-      ConstraintRow row = detail::contact_row(m, k, mu, h_theta, options_);
-      row.body_a = a;
-      row.body_b = b;
-      prepare_row(row, m.points[k].point - predicted[a].p, m.points[k].point - predicted[b].p,
-                  inv_mass_);
-      rows_.push_back(row);
-    }
-  }
-}
-
-void World::warm_start_stage() {
-  // Both key lists are sorted by pair (the broad phase reports sorted pairs).
-  detail::warm_start_rows(options_.warm_start, std::span<ConstraintRow>(rows_), interface_rows_,
-                          keys_, previous_, velocity_, inv_mass_);
-}
-
-void World::integrate_stage(std::span<const BodyVelocity> v_begin) {
+void World::integrate_stage() {
   const double h = options_.dt;
   const double theta = options_.theta;
   for (std::size_t i = 0; i < body_count(); ++i) {
     if (kind_[i] == BodyKind::fixed) continue;
     const BodyVelocity& b = velocity_[i];
-    if (!detail::integrate_pose(position_[i], angle_[i], v_begin[i], b, h, theta)) {
+    if (!detail::integrate_pose(position_[i], angle_[i], v_begin_[i], b, h, theta)) {
       throw std::runtime_error("NSCD: non-finite state at step " + std::to_string(step_) +
                                " (t = " + num(time_) + " s) in body " + std::to_string(i) +
                                ": x = (" + num(position_[i].x) + ", " + num(position_[i].y) +
@@ -302,41 +233,19 @@ void World::integrate_stage(std::span<const BodyVelocity> v_begin) {
   }
 }
 
-void World::store_impulses_stage() {
-  detail::store_contact_impulses(keys_, std::span<const ConstraintRow>(rows_), interface_rows_,
-                                 previous_);
-}
-
-std::vector<ContactPoint> World::contacts() const {
-  std::vector<ContactPoint> out;
-  const double inv_h = 1.0 / options_.dt;
-  std::size_t r = interface_rows_;
-  for (const Manifold& m : manifolds_) {
-    for (int k = 0; k < m.count; ++k, ++r) {
-      const ConstraintRow& row = rows_[r];
-      out.push_back({row.body_a, row.body_b, m.points[k].point, row.normal, m.points[k].gap,
-                     row.impulse_n * inv_h, row.impulse_t * inv_h});
-    }
-  }
-  return out;
-}
+std::vector<ContactPoint> World::contacts() const { return problem_.contact_points(options_.dt); }
 
 Vec2 World::constraint_force_on(std::uint32_t body) const {
-  Vec2 f;
-  for (const ConstraintRow& r : rows_) {
-    const Vec2 p = detail::row_impulse(r);
-    if (r.body_b == body) f = f + p;
-    if (r.body_a == body) f = f - p;
-  }
-  return (1.0 / options_.dt) * f;
+  return problem_.force_on(body, options_.dt);
 }
 
 World::InterfaceResidual World::interface_residual() const {
   InterfaceResidual out;
-  if (interface_rows_ == 0) return out;
+  const std::size_t interface_rows = problem_.interface_rows();
+  if (interface_rows == 0) return out;
   double sum = 0.0;
-  for (std::size_t k = 0; k < interface_rows_; ++k) {
-    const ConstraintRow& r = rows_[k];
+  for (std::size_t k = 0; k < interface_rows; ++k) {
+    const ConstraintRow& r = problem_.rows()[k];
     const Vec2 u = local_velocity(r, velocity_);
     const double en = u.x + r.bias_n + r.compliance * r.impulse_n;
     const double et = u.y + r.bias_t + r.compliance * r.impulse_t;
@@ -344,7 +253,7 @@ World::InterfaceResidual World::interface_residual() const {
     sum += e2;
     out.max = std::max(out.max, std::sqrt(e2));
   }
-  out.rms = std::sqrt(sum / static_cast<double>(interface_rows_));
+  out.rms = std::sqrt(sum / static_cast<double>(interface_rows));
   return out;
 }
 

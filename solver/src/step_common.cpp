@@ -46,11 +46,6 @@ BodyMass checked_body_mass(const BodyDef& def, const MassProperties& shape, doub
   return out;
 }
 
-void insert_interface(InterfaceIndex& index, std::uint32_t a, std::uint32_t b, std::uint32_t k) {
-  const auto key = pair_key(a, b);
-  index.insert(std::lower_bound(index.begin(), index.end(), std::make_pair(key, 0u)), {key, k});
-}
-
 GluedInterface make_glued_interface(const InterfaceDef& def, const Transform& xa,
                                     const Transform& xb, double area) {
   GluedInterface g;

@@ -29,12 +29,6 @@ inline void lap(Clock::time_point& start, double& slot) {
   start = now;
 }
 
-// Key of an unordered body pair: the smaller index in the high 32 bits.
-inline std::uint64_t pair_key(std::uint32_t a, std::uint32_t b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(a) << 32) | b;
-}
-
 // True when both components are finite.
 inline bool finite(Vec2 v) {
   return std::isfinite(v.x) && std::isfinite(v.y);
@@ -61,26 +55,12 @@ struct BodyMass {
 BodyMass checked_body_mass(const BodyDef& def, const MassProperties& shape, double thickness,
                            const std::string& who);
 
-// Sorted (pair_key, interface index) list: the interface that glues two bodies, by bisection.
-using InterfaceIndex = std::vector<std::pair<std::uint64_t, std::uint32_t>>;
-
-// Index of the interface between a and b, -1 if none.
-inline std::int64_t find_interface(const InterfaceIndex& index, std::uint32_t a, std::uint32_t b) {
-  const auto key = pair_key(a, b);
-  const auto it = std::lower_bound(index.begin(), index.end(), std::make_pair(key, 0u));
-  if (it != index.end() && it->first == key) return it->second;
-  return -1;
-}
-
-// Records interface k between a and b, keeping the list sorted.
-void insert_interface(InterfaceIndex& index, std::uint32_t a, std::uint32_t b, std::uint32_t k);
-
 // Checks the body indices and kinds (kind_of(b) gives a body's kind), geometry, compliance and
 // law of an interface definition, and that its bodies are not glued yet. Returns its area
 // S = length x thickness, m^2. Errors start with `who` ("interface 7").
 template <class KindOf>
 double checked_interface_area(const InterfaceDef& def, std::size_t bodies, KindOf kind_of,
-                              double thickness, const InterfaceIndex& index,
+                              double thickness, const InterfacePairs& index,
                               const std::string& who) {
   if (def.body_a >= bodies || def.body_b >= bodies || def.body_a == def.body_b) {
     bad(who + ": bodies " + std::to_string(def.body_a) + ", " + std::to_string(def.body_b) +
@@ -104,7 +84,7 @@ double checked_interface_area(const InterfaceDef& def, std::size_t bodies, KindO
   } catch (const std::invalid_argument& e) {
     bad(who + ": " + e.what());
   }
-  if (find_interface(index, def.body_a, def.body_b) >= 0) {
+  if (index.find(def.body_a, def.body_b) >= 0) {
     bad(who + ": the two bodies are already glued");
   }
   return area;
@@ -136,113 +116,6 @@ inline void add_free_velocity(BodyVelocity& v, const InverseMass& inv, Vec2 forc
   v.vx += h * inv.mass * force.x;
   v.vy += h * inv.mass * force.y;
   v.w += h * inv.inertia * torque;
-}
-
-// Tight box of a placed polygon widened by `margin` on every side (the broad phase's input).
-inline Aabb widened_box(const Polygon& polygon, const Transform& x, double margin) {
-  Aabb b = polygon_box(polygon, x);
-  b.lower = b.lower - Vec2{margin, margin};
-  b.upper = b.upper + Vec2{margin, margin};
-  return b;
-}
-
-// The narrow phase's options from the world's.
-inline ManifoldOptions manifold_options(const WorldOptions& o) {
-  ManifoldOptions mo;
-  mo.anticipation_distance = o.anticipation_distance;
-  mo.reference_face_tolerance = o.reference_face_tolerance;
-  return mo;
-}
-
-// Appends one warm-start key (pair, feature, zero impulses) per point of the manifold of a, b.
-template <class Key>
-void append_contact_keys(std::vector<Key>& keys, std::uint32_t a, std::uint32_t b,
-                         const Manifold& m) {
-  for (int k = 0; k < m.count; ++k) keys.push_back({pair_key(a, b), m.points[k].feature, 0.0, 0.0});
-}
-
-// Friction of a contact between two bodies: that of their (broken) interface `glued` if they
-// were glued, else the default.
-inline double contact_friction(std::span<const GluedInterface> interfaces, std::int64_t glued,
-                               double friction) {
-  return glued >= 0 ? interfaces[static_cast<std::size_t>(glued)].material.mu : friction;
-}
-
-// Bilateral row of an intact interface whose bodies are placed at xa and xb (predicted): the
-// jump delta_m enters the bias as beta delta_m / (h theta), the compliance as
-// c / (S h^2 theta); the row starts from the interface's last impulse. Its bodies and arms are
-// the caller's (prepare_row); `point` receives the midpoint of the two anchors, world.
-inline ConstraintRow interface_row(const GluedInterface& g, const Transform& xa,
-                                   const Transform& xb, double beta, double h, double h_theta,
-                                   Vec2& point) {
-  const Vec2 pa = apply(xa, g.anchor_a);
-  const Vec2 pb = apply(xb, g.anchor_b);
-  point = 0.5 * (pa + pb);
-  ConstraintRow row;
-  row.kind = RowKind::interface;
-  row.normal = rotate(xa.q, g.normal_a);
-  const Vec2 jump = pb - pa;
-  row.bias_n = beta * dot(jump, row.normal) / h_theta;
-  row.bias_t = beta * dot(jump, perp(row.normal)) / h_theta;
-  row.compliance = g.compliance / (g.area * h * h_theta);
-  row.impulse_n = g.impulse_n;
-  row.impulse_t = g.impulse_t;
-  return row;
-}
-
-// Signorini–Coulomb row of point k of a manifold, friction mu. Bias gap / (h theta) for an
-// open gap (the point may close it within the step); for an overlap deeper than the slop,
-// overlap_correction (gap + slop) / (h theta) < 0 (the point must separate); else 0.
-// Its bodies and arms are the caller's (prepare_row).
-inline ConstraintRow contact_row(const Manifold& m, int k, double mu, double h_theta,
-                                 const WorldOptions& o) {
-  ConstraintRow row;
-  row.kind = RowKind::contact;
-  row.normal = m.normal;
-  row.friction = mu;
-  const double gap = m.points[k].gap;
-  row.bias_n = gap >= 0.0 ? gap / h_theta
-                          : o.overlap_correction * std::min(gap + o.overlap_slop, 0.0) / h_theta;
-  return row;
-}
-
-// Warm start. Off: every row starts from zero. On: contact row first_contact + k takes the
-// previous step's impulse of keys[k]'s (pair, feature), found by a merge-walk (both key lists
-// are sorted by pair), then every row's impulse is applied to the velocities.
-template <class Key>
-void warm_start_rows(bool warm_start, std::span<ConstraintRow> rows, std::size_t first_contact,
-                     const std::vector<Key>& keys, const std::vector<Key>& previous,
-                     std::span<BodyVelocity> velocity, std::span<const InverseMass> inv_mass) {
-  if (!warm_start) {
-    for (ConstraintRow& r : rows) r.impulse_n = r.impulse_t = 0.0;
-    return;
-  }
-  std::size_t j = 0;
-  for (std::size_t k = 0; k < keys.size(); ++k) {
-    const Key& key = keys[k];
-    while (j < previous.size() && previous[j].pair < key.pair) ++j;
-    ConstraintRow& row = rows[first_contact + k];
-    for (std::size_t i = j; i < previous.size() && previous[i].pair == key.pair; ++i) {
-      if (previous[i].feature == key.feature) {
-        row.impulse_n = previous[i].impulse_n;
-        row.impulse_t = previous[i].impulse_t;
-        break;
-      }
-    }
-  }
-  apply_impulses(rows, velocity, inv_mass);
-}
-
-// Stores the contact rows' impulses (from first_contact on) in their keys, which become the
-// previous step's for the next warm start.
-template <class Key>
-void store_contact_impulses(std::vector<Key>& keys, std::span<const ConstraintRow> rows,
-                            std::size_t first_contact, std::vector<Key>& previous) {
-  for (std::size_t k = 0; k < keys.size(); ++k) {
-    keys[k].impulse_n = rows[first_contact + k].impulse_n;
-    keys[k].impulse_t = rows[first_contact + k].impulse_t;
-  }
-  previous.swap(keys);
 }
 
 // q+ = q- + h ((1 - theta) a + theta b) for one pose (a: v-, b: v+). Returns whether the new

@@ -1,4 +1,4 @@
-// Fragment-level non-smooth contact dynamics (model-notes §5, issue 5).
+// Fragment-level non-smooth contact dynamics (docs/model.md, docs/fragment-solver.md).
 //
 // An intact interface is rigid (paper §2), so every set of particles joined by intact
 // interfaces moves as ONE rigid body: a fragment. The Moreau–Jean step of nscd.hpp is solved
@@ -9,7 +9,9 @@
 // for contact detection, placed by its fragment: x_p = X_f + R(Theta_f) l_p, angle_p = Theta_f +
 // alpha_p (l_p, alpha_p fixed in the fragment frame). The broad phase, narrow phase
 // (collide_polygons), ConstraintRow / prepare_row / solve_nlgs and its convergence test are the
-// particle-level solver's own functions; only the bodies they see are fragments.
+// particle-level solver's own functions; only the bodies they see are fragments. step() runs
+// the numbered stages of step_profile.hpp, the same list as World::step(), and its contact
+// problem is the same ContactProblem with particles mapped to their fragments.
 //
 // Interface forces. Over the step each particle p of fragment f must receive from its
 // interfaces the wrench that closes its own balance of momentum at the predicted configuration
@@ -45,7 +47,7 @@
 // list, the cracks switched on by Woodbury (FragmentForceSolver extras). A closed crack whose |T| exceeds mu |N| is kept closed: sliding would be a relative
 // motion, which the rigid fragment excludes as it excludes mechanisms (documented approximation).
 //
-// Hinges and mechanisms (HingePolicy). The paper's interface carries no moment (model-notes §1):
+// Hinges and mechanisms (HingePolicy). The paper's interface carries no moment (docs/model.md):
 // it is a pin. A particle held by a single intact interface, or two parts of a grain held
 // together by one interface (a crack about to run through), can turn about that pin, and the
 // particle-level solver lets them; a set of particles joined by pins is rigid only if the pins
@@ -75,12 +77,14 @@
 
 #include "fracture/solver/body.hpp"
 #include "fracture/solver/broad_phase.hpp"
+#include "fracture/solver/contact_problem.hpp"
 #include "fracture/solver/contact_solver.hpp"
 #include "fracture/solver/fragment_forces.hpp"
 #include "fracture/solver/interface.hpp"
 #include "fracture/solver/interface_law.hpp"
 #include "fracture/solver/manifold.hpp"
 #include "fracture/solver/nscd.hpp"
+#include "fracture/solver/step_profile.hpp"
 
 namespace fracture::solver {
 
@@ -99,14 +103,6 @@ struct FragmentWorldOptions {
   int force_threads = 1;
 };
 
-/// Wall-clock seconds per stage (the particle World's stages plus the fragment ones).
-struct FragmentProfile {
-  double topology = 0, free_velocity = 0, broad_phase = 0, narrow_phase = 0, prepare = 0,
-         warm_start = 0, iterate = 0, integrate = 0, interface_forces = 0, update_damage = 0,
-         split = 0, store_impulses = 0, total = 0;
-  FragmentProfile& operator+=(const FragmentProfile& o);
-};
-
 struct FragmentStepReport {
   std::int64_t step = 0;            ///< index of the step just done (0-based)
   NlgsReport solve;                 ///< of the last pass
@@ -117,7 +113,7 @@ struct FragmentStepReport {
   int passes = 1;                   ///< solves of this step (> 1 only with resolve)
   double force_residual = 0.0;      ///< max over fragments of FragmentForceSolver residual, 1
   double force_imbalance = 0.0;     ///< max over fragments of the wrenches' net part, 1
-  FragmentProfile profile;
+  Profile profile;                  ///< seconds per stage (step_profile.hpp)
 };
 
 class FragmentWorld {
@@ -150,8 +146,8 @@ public:
   Vec2 velocity(std::uint32_t b) const;
   double angular_velocity(std::uint32_t b) const;
   double mass(std::uint32_t b) const { return particles_[b].mass; }
-  BodyKind kind(std::uint32_t b) const { return particles_[b].kind; }
-  const Polygon& polygon(std::uint32_t b) const { return particles_[b].polygon; }
+  BodyKind kind(std::uint32_t b) const { return kind_[b]; }
+  const Polygon& polygon(std::uint32_t b) const { return polygon_[b]; }
   Transform transform(std::uint32_t b) const;
   /// The WorldOptions part, as World::options() (so code driving either solver reads
   /// options().dt alike); fragment_options() has the fragment-level choices too.
@@ -185,17 +181,14 @@ public:
   double kinetic_energy() const;
   /// FNV-1a hash of per-body positions, angles and velocities, as World::state_hash().
   std::uint64_t state_hash() const;
-  const FragmentProfile& total_profile() const { return total_profile_; }
+  const Profile& total_profile() const { return total_profile_; }
 
 private:
   struct Particle {
-    Polygon polygon;
-    BodyKind kind = BodyKind::dynamic;
     double mass = 0.0, inertia = 0.0; ///< kg, kg m^2 (0 for immobile bodies)
     Vec2 force;                        ///< applied, N
     double torque = 0.0;               ///< applied, N m
     BodyVelocity imposed;              ///< for imposed_velocity bodies
-    std::uint32_t fragment = 0;
     Vec2 local_position;               ///< centroid in the fragment frame, m
     double local_angle = 0.0;          ///< rad
   };
@@ -212,17 +205,6 @@ private:
     std::shared_ptr<const FragmentForceSolver> cracked;
     std::vector<std::uint32_t> cracked_for;
   };
-  struct RowContact {                      ///< per row: which particles it joins, where
-    std::uint32_t particle_a = 0, particle_b = 0;
-    Vec2 point;                            ///< world, predicted configuration, m
-    std::int64_t interface = -1;           ///< joint rows: the interface index
-    double gap = 0.0;                      ///< contact rows: gap at the predicted configuration, m
-  };
-  struct ContactKey {
-    std::uint64_t pair = 0;
-    std::uint32_t feature = 0;
-    double impulse_n = 0, impulse_t = 0;
-  };
   struct Snapshot;
 
   void rebuild_fragments();
@@ -235,8 +217,11 @@ private:
   std::shared_ptr<const FragmentForceSolver>
   local_force_solver(const Fragment& f, const std::vector<std::uint32_t>& glue,
                      const std::vector<std::uint32_t>& extra) const;
-  void solve_pass(FragmentStepReport& report);
+  ParticleState particle_state() const;
+  void free_velocity_stage();
+  void integrate_stage();
   void interface_force_stage(FragmentStepReport& report);
+  void restart_step(Snapshot& start);
   // One fragment's least-energy solve (and its closed-crack active set) into interfaces_ and
   // forces_; safe to run concurrently for different fragments.
   void fragment_forces(std::size_t fragment, const std::vector<Wrench>& required, double& residual,
@@ -246,24 +231,22 @@ private:
   std::int64_t interface_of(std::uint32_t a, std::uint32_t b) const;
 
   FragmentWorldOptions options_;
+  // particles (bodies of the narrow phase), cold
   std::vector<Particle> particles_;
+  std::vector<Polygon> polygon_;
+  std::vector<BodyKind> kind_;
+  std::vector<std::uint32_t> fragment_of_; ///< per particle
   std::vector<GluedInterface> interfaces_;
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> interface_by_pair_; // sorted
-  std::vector<std::uint32_t> first_interface_rows_; // intact interfaces between fragments
-  // fragments: cold and hot parts
+  InterfacePairs interface_by_pair_;
+  std::vector<std::uint32_t> joint_interfaces_; ///< intact interfaces between fragments
+  // fragments (bodies of the contact problem): cold and hot parts
   std::vector<Fragment> fragments_;
   std::vector<BodyVelocity> velocity_;  ///< per fragment (hot)
   std::vector<InverseMass> inv_mass_;   ///< per fragment (hot)
   bool topology_dirty_ = true;
-  // rows of the current pass: joint rows first, then contact points
-  std::vector<ConstraintRow> rows_;
-  std::vector<RowContact> row_contacts_;
-  std::size_t joint_rows_ = 0;
-  std::vector<ContactKey> keys_, previous_;
-  std::vector<Manifold> manifolds_;
-  std::vector<BodyPair> manifold_pairs_;
+  // the step's contact problem (joint rows first, then contact points) and its work arrays
   BroadPhase broad_phase_;
-  std::vector<Aabb> boxes_;
+  ContactProblem problem_;
   std::vector<Vec2> displacement_;
   std::vector<Transform> predicted_fragment_;
   std::vector<Transform> predicted_particle_;
@@ -274,7 +257,7 @@ private:
   std::size_t factorizations_ = 0;
   double time_ = 0.0;
   std::int64_t step_ = 0;
-  FragmentProfile total_profile_;
+  Profile total_profile_;
 };
 
 /// Throws std::invalid_argument describing the first invalid option.

@@ -4,7 +4,7 @@
 //
 // An interface joins bodies a and b at the centre of their shared edge (anchors fixed in each
 // body's frame, coincident at gluing) with a normal fixed in a's frame, pointing from a to b.
-// It transmits a force and no moment (the paper assumes sigma homogeneous on S, model-notes §1).
+// It transmits a force and no moment (the paper assumes sigma homogeneous on S; docs/model.md).
 // Sign convention: the solver impulse r = (r_n, r_t) acts on b (positive r_n pushes b away,
 // i.e. compression), so the law's tension-positive force is F_N = -r_n/h, F_t = r_t/h.
 //
@@ -16,8 +16,10 @@
 // re-solving inside the step.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "fracture/solver/interface_law.hpp"
@@ -39,6 +41,34 @@ struct GluedInterface {
   std::int64_t broken_at_step = -1;        ///< step index at whose end it broke, -1 if intact
   double critical_damage = 0.0;  ///< d just before the jump to 1/m (valid once broken)
   double fracture_time = 0.0;    ///< seconds into the breaking step when g_f reached 0
+};
+
+/// Key of an unordered body pair: the smaller index in the high 32 bits.
+inline std::uint64_t body_pair_key(std::uint32_t a, std::uint32_t b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(a) << 32) | b;
+}
+
+/// Which interface glues two bodies: (pair key, interface index) kept sorted, found by
+/// bisection. At most one interface per pair.
+class InterfacePairs {
+public:
+  /// Records interface k between a and b.
+  void insert(std::uint32_t a, std::uint32_t b, std::uint32_t k) {
+    const auto key = body_pair_key(a, b);
+    sorted_.insert(std::lower_bound(sorted_.begin(), sorted_.end(), std::make_pair(key, 0u)),
+                   {key, k});
+  }
+  /// Index of the interface between a and b, -1 if none.
+  std::int64_t find(std::uint32_t a, std::uint32_t b) const {
+    const auto key = body_pair_key(a, b);
+    const auto it = std::lower_bound(sorted_.begin(), sorted_.end(), std::make_pair(key, 0u));
+    if (it != sorted_.end() && it->first == key) return it->second;
+    return -1;
+  }
+
+private:
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> sorted_;
 };
 
 /// Tension-positive interface force of a step from the impulse on b (see header comment).

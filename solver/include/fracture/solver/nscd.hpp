@@ -12,9 +12,9 @@
 // theta < 0.5 creates energy (in free fall by m |g| h^2 (1/2 - theta) per step) and is refused
 // unless WorldOptions::allow_unstable_theta is set (used only by the test that shows it).
 //
-// step() reads top to bottom as named stages, each timed into Profile:
-//   free velocity, broad phase, narrow phase, prepare, warm start, iterate, integrate,
-//   update damage, store impulses.
+// step() reads top to bottom as the numbered stages of step_profile.hpp, each timed into
+// Profile, the same list as FragmentWorld::step(); stages 2-5 and 11 are ContactProblem's,
+// with every particle its own body.
 // Hot data (velocities, inverse masses) live in flat arrays indexed by body; rows refer to
 // bodies by index. The solver never sees a scene or mesh: pipeline/ builds it body by body.
 #pragma once
@@ -26,10 +26,12 @@
 
 #include "fracture/solver/body.hpp"
 #include "fracture/solver/broad_phase.hpp"
+#include "fracture/solver/contact_problem.hpp"
 #include "fracture/solver/contact_solver.hpp"
 #include "fracture/solver/interface.hpp"
 #include "fracture/solver/interface_law.hpp"
 #include "fracture/solver/manifold.hpp"
+#include "fracture/solver/step_profile.hpp"
 
 namespace fracture::solver {
 
@@ -69,23 +71,6 @@ struct InterfaceDef {
   law::Material material;     ///< interface law parameters
   double damage = 0.0;        ///< initial d, [0, 1/m)
   double compliance = 0.0;    ///< c, m^3/N (jump = c/S F); 0 = rigid
-};
-
-/// Wall-clock seconds per stage.
-/// One contact point of a step, as World::contacts() and FragmentWorld::contacts() report it.
-struct ContactPoint {
-  std::uint32_t body_a = 0, body_b = 0; ///< particles or walls
-  Vec2 point;                           ///< world, predicted configuration, m
-  Vec2 normal;                          ///< unit, from a to b
-  double gap = 0.0;                     ///< at the predicted configuration, m (< 0: overlap)
-  double normal_force = 0.0;            ///< N, compression > 0
-  double tangential_force = 0.0;        ///< N
-};
-
-struct Profile {
-  double free_velocity = 0, broad_phase = 0, narrow_phase = 0, prepare = 0, warm_start = 0,
-         iterate = 0, integrate = 0, update_damage = 0, store_impulses = 0, total = 0;
-  Profile& operator+=(const Profile& o);
 };
 
 struct StepReport {
@@ -135,8 +120,8 @@ public:
 
   std::span<const GluedInterface> interfaces() const { return interfaces_; }
   /// Rows of the last step: intact interfaces first, then contact points.
-  std::span<const ConstraintRow> rows() const { return rows_; }
-  std::size_t interface_row_count() const { return interface_rows_; }
+  std::span<const ConstraintRow> rows() const { return problem_.rows(); }
+  std::size_t interface_row_count() const { return problem_.interface_rows(); }
   /// Contact points of the last step (the rows after the interface rows), with their gaps.
   std::vector<ContactPoint> contacts() const;
   /// Sum of the forces (N) that the last step's rows applied to a body (impulses / h).
@@ -157,19 +142,14 @@ public:
   const Profile& total_profile() const { return total_profile_; }
 
 private:
-  void broad_phase_stage(std::span<const Transform> predicted);
-  void narrow_phase_stage(std::span<const Transform> predicted);
-  void prepare_stage(std::span<const Transform> predicted);
-  void warm_start_stage();
-  void integrate_stage(std::span<const BodyVelocity> v_begin);
-  void store_impulses_stage();
+  ParticleState particle_state() const;
+  void integrate_stage();
   std::int64_t interface_of(std::uint32_t a, std::uint32_t b) const;
 
   WorldOptions options_;
   // hot
   std::vector<BodyVelocity> velocity_;
   std::vector<InverseMass> inv_mass_;
-  std::vector<ConstraintRow> rows_;
   // per body, cold
   std::vector<Vec2> position_;
   std::vector<double> angle_;
@@ -179,22 +159,14 @@ private:
   std::vector<Vec2> applied_force_;
   std::vector<double> applied_torque_;
   std::vector<BodyVelocity> imposed_;
-  // contacts: the row's pair and feature, parallel to the contact part of rows_
-  struct ContactKey {
-    std::uint64_t pair = 0;
-    std::uint32_t feature = 0;
-    double impulse_n = 0, impulse_t = 0;
-  };
-  std::vector<ContactKey> keys_, previous_;
-  std::vector<Vec2> arms_; // per row: arm a, arm b (prepare stage)
-  std::vector<Manifold> manifolds_;
   // interfaces
   std::vector<GluedInterface> interfaces_;
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> interface_by_pair_; // sorted
+  InterfacePairs interface_by_pair_;
+  std::vector<std::uint32_t> intact_; ///< intact interfaces of this step, ascending
   std::vector<std::uint32_t> broken_;
-  std::size_t interface_rows_ = 0;
+  // the step's contact problem and its work arrays
   BroadPhase broad_phase_;
-  std::vector<Aabb> boxes_;
+  ContactProblem problem_;
   std::vector<Vec2> displacement_;
   std::vector<Transform> predicted_;
   std::vector<BodyVelocity> v_begin_;
