@@ -1,13 +1,21 @@
 # Tests mirror the source tree: tests/<module>/test_<file>.cpp tests <module>/src/<file>.cpp.
-# fracture_add_test(NAME SOURCES ... LIBS ...) builds one GoogleTest executable and registers
-# its tests with CTest. Labels: the module name; "slow" for anything over a few seconds.
+# fracture_add_test(NAME SOURCES ... LIBS ... LABELS ... [ONE_PROCESS]) builds one GoogleTest
+# executable and registers its tests with CTest, each test its own process (so they run in
+# parallel), or with ONE_PROCESS the whole executable as one CTest test: for suites whose tests
+# share an expensive fixture (SetUpTestSuite), which would otherwise be rebuilt in every process.
+# Labels: the module name; "slow" for anything over a few seconds (the sanitizer pass skips it).
 function(fracture_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "ONE_PROCESS" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   fracture_set_warnings(${name})
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+  if(ARG_ONE_PROCESS)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
+  else()
+    gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 add_subdirectory(solver)

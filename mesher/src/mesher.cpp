@@ -1,4 +1,4 @@
-// Voronoi cells of Poisson-disk seeds clipped to a convex outline (model-notes §4).
+// Voronoi cells of Poisson-disk seeds clipped to a convex outline (docs/model.md §4).
 //
 // Each cell is built on its own: the outline, in coordinates centred on the seed, clipped by
 // the bisector half-plane of every Delaunay neighbour (Sutherland-Hodgman on a convex

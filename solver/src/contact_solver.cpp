@@ -9,26 +9,26 @@
 namespace fracture::solver {
 namespace {
 
-// Body a loses, body b gains the impulse dn n + dt t. Immobile bodies (zero inverse mass and
+// Body a loses, body b gains the impulse increment dr_n n + dr_t t (N s). Immobile bodies (zero inverse mass and
 // inertia) are not written at all, so rows of two parts that share a wall can run in parallel.
-inline void apply_delta(const ConstraintRow& row, double dn, double dt, BodyVelocity* v,
+inline void apply_delta(const ConstraintRow& row, double dr_n, double dr_t, BodyVelocity* v,
                         const InverseMass* inv) {
   const Vec2 t = perp(row.normal);
-  const double px = dn * row.normal.x + dt * t.x;
-  const double py = dn * row.normal.y + dt * t.y;
+  const double px = dr_n * row.normal.x + dr_t * t.x;
+  const double py = dr_n * row.normal.y + dr_t * t.y;
   const InverseMass ia = inv[row.body_a];
   const InverseMass ib = inv[row.body_b];
   if (ia.mass != 0.0 || ia.inertia != 0.0) {
     BodyVelocity& a = v[row.body_a];
     a.vx -= ia.mass * px;
     a.vy -= ia.mass * py;
-    a.w -= ia.inertia * (row.ra_n * dn + row.ra_t * dt);
+    a.w -= ia.inertia * (row.ra_n * dr_n + row.ra_t * dr_t);
   }
   if (ib.mass != 0.0 || ib.inertia != 0.0) {
     BodyVelocity& b = v[row.body_b];
     b.vx += ib.mass * px;
     b.vy += ib.mass * py;
-    b.w += ib.inertia * (row.rb_n * dn + row.rb_t * dt);
+    b.w += ib.inertia * (row.rb_n * dr_n + row.rb_t * dr_t);
   }
 }
 
@@ -167,9 +167,9 @@ inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel,
     }
   }
   // 4. Apply the change to both bodies.
-  const double dn = r.x - row.impulse_n;
-  const double dt = r.y - row.impulse_t;
-  apply_delta(row, dn, dt, vel, im);
+  const double dr_n = r.x - row.impulse_n;
+  const double dr_t = r.y - row.impulse_t;
+  apply_delta(row, dr_n, dr_t, vel, im);
   row.impulse_n = r.x;
   row.impulse_t = r.y;
   // 5. Velocity change since this row's previous visit, caused by the other rows: the row
@@ -184,7 +184,7 @@ inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel,
     norms.sum_wr2 += wrn * wrn + wrt * wrt;
   }
   if constexpr (Record) {
-    last_u[index] = {u.x + row.w_nn * dn + row.w_nt * dt, u.y + row.w_nt * dn + row.w_tt * dt};
+    last_u[index] = {u.x + row.w_nn * dr_n + row.w_nt * dr_t, u.y + row.w_nt * dr_n + row.w_tt * dr_t};
   }
 }
 

@@ -6,7 +6,8 @@ add_dependencies(test_interface_scene fracture)
 fracture_add_test(test_sample_preparation SOURCES test_sample_preparation.cpp LIBS fracture_pipeline LABELS pipeline)
 fracture_add_test(test_run_control SOURCES test_run_control.cpp LIBS fracture_pipeline LABELS pipeline)
 fracture_add_test(test_grain_crush_scene SOURCES test_grain_crush_scene.cpp LIBS fracture_pipeline LABELS "pipeline;slow")
-fracture_add_test(test_oedometer SOURCES test_oedometer.cpp LIBS fracture_pipeline VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS pipeline)
+# One process: the OedometerRun tests share one run (SetUpTestSuite).
+fracture_add_test(test_oedometer SOURCES test_oedometer.cpp LIBS fracture_pipeline VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS pipeline ONE_PROCESS)
 target_compile_definitions(test_oedometer PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
 add_dependencies(test_oedometer fracture)
 # `fracture mesh` and `fracture shapes generate` end to end (runs the fracture executable).

@@ -171,7 +171,7 @@ TEST(Interface, FracturedPairSlidesWithTheMaterialFriction) {
   w.add_interface(glue(base, block, {0.5 * kSide, 0}, {0, 1}, kSide, m));
   const double weight = w.mass(block) * 9.81;
   const double push = 0.6 * weight; // > 0.3 weight (slides) and < 0.9 weight
-  // The interface transmits no moment (model-notes §1): a push at the centroid would pivot the
+  // The interface transmits no moment (docs/model.md §2): a push at the centroid would pivot the
   // block about the glue point, so the torque of the push about that point is cancelled.
   w.set_applied_force(block, {push, 0.0}, push * 0.5 * kSide);
   const StepReport first = w.step();

@@ -1,4 +1,4 @@
-// Grain outlines to glued-particle assemblies (model-notes §4).
+// Grain outlines to glued-particle assemblies (docs/model.md §4).
 //
 // Method: Poisson-disk seeds inside the outline at a minimum spacing s = spacing_factor * L
 // (L the target particle size); their Delaunay triangulation (CGAL) gives each seed's
@@ -77,7 +77,7 @@ struct GrainInfo {
 };
 
 /// One or several meshed grains. Interfaces join particles of the same grain only: grains
-/// touch but are not glued to each other (model-notes §3).
+/// touch but are not glued to each other (docs/model.md §4).
 struct Assembly {
   std::vector<Particle> particles;
   std::vector<Interface> interfaces;

@@ -10,11 +10,13 @@
 //   contact   (Signorini–Coulomb, inelastic shock law, LMGC90 "RGR"-like):
 //             0 <= r_n  _|_  U_n >= 0,   |r_t| <= mu r_n,   U_t = 0 if |r_t| < mu r_n,
 //             r_t = -mu r_n sign(U_t) otherwise;   b_n = max(gap, 0)/(h theta), b_t = 0;
-//   interface (bilateral, glued, model-notes §1):   U + C r = 0, both components;
+//   interface (bilateral, glued, docs/model.md §2):   U + C r = 0, both components;
 //             b = delta_m/(h theta) (displacement jump at the predicted configuration),
 //             C = c/(S h^2 theta) (compliance c/S; 0 = rigid, the default).
 // The gap term lets a contact kept ahead of time (manifold.hpp) act only if it would close
-// within the step; an overlapping contact (gap < 0) is only stopped, never pushed out.
+// within the step. An overlapping contact (gap < 0) is only stopped by default; with
+// WorldOptions::overlap_correction > 0 its bias b_n = overlap_correction (gap + slop)/(h theta)
+// < 0 pushes it out at that fraction of the overlap per step (contact_problem.cpp).
 //
 // NLGS: rows are visited in a fixed or shuffled order; each is solved exactly for its own
 // impulse with the others frozen (2x2 local problem, closed form: no contact / stick / slide),

@@ -1,4 +1,4 @@
-// Interface forces inside a rigid fragment (model-notes §5).
+// Interface forces inside a rigid fragment (docs/model.md §5).
 //
 // A fragment is a set of particles joined by intact interfaces. The interfaces are rigid, so the
 // fragment moves as one rigid body and kinematics says nothing about the forces inside it. Each

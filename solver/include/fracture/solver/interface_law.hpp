@@ -92,7 +92,7 @@ struct StabilityCheck {
 /// ok/warning/error for a scheme at m dt / eta (see docs/interface-law.md for the thresholds).
 StabilityCheck stability_check(const Material& material, double dt, DamageUpdate update);
 
-// --- Closed forms for the single-interface study (paper §3.1, model-notes §2) ---------------
+// --- Closed forms for the single-interface study (paper §3.1, docs/model.md §3) -------------
 
 /// Damage under a monotonic stress ramp, as a function of x = sigma/sigma0, with
 /// tau = eta sigma_dot / sigma0 and x0 = 1 - m d0: the corrected Eq. (6)
