@@ -1,7 +1,8 @@
 # fracture: rigid particles glued by damaging interfaces, solved by non-smooth contact dynamics.
 # Data flows shapes/ -> mesher/ -> pipeline/ -> solver/ -> output/; see docs/architecture.md.
 cmake_minimum_required(VERSION 3.25)
-project(fracture VERSION 0.1.0 LANGUAGES CXX)
+# C is enabled only for FindHDF5 (pulled in by FCLib), which test-compiles a C file.
+project(fracture VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -27,6 +28,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(OpenMP COMPONENTS CXX)
+find_package(fclib 3.1 REQUIRED CONFIG)
 
 add_subdirectory(solver)
 add_subdirectory(mesher)

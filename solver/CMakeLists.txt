@@ -6,6 +6,7 @@ add_library(fracture_solver
   src/manifold.cpp
   src/contact_solver.cpp
   src/contact_problem.cpp
+  src/local_problem.cpp
   src/step_profile.cpp
   src/topology.cpp
   src/interface.cpp
