@@ -29,6 +29,8 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(OpenMP COMPONENTS CXX)
 find_package(fclib 3.1 REQUIRED CONFIG)
+# fclib-config.cmake clears CMAKE_CXX_STANDARD: set it again.
+set(CMAKE_CXX_STANDARD 20)
 
 add_subdirectory(solver)
 add_subdirectory(mesher)
