@@ -7,6 +7,7 @@ add_library(fracture_solver
   src/contact_solver.cpp
   src/contact_problem.cpp
   src/local_problem.cpp
+  src/event_jump.cpp
   src/step_profile.cpp
   src/topology.cpp
   src/interface.cpp

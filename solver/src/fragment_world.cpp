@@ -465,6 +465,7 @@ FragmentStepReport FragmentWorld::step() {
     const std::size_t broken = update_interface_damage(interfaces_, h, o.damage_update, step_, broken_);
     for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) {
       forces_[broken_[i]] = {};
+      interfaces_[broken_[i]].broken_at_time = time_ + interfaces_[broken_[i]].fracture_time;
     }
     report.broken_this_step += broken;
     if (broken > 0) topology_dirty_ = true;
@@ -691,6 +692,25 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
       forces_[fr.interfaces[i]] = interface_force(g.impulse_n, g.impulse_t, h);
     }
   }
+}
+
+std::size_t FragmentWorld::advance_at_rest(double duration) {
+  if (!(duration > 0.0 && std::isfinite(duration))) {
+    bad("advance_at_rest: duration must be > 0 s, got " + num(duration));
+  }
+  const std::size_t broken =
+      advance_interface_damage(interfaces_, options_.world.dt, duration, step_ - 1, broken_);
+  for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) {
+    forces_[broken_[i]] = {};
+    interfaces_[broken_[i]].broken_at_time = time_ + interfaces_[broken_[i]].fracture_time;
+  }
+  if (broken > 0) topology_dirty_ = true; // the next step regroups the fragments
+  time_ += duration;
+  return broken;
+}
+
+double FragmentWorld::next_fracture_in() const {
+  return solver::next_fracture_in(interfaces_, options_.world.dt);
 }
 
 std::vector<ContactPoint> FragmentWorld::contacts() const {

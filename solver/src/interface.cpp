@@ -1,17 +1,26 @@
 #include "fracture/solver/interface.hpp"
 
+#include <algorithm>
+#include <limits>
+
 namespace fracture::solver {
 
-std::size_t update_interface_damage(std::span<GluedInterface> interfaces, double dt,
-                                    law::DamageUpdate method, std::int64_t step,
-                                    std::vector<std::uint32_t>& broken) {
+namespace {
+
+// Damage of every intact interface over `duration` with the force of its impulse taken over
+// `impulse_dt`, then all that fractured break together.
+std::size_t advance(std::span<GluedInterface> interfaces, double impulse_dt, double duration,
+                    law::DamageUpdate method, std::int64_t step,
+                    std::vector<std::uint32_t>& broken) {
+  const double dt = duration;
   const std::size_t before = broken.size();
   // Pass 1: every intact interface with this step's force; nothing changes state yet.
   for (std::size_t k = 0; k < interfaces.size(); ++k) {
     GluedInterface& g = interfaces[k];
     if (!g.intact) continue;
     const law::DamageStep s = law::update_damage(
-        g.material, g.area, interface_force(g.impulse_n, g.impulse_t, dt), g.damage, dt, method);
+        g.material, g.area, interface_force(g.impulse_n, g.impulse_t, impulse_dt), g.damage, dt,
+        method);
     g.damage = s.damage;
     if (s.fractured) {
       g.critical_damage = s.critical_damage;
@@ -28,6 +37,31 @@ std::size_t update_interface_damage(std::span<GluedInterface> interfaces, double
     g.impulse_n = g.impulse_t = 0.0;
   }
   return broken.size() - before;
+}
+
+} // namespace
+
+std::size_t update_interface_damage(std::span<GluedInterface> interfaces, double dt,
+                                    law::DamageUpdate method, std::int64_t step,
+                                    std::vector<std::uint32_t>& broken) {
+  return advance(interfaces, dt, dt, method, step, broken);
+}
+
+std::size_t advance_interface_damage(std::span<GluedInterface> interfaces, double step_dt,
+                                     double duration, std::int64_t step,
+                                     std::vector<std::uint32_t>& broken) {
+  return advance(interfaces, step_dt, duration, law::DamageUpdate::exact, step, broken);
+}
+
+double next_fracture_in(std::span<const GluedInterface> interfaces, double step_dt) {
+  double t = std::numeric_limits<double>::infinity();
+  for (const GluedInterface& g : interfaces) {
+    if (!g.intact) continue;
+    t = std::min(t, law::time_to_fracture(g.material, g.area,
+                                          interface_force(g.impulse_n, g.impulse_t, step_dt),
+                                          g.damage));
+  }
+  return t;
 }
 
 } // namespace fracture::solver

@@ -75,6 +75,16 @@ double fracture_damage(const Material& mat, double area, Force force) {
   return (1.0 - effective_force(mat, force) / fracture_yield_force(mat, area)) / mat.m;
 }
 
+double time_to_fracture(const Material& mat, double area, Force force, double damage) {
+  if (fracture_yield(mat, area, force, damage) >= 0.0) return 0.0;
+  const double offset = growth_offset(mat, area, force);
+  const double rate0 = offset + mat.m * damage;
+  if (rate0 <= 0.0) return std::numeric_limits<double>::infinity();
+  // The same expression as the exact update of update_damage, so the two agree to the bit.
+  const double rate_frac = offset + mat.m * fracture_damage(mat, area, force);
+  return (mat.eta / mat.m) * std::log(rate_frac / rate0);
+}
+
 DamageStep update_damage(const Material& mat, double area, Force force, double damage,
                          double dt, DamageUpdate update) {
   DamageStep step;

@@ -198,6 +198,10 @@ StepReport World::step() {
   // Stage 9 — update damage with this step's interface forces; fractures at the step's end.
   report.broken_this_step =
       update_interface_damage(interfaces_, h, options_.damage_update, step_, broken_);
+  for (std::size_t i = broken_.size() - report.broken_this_step; i < broken_.size(); ++i) {
+    GluedInterface& g = interfaces_[broken_[i]];
+    g.broken_at_time = time_ + g.fracture_time;
+  }
   lap(clock, prof[Stage::update_damage]);
 
   // Stage 10 — split: nothing to do; a broken interface's pair is an ordinary contact pair
@@ -232,6 +236,22 @@ void World::integrate_stage() {
     }
   }
 }
+
+std::size_t World::advance_at_rest(double duration) {
+  if (!(duration > 0.0 && std::isfinite(duration))) {
+    bad("advance_at_rest: duration must be > 0 s, got " + num(duration));
+  }
+  const std::size_t broken =
+      advance_interface_damage(interfaces_, options_.dt, duration, step_ - 1, broken_);
+  for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) {
+    GluedInterface& g = interfaces_[broken_[i]];
+    g.broken_at_time = time_ + g.fracture_time;
+  }
+  time_ += duration;
+  return broken;
+}
+
+double World::next_fracture_in() const { return solver::next_fracture_in(interfaces_, options_.dt); }
 
 std::vector<ContactPoint> World::contacts() const { return problem_.contact_points(options_.dt); }
 

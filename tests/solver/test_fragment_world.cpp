@@ -10,11 +10,13 @@
 #include <numeric>
 #include <random>
 #include <set>
+#include <sstream>
 #include <string>
 #include <tuple>
 #include <cstdio>
 #include <vector>
 
+#include "fracture/solver/event_jump.hpp"
 #include "solver/solver_fixtures.hpp"
 
 namespace fracture::solver {
@@ -559,12 +561,13 @@ Ordering ordering(std::size_t bodies, std::size_t interfaces, std::uint64_t seed
 }
 
 std::string describe(const std::vector<Event>& events, std::size_t count = 30) {
-  std::string s;
+  // (a stream, not string concatenation: g++ 12 at -O3 warns falsely on the latter, -Wrestrict)
+  std::ostringstream s;
   for (std::size_t i = 0; i < std::min(count, events.size()); ++i) {
-    s += "(" + std::to_string(events[i].step) + ": " + std::to_string(events[i].a) + "-" +
-         std::to_string(events[i].b) + ") ";
+    s << "(" << events[i].step << ": " << events[i].a << "-" << events[i].b << ") ";
   }
-  return s + "... " + std::to_string(events.size()) + " in all";
+  s << "... " << events.size() << " in all";
+  return s.str();
 }
 
 // Interface forces of least complementary energy are unique, so the fragment solver breaks the
@@ -887,6 +890,123 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
   EXPECT_EQ(defer_joint, 2385072719874235086u) << "reference hash: " << defer_joint;
   EXPECT_EQ(resolve_joint, 16863727977364857794u) << "reference hash: " << resolve_joint;
   EXPECT_EQ(defer_rigid, 8284491173364640684u) << "reference hash: " << defer_rigid;
+}
+
+
+// --- Event jump (event_jump.hpp) --------------------------------------------------------------
+
+// The pulled wall without gravity and with a balanced pull held at `stress`: at rest, it creeps
+// to delayed fracture through damage alone.
+struct HeldPull {
+  PulledWall wall = pulled_wall(4, 3, 1.0, weak(), 1.0);
+  FragmentWorld world;
+  explicit HeldPull(double stress, const FragmentWorldOptions& o) : world(o) {
+    add_grain(world, wall.grain, 0);
+    for (const auto& [b, f] : wall.loads) world.set_applied_force(b, stress * f, 0.0);
+  }
+  double max_speed() const {
+    double v = 0.0;
+    for (std::uint32_t b = 0; b < world.body_count(); ++b) v = std::max(v, length(world.velocity(b)));
+    return v;
+  }
+  // The first fracture: its time and the interfaces that broke at it.
+  std::pair<double, std::vector<std::uint32_t>> first_fracture() const {
+    double t = 1e300;
+    for (const GluedInterface& g : world.interfaces()) {
+      if (!g.intact) t = std::min(t, g.broken_at_time);
+    }
+    std::vector<std::uint32_t> which;
+    for (std::uint32_t k = 0; k < world.interfaces().size(); ++k) {
+      const GluedInterface& g = world.interfaces()[k];
+      if (!g.intact && g.broken_at_time == t) which.push_back(k);
+    }
+    return {t, which};
+  }
+};
+
+FragmentWorldOptions held_pull_options() {
+  FragmentWorldOptions o;
+  o.world = no_gravity();
+  return o;
+}
+
+// Stepped to its first fracture, and stepped only until quiet then jumped straight to it: the
+// same interfaces break, at the same time to within a step (the stepped run resolves the
+// fracture instant inside its step with the same closed form, so the two differ only by the
+// damage accumulated before the sample came to rest).
+TEST(FragmentWorld, JumpToTheFirstFractureOfAHeldPullAgreesWithStepping) {
+  const double stress = 9.0e4; // Pa: above the damage surface, below the fracture surface
+  HeldPull stepped(stress, held_pull_options());
+  int plain_steps = 0;
+  while (plain_steps < 8000 && stepped.world.step().broken_this_step == 0) ++plain_steps;
+  const auto [t_step, which_step] = stepped.first_fracture();
+  ASSERT_FALSE(which_step.empty()) << "the held pull must break within 8000 steps";
+
+  HeldPull jumped(stress, held_pull_options());
+  QuietDetector quiet(QuietOptions{});
+  int steps = 0;
+  for (; steps < 1000; ++steps) {
+    jumped.world.step();
+    if (quiet.observe(jumped.world.time(), jumped.max_speed(), jumped.world.interfaces(), true)) break;
+  }
+  ASSERT_LT(steps, 1000) << "the balanced pull never came to rest";
+  const double wait = jumped.world.next_fracture_in();
+  ASSERT_TRUE(std::isfinite(wait));
+  ASSERT_GT(wait, 0.0);
+  EXPECT_GT(jumped.world.advance_at_rest(wait), 0u) << "the jump ends at the first fracture";
+  const auto [t_jump, which_jump] = jumped.first_fracture();
+  const double dt = jumped.world.options().dt;
+  EXPECT_NEAR(t_jump, t_step, dt);
+  EXPECT_EQ(which_jump, which_step);
+  EXPECT_NEAR(jumped.world.time(), t_jump, 1e-12);
+  EXPECT_LT(steps * 10, plain_steps) << "the jump must save most of the steps";
+  RecordProperty("plain_steps", plain_steps);
+  RecordProperty("steps_before_jump", steps);
+  // The next step regroups the fragments and goes on from the jump.
+  const FragmentStepReport after = jumped.world.step();
+  EXPECT_GT(after.fragments, 1u);
+}
+
+TEST(FragmentWorld, NothingBreaksBelowTheDamageSurfaceHoweverLongTheJump) {
+  HeldPull held(4.0e4, held_pull_options()); // never breaks (stepping above: 4000 steps)
+  for (int s = 0; s < 40; ++s) held.world.step();
+  EXPECT_TRUE(std::isinf(held.world.next_fracture_in()));
+  EXPECT_EQ(held.world.advance_at_rest(1e6), 0u);
+  EXPECT_NEAR(held.world.time(), 40 * held.world.options().dt + 1e6, 1e-6);
+  for (const GluedInterface& g : held.world.interfaces()) EXPECT_EQ(g.damage, 0.0);
+  EXPECT_THROW(held.world.advance_at_rest(0.0), std::invalid_argument);
+  EXPECT_THROW(held.world.advance_at_rest(-1.0), std::invalid_argument);
+}
+
+// The detector refuses to call a moving sample quiet, needs the whole window, and restarts it
+// when the load is not held or the forces change.
+TEST(QuietDetector, NeedsTheWholeWindowOfRestAndSteadyForces) {
+  QuietOptions o;
+  o.speed = 1e-5;
+  o.window = 0.01;
+  o.force_tolerance = 1e-3;
+  QuietDetector q(o);
+  std::vector<GluedInterface> glue(2);
+  glue[0].impulse_n = 1.0;
+  glue[1].impulse_t = 0.5;
+  const double h = 5e-4;
+  int first_quiet = -1;
+  for (int s = 1; s <= 40 && first_quiet < 0; ++s) {
+    if (q.observe(s * h, 1e-7, glue, true)) first_quiet = s;
+  }
+  // steady forces are seen from the second observation on; then the window of 0.01 s = 20 steps
+  EXPECT_EQ(first_quiet, 22);
+  EXPECT_FALSE(q.observe(41 * h, 2e-5, glue, true)) << "a moving particle ends the rest";
+  EXPECT_FALSE(q.observe(42 * h, 1e-7, glue, true));
+  EXPECT_FALSE(q.observe(43 * h, 1e-7, glue, false)) << "a load that changes ends the rest";
+  glue[0].impulse_n *= 1.01;
+  EXPECT_FALSE(q.observe(44 * h, 1e-7, glue, true)) << "forces that change end the rest";
+  EXPECT_NEAR(q.last_force_change(), 0.01 / 1.01, 1e-12); // relative to the largest force
+  glue[1].intact = false;
+  EXPECT_FALSE(q.observe(45 * h, 1e-7, glue, true)) << "a fracture ends the rest";
+  QuietOptions bad = o;
+  bad.window = 0.0;
+  EXPECT_THROW(QuietDetector{bad}, std::invalid_argument);
 }
 
 } // namespace

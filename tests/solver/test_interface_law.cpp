@@ -320,5 +320,46 @@ TEST(InterfaceLaw, ParsesUpdateNames) {
   EXPECT_THROW(parse_damage_update("rk4"), std::invalid_argument);
 }
 
+// The time to fracture under a held force is the instant the exact update breaks at: a step a
+// hair longer breaks the interface, a hair shorter does not; a chain of small steps agrees with
+// the single jump; and it is the closed-form creep time of a ramp-and-hold once the ramp ends.
+TEST(InterfaceLaw, TimeToFractureIsWhereTheExactUpdateBreaks) {
+  const Material mat = reference();
+  const Force held{1.1e6 * kArea, 0.2e6 * kArea};
+  for (double d0 : {0.0, 0.1, 0.3}) {
+    const double t = time_to_fracture(mat, kArea, held, d0);
+    ASSERT_TRUE(std::isfinite(t));
+    ASSERT_GT(t, 0.0);
+    EXPECT_TRUE(update_damage(mat, kArea, held, d0, t * (1 + 1e-9), DamageUpdate::exact).fractured);
+    EXPECT_FALSE(update_damage(mat, kArea, held, d0, t * (1 - 1e-9), DamageUpdate::exact).fractured);
+    const DamageStep at = update_damage(mat, kArea, held, d0, t, DamageUpdate::exact);
+    EXPECT_TRUE(at.fractured) << "the jump to exactly t must break it (same expression)";
+    // 1000 small exact steps break it in the step that contains t.
+    double d = d0;
+    int steps = 0;
+    const double h = t / 999.5;
+    for (; steps < 2000; ++steps) {
+      const DamageStep s = update_damage(mat, kArea, held, d, h, DamageUpdate::exact);
+      if (s.fractured) {
+        EXPECT_NEAR((steps + s.fracture_fraction) * h, t, 1e-9 * t);
+        break;
+      }
+      d = s.damage;
+    }
+    EXPECT_EQ(steps, 999);
+  }
+  // On or below the damage surface: never; beyond the fracture surface: at once.
+  EXPECT_TRUE(std::isinf(time_to_fracture(mat, kArea, Force{0.8e6 * kArea, 0.0}, 0.0)));
+  EXPECT_TRUE(std::isinf(time_to_fracture(mat, kArea, Force{-5e6 * kArea, 0.0}, 0.5)));
+  EXPECT_EQ(time_to_fracture(mat, kArea, Force{4.0e6 * kArea, 0.0}, 0.0), 0.0);
+  // The ramp-and-hold closed form: rupture = end of the ramp + time to fracture from there.
+  const double rate = 2.3e6, hold = 1.1e6;
+  const AnalyticFracture f = ramp_hold_fracture(mat, rate, hold, 0.0);
+  const double x_h = hold / mat.sigma0;
+  const double d_h = ramp_damage(mat, rate, 0.0, x_h);
+  EXPECT_NEAR(hold / rate + time_to_fracture(mat, kArea, Force{hold * kArea, 0.0}, d_h),
+              f.rupture_time, 1e-12 * f.rupture_time);
+}
+
 } // namespace
 } // namespace fracture::law

@@ -41,6 +41,7 @@ struct GluedInterface {
   std::int64_t broken_at_step = -1;        ///< step index at whose end it broke, -1 if intact
   double critical_damage = 0.0;  ///< d just before the jump to 1/m (valid once broken)
   double fracture_time = 0.0;    ///< seconds into the breaking step when g_f reached 0
+  double broken_at_time = -1.0;  ///< simulated time of the fracture, s (-1 if intact)
 };
 
 /// Key of an unordered body pair: the smaller index in the high 32 bits.
@@ -83,5 +84,17 @@ inline law::Force interface_force(double impulse_n, double impulse_t, double dt)
 std::size_t update_interface_damage(std::span<GluedInterface> interfaces, double dt,
                                     law::DamageUpdate method, std::int64_t step,
                                     std::vector<std::uint32_t>& broken);
+
+/// The same over `duration` seconds in which nothing moves (an event jump, event_jump.hpp):
+/// every intact interface keeps the force of its stored impulse (taken over a step of
+/// `step_dt`) and its damage follows the exact solution of Eq. (4); those that reach fracture
+/// within `duration` break at its end, with fracture_time their instant within it.
+std::size_t advance_interface_damage(std::span<GluedInterface> interfaces, double step_dt,
+                                     double duration, std::int64_t step,
+                                     std::vector<std::uint32_t>& broken);
+
+/// Time (s) until the first intact interface reaches its fracture surface if every force
+/// stays as its stored impulse says (over a step of `step_dt`); +infinity if none ever does.
+double next_fracture_in(std::span<const GluedInterface> interfaces, double step_dt);
 
 } // namespace fracture::solver

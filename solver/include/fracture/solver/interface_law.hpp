@@ -84,6 +84,13 @@ struct DamageStep {
 DamageStep update_damage(const Material& material, double area, Force force, double damage,
                          double dt, DamageUpdate update);
 
+/// Time (s) for an interface at `damage` under a force held constant to reach its fracture
+/// surface, by the exact solution of Eq. (4): u = a + m d grows as u0 exp(m t / eta), fracture at
+/// u_f = a + m d_f, so t_f = (eta / m) ln(u_f / u0). 0 when g_f >= 0 already; +infinity when
+/// the force is on or below the damage surface (u0 <= 0: d never grows). update_damage with the
+/// exact update breaks the interface within a step of length dt exactly when t_f <= dt.
+double time_to_fracture(const Material& material, double area, Force force, double damage);
+
 /// How trustworthy an update scheme is at this step size: the dimensionless m dt / eta decides.
 struct StabilityCheck {
   enum class Level { ok, warning, error } level = Level::ok;

@@ -103,6 +103,17 @@ public:
   /// state is not finite.
   StepReport step();
 
+  /// Event jump (event_jump.hpp): advances the simulated time by `duration` s (> 0) with every
+  /// body held where it is and every intact interface's force held at its last step's value.
+  /// Damage follows the exact solution of Eq. (4); interfaces that reach fracture within the
+  /// jump break at its end (broken_at_time: their own instant; broken_at_step: the last step).
+  /// The caller has established that the sample is at rest (QuietDetector). Returns how many
+  /// interfaces broke. Throws std::invalid_argument for a duration that is not positive.
+  std::size_t advance_at_rest(double duration);
+  /// Seconds until the first intact interface would break at the last step's forces
+  /// (+infinity if none would).
+  double next_fracture_in() const;
+
   // --- state ------------------------------------------------------------------------------
   std::size_t body_count() const { return position_.size(); }
   double time() const { return time_; }
