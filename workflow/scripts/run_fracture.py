@@ -1,0 +1,55 @@
+#!/usr/bin/python3
+"""Runs one `fracture run` into its run directory, resuming it if a previous attempt stopped.
+
+    run_fracture.py EXE SCENE OUT [--set KEY=VALUE ...]
+
+- OUT/summary.json of a completed run: nothing to do.
+- OUT/checkpoint.json of an unfinished run: `fracture run --resume OUT` continues it to the
+  same final bits as an uninterrupted run.
+- otherwise: a fresh run (an unfinished attempt without a checkpoint is cleared first).
+Exits non-zero unless the run completed, so that Snakemake marks the job failed and keeps the
+checkpoint for the next attempt. The child process gets an argument vector: no shell, so paths
+with spaces or quotes are plain paths.
+"""
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+
+def completed(out):
+    try:
+        return json.loads((out / "summary.json").read_text()).get("completed", False)
+    except (OSError, ValueError):
+        return False
+
+
+def main(argv):
+    if len(argv) < 4:
+        print(__doc__, file=sys.stderr)
+        return 2
+    exe, scene, out = argv[1], argv[2], Path(argv[3])
+    overrides = argv[4:]
+    if completed(out):
+        return 0
+    if (out / "checkpoint.json").exists():
+        args = [exe, "run", "--resume", str(out)]
+    else:
+        if out.exists():
+            shutil.rmtree(out)  # an attempt that left no checkpoint: start over
+        args = [exe, "run", scene, "--out", str(out)] + overrides
+    out.parent.mkdir(parents=True, exist_ok=True)
+    log = Path(str(out) + ".log")
+    with open(log, "a") as f:
+        f.write("$ " + " ".join(args) + "\n")
+        f.flush()
+        rc = subprocess.run(args, stdout=f, stderr=subprocess.STDOUT).returncode
+    if rc != 0 or not completed(out):
+        print(f"run_fracture: {out} did not complete (exit {rc}); see {log}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
