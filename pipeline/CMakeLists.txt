@@ -6,6 +6,11 @@ add_library(fracture_pipeline
   src/pile_scene.cpp
   src/grain_crush_scene.cpp
   src/oedometer_scene.cpp
+  src/oedometer_config.cpp
+  src/oedometer_deposit.cpp
+  src/oedometer_loading.cpp
+  src/oedometer_frames.cpp
+  src/oedometer_checkpoint.cpp
   src/oedometer_sample.cpp
   src/run_command.cpp
   src/mesh_command.cpp
@@ -13,6 +18,11 @@ add_library(fracture_pipeline
   src/run_control.cpp
   src/sample_preparation.cpp
   src/scene_common.cpp
+  src/scene_keys.cpp
+  src/grain_source.cpp
+  src/glued_particles.cpp
+  src/platen_loading.cpp
+  src/child_process.cpp
 )
 target_include_directories(fracture_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_pipeline

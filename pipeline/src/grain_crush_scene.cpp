@@ -2,21 +2,28 @@
 // floor and a loading platen driven by a ramp-and-hold stress, solved by the fragment-level
 // solver (default) or the particle-level one, with the same bodies, interfaces and loading.
 //
-// Geometry. Outlines come from a WKT file (the first `grains.count` of it). Each is turned so
+// Geometry. Outlines come from WKT files or are generated (grain_source.hpp: the `grains.*` keys
+// shared with the oedometer; the first `grains.count` of them). Each is turned so
 // that its longest edge lies flat at the bottom, centred on x = 0 and stacked from the floor
 // (y = 0) upwards with `grains.gap` between grains; it is meshed in place (mesher/). The floor is
 // a fixed box below y = 0; the platen is a dynamic box twice as wide as the widest grain, resting
-// `platen.gap` above the top of the column, between two fixed guides 0.1 mm clear of its ends.
-// Loading. sigma(t) = min(stress_rate t, hold_stress); the platen receives the downward force
-// T = sigma e W (W: width of the widest grain, e: thickness, the paper's sigma = |T|/(e W)),
-// evaluated at mid-step, plus its own weight compensated, so the column carries T alone.
+// `platen.gap` above the top of the column, between two fixed guides 20 um clear of its ends.
+// Loading (platen_loading.hpp, shared with the oedometer): sigma(t) = min(stress_rate t,
+// hold_stress); the platen receives the downward force T = sigma e W (W: width of the widest
+// grain, e: material.thickness, the paper's sigma = |T|/(e W)) at mid-step, its weight
+// compensated, so the column carries T alone. Particles and glue: glued_particles.hpp.
 // Outputs. series.csv: time, stress, strain eps = (y_platen(0) - y_platen(t)) / H (H: initial
 // column height), broken fraction nu, fragments (connected components of intact interfaces),
 // NLGS iterations and Quad. summary.json: first_fracture_time, final.{broken_fraction, strain,
 // stress, time}, steps, wall_time_s, the stage profile and the options used.
 #include "fracture/pipeline/scenes.hpp"
 
+#include "glued_particles.hpp"
+#include "grain_source.hpp"
+#include "platen_loading.hpp"
 #include "scene_common.hpp"
+#include "scene_keys.hpp"
+#include "scene_world.hpp"
 
 #include "fracture/mesher/mesher.hpp"
 #include "fracture/mesher/outline.hpp"
@@ -37,88 +44,42 @@
 namespace fracture::pipeline {
 namespace {
 
+using detail::SolverMethod;
+
+// What is special about this kind: the column (grains.gap between stacked grains) and the
+// guided platen; every other key is shared (scene_keys.hpp, grain_source.hpp, platen_loading.hpp).
 struct CrushScene {
-  std::filesystem::path shapes;   ///< WKT file
-  int count = 1;                  ///< grains used, first of the file
-  double particle_size = 0.0055;  ///< m
-  std::uint64_t seed = 1;
-  double density = 2600.0;        ///< kg/m^3
-  double gap = 0.0;               ///< between stacked grains, m
-  double platen_gap = 0.0;        ///< between the column and the platen, m
+  detail::GrainSource grains;
+  double density = detail::kDefaultDensity; ///< kg/m^3
+  double gap = 0.0;                         ///< between stacked grains, m
+  double platen_gap = detail::kDefaultPlatenGap; ///< between the column and the platen, m
   law::Material material;
-  double stress_rate = 0.0;       ///< Pa/s
-  double hold_stress = 0.0;       ///< Pa
-  double duration = 0.0;          ///< s
-  std::string method = "fragment";
+  detail::RampHold loading;
+  SolverMethod method = SolverMethod::fragment;
   solver::FragmentWorldOptions options; ///< .world serves the particle method too
-  double compliance = 0.0;        ///< m^3/N, particle method only
-  double output_interval = 0.0;   ///< s
+  double compliance = 0.0;              ///< m^3/N, particle method only
+  double output_interval = 0.0;         ///< s
 };
-
-int int_in(const SceneConfig& config, std::string_view key, std::int64_t fallback, std::int64_t lo,
-           std::int64_t hi) {
-  const std::int64_t v = config.integer_or(key, fallback);
-  if (v < lo || v > hi) {
-    config.fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  }
-  return static_cast<int>(v);
-}
-
-double positive(const SceneConfig& config, std::string_view key, double fallback, std::string_view unit) {
-  const double v = config.number_or(key, fallback, unit);
-  if (!(v > 0.0) || !std::isfinite(v)) config.fail(key, "expected > 0 " + std::string(unit));
-  return v;
-}
 
 CrushScene read_scene(const SceneConfig& config) {
   CrushScene s;
-  if (config.string_or("kind", "grain_crush") != "grain_crush") {
-    config.fail("kind", "expected 'grain_crush'");
-  }
-  const std::filesystem::path file = config.string("grains.file");
-  s.shapes = file.is_absolute() ? file : config.directory() / file;
-  s.count = int_in(config, "grains.count", 1, 1, 100);
-  s.particle_size = positive(config, "grains.particle_size", s.particle_size, "m");
-  s.seed = static_cast<std::uint64_t>(int_in(config, "grains.seed", 1, 0, 1'000'000'000));
-  s.density = positive(config, "grains.density", s.density, "kg/m^3");
-  s.gap = config.number_or("grains.gap", s.gap, "m");
-  if (!(s.gap >= 0.0)) config.fail("grains.gap", "expected >= 0 m");
-  s.platen_gap = config.number_or("platen.gap", s.platen_gap, "m");
-  if (!(s.platen_gap >= 0.0)) config.fail("platen.gap", "expected >= 0 m");
-
-  s.material.sigma0 = config.number("material.sigma0", "Pa");
-  s.material.r = config.number("material.r", "1");
-  s.material.m = config.number_or("material.m", 1.0, "1");
-  s.material.eta = config.number("material.eta", "s");
-  s.material.mu = config.number_or("material.mu", 1.0, "1");
-
-  s.stress_rate = positive(config, "loading.stress_rate", 1.0, "Pa/s");
-  s.hold_stress = positive(config, "loading.hold_stress", 1.0, "Pa");
-  s.duration = positive(config, "loading.duration", 1.0, "s");
-
+  config.choice_or("kind", "grain_crush", {"grain_crush"});
+  detail::refuse_renamed_keys(config);
+  s.grains = detail::read_grain_source(config);
+  s.gap = config.non_negative_or("grains.gap", s.gap, "m");
+  s.platen_gap = config.non_negative_or("platen.gap", s.platen_gap, "m");
+  s.material = detail::read_material(config);
+  s.density = detail::read_bodies(config, s.options.world);
+  s.loading = detail::read_ramp_hold(config);
   s.method = detail::read_solver_method(config);
-  solver::WorldOptions& w = s.options.world;
-  w.dt = positive(config, "solver.dt", 5e-4, "s");
-  w.theta = config.number_or("solver.theta", w.theta, "1");
-  w.gravity = {0.0, -config.number_or("solver.gravity", 9.81, "m/s^2")};
-  w.thickness = positive(config, "grains.thickness", 1.0, "m");
-  w.friction = config.number_or("contact.friction", 0.5, "1");
-  w.nlgs.max_iterations = int_in(config, "solver.max_iterations", 500, 1, 100'000'000);
-  w.nlgs.tolerance = positive(config, "solver.tolerance", 1e-4, "1");
-  w.nlgs.check_every = int_in(config, "solver.check_every", 1, 1, 1'000'000);
-  const std::string order = config.string_or("solver.order", "fixed");
-  if (order != "fixed" && order != "shuffled") {
-    config.fail("solver.order", "expected 'fixed' or 'shuffled', found '" + order + "'");
-  }
-  w.nlgs.order = order == "fixed" ? solver::RowOrder::fixed : solver::RowOrder::shuffled;
-  w.nlgs.shuffle_seed = static_cast<std::uint64_t>(int_in(config, "solver.shuffle_seed", 1, 0, 1'000'000'000));
+  detail::read_time_stepping(config, s.options.world);
+  detail::read_nlgs(config, s.options.world.nlgs);
   detail::read_solver_policies(config, s.options);
-  s.compliance = config.number_or("solver.compliance", 0.0, "m^3/N");
-  if (!(s.compliance >= 0.0)) config.fail("solver.compliance", "expected >= 0 m^3/N");
-  detail::check_compliance_method(config, s.compliance, s.method);
-  s.output_interval = config.number_or("output.interval", 0.0, "s");
-  if (!(s.output_interval >= 0.0)) config.fail("output.interval", "expected >= 0 s");
-  detail::check_solver_setup(config, s.material, s.options, s.duration, "duration");
+  s.compliance = detail::read_compliance(config, s.method);
+  s.output_interval =
+      detail::read_interval(config, "output.interval", s.loading.duration, "loading.duration");
+  detail::check_solver_setup(config, s.material, s.options, s.loading.duration,
+                             "loading.duration");
   return s;
 }
 
@@ -164,21 +125,12 @@ struct Column {
 };
 
 Column build_column(const CrushScene& scene, const SceneConfig& config) {
-  std::vector<mesher::Outline> outlines;
-  try {
-    outlines = mesher::read_outlines(scene.shapes);
-  } catch (const std::exception& e) {
-    config.fail("grains.file", e.what());
-  }
-  if (static_cast<int>(outlines.size()) < scene.count) {
-    config.fail("grains.count", "the file holds " + std::to_string(outlines.size()) + " outlines, " +
-                                    std::to_string(scene.count) + " requested");
-  }
+  const std::vector<mesher::Outline> outlines = detail::read_grain_outlines(scene.grains, config);
   Column col;
   std::vector<mesher::Outline> placed;
   double base = 0.0;
-  for (int k = 0; k < scene.count; ++k) {
-    mesher::Outline o = stand_on_longest_edge(outlines[static_cast<std::size_t>(k)], base);
+  for (const mesher::Outline& outline : outlines) {
+    mesher::Outline o = stand_on_longest_edge(outline, base);
     double top = base, min_x = 1e300, max_x = -1e300;
     for (const mesher::Point& p : o.vertices) {
       top = std::max(top, p.y);
@@ -190,14 +142,8 @@ Column build_column(const CrushScene& scene, const SceneConfig& config) {
     base = top + scene.gap;
     placed.push_back(std::move(o));
   }
-  mesher::MeshOptions mo;
-  mo.particle_size = scene.particle_size;
-  mo.thickness = scene.options.world.thickness;
-  try {
-    col.assembly = mesher::mesh_assembly(placed, mo, scene.seed);
-  } catch (const std::exception& e) {
-    config.fail("grains.particle_size", e.what());
-  }
+  col.assembly =
+      detail::mesh_grains(placed, scene.grains, scene.options.world.thickness, config);
   return col;
 }
 
@@ -214,69 +160,41 @@ struct Outcome {
   std::string state_hash;
 };
 
-// Connected components of particles through intact interfaces (the scene's own count, the
-// same for both methods).
-std::size_t count_fragments(std::size_t particles, std::span<const solver::GluedInterface> glue,
-                            std::uint32_t first_particle) {
-  std::size_t count = 0;
-  detail::fragment_ids(particles, glue, first_particle, &count);
-  return count;
-}
-
-// The same bodies, interfaces and loading for either solver (they share add_body,
-// add_interface, set_applied_force, step, position, interfaces).
-template <class W>
+// The bodies: floor (body 0), the column's particles and glue, the platen, its two guides.
+template <detail::SceneWorld W>
 Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::CsvSeries& series) {
   const solver::WorldOptions& w = scene.options.world;
   const double e = w.thickness;
-  solver::BodyDef floor;
-  floor.vertices = {{-col.max_width * 2.0, -0.02}, {col.max_width * 2.0, -0.02},
-                    {col.max_width * 2.0, 0.0}, {-col.max_width * 2.0, 0.0}};
-  floor.kind = solver::BodyKind::fixed;
-  world.add_body(floor);
-  const std::uint32_t first_particle = 1;
-  for (const mesher::Particle& p : col.assembly.particles) {
-    solver::BodyDef d;
-    for (const mesher::Point& q : p.polygon) d.vertices.push_back({q.x, q.y});
-    d.density = scene.density;
-    world.add_body(d);
-  }
-  for (const mesher::Interface& f : col.assembly.interfaces) {
-    solver::InterfaceDef d;
-    d.body_a = first_particle + static_cast<std::uint32_t>(f.a);
-    d.body_b = first_particle + static_cast<std::uint32_t>(f.b);
-    d.point = {f.midpoint.x, f.midpoint.y};
-    d.normal = {f.normal.x, f.normal.y};
-    d.length = f.length;
-    d.material = scene.material;
-    d.compliance = scene.compliance;
-    world.add_interface(d);
-  }
-  const double platen_bottom = col.height + scene.platen_gap;
   const double half = col.max_width;
-  solver::BodyDef platen;
-  platen.vertices = {{-half, platen_bottom}, {half, platen_bottom}, {half, platen_bottom + 0.02},
-                     {-half, platen_bottom + 0.02}};
-  platen.density = scene.density;
-  const std::uint32_t platen_body = world.add_body(platen);
+  world.add_body(detail::box_body(-2.0 * half, -0.02, 2.0 * half, 0.0, solver::BodyKind::fixed,
+                                  solver::BodyDef{}.density));
+  const detail::GluedBodies glued = detail::add_glued_particles(
+      world, detail::sample_of(col.assembly), {scene.density, scene.material, scene.compliance});
+  const double platen_bottom = col.height + scene.platen_gap;
+  const std::uint32_t platen_body =
+      world.add_body(detail::box_body(-half, platen_bottom, half, platen_bottom + 0.02,
+                                      solver::BodyKind::dynamic, scene.density));
   // Guides: two fixed walls 20 um clear of the platen's ends keep it from toppling off a
   // grain's top vertex (a platen of thickness t tilts by at most 2 x clearance / t = 2e-3 rad).
   // They stand half a grain width away from the column, so only flying pieces touch them.
   for (double side : {-1.0, 1.0}) {
     const double inner = side * (half + 2e-5), outer = side * (half + 2e-5 + 0.01);
-    solver::BodyDef guide;
-    guide.vertices = {{std::min(inner, outer), 0.0}, {std::max(inner, outer), 0.0},
-                      {std::max(inner, outer), platen_bottom + 0.08},
-                      {std::min(inner, outer), platen_bottom + 0.08}};
-    guide.kind = solver::BodyKind::fixed;
-    world.add_body(guide);
+    world.add_body(detail::box_body(std::min(inner, outer), 0.0, std::max(inner, outer),
+                                    platen_bottom + 0.08, solver::BodyKind::fixed,
+                                    solver::BodyDef{}.density));
   }
   const double platen_y0 = world.position(platen_body).y;
-  const double platen_weight = world.mass(platen_body) * -w.gravity.y;
+  const detail::PlatenLoad load(scene.loading, e, col.max_width,
+                                world.mass(platen_body) * -w.gravity.y);
   const double interfaces = static_cast<double>(col.assembly.interfaces.size());
+  const auto fragments = [&]() {
+    std::size_t count = 0;
+    detail::fragment_ids(glued.count, world.interfaces(), glued.first, &count);
+    return count;
+  };
 
-  auto stress_at = [&](double t) { return std::min(scene.stress_rate * t, scene.hold_stress); };
   Outcome out;
+  detail::FirstFracture first_fracture;
   double next_output = 0.0;
   std::size_t broken = 0;
   double iterations = 0.0;
@@ -284,42 +202,32 @@ Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::C
   double last_quad = 0.0;
   auto record = [&](double t) {
     const double strain = (platen_y0 - world.position(platen_body).y) / platen_bottom;
-    series.add_row({t, stress_at(t), strain, static_cast<double>(broken) / interfaces,
-                    static_cast<double>(count_fragments(col.assembly.particles.size(),
-                                                        world.interfaces(), first_particle)),
-                    static_cast<double>(last_iterations), last_quad});
+    series.add_row({t, scene.loading.stress_at(t), strain, static_cast<double>(broken) / interfaces,
+                    static_cast<double>(fragments()), static_cast<double>(last_iterations),
+                    last_quad});
     next_output = t + scene.output_interval;
   };
   record(0.0);
-  const auto total_steps = static_cast<std::int64_t>(std::ceil(scene.duration / w.dt - 1e-9));
+  const std::int64_t total_steps = detail::step_count(scene.loading.duration, w.dt);
   const auto start = std::chrono::steady_clock::now();
   for (std::int64_t n = 0; n < total_steps; ++n) {
-    const double t_mid = world.time() + 0.5 * w.dt;
-    const double force = stress_at(t_mid) * e * col.max_width;
-    world.set_applied_force(platen_body, {0.0, -force + platen_weight}, 0.0);
+    load.apply(world, platen_body);
     const auto report = world.step();
     iterations += report.solve.iterations;
     last_iterations = report.solve.iterations;
     last_quad = report.solve.quad;
-    if (report.broken_this_step > 0 && !out.first_fracture_time) {
-      // The law's fracture instant within the step (GluedInterface::fracture_time, seconds into
-      // the step) of the earliest interface broken in it.
-      double within = w.dt;
-      for (const solver::GluedInterface& g : world.interfaces()) {
-        if (!g.intact && g.broken_at_step == report.step) within = std::min(within, g.fracture_time);
-      }
-      out.first_fracture_time = world.time() - w.dt + within;
-    }
+    first_fracture.observe(world, report, w.dt);
     broken += report.broken_this_step;
     out.steps = n + 1;
     if (world.time() >= next_output - 1e-9 * w.dt || n + 1 == total_steps) record(world.time());
   }
   out.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.first_fracture_time = first_fracture.time();
   out.broken_fraction = static_cast<double>(broken) / interfaces;
   out.strain = (platen_y0 - world.position(platen_body).y) / platen_bottom;
-  out.stress = stress_at(world.time());
+  out.stress = scene.loading.stress_at(world.time());
   out.iterations_mean = out.steps > 0 ? iterations / static_cast<double>(out.steps) : 0.0;
-  out.fragments = count_fragments(col.assembly.particles.size(), world.interfaces(), first_particle);
+  out.fragments = fragments();
   out.profile = detail::profile_json(world.total_profile());
   out.state_hash = std::to_string(world.state_hash());
   return out;
@@ -337,20 +245,16 @@ void run_grain_crush_scene(const SceneConfig& config, const RunContext& context)
                             {"fragments", "1"},
                             {"iterations", "1"},
                             {"quad", "1"}});
-  Outcome out;
-  if (scene.method == "fragment") {
-    solver::FragmentWorld world(scene.options);
-    out = simulate(world, scene, col, series);
-  } else {
-    solver::World world(scene.options.world);
-    out = simulate(world, scene, col, series);
-  }
+  const Outcome out = detail::with_world_type(scene.method, [&]<class W>(std::type_identity<W>) {
+    W world = detail::make_world<W>(scene.options);
+    return simulate(world, scene, col, series);
+  });
 
   nlohmann::json summary;
   summary["scene"] = config.file().string();
   summary["kind"] = "grain_crush";
-  summary["method"] = scene.method;
-  summary["grains"] = scene.count;
+  summary["method"] = detail::to_string(scene.method);
+  summary["grains"] = col.assembly.grains.size();
   summary["particles"] = col.assembly.particles.size();
   summary["interfaces"] = col.assembly.interfaces.size();
   summary["column_height_m"] = col.height;
@@ -380,7 +284,7 @@ void run_grain_crush_scene(const SceneConfig& config, const RunContext& context)
   series.write(context.out_dir / "series.csv");
   output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
   if (context.interactive) {
-    std::cerr << "grain_crush (" << scene.method << "): " << out.steps << " steps in " << out.wall_time
+    std::cerr << "grain_crush (" << detail::to_string(scene.method) << "): " << out.steps << " steps in " << out.wall_time
               << " s, broken fraction " << out.broken_fraction << ", strain " << out.strain << '\n';
   }
 }

@@ -12,6 +12,8 @@
 // x = s / sigma0 in tension and s / (mu sigma0) in shear.
 #include "fracture/pipeline/scenes.hpp"
 
+#include "scene_keys.hpp"
+
 #include "fracture/output/atomic_file.hpp"
 #include "fracture/output/csv_series.hpp"
 #include "fracture/solver/fragment_world.hpp"
@@ -30,12 +32,11 @@
 namespace fracture::pipeline {
 namespace {
 
-enum class Method { fragment, particle, law };
+using Method = detail::SolverMethod;
 
 struct InterfaceScene {
   Method method = Method::fragment;
-  int max_iterations = 50;     ///< NLGS cap
-  double tolerance = 1e-10;    ///< NLGS tolerance (Quad)
+  solver::NlgsOptions nlgs;    ///< cap and tolerance (scene_keys.hpp)
   law::Material material;
   double initial_damage = 0.0; ///< d0
   double area = 0.0;           ///< S, m^2
@@ -51,14 +52,11 @@ struct InterfaceScene {
 
 InterfaceScene read_scene(const SceneConfig& config) {
   InterfaceScene scene;
-  if (config.string_or("kind", "interface") != "interface") config.fail("kind", "expected 'interface'");
-  scene.material.sigma0 = config.number("material.sigma0", "Pa");
-  scene.material.r = config.number("material.r", "1");
-  scene.material.m = config.number("material.m", "1");
-  scene.material.eta = config.number("material.eta", "s");
-  scene.material.mu = config.number_or("material.mu", 1.0, "1");
-  scene.initial_damage = config.number_or("interface.d0", 0.0, "1");
-  scene.area = config.number("interface.area", "m^2");
+  config.choice_or("kind", "interface", {"interface"});
+  detail::refuse_renamed_keys(config);
+  scene.material = detail::read_material(config);
+  scene.initial_damage = config.non_negative_or("interface.d0", 0.0, "1");
+  scene.area = config.positive("interface.area", "m^2");
   try {
     law::validate(scene.material, scene.area, scene.initial_damage);
   } catch (const std::invalid_argument& e) {
@@ -74,12 +72,10 @@ InterfaceScene read_scene(const SceneConfig& config) {
     config.fail("material.mu", "shear loading needs mu > 0 (with mu = 0 any shear force breaks "
                                "the interface at once)");
   }
-  scene.stress_rate = config.number("loading.stress_rate", "Pa/s");
-  if (!(scene.stress_rate > 0.0)) config.fail("loading.stress_rate", "expected > 0 Pa/s");
-  scene.hold_stress = config.optional_number("loading.hold_stress", "Pa");
-  if (scene.hold_stress && !(*scene.hold_stress > 0.0)) {
-    config.fail("loading.hold_stress", "expected > 0 Pa");
-  }
+  // Unlike the platen kinds (platen_loading.hpp) the hold is optional here: without it the
+  // ramp runs until the interface breaks, the paper's Fig. 1.
+  scene.stress_rate = config.positive("loading.stress_rate", "Pa/s");
+  scene.hold_stress = config.optional_positive("loading.hold_stress", "Pa");
   // Without a hold the ramp always breaks the interface by x = 1/r; with a hold, creep may
   // take long: by default run 100 eta/m past the start of the hold.
   const double ramp_end_time =
@@ -89,11 +85,13 @@ InterfaceScene read_scene(const SceneConfig& config) {
   const double default_duration =
       scene.hold_stress ? ramp_end_time + 100.0 * scene.material.eta / scene.material.m
                         : 1.01 * ramp_end_time;
-  scene.duration = config.number_or("loading.duration", default_duration, "s");
-  if (!(scene.duration > 0.0)) config.fail("loading.duration", "expected > 0 s");
+  scene.duration = config.positive_or("loading.duration", default_duration, "s");
 
-  scene.dt = config.number("solver.dt", "s");
-  if (!(scene.dt > 0.0)) config.fail("solver.dt", "expected > 0 s");
+  scene.dt = config.positive("solver.dt", "s");
+  if (scene.dt > scene.duration) {
+    config.fail("solver.dt", "dt = " + std::to_string(scene.dt) + " s is longer than the loading "
+                             "duration (" + std::to_string(scene.duration) + " s)");
+  }
   if (scene.duration / scene.dt > 1e9) {
     config.fail("solver.dt", "duration / dt exceeds 1e9 steps; choose a larger dt");
   }
@@ -110,22 +108,10 @@ InterfaceScene read_scene(const SceneConfig& config) {
   if (check.level == law::StabilityCheck::Level::warning) {
     scene.warnings.push_back("solver.dt: damage update '" + update + "': " + check.reason);
   }
-  const std::string method = config.string_or("solver.method", "fragment");
-  if (method == "fragment") {
-    scene.method = Method::fragment;
-  } else if (method == "particle") {
-    scene.method = Method::particle;
-  } else if (method == "law") {
-    scene.method = Method::law;
-  } else {
-    config.fail("solver.method", "expected 'fragment', 'particle' or 'law', found '" + method + "'");
-  }
-  scene.max_iterations = static_cast<int>(config.integer_or("solver.max_iterations", 50));
-  if (scene.max_iterations < 1) config.fail("solver.max_iterations", "expected >= 1");
-  scene.tolerance = config.number_or("solver.tolerance", 1e-10, "1");
-  if (!(scene.tolerance > 0.0)) config.fail("solver.tolerance", "expected > 0");
-  scene.output_interval = config.number_or("output.interval", 0.0, "s");
-  if (scene.output_interval < 0.0) config.fail("output.interval", "expected >= 0 s");
+  scene.method = detail::read_solver_method(config, /*law_allowed=*/true);
+  detail::read_nlgs(config, scene.nlgs);
+  scene.output_interval =
+      detail::read_interval(config, "output.interval", scene.duration, "loading.duration");
   config.check_all_used();
   return scene;
 }
@@ -303,8 +289,7 @@ Outcome run_method(const InterfaceScene& scene, output::CsvSeries& series) {
   options.gravity = {0.0, 0.0};
   options.dt = scene.dt;
   options.damage_update = scene.update;
-  options.nlgs.tolerance = scene.tolerance;
-  options.nlgs.max_iterations = scene.max_iterations;
+  options.nlgs = scene.nlgs;
   switch (scene.method) {
   case Method::fragment: {
     SolverStepper<solver::FragmentWorld> stepper(scene, options);
@@ -320,14 +305,6 @@ Outcome run_method(const InterfaceScene& scene, output::CsvSeries& series) {
   return simulate(scene, stepper, series);
 }
 
-const char* method_name(Method m) {
-  switch (m) {
-  case Method::fragment: return "fragment";
-  case Method::particle: return "particle";
-  case Method::law: return "law";
-  }
-  return "?";
-}
 
 nlohmann::json fracture_json(bool fractures, double damage, double ratio, double time) {
   nlohmann::json j;
@@ -372,7 +349,7 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
   summary["kind"] = "interface";
   summary["loading_mode"] = scene.shear ? "shear" : "tension";
   summary["damage_update"] = std::string(law::to_string(scene.update));
-  summary["method"] = method_name(scene.method);
+  summary["method"] = detail::to_string(scene.method);
   summary["max_interface_force_error"] = sim.max_force_error;
   summary["dt_s"] = scene.dt;
   summary["m_dt_over_eta"] = scene.material.m * scene.dt / scene.material.eta;

@@ -6,6 +6,7 @@
 #include "fracture/pipeline/scenes.hpp"
 
 #include "scene_common.hpp"
+#include "scene_keys.hpp"
 
 #include "fracture/output/atomic_file.hpp"
 #include "fracture/output/csv_series.hpp"
@@ -27,58 +28,31 @@ struct PileScene {
   std::int64_t steps = 400;
 };
 
-int positive_int(const SceneConfig& config, std::string_view key, std::int64_t fallback) {
-  const std::int64_t v = config.integer_or(key, fallback);
-  if (v < 1 || v > 100000000) config.fail(key, "expected an integer in [1, 1e8]");
-  return static_cast<int>(v);
-}
-
 PileScene read_scene(const SceneConfig& config) {
   PileScene s;
+  config.choice_or("kind", "pile", {"pile"});
+  detail::refuse_renamed_keys(config);
   solver::PileSpec& p = s.pile;
-  p.count = positive_int(config, "pile.count", p.count);
-  p.columns = positive_int(config, "pile.columns", p.columns);
-  p.pitch = config.number_or("pile.pitch", p.pitch, "m");
-  p.jitter = config.number_or("pile.jitter", p.jitter, "m");
-  p.diameter_min = config.number_or("pile.diameter_min", p.diameter_min, "m");
-  p.diameter_max = config.number_or("pile.diameter_max", p.diameter_max, "m");
-  p.vertices_min = positive_int(config, "pile.vertices_min", p.vertices_min);
-  p.vertices_max = positive_int(config, "pile.vertices_max", p.vertices_max);
-  p.density = config.number_or("pile.density", p.density, "kg/m^3");
-  p.box_width = config.number_or("pile.box_width", p.box_width, "m");
-  p.seed = static_cast<std::uint64_t>(config.integer_or("pile.seed", static_cast<std::int64_t>(p.seed)));
+  const std::int64_t big = 100'000'000;
+  p.count = static_cast<int>(config.integer_in_or("pile.count", p.count, 1, big));
+  p.columns = static_cast<int>(config.integer_in_or("pile.columns", p.columns, 1, big));
+  p.pitch = config.positive_or("pile.pitch", p.pitch, "m");
+  p.jitter = config.non_negative_or("pile.jitter", p.jitter, "m");
+  p.diameter_min = config.positive_or("pile.diameter_min", p.diameter_min, "m");
+  p.diameter_max = config.positive_or("pile.diameter_max", p.diameter_max, "m");
+  p.vertices_min = static_cast<int>(config.integer_in_or("pile.vertices_min", p.vertices_min, 3, 1000));
+  p.vertices_max = static_cast<int>(config.integer_in_or("pile.vertices_max", p.vertices_max, 3, 1000));
+  p.box_width = config.positive_or("pile.box_width", p.box_width, "m");
+  p.seed = config.seed_or("pile.seed", p.seed);
 
   solver::WorldOptions& w = s.world;
-  w.dt = config.number_or("solver.dt", w.dt, "s");
-  w.theta = config.number_or("solver.theta", w.theta, "1");
-  w.friction = config.number_or("solver.friction", w.friction, "1");
-  w.gravity = {0.0, -config.number_or("solver.gravity", 9.81, "m/s^2")};
+  p.density = detail::read_bodies(config, w);
+  detail::read_time_stepping(config, w);
+  detail::read_nlgs(config, w.nlgs);
   w.anticipation_distance =
-      config.number_or("solver.anticipation_distance", w.anticipation_distance, "m");
+      config.positive_or("solver.anticipation_distance", w.anticipation_distance, "m");
   w.warm_start = config.boolean_or("solver.warm_start", w.warm_start);
-  w.nlgs.tolerance = config.number_or("solver.tolerance", w.nlgs.tolerance, "1");
-  w.nlgs.check_every = positive_int(config, "solver.check_every", w.nlgs.check_every);
-  w.nlgs.max_iterations = positive_int(config, "solver.max_iterations", w.nlgs.max_iterations);
-  w.nlgs.relaxation = config.number_or("solver.relaxation", w.nlgs.relaxation, "1");
-  const std::string norm = config.string_or("solver.norm", "quad");
-  if (norm == "quad") {
-    w.nlgs.norm = solver::ConvergenceNorm::quad;
-  } else if (norm == "maxm") {
-    w.nlgs.norm = solver::ConvergenceNorm::maxm;
-  } else if (norm == "both") {
-    w.nlgs.norm = solver::ConvergenceNorm::both;
-  } else {
-    config.fail("solver.norm", "expected quad, maxm or both, found '" + norm + "'");
-  }
-  const std::string order = config.string_or("solver.order", "fixed");
-  if (order == "fixed") {
-    w.nlgs.order = solver::RowOrder::fixed;
-  } else if (order == "shuffled") {
-    w.nlgs.order = solver::RowOrder::shuffled;
-  } else {
-    config.fail("solver.order", "expected fixed or shuffled, found '" + order + "'");
-  }
-  s.steps = positive_int(config, "solver.steps", s.steps);
+  s.steps = config.integer_in_or("solver.steps", s.steps, 1, big);
   config.check_all_used();
   try {
     solver::validate(w);

@@ -223,6 +223,105 @@ std::vector<std::string> SceneConfig::string_list_or(std::string_view key,
   return out;
 }
 
+// --- Checked getters -----------------------------------------------------------------------
+
+namespace {
+std::string format_number(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+} // namespace
+
+std::optional<double> SceneConfig::optional_positive(std::string_view key,
+                                                     std::string_view unit) const {
+  const std::optional<double> v = optional_number(key, unit);
+  if (v && !(*v > 0.0)) {
+    fail(key, "expected > 0 " + std::string(unit) + ", found " + format_number(*v));
+  }
+  return v;
+}
+
+double SceneConfig::positive(std::string_view key, std::string_view unit) const {
+  const std::optional<double> v = optional_positive(key, unit);
+  if (!v) fail(key, "missing: expected a number > 0 in " + std::string(unit));
+  return *v;
+}
+
+double SceneConfig::positive_or(std::string_view key, double fallback,
+                                std::string_view unit) const {
+  return optional_positive(key, unit).value_or(fallback);
+}
+
+double SceneConfig::non_negative_or(std::string_view key, double fallback,
+                                    std::string_view unit) const {
+  const double v = number_or(key, fallback, unit);
+  if (!(v >= 0.0)) fail(key, "expected >= 0 " + std::string(unit) + ", found " + format_number(v));
+  return v;
+}
+
+double SceneConfig::number_in_or(std::string_view key, double fallback, double lo, double hi,
+                                 std::string_view unit) const {
+  const double v = number_or(key, fallback, unit);
+  if (!(v >= lo && v <= hi)) {
+    fail(key, "expected a number in [" + format_number(lo) + ", " + format_number(hi) + "] " +
+                  std::string(unit) + ", found " + format_number(v));
+  }
+  return v;
+}
+
+std::optional<std::int64_t> SceneConfig::optional_integer_in(std::string_view key,
+                                                             std::int64_t lo,
+                                                             std::int64_t hi) const {
+  if (!has(key)) {
+    find(key); // recorded as read
+    return std::nullopt;
+  }
+  const std::int64_t v = integer_or(key, 0);
+  if (v < lo || v > hi) {
+    fail(key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                  "], found " + std::to_string(v));
+  }
+  return v;
+}
+
+std::int64_t SceneConfig::integer_in_or(std::string_view key, std::int64_t fallback,
+                                        std::int64_t lo, std::int64_t hi) const {
+  return optional_integer_in(key, lo, hi).value_or(fallback);
+}
+
+std::optional<std::int64_t> SceneConfig::optional_count(std::string_view key,
+                                                        std::int64_t hi) const {
+  if (has(key) && integer_or(key, 1) == 0) {
+    fail(key, "expected a count in [1, " + std::to_string(hi) +
+                  "], found 0 (0 does not mean \"all\": leave the key out for all)");
+  }
+  return optional_integer_in(key, 1, hi);
+}
+
+std::uint64_t SceneConfig::seed_or(std::string_view key, std::uint64_t fallback) const {
+  return static_cast<std::uint64_t>(
+      integer_in_or(key, static_cast<std::int64_t>(fallback), 0, std::int64_t{1} << 53));
+}
+
+std::string SceneConfig::choice_or(std::string_view key, std::string fallback,
+                                   std::initializer_list<std::string_view> choices) const {
+  std::string v = string_or(key, std::move(fallback));
+  std::string listed;
+  for (std::string_view c : choices) {
+    if (c == v) return v;
+    listed += (listed.empty() ? "'" : ", '") + std::string(c) + "'";
+  }
+  fail(key, "expected one of " + listed + ", found '" + v + "'");
+}
+
+void SceneConfig::refuse_renamed(std::string_view old_key, std::string_view new_key) const {
+  if (!has(old_key)) return;
+  find(old_key); // recorded, so that check_all_used does not report it a second time
+  fail(old_key, "renamed: use '" + std::string(new_key) + "' (same unit and meaning)");
+}
+
 void SceneConfig::check_all_used() const {
   std::vector<std::pair<std::string, const toml::node*>> leaves;
   collect_leaves(table_, "", leaves);

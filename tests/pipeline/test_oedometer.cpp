@@ -313,7 +313,7 @@ TEST(OedometerErrors, OverlappingShapesAsGivenAreRefused) {
   std::ofstream(dir / "two.wkt") << "POLYGON ((0.01 0.01, 0.05 0.01, 0.05 0.05, 0.01 0.05, 0.01 0.01))\n"
                                     "POLYGON ((0.03 0.03, 0.07 0.03, 0.07 0.07, 0.03 0.07, 0.03 0.03))\n";
   const std::string e = error_of(with(kTiny, {"grains.files=[\"" + (dir / "two.wkt").string() + "\"]",
-                                              "grains.count=0", "box.placement=\"as_given\""}));
+                                              "grains.count=2", "box.placement=\"as_given\""}));
   EXPECT_NE(e.find("overlap"), std::string::npos) << e;
   EXPECT_NE(e.find("box.placement"), std::string::npos) << e;
   std::filesystem::remove_all(dir);

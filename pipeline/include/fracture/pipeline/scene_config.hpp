@@ -6,7 +6,9 @@
 // and what was found. Values are SI: each getter takes the unit only to put it in messages.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <optional>
 #include <set>
 #include <stdexcept>
@@ -46,6 +48,32 @@ public:
   bool boolean_or(std::string_view key, bool fallback) const;
   std::vector<std::string> string_list_or(std::string_view key,
                                           std::vector<std::string> fallback) const;
+
+  // --- Checked getters: the one set every scene kind uses. Each reads like number_or /
+  // integer_or (so a non-finite number is already refused) and then checks a range; a value out
+  // of range fails naming the key, the expected range with its unit and the value found. The
+  // forms without a fallback make the key required ("missing: ...").
+  double positive(std::string_view key, std::string_view unit) const;
+  double positive_or(std::string_view key, double fallback, std::string_view unit) const;
+  std::optional<double> optional_positive(std::string_view key, std::string_view unit) const;
+  double non_negative_or(std::string_view key, double fallback, std::string_view unit) const;
+  /// In [lo, hi] (both finite).
+  double number_in_or(std::string_view key, double fallback, double lo, double hi,
+                      std::string_view unit) const;
+  /// An integer in [lo, hi].
+  std::int64_t integer_in_or(std::string_view key, std::int64_t fallback, std::int64_t lo,
+                             std::int64_t hi) const;
+  std::optional<std::int64_t> optional_integer_in(std::string_view key, std::int64_t lo,
+                                                  std::int64_t hi) const;
+  /// A count of things, >= 1 (0 is refused: a count never means "all"); absent: nullopt.
+  std::optional<std::int64_t> optional_count(std::string_view key, std::int64_t hi) const;
+  /// A random seed in [0, 2^53] (exact as a TOML integer and as a double).
+  std::uint64_t seed_or(std::string_view key, std::uint64_t fallback) const;
+  /// One of `choices`; the message lists them.
+  std::string choice_or(std::string_view key, std::string fallback,
+                        std::initializer_list<std::string_view> choices) const;
+  /// A key that was renamed: fails, naming `new_key`, when `old_key` is present.
+  void refuse_renamed(std::string_view old_key, std::string_view new_key) const;
 
   /// Throws ConfigError naming `key` and where it was set: "<where>: key 'k': <message>".
   [[noreturn]] void fail(std::string_view key, std::string_view message) const;

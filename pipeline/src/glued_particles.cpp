@@ -1,0 +1,42 @@
+#include "glued_particles.hpp"
+
+namespace fracture::pipeline::detail {
+
+std::size_t GluedBodies::intact() const {
+  std::size_t n = 0;
+  for (std::int64_t k : interface_index) n += k >= 0 ? 1 : 0;
+  return n;
+}
+
+PreparedSample sample_of(const mesher::Assembly& assembly) {
+  PreparedSample sample;
+  sample.thickness = assembly.thickness;
+  sample.grains = static_cast<int>(assembly.grains.size());
+  for (const mesher::Particle& p : assembly.particles) {
+    PreparedSample::Particle q;
+    q.grain = p.grain;
+    for (const mesher::Point& v : p.polygon) q.vertices.push_back({v.x, v.y});
+    sample.particles.push_back(std::move(q));
+  }
+  for (const mesher::Interface& f : assembly.interfaces) {
+    PreparedSample::Interface g;
+    g.a = static_cast<std::uint32_t>(f.a);
+    g.b = static_cast<std::uint32_t>(f.b);
+    g.start = {f.start.x, f.start.y};
+    g.end = {f.end.x, f.end.y};
+    g.normal = {f.normal.x, f.normal.y};
+    g.length = f.length;
+    sample.interfaces.push_back(g);
+  }
+  return sample;
+}
+
+std::vector<solver::Vec2> world_vertices(const solver::Polygon& polygon,
+                                         const solver::Transform& t) {
+  std::vector<solver::Vec2> out;
+  out.reserve(polygon.vertices.size());
+  for (const solver::Vec2& v : polygon.vertices) out.push_back(solver::apply(t, v));
+  return out;
+}
+
+} // namespace fracture::pipeline::detail

@@ -1,0 +1,89 @@
+// Glued particles into a world: the one place where an assembly of particles and interfaces
+// (a fresh mesh, or a deposited sample read from sample.json) becomes solver bodies and glued
+// interfaces, for every scene kind that crushes grains.
+//
+// Both sources are held as a PreparedSample (world frame, metres): a mesher::Assembly is
+// converted by sample_of (nothing deposited yet). add_glued_particles then adds one dynamic body
+// per particle (density in kg/m^3) and one interface per intact sample interface (the law and a
+// glue compliance in m^3/N), after whatever bodies the world already has. It returns where they
+// went and, per interface, its shared edge in the frame of its first particle, so that frames
+// and samples can follow the edge as the particle moves.
+// Internal to pipeline/src.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "fracture/mesher/mesher.hpp"
+#include "fracture/pipeline/oedometer.hpp"
+#include "fracture/solver/body.hpp"
+#include "fracture/solver/vec2.hpp"
+#include "fracture/solver/interface_law.hpp"
+
+#include "scene_world.hpp"
+
+namespace fracture::pipeline::detail {
+
+// What the particles and their glue are made of.
+struct GlueMaterial {
+  double density = kDefaultDensity; ///< kg/m^3 of the particles
+  law::Material law;                ///< of every interface
+  double compliance = 0.0;          ///< m^3/N, particle method only (0: rigid)
+};
+
+// Where add_glued_particles put a sample.
+struct GluedBodies {
+  std::uint32_t first = 0;  ///< body index of particle 0 (particle p is body first + p)
+  std::size_t count = 0;    ///< particles
+  /// Per sample interface: its index in world.interfaces(), -1 when it was broken in the sample
+  /// (not glued; it enters as an ordinary frictional contact).
+  std::vector<std::int64_t> interface_index;
+  /// Per sample interface: the shared edge's end points in the frame of body a.
+  std::vector<std::array<solver::Vec2, 2>> edge_local;
+  std::size_t intact() const;
+};
+
+// A mesh as an undeposited sample: particles, interfaces (undamaged), grains; the box fields
+// (width, thickness, heights) are left for the caller.
+PreparedSample sample_of(const mesher::Assembly& assembly);
+
+// The vertices of `polygon` placed by `t` (world frame).
+std::vector<solver::Vec2> world_vertices(const solver::Polygon& polygon,
+                                         const solver::Transform& t);
+
+template <SceneWorld W>
+GluedBodies add_glued_particles(W& world, const PreparedSample& sample, const GlueMaterial& m) {
+  GluedBodies out;
+  out.first = static_cast<std::uint32_t>(world.body_count());
+  out.count = sample.particles.size();
+  for (const PreparedSample::Particle& p : sample.particles) {
+    solver::BodyDef d;
+    for (const auto& v : p.vertices) d.vertices.push_back({v[0], v[1]});
+    d.density = m.density;
+    world.add_body(d);
+  }
+  out.interface_index.assign(sample.interfaces.size(), -1);
+  out.edge_local.reserve(sample.interfaces.size());
+  for (std::size_t k = 0; k < sample.interfaces.size(); ++k) {
+    const PreparedSample::Interface& f = sample.interfaces[k];
+    const std::uint32_t a = out.first + f.a;
+    const solver::Vec2 start{f.start[0], f.start[1]}, end{f.end[0], f.end[1]};
+    out.edge_local.push_back({start - world.position(a), end - world.position(a)});
+    if (f.broken) continue;
+    solver::InterfaceDef d;
+    d.body_a = a;
+    d.body_b = out.first + f.b;
+    d.point = 0.5 * (start + end);
+    d.normal = {f.normal[0], f.normal[1]};
+    d.length = f.length;
+    d.material = m.law;
+    d.damage = f.damage;
+    d.compliance = m.compliance;
+    out.interface_index[k] = static_cast<std::int64_t>(world.add_interface(d));
+  }
+  return out;
+}
+
+} // namespace fracture::pipeline::detail

@@ -1,0 +1,105 @@
+#include "grain_source.hpp"
+
+#include "fracture/pipeline/oedometer.hpp"
+
+#include "scene_keys.hpp"
+
+namespace fracture::pipeline::detail {
+
+std::filesystem::path resolve_path(const SceneConfig& config, const std::string& p) {
+  const std::filesystem::path path(p);
+  return path.is_absolute() ? path : config.directory() / path;
+}
+
+GrainSource read_grain_source(const SceneConfig& config) {
+  GrainSource s;
+  const bool has_files = config.has("grains.files"), has_glob = config.has("grains.glob");
+  s.generated = config.boolean_or("grains.generate", false);
+  if (int(has_files) + int(has_glob) + int(s.generated) != 1) {
+    config.fail(has_files  ? "grains.files"
+                : has_glob ? "grains.glob"
+                           : "grains.generate",
+                "give exactly one of grains.files (a WKT file or a list of them), grains.glob (a "
+                "pattern) or grains.generate = true");
+  }
+  if (has_files) {
+    for (const std::string& f : config.string_list_or("grains.files", {})) {
+      s.files.push_back(resolve_path(config, f));
+    }
+    if (s.files.empty()) config.fail("grains.files", "the list is empty");
+  } else if (has_glob) {
+    s.files_key = "grains.glob";
+    const std::filesystem::path pattern = resolve_path(config, config.string("grains.glob"));
+    try {
+      s.files = glob_files(pattern);
+    } catch (const std::exception& e) {
+      config.fail("grains.glob", e.what());
+    }
+    if (s.files.empty()) config.fail("grains.glob", "no file matches " + pattern.string());
+  }
+  if (const auto n = config.optional_count("grains.count", 100000)) s.count = static_cast<int>(*n);
+  mesher::OutlineGeneratorOptions& g = s.generator;
+  g.grid_layout = false;
+  if (s.generated) {
+    if (s.count) g.count = *s.count;
+    s.count = g.count;
+    g.diameter_min = config.positive_or("grains.diameter_min", g.diameter_min, "m");
+    g.diameter_max = config.positive_or("grains.diameter_max", g.diameter_max, "m");
+    g.vertices_min = static_cast<int>(config.integer_in_or("grains.vertices_min", g.vertices_min, 3, 1000));
+    g.vertices_max = static_cast<int>(config.integer_in_or("grains.vertices_max", g.vertices_max, 3, 1000));
+    g.area_min = config.non_negative_or("grains.area_min", 0.0, "m^2");
+    g.area_max = config.non_negative_or("grains.area_max", 0.0, "m^2");
+    g.seed = config.seed_or("grains.seed", 1);
+  } else if (config.has("grains.seed")) {
+    config.refuse_renamed("grains.seed", "grains.mesh_seed"); // grains.seed seeds the generator
+  }
+  s.particle_size = config.positive_or("grains.particle_size", kDefaultParticleSize, "m");
+  s.mesh_seed = config.seed_or("grains.mesh_seed", 1);
+  return s;
+}
+
+std::vector<mesher::Outline> read_grain_outlines(const GrainSource& s, const SceneConfig& config) {
+  std::vector<mesher::Outline> outlines;
+  if (s.generated) {
+    try {
+      for (mesher::GeneratedOutline& g : mesher::generate_outlines(s.generator)) {
+        outlines.push_back(std::move(g.outline));
+      }
+    } catch (const std::exception& e) {
+      config.fail("grains.generate", e.what());
+    }
+    return outlines;
+  }
+  for (const std::filesystem::path& f : s.files) {
+    if (!std::filesystem::exists(f)) {
+      config.fail(s.files_key, "shape file " + f.string() + " does not exist");
+    }
+    try {
+      for (mesher::Outline& o : mesher::read_outlines(f)) outlines.push_back(std::move(o));
+    } catch (const std::exception& e) {
+      config.fail(s.files_key, e.what());
+    }
+  }
+  if (s.count) {
+    if (static_cast<int>(outlines.size()) < *s.count) {
+      config.fail("grains.count", "the shape files hold " + std::to_string(outlines.size()) +
+                                      " outlines, " + std::to_string(*s.count) + " requested");
+    }
+    outlines.resize(static_cast<std::size_t>(*s.count));
+  }
+  return outlines;
+}
+
+mesher::Assembly mesh_grains(const std::vector<mesher::Outline>& outlines, const GrainSource& s,
+                             double thickness, const SceneConfig& config) {
+  mesher::MeshOptions mo;
+  mo.particle_size = s.particle_size;
+  mo.thickness = thickness;
+  try {
+    return mesher::mesh_assembly(outlines, mo, s.mesh_seed);
+  } catch (const std::exception& e) {
+    config.fail("grains.particle_size", e.what());
+  }
+}
+
+} // namespace fracture::pipeline::detail

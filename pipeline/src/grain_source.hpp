@@ -1,0 +1,53 @@
+// Where a crushing scene's grains come from and how they are meshed: the `grains.*` keys shared
+// by the grain_crush and oedometer kinds.
+//
+//   grains.files          a WKT file or a list of them (relative to the scene file), or
+//   grains.glob           one pattern ('*', '?' in the file name), or
+//   grains.generate=true  rock-like outlines drawn as by `fracture shapes generate`
+//                         (grains.count, .diameter_min/.diameter_max in m, .vertices_min/
+//                         .vertices_max, .area_min/.area_max in m^2, .seed);
+//   grains.count          the first N outlines (>= 1; left out: all of them; 0 is refused);
+//   grains.particle_size  target particle equivalent diameter, m (0.0055);
+//   grains.mesh_seed      Poisson-disk seed of the mesher (1).
+// Exactly one of files, glob and generate must be given. Errors name the key and the file.
+// Internal to pipeline/src.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <vector>
+
+#include "fracture/mesher/mesher.hpp"
+#include "fracture/mesher/outline.hpp"
+#include "fracture/mesher/outline_generator.hpp"
+#include "fracture/pipeline/scene_config.hpp"
+
+namespace fracture::pipeline::detail {
+
+struct GrainSource {
+  std::vector<std::filesystem::path> files; ///< empty when generated
+  const char* files_key = "grains.files";   ///< the key that gave the files (for messages)
+  bool generated = false;
+  mesher::OutlineGeneratorOptions generator;
+  std::optional<int> count;     ///< first N outlines; nullopt: all
+  double particle_size = 0.0;   ///< m
+  std::uint64_t mesh_seed = 1;
+};
+
+GrainSource read_grain_source(const SceneConfig& config);
+
+// The outlines (files read, or generated), cut to grains.count. Fails naming the key for a
+// missing or malformed file and for fewer outlines than the count.
+std::vector<mesher::Outline> read_grain_outlines(const GrainSource& source,
+                                                 const SceneConfig& config);
+
+// Meshes placed outlines at grains.particle_size with grains.mesh_seed; `thickness` in m.
+mesher::Assembly mesh_grains(const std::vector<mesher::Outline>& outlines,
+                             const GrainSource& source, double thickness,
+                             const SceneConfig& config);
+
+// A path of the scene file, relative to the file's directory unless absolute.
+std::filesystem::path resolve_path(const SceneConfig& config, const std::string& path);
+
+} // namespace fracture::pipeline::detail

@@ -1,0 +1,69 @@
+#include "oedometer_config.hpp"
+
+namespace fracture::pipeline::detail {
+
+OedometerScene read_oedometer_scene(const SceneConfig& config) {
+  OedometerScene s;
+  config.choice_or("kind", "oedometer", {"oedometer"});
+  refuse_renamed_keys(config);
+  s.grains = read_grain_source(config);
+
+  // --- box and platen ----------------------------------------------------------------------
+  s.placement.box_width = config.positive_or("box.width", 0.48, "m");
+  const std::string placement = config.choice_or("box.placement", "grid", {"grid", "as_given"});
+  s.placement.placement = placement == "grid" ? Placement::grid : Placement::as_given;
+  s.placement.gap_fraction =
+      config.non_negative_or("box.gap_fraction", s.placement.gap_fraction, "1");
+  s.placement.floor_clearance = config.non_negative_or("box.floor_clearance", 0.0, "m");
+  s.placement.seed = config.seed_or("box.placement_seed", 1);
+  s.target_height = config.non_negative_or("box.target_height", 0.0, "m");
+  s.wall_thickness = config.positive_or("box.wall_thickness", s.wall_thickness, "m");
+  s.platen_thickness =
+      config.positive_or("platen.thickness", 0.25 * s.placement.box_width, "m");
+  s.platen_density = config.positive_or("platen.density", s.platen_density, "kg/m^3");
+  s.platen_clearance = config.non_negative_or("platen.clearance", s.platen_clearance, "m");
+  s.platen_gap = config.non_negative_or("platen.gap", s.platen_gap, "m");
+  if (2.0 * s.platen_clearance >= s.placement.box_width) {
+    config.fail("platen.clearance", "leaves no platen: 2 x clearance >= box.width");
+  }
+
+  // --- material and loading (shared keys) ----------------------------------------------------
+  s.material = read_material(config);
+  s.density = read_bodies(config, s.options.world);
+  s.loading = read_ramp_hold(config);
+
+  // --- deposit -------------------------------------------------------------------------------
+  s.rest_speed = config.positive_or("deposit.rest_speed", s.rest_speed, "m/s");
+  s.rest_duration = config.positive_or("deposit.rest_duration", s.rest_duration, "s");
+  s.max_deposit = config.positive_or("deposit.max_duration", s.max_deposit, "s");
+  s.deposit_breakable = config.boolean_or("deposit.breakable", false);
+  s.deposit_tolerance = config.positive_or("deposit.tolerance", s.deposit_tolerance, "1");
+  s.deposit_max_iterations = static_cast<int>(
+      config.integer_in_or("deposit.max_iterations", s.deposit_max_iterations, 1, 100'000'000));
+  if (config.has("sample.load")) s.sample_file = resolve_path(config, config.string("sample.load"));
+
+  // --- solver --------------------------------------------------------------------------------
+  s.method = read_solver_method(config);
+  read_time_stepping(config, s.options.world);
+  read_nlgs(config, s.options.world.nlgs);
+  s.options.world.overlap_correction =
+      config.non_negative_or("solver.overlap_correction", 0.0, "1");
+  s.options.world.overlap_slop =
+      config.non_negative_or("solver.overlap_slop", s.options.world.overlap_slop, "m");
+  read_solver_policies(config, s.options);
+  s.compliance = read_compliance(config, s.method);
+
+  // --- output --------------------------------------------------------------------------------
+  const double duration = s.loading.duration;
+  s.output_interval = read_interval(config, "output.interval", duration, "loading.duration");
+  s.frame_interval = read_interval(config, "output.frame_interval", duration, "loading.duration");
+  s.checkpoint_interval =
+      read_interval(config, "output.checkpoint_interval", duration, "loading.duration");
+  s.pictures = config.boolean_or("output.pictures", true);
+  s.stop_at_step = config.integer_in_or("output.stop_at_step", 0, 0, 2'000'000'000);
+
+  check_solver_setup(config, s.material, s.options, duration, "loading.duration");
+  return s;
+}
+
+} // namespace fracture::pipeline::detail

@@ -1,0 +1,65 @@
+// The oedometer scene's configuration: every key it reads, checked, in one struct. The keys
+// shared with other kinds are read by scene_keys.hpp, grain_source.hpp and platen_loading.hpp
+// (same names, same defaults); what is read here is the oedometer's own: the box and its
+// placement, the platen's geometry, the deposit and the run's outputs. docs/oedometer.md lists
+// every key with its unit and default.
+//
+// Everything is validated before anything is written: read_oedometer_scene either returns a
+// scene that can run, or throws ConfigError naming the key.
+// Internal to pipeline/src.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+
+#include "fracture/pipeline/sample_preparation.hpp"
+#include "fracture/pipeline/scene_config.hpp"
+#include "fracture/solver/fragment_world.hpp"
+#include "fracture/solver/interface_law.hpp"
+
+#include "grain_source.hpp"
+#include "platen_loading.hpp"
+#include "scene_keys.hpp"
+
+namespace fracture::pipeline::detail {
+
+struct OedometerScene {
+  GrainSource grains;
+  // box
+  PlacementOptions placement;     ///< box.width (W, m), box.placement, .gap_fraction, ...
+  double target_height = 0.0;     ///< m, 0 = none (reported against the settled height)
+  double wall_thickness = 0.05;   ///< m
+  double platen_thickness = 0.0;  ///< m (a quarter of the box width unless given)
+  double platen_density = 2600.0; ///< kg/m^3
+  double platen_clearance = 1e-4; ///< m, each side
+  double platen_gap = kDefaultPlatenGap; ///< m, above the sample's highest point
+  // material
+  law::Material material;
+  double density = kDefaultDensity; ///< kg/m^3
+  double compliance = 0.0;          ///< m^3/N, particle method only
+  RampHold loading;
+  // deposit
+  double rest_speed = 1e-3;         ///< m/s
+  double rest_duration = 0.05;      ///< s
+  double max_deposit = 5.0;         ///< s
+  bool deposit_breakable = false;   ///< interfaces may break during the deposit
+  double deposit_tolerance = 1e-4;  ///< NLGS tolerance of the deposit (it only prepares a packing)
+  int deposit_max_iterations = 200; ///< NLGS cap of the deposit
+  std::filesystem::path sample_file; ///< load this sample instead of depositing (empty: deposit)
+  // solver
+  SolverMethod method = SolverMethod::fragment;
+  solver::FragmentWorldOptions options; ///< .world serves the particle method too
+  // output
+  double output_interval = 0.0;     ///< s between series rows (0: every step)
+  double frame_interval = 0.0;      ///< s between VTK frames (0: none but first and last)
+  double checkpoint_interval = 0.0; ///< s between checkpoints (0: only on stop)
+  bool pictures = true;             ///< PNG pictures through studies/oedometer_pictures.py
+  std::int64_t stop_at_step = 0; ///< tests: act as if SIGINT came after this loading step (0: no)
+
+  /// Loading steps of the run.
+  std::int64_t total_steps() const { return step_count(loading.duration, options.world.dt); }
+};
+
+OedometerScene read_oedometer_scene(const SceneConfig& config);
+
+} // namespace fracture::pipeline::detail

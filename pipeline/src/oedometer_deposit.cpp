@@ -1,0 +1,147 @@
+#include "oedometer_deposit.hpp"
+
+#include "fracture/pipeline/sample_preparation.hpp"
+
+#include "glued_particles.hpp"
+#include "oedometer_box.hpp"
+
+#include <chrono>
+#include <cmath>
+
+namespace fracture::pipeline::detail {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Largest |v| + |w| R over the particles (R: largest vertex distance); `which` gets its body.
+template <SceneWorld W>
+double max_particle_speed(const W& world, std::size_t particles, std::uint32_t* which = nullptr) {
+  double vmax = 0.0;
+  for (std::uint32_t b = kFirstParticle; b < kFirstParticle + particles; ++b) {
+    const double v = solver::length(world.velocity(b)) +
+                     std::abs(world.angular_velocity(b)) * world.polygon(b).radius;
+    if (v > vmax) {
+      vmax = v;
+      if (which) *which = b;
+    }
+  }
+  return vmax;
+}
+
+PlacedGrains place(const OedometerScene& s, const SceneConfig& config,
+                   const std::vector<mesher::Outline>& outlines) {
+  try {
+    return place_grains(outlines, s.placement);
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    config.fail(what.find("overlap") != std::string::npos ||
+                        what.find("outside") != std::string::npos
+                    ? "box.placement"
+                    : "box.width",
+                what);
+  }
+}
+
+} // namespace
+
+template <SceneWorld W>
+DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config,
+                              const StopSignal& stop, bool interactive, nlohmann::json& timing) {
+  const auto t0 = Clock::now();
+  const PlacedGrains placed = place(s, config, read_grain_outlines(s.grains, config));
+  PreparedSample raw =
+      sample_of(mesh_grains(placed.outlines, s.grains, s.options.world.thickness, config));
+  raw.box_width = s.placement.box_width;
+  raw.thickness = s.options.world.thickness;
+  timing["mesh_s"] = seconds_since(t0);
+
+  const auto t1 = Clock::now();
+  solver::FragmentWorldOptions options = s.options;
+  options.world.nlgs.tolerance = s.deposit_tolerance;
+  options.world.nlgs.max_iterations = s.deposit_max_iterations;
+  GlueMaterial glue{s.density, s.material, s.compliance};
+  if (!s.deposit_breakable) glue.law.sigma0 = 1e30; // Pa: g_d < 0 for any force
+  W world = make_world<W>(options);
+  add_box(world, raw.box_width, placed.top * 1.5 + s.wall_thickness, s.wall_thickness);
+  const GluedBodies glued = add_glued_particles(world, raw, glue);
+  const std::size_t n = raw.particles.size();
+  const double dt = s.options.world.dt;
+  const auto rest_steps = static_cast<std::int64_t>(std::ceil(s.rest_duration / dt - 1e-9));
+  const auto max_steps = static_cast<std::int64_t>(std::ceil(s.max_deposit / dt - 1e-9));
+  std::int64_t quiet = 0;
+  ProgressLine progress(interactive, s.max_deposit);
+  double speed = 0.0;
+  std::int64_t steps = 0;
+  DepositOutcome out;
+  // Free fall from rest reaches g dt = 4.9 mm/s after one step of 5e-4 s, above the default
+  // rest speed of 1 mm/s, so the grains cannot be taken as at rest before they have fallen.
+  while (quiet < rest_steps) {
+    if (steps >= max_steps) {
+      std::uint32_t b = 0;
+      speed = max_particle_speed(world, n, &b);
+      const solver::Vec2 x = world.position(b);
+      config.fail("deposit.max_duration",
+                  "the sample did not come to rest within " + std::to_string(s.max_deposit) +
+                      " s: largest particle speed " + std::to_string(speed) + " m/s (rest speed " +
+                      std::to_string(s.rest_speed) + " m/s), particle " +
+                      std::to_string(b - kFirstParticle) + " of grain " +
+                      std::to_string(raw.particles[b - kFirstParticle].grain) + " at (" +
+                      std::to_string(x.x) + ", " + std::to_string(x.y) + ") m, angular velocity " +
+                      std::to_string(world.angular_velocity(b)) + " rad/s");
+    }
+    if (stop.requested()) {
+      out.stopped = true;
+      break;
+    }
+    world.step();
+    ++steps;
+    speed = max_particle_speed(world, n);
+    quiet = speed < s.rest_speed ? quiet + 1 : 0;
+    progress.update(world.time(), steps, "deposit, max speed " + std::to_string(speed) + " m/s");
+  }
+  progress.finish();
+
+  // The settled state: vertices, edges and normals carried by each particle's motion.
+  out.sample = raw;
+  PreparedSample& settled = out.sample;
+  settled.deposit_time = world.time();
+  settled.deposit_steps = steps;
+  settled.settled_height = 0.0;
+  for (std::uint32_t p = 0; p < n; ++p) {
+    const std::uint32_t b = kFirstParticle + p;
+    settled.particles[p].vertices.clear();
+    for (const solver::Vec2& v : world_vertices(world.polygon(b), world.transform(b))) {
+      settled.particles[p].vertices.push_back({v.x, v.y});
+      settled.settled_height = std::max(settled.settled_height, v.y);
+    }
+  }
+  const std::span<const solver::GluedInterface> interfaces = world.interfaces();
+  for (std::size_t k = 0; k < settled.interfaces.size(); ++k) {
+    PreparedSample::Interface& f = settled.interfaces[k];
+    const solver::GluedInterface& g =
+        interfaces[static_cast<std::size_t>(glued.interface_index[k])];
+    const solver::Transform ta = world.transform(kFirstParticle + f.a);
+    const solver::Vec2 start = solver::apply(ta, glued.edge_local[k][0]);
+    const solver::Vec2 end = solver::apply(ta, glued.edge_local[k][1]);
+    const solver::Vec2 normal = solver::rotate(ta.q, g.normal_a);
+    f.start = {start.x, start.y};
+    f.end = {end.x, end.y};
+    f.normal = {normal.x, normal.y};
+    f.damage = g.intact ? g.damage : 0.0;
+    f.broken = !g.intact;
+  }
+  timing["deposit_s"] = seconds_since(t1);
+  return out;
+}
+
+template DepositOutcome deposit_sample<solver::World>(const OedometerScene&, const SceneConfig&,
+                                                      const StopSignal&, bool, nlohmann::json&);
+template DepositOutcome deposit_sample<solver::FragmentWorld>(const OedometerScene&,
+                                                              const SceneConfig&,
+                                                              const StopSignal&, bool,
+                                                              nlohmann::json&);
+
+} // namespace fracture::pipeline::detail

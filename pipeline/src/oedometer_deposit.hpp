@@ -1,0 +1,38 @@
+// The oedometer's deposit: outlines placed without overlap in the box (place_grains), meshed,
+// and dropped under gravity by the same solver, glue on, until every particle is at rest.
+//
+// The deposit only prepares a packing, so it has its own NLGS settings (deposit.tolerance,
+// deposit.max_iterations) and, unless deposit.breakable, unbreakable glue: grains dropped from
+// the placement grid hit each other at up to ~1 m/s, and the impulsive contact forces of rigid
+// impacts would break interfaces that the loading has not touched (441 of 12,855 in the paper
+// sample at NLGS tolerance 1e-7). The side walls reach 1.5 times above the placed grains; there
+// is no platen. Rest: every particle's |v| + |w| R (R: its largest vertex distance) below
+// deposit.rest_speed (m/s) for deposit.rest_duration (s) in a row; not at rest within
+// deposit.max_duration (s) is an error naming the fastest particle.
+// Internal to pipeline/src.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include "fracture/pipeline/oedometer.hpp"
+#include "fracture/pipeline/run_control.hpp"
+#include "fracture/pipeline/scene_config.hpp"
+
+#include "oedometer_config.hpp"
+#include "scene_world.hpp"
+
+namespace fracture::pipeline::detail {
+
+struct DepositOutcome {
+  PreparedSample sample; ///< the settled state (valid only when not stopped)
+  bool stopped = false;  ///< a stop signal came before the sample came to rest
+};
+
+// Places, meshes and deposits the grains; adds "mesh_s" and "deposit_s" to `timing`. Throws
+// ConfigError (naming the key) for bad outlines or placement and for a deposit that does not
+// come to rest.
+template <SceneWorld W>
+DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config,
+                              const StopSignal& stop, bool interactive, nlohmann::json& timing);
+
+} // namespace fracture::pipeline::detail

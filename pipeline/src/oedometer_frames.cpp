@@ -1,0 +1,109 @@
+#include "oedometer_frames.hpp"
+
+#include "fracture/solver/fragment_world.hpp"
+#include "fracture/solver/nscd.hpp"
+
+#include "child_process.hpp"
+#include "oedometer_box.hpp"
+#include "scene_common.hpp"
+
+namespace fracture::pipeline::detail {
+
+template <SceneWorld W>
+output::AssemblyFrame frame_of(const W& world, const PreparedSample& sample,
+                               const GluedBodies& glued, std::uint32_t platen, double softening,
+                               std::size_t& fragments) {
+  const double dt = world.options().dt, e = world.options().thickness;
+  const std::size_t n = glued.count;
+  output::AssemblyFrame f;
+  f.time = world.time();
+  const std::vector<std::int64_t> frag =
+      fragment_ids(n, world.interfaces(), glued.first, &fragments);
+  for (std::uint32_t p = 0; p < n; ++p) {
+    const std::uint32_t b = glued.first + p;
+    std::vector<output::Xy> poly;
+    for (const solver::Vec2& v : world_vertices(world.polygon(b), world.transform(b))) {
+      poly.push_back({v.x, v.y});
+    }
+    f.particle_polygons.push_back(std::move(poly));
+    f.grain_id.push_back(sample.particles[p].grain);
+    f.fragment_id.push_back(frag[p]);
+    const solver::Vec2 v = world.velocity(b);
+    f.particle_velocity.push_back({v.x, v.y});
+  }
+  const std::span<const solver::GluedInterface> glue = world.interfaces();
+  for (std::size_t k = 0; k < sample.interfaces.size(); ++k) {
+    const PreparedSample::Interface& si = sample.interfaces[k];
+    const solver::Transform ta = world.transform(glued.first + si.a);
+    const solver::Vec2 a = solver::apply(ta, glued.edge_local[k][0]);
+    const solver::Vec2 b = solver::apply(ta, glued.edge_local[k][1]);
+    f.interface_segments.push_back({output::Xy{a.x, a.y}, output::Xy{b.x, b.y}});
+    f.area.push_back(si.length * e);
+    const std::int64_t index = glued.interface_index[k];
+    if (index < 0) { // broken during the deposit
+      f.damage.push_back(1.0 / softening);
+      f.normal_force.push_back(0.0);
+      f.tangential_force.push_back(0.0);
+      f.break_time.push_back(0.0);
+      f.broken.push_back(1);
+      continue;
+    }
+    const solver::GluedInterface& g = glue[static_cast<std::size_t>(index)];
+    const law::Force force =
+        g.intact ? solver::interface_force(g.impulse_n, g.impulse_t, dt) : law::Force{};
+    f.damage.push_back(g.damage);
+    f.normal_force.push_back(force.normal);
+    f.tangential_force.push_back(force.tangential);
+    f.break_time.push_back(
+        g.intact ? -1.0 : static_cast<double>(g.broken_at_step) * dt + g.fracture_time);
+    f.broken.push_back(g.intact ? 0 : 1);
+  }
+  // The contact force network, body centroid to body centroid (a wall's centroid is its own).
+  for (const solver::ContactPoint& c : world.contacts()) {
+    const solver::Vec2 a = world.position(c.body_a), b = world.position(c.body_b);
+    f.contact_segments.push_back({output::Xy{a.x, a.y}, output::Xy{b.x, b.y}});
+    f.contact_normal_force.push_back(c.normal_force);
+    f.contact_tangential_force.push_back(c.tangential_force);
+  }
+  for (std::uint32_t b : {kFloor, kLeftWall, kRightWall, platen}) {
+    std::vector<output::Xy> poly;
+    for (const solver::Vec2& v : world_vertices(world.polygon(b), world.transform(b))) {
+      poly.push_back({v.x, v.y});
+    }
+    f.wall_polygons.push_back(std::move(poly));
+  }
+  return f;
+}
+
+template output::AssemblyFrame frame_of(const solver::World&, const PreparedSample&,
+                                        const GluedBodies&, std::uint32_t, double, std::size_t&);
+template output::AssemblyFrame frame_of(const solver::FragmentWorld&, const PreparedSample&,
+                                        const GluedBodies&, std::uint32_t, double, std::size_t&);
+
+nlohmann::json picture_json(const output::AssemblyFrame& f, const std::string& title) {
+  nlohmann::json j;
+  j["title"] = title;
+  j["time"] = f.time;
+  j["particles"] = f.particle_polygons;
+  j["fragment_id"] = f.fragment_id;
+  j["grain_id"] = f.grain_id;
+  nlohmann::json cracks = nlohmann::json::array();
+  for (std::size_t k = 0; k < f.interface_segments.size(); ++k) {
+    if (f.broken[k]) cracks.push_back(f.interface_segments[k]);
+  }
+  j["cracks"] = std::move(cracks);
+  j["walls"] = f.wall_polygons;
+  return j;
+}
+
+void draw_pictures(const std::filesystem::path& run_dir, nlohmann::json& summary) {
+  const std::filesystem::path script =
+      std::filesystem::path(FRACTURE_SOURCE_DIR) / "studies" / "oedometer_pictures.py";
+  const ProcessResult r = run_process({"/usr/bin/python3", script.string(), run_dir.string()},
+                                      run_dir / "pictures" / "log.txt");
+  summary["pictures"] = r.ok() ? nlohmann::json({"pictures/start.png", "pictures/end.png"})
+                               : nlohmann::json("failed (" + r.describe() +
+                                                "): see pictures/log.txt");
+}
+
+} // namespace fracture::pipeline::detail

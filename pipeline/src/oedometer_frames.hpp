@@ -1,0 +1,41 @@
+// What an oedometer run shows: a VTK frame of the loading world (particles with grain and
+// fragment ids and velocities, every sample interface with damage, forces, area and break time,
+// the contact force network, the walls and the platen; docs/output.md lists arrays and units),
+// the JSON of a picture (particles by fragment, cracks) and the pictures themselves, drawn by
+// studies/oedometer_pictures.py in a child process started without a shell.
+// Internal to pipeline/src.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "fracture/output/assembly_frames.hpp"
+#include "fracture/pipeline/oedometer.hpp"
+
+#include "glued_particles.hpp"
+#include "scene_world.hpp"
+
+namespace fracture::pipeline::detail {
+
+// The frame of `world` now. `sample`: the sample the world was built from (grain ids, edges);
+// `glued`: where its particles went; `platen`: the platen body; `softening`: the law's m
+// (an interface broken in the deposit is shown at its final damage 1/m). `fragments` receives
+// the fragment count.
+template <SceneWorld W>
+output::AssemblyFrame frame_of(const W& world, const PreparedSample& sample,
+                               const GluedBodies& glued, std::uint32_t platen, double softening,
+                               std::size_t& fragments);
+
+// pictures/<name>.json: particles coloured by fragment, the cracks (broken interfaces), walls.
+nlohmann::json picture_json(const output::AssemblyFrame& frame, const std::string& title);
+
+// Draws pictures/start.png and end.png from pictures/*.json (/usr/bin/python3
+// studies/oedometer_pictures.py RUN_DIR, log in pictures/log.txt) and records in
+// summary["pictures"] the files or why they failed.
+void draw_pictures(const std::filesystem::path& run_dir, nlohmann::json& summary);
+
+} // namespace fracture::pipeline::detail

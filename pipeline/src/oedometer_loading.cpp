@@ -1,0 +1,262 @@
+#include "oedometer_loading.hpp"
+
+#include "fracture/output/atomic_file.hpp"
+
+#include "oedometer_box.hpp"
+#include "oedometer_frames.hpp"
+#include "scene_common.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+namespace fracture::pipeline::detail {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+output::CsvSeries loading_series() {
+  return output::CsvSeries({{"time", "s"},
+                            {"stress", "Pa"},
+                            {"strain", "1"},
+                            {"broken_fraction", "1"},
+                            {"platen_displacement", "m"},
+                            {"fragments", "1"},
+                            {"contacts", "1"},
+                            {"iterations", "1"},
+                            {"residual", "1"},
+                            {"kinetic_energy", "J"},
+                            {"platen_velocity", "m/s"},
+                            {"max_overlap", "m"}});
+}
+
+std::vector<double> previous_frames(const std::optional<Checkpoint>& c) {
+  return c ? c->frame_times : std::vector<double>{};
+}
+
+} // namespace
+
+template <SceneWorld W>
+OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const PreparedSample& sample,
+                                      const RunContext& context, const StopSignal& stop,
+                                      std::optional<Checkpoint> resume_from)
+    : s_(scene), sample_(sample), context_(context), stop_(stop),
+      resume_from_(std::move(resume_from)), world_(make_world<W>(scene.options)),
+      series_(loading_series()),
+      frames_(context.out_dir / "vtk", previous_frames(resume_from_)) {
+  const auto t_build = Clock::now();
+  const solver::WorldOptions& wo = s_.options.world;
+  const double e = wo.thickness, width = sample_.box_width, H = sample_.settled_height;
+  const double platen_bottom = H + s_.platen_gap;
+  const double wall_top = platen_bottom + s_.platen_thickness + 0.5 * H + s_.wall_thickness;
+  add_box(world_, width, wall_top, s_.wall_thickness);
+  glued_ = add_glued_particles(world_, sample_, {s_.density, s_.material, s_.compliance});
+  platen_ = world_.add_body(box_body(s_.platen_clearance, platen_bottom,
+                                     width - s_.platen_clearance,
+                                     platen_bottom + s_.platen_thickness,
+                                     solver::BodyKind::dynamic, s_.platen_density));
+  platen_y0_ = world_.position(platen_).y;
+  load_.emplace(s_.loading, e, width, world_.mass(platen_) * -wo.gravity.y);
+  initial_intact_ = glued_.intact();
+  for (const PreparedSample::Particle& p : sample_.particles) {
+    double a2 = 0.0; // twice the area (shoelace)
+    for (std::size_t i = 0; i < p.vertices.size(); ++i) {
+      const auto& u = p.vertices[i];
+      const auto& v = p.vertices[(i + 1) % p.vertices.size()];
+      a2 += u[0] * v[1] - v[0] * u[1];
+    }
+    mass_initial_ += 0.5 * std::abs(a2) * e * s_.density;
+  }
+  build_time_ = seconds_since(t_build);
+}
+
+template <SceneWorld W> std::size_t OedometerLoading<W>::broken_count() const {
+  std::size_t broken = 0;
+  for (const solver::GluedInterface& g : world_.interfaces()) broken += g.intact ? 0 : 1;
+  return broken;
+}
+
+template <SceneWorld W> double OedometerLoading<W>::broken_fraction() const {
+  return static_cast<double>(broken_count()) / static_cast<double>(initial_intact_);
+}
+
+template <SceneWorld W> double OedometerLoading<W>::platen_displacement() const {
+  return platen_y0_ - world_.position(platen_).y;
+}
+
+// The velocity-level Signorini condition does not push overlaps out, so NLGS residuals leave a
+// drift that this column and summary.max_overlap_m measure (docs/oedometer.md).
+template <SceneWorld W> double OedometerLoading<W>::overlap_now() {
+  double worst = 0.0;
+  for (const solver::ContactPoint& c : world_.contacts()) worst = std::max(worst, -c.gap);
+  overlap_max_ = std::max(overlap_max_, worst);
+  return worst;
+}
+
+template <SceneWorld W> void OedometerLoading<W>::check_inside() {
+  const double width = sample_.box_width;
+  const double top = world_.position(platen_).y - 0.5 * s_.platen_thickness;
+  for (std::uint32_t b = glued_.first; b < glued_.first + glued_.count; ++b) {
+    for (const solver::Vec2& v : world_vertices(world_.polygon(b), world_.transform(b))) {
+      outside_max_ = std::max({outside_max_, -v.x, v.x - width, -v.y, v.y - top});
+    }
+  }
+}
+
+template <SceneWorld W> void OedometerLoading<W>::record() {
+  const auto t0 = Clock::now();
+  fragment_ids(glued_.count, world_.interfaces(), glued_.first, &fragments_);
+  const double u = platen_displacement();
+  series_.add_row({world_.time(), s_.loading.stress_at(world_.time()),
+                   u / sample_.settled_height, broken_fraction(), u,
+                   static_cast<double>(fragments_), static_cast<double>(last_contacts_),
+                   static_cast<double>(last_iterations_), last_residual_,
+                   world_.kinetic_energy(), world_.velocity(platen_).y, overlap_now()});
+  check_inside();
+  output_time_ += seconds_since(t0);
+}
+
+template <SceneWorld W> void OedometerLoading<W>::write_frame() {
+  const auto t0 = Clock::now();
+  frames_.write(frame_of(world_, sample_, glued_, platen_, s_.material.m, fragments_));
+  output_time_ += seconds_since(t0);
+}
+
+template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
+  const double dt = s_.options.world.dt;
+  const std::filesystem::path& dir = context_.out_dir;
+  const std::int64_t total_steps = s_.total_steps();
+  const std::int64_t series_every =
+      std::max<std::int64_t>(1, interval_steps(s_.output_interval, dt));
+  const std::int64_t frame_every = interval_steps(s_.frame_interval, dt);
+  const std::int64_t checkpoint_every = interval_steps(s_.checkpoint_interval, dt);
+  const std::int64_t replay_until = resume_from_ ? resume_from_->steps : 0;
+
+  record();
+  std::filesystem::create_directories(dir / "pictures");
+  if (!resume_from_) {
+    const output::AssemblyFrame first =
+        frame_of(world_, sample_, glued_, platen_, s_.material.m, fragments_);
+    frames_.write(first);
+    output::write_file_atomically(dir / "pictures" / "start.json",
+                                  picture_json(first, "start of loading").dump() + "\n");
+  }
+  ProgressLine progress(context_.interactive, s_.loading.duration);
+  const auto t_loop = Clock::now();
+  double replay_time = 0.0;
+  bool stopped = false;
+  std::int64_t n_step = 0;
+  for (; n_step < total_steps; ++n_step) {
+    const bool replaying = n_step < replay_until;
+    if (!replaying && (stop_.requested() ||
+                       (s_.stop_at_step > replay_until && n_step == s_.stop_at_step))) {
+      stopped = true;
+      break;
+    }
+    load_->apply(world_, platen_);
+    const auto report = world_.step();
+    last_iterations_ = report.solve.iterations;
+    last_residual_ = report.solve.quad;
+    last_contacts_ = report.contact_points;
+    iterations_sum_ += report.solve.iterations;
+    first_fracture_.observe(world_, report, dt);
+    const std::int64_t done = n_step + 1;
+    if (done % series_every == 0 || done == total_steps) record();
+    if (replaying) {
+      if (done == replay_until) {
+        replay_time = seconds_since(t_loop);
+        if (world_.state_hash() != resume_from_->state_hash) {
+          throw std::runtime_error("--resume: the replayed state at step " + std::to_string(done) +
+                                   " differs from the checkpoint's (scene, sample or build "
+                                   "changed)");
+        }
+      }
+      continue;
+    }
+    if ((frame_every > 0 && done % frame_every == 0) || done == total_steps) write_frame();
+    if (checkpoint_every > 0 && done % checkpoint_every == 0 && done < total_steps) {
+      series_.write(dir / "series.csv");
+      write_checkpoint(dir, {done, world_.state_hash(), frames_.times()});
+    }
+    if (context_.interactive) {
+      char extra[64];
+      std::snprintf(extra, sizeof extra, "nu = %.4f", broken_fraction());
+      progress.update(world_.time(), done, extra);
+    }
+  }
+  progress.finish();
+  const double loop_time = seconds_since(t_loop);
+  const std::int64_t steps = n_step;
+  if (stopped) write_checkpoint(dir, {steps, world_.state_hash(), frames_.times()});
+
+  const auto t_out = Clock::now();
+  series_.write(dir / "series.csv");
+  const output::AssemblyFrame last =
+      frame_of(world_, sample_, glued_, platen_, s_.material.m, fragments_);
+  output::write_file_atomically(
+      dir / "pictures" / "end.json",
+      picture_json(last, stopped ? "stopped" : "end of loading").dump() + "\n");
+  check_inside();
+  LoadingOutcome out;
+  out.stopped = stopped;
+  out.summary = summary(steps, stopped, loop_time, replay_time, seconds_since(t_out));
+  return out;
+}
+
+template <SceneWorld W>
+nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, double loop_time,
+                                            double replay_time, double final_output_time) const {
+  const double e = s_.options.world.thickness, width = sample_.box_width;
+  double mass_final = 0.0;
+  for (std::uint32_t b = glued_.first; b < glued_.first + glued_.count; ++b) {
+    mass_final += world_.mass(b);
+  }
+  const double u = platen_displacement();
+  nlohmann::json j;
+  j["steps"] = steps;
+  j["steps_total"] = s_.total_steps();
+  j["completed"] = !stopped;
+  j["resumed_from_step"] = resume_from_ ? resume_from_->steps : 0;
+  j["interfaces_initial"] = initial_intact_;
+  j["interfaces_broken_in_deposit"] = sample_.interfaces.size() - initial_intact_;
+  j["first_fracture_time"] = first_fracture_.json();
+  // Paper: t_F = F0f / |T_dot|, F0f of an interface of the mean area S: sigma_f S / (sigma_dot e W).
+  double mean_area = 0.0;
+  for (const PreparedSample::Interface& f : sample_.interfaces) mean_area += f.length * e;
+  mean_area /= static_cast<double>(std::max<std::size_t>(1, sample_.interfaces.size()));
+  j["t_F"] = law::fracture_yield_force(s_.material, mean_area) / (s_.loading.stress_rate * e * width);
+  j["mean_interface_area"] = mean_area;
+  j["final"] = {{"time", world_.time()},
+                {"strain", u / sample_.settled_height},
+                {"broken_fraction", broken_fraction()},
+                {"platen_displacement", u},
+                {"stress", s_.loading.stress_at(world_.time())},
+                {"fragments", fragments_},
+                {"platen_angle", world_.angle(platen_)},
+                {"state_hash", std::to_string(world_.state_hash())}};
+  j["mass_initial_kg"] = mass_initial_;
+  j["mass_final_kg"] = mass_final;
+  j["max_outside_box_m"] = outside_max_;
+  j["max_overlap_m"] = overlap_max_;
+  j["iterations_mean"] = steps > 0 ? iterations_sum_ / static_cast<double>(steps) : 0.0;
+  if (const auto factorizations = force_factorizations(world_)) {
+    j["force_factorizations"] = *factorizations; // fragments formed + closed-crack sets
+  }
+  j["vtk_frames"] = frames_.frames();
+  j["profile"] = profile_json(world_.total_profile());
+  j["timing"] = {{"build_s", build_time_},
+                 {"loading_s", loop_time},
+                 {"replay_s", replay_time},
+                 {"output_in_loop_s", output_time_},
+                 {"final_output_s", final_output_time}};
+  return j;
+}
+
+template class OedometerLoading<solver::World>;
+template class OedometerLoading<solver::FragmentWorld>;
+
+} // namespace fracture::pipeline::detail

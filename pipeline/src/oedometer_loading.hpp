@@ -1,0 +1,93 @@
+// The oedometer's loading stage as a class: the world built from a sample, the platen pushed
+// by the ramp-and-hold stress, and what is recorded along the way.
+//
+// The loading world is built from the sample (sample.json's doubles, so a deposited and a
+// reused sample run the same): floor and side walls fixed, the particles and the intact glue,
+// then the platen, a box W - 2c wide (c = platen.clearance) and platen.thickness thick, placed
+// platen.gap above the highest particle, its weight compensated (platen_loading.hpp). The side
+// walls keep it level: it can turn only until a corner meets a wall, by about 2 c / t rad when
+// t^2 / (2 W) >> 2 c (a thin platen can turn much further: at t = 0.02 m, W = 0.2 m,
+// c = 0.5 mm it tilted by 0.19 rad). The default t = W / 4 and c = 0.1 mm bound the tilt near
+// 2e-4 / (W / 4) rad, so no rotation lock is needed; summary.json reports final.platen_angle.
+//
+// Recorded: a series row every output.interval (strain eps = |U| / H with U the platen's
+// displacement and H the settled height; nu = interfaces broken since the start of loading /
+// interfaces intact at its start), a VTK frame every output.frame_interval, a checkpoint every
+// output.checkpoint_interval and on a stop. Resuming replays the checkpoint's steps silently
+// (no output but the series rows, which are rebuilt) and checks the state hash there.
+// Internal to pipeline/src.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "fracture/output/assembly_frames.hpp"
+#include "fracture/output/csv_series.hpp"
+#include "fracture/pipeline/oedometer.hpp"
+#include "fracture/pipeline/run_control.hpp"
+#include "fracture/pipeline/scenes.hpp"
+
+#include "glued_particles.hpp"
+#include "oedometer_checkpoint.hpp"
+#include "oedometer_config.hpp"
+#include "platen_loading.hpp"
+#include "scene_world.hpp"
+
+namespace fracture::pipeline::detail {
+
+struct LoadingOutcome {
+  nlohmann::json summary; ///< the loading's part of summary.json
+  bool stopped = false;   ///< a stop signal (or output.stop_at_step) ended it early
+};
+
+template <SceneWorld W> class OedometerLoading {
+public:
+  /// Builds the loading world. `resume_from`: continue the run that wrote this checkpoint.
+  OedometerLoading(const OedometerScene& scene, const PreparedSample& sample,
+                   const RunContext& context, const StopSignal& stop,
+                   std::optional<Checkpoint> resume_from);
+  /// Runs every step (or up to a stop) and writes series.csv, the frames, the checkpoints and
+  /// pictures/*.json.
+  LoadingOutcome run();
+
+private:
+  std::size_t broken_count() const;
+  double broken_fraction() const;
+  double platen_displacement() const; ///< m, downwards positive
+  double overlap_now();               ///< deepest contact overlap of the last step, m
+  void check_inside();                ///< updates outside_max_
+  void record();                      ///< one series row
+  void write_frame();
+  nlohmann::json summary(std::int64_t steps, bool stopped, double loop_time,
+                         double replay_time, double final_output_time) const;
+
+  const OedometerScene& s_;
+  const PreparedSample& sample_;
+  const RunContext& context_;
+  const StopSignal& stop_;
+  std::optional<Checkpoint> resume_from_;
+
+  W world_;
+  GluedBodies glued_;
+  std::uint32_t platen_ = 0;
+  double platen_y0_ = 0.0;       ///< m
+  std::optional<PlatenLoad> load_;
+  std::size_t initial_intact_ = 0;
+  double mass_initial_ = 0.0;    ///< kg, from the sample's polygons (independent of the solver)
+  double build_time_ = 0.0;      ///< s
+
+  output::CsvSeries series_;
+  output::AssemblyFrameWriter frames_;
+  FirstFracture first_fracture_;
+  std::size_t fragments_ = 0;
+  double outside_max_ = 0.0; ///< largest distance of a particle vertex outside the box, m
+  double overlap_max_ = 0.0; ///< m
+  std::int64_t last_iterations_ = 0;
+  double last_residual_ = 0.0, iterations_sum_ = 0.0;
+  std::size_t last_contacts_ = 0;
+  double output_time_ = 0.0; ///< s spent on output inside the loop
+};
+
+} // namespace fracture::pipeline::detail

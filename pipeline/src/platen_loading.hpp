@@ -1,0 +1,88 @@
+// Ramp-and-hold platen loading, shared by the crushing scene kinds (grain_crush, oedometer).
+//
+// The stress sigma(t) = min(stress_rate t, hold_stress) (Pa) is turned into a downward force
+// T = sigma e W on a dynamic platen body (e: thickness, W: the loaded width, so that
+// sigma = |T| / (e W) as in the paper), evaluated at mid-step (the step's mean for a linear
+// ramp), plus an upward force equal to the platen's weight, so that the sample carries T alone.
+// The three loading keys are required: a run without its load has no meaning, and a silent
+// default of 1 Pa/s, 1 Pa, 1 s (as before issue 11) is never what was meant.
+//
+// FirstFracture records when the first interface breaks: the law's fracture instant inside the
+// breaking step (GluedInterface::fracture_time) added to the step's start, as the VTK break_time.
+// Internal to pipeline/src.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "fracture/pipeline/scene_config.hpp"
+#include "fracture/solver/body.hpp"
+
+#include "scene_world.hpp"
+
+namespace fracture::pipeline::detail {
+
+// loading.stress_rate (Pa/s), loading.hold_stress (Pa), loading.duration (s): all > 0, required.
+struct RampHold {
+  double stress_rate = 0.0; ///< Pa/s
+  double hold_stress = 0.0; ///< Pa
+  double duration = 0.0;    ///< s of loading
+  double stress_at(double t) const { return std::min(stress_rate * t, hold_stress); } ///< Pa
+  double ramp_end_time() const { return hold_stress / stress_rate; }                ///< s
+};
+RampHold read_ramp_hold(const SceneConfig& config);
+
+// Steps of dt that cover `duration` (the last may end up to dt past it; check_solver_setup
+// refuses dt > duration).
+std::int64_t step_count(double duration, double dt);
+// Steps between two events every `interval` s (>= 1), 0 for interval 0 ("none").
+std::int64_t interval_steps(double interval, double dt);
+
+// An axis-aligned box body [x0, x1] x [y0, y1] (m), for walls and platens.
+solver::BodyDef box_body(double x0, double y0, double x1, double y1, solver::BodyKind kind,
+                         double density);
+
+// The force on the platen: T(t) = sigma(t) e W downwards and the platen's weight upwards.
+class PlatenLoad {
+public:
+  /// `loaded_width`: W (m); `thickness`: e (m); `weight`: the platen's m g (N).
+  PlatenLoad(const RampHold& ramp, double thickness, double loaded_width, double weight)
+      : ramp_(ramp), thickness_(thickness), width_(loaded_width), weight_(weight) {}
+  /// Sets the force for the step about to be taken (sigma at its middle).
+  template <SceneWorld W> void apply(W& world, std::uint32_t platen) const {
+    const double t_mid = world.time() + 0.5 * world.options().dt;
+    world.set_applied_force(platen, {0.0, -ramp_.stress_at(t_mid) * thickness_ * width_ + weight_},
+                            0.0);
+  }
+
+private:
+  RampHold ramp_;
+  double thickness_, width_, weight_;
+};
+
+// The earliest fracture of a run, s.
+class FirstFracture {
+public:
+  template <SceneWorld W, SceneStepReport R>
+  void observe(const W& world, const R& report, double dt) {
+    if (report.broken_this_step == 0 || time_) return;
+    double t_first = world.time();
+    for (const solver::GluedInterface& g : world.interfaces()) {
+      if (!g.intact && g.broken_at_step == report.step) {
+        t_first = std::min(t_first, static_cast<double>(g.broken_at_step) * dt + g.fracture_time);
+      }
+    }
+    time_ = t_first;
+  }
+  const std::optional<double>& time() const { return time_; }
+  /// The time, or null when nothing broke.
+  nlohmann::json json() const { return time_ ? nlohmann::json(*time_) : nlohmann::json(nullptr); }
+
+private:
+  std::optional<double> time_;
+};
+
+} // namespace fracture::pipeline::detail

@@ -1,0 +1,157 @@
+#include "scene_keys.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+namespace fracture::pipeline::detail {
+
+void refuse_renamed_keys(const SceneConfig& config) {
+  // old name -> new name (issue 9: one name per quantity across the scene kinds).
+  static const std::pair<const char*, const char*> kRenamed[] = {
+      {"grains.thickness", "material.thickness"}, // grain_crush
+      {"grains.density", "material.density"},     // grain_crush
+      {"grains.file", "grains.files"},            // grain_crush: a file or a list, as oedometer
+      {"solver.friction", "contact.friction"},    // pile
+      {"pile.density", "material.density"},       // pile
+  };
+  for (const auto& [old_key, new_key] : kRenamed) config.refuse_renamed(old_key, new_key);
+  // grains.seed (grain_crush: the mesher's seed) now means the outline generator's seed, as in
+  // the oedometer kind; read_grain_source refuses it without grains.generate, naming
+  // grains.mesh_seed.
+}
+
+std::string_view to_string(SolverMethod method) {
+  switch (method) {
+  case SolverMethod::fragment: return "fragment";
+  case SolverMethod::particle: return "particle";
+  case SolverMethod::law: return "law";
+  }
+  return "?";
+}
+
+SolverMethod read_solver_method(const SceneConfig& config, bool law_allowed) {
+  const std::string method =
+      law_allowed ? config.choice_or("solver.method", "fragment", {"fragment", "particle", "law"})
+                  : config.choice_or("solver.method", "fragment", {"fragment", "particle"});
+  if (method == "particle") return SolverMethod::particle;
+  if (method == "law") return SolverMethod::law;
+  return SolverMethod::fragment;
+}
+
+law::Material read_material(const SceneConfig& config) {
+  law::Material m;
+  m.r = config.number("material.r", "1");
+  const std::optional<double> sigma0 = config.optional_number("material.sigma0", "Pa");
+  const std::optional<double> sigma_f = config.optional_number("material.sigma_f", "Pa");
+  if (sigma0.has_value() == sigma_f.has_value()) {
+    config.fail(sigma0 ? "material.sigma_f" : "material.sigma0",
+                "give exactly one of material.sigma0 (damage threshold) and material.sigma_f "
+                "(fracture threshold, sigma0 = r sigma_f)");
+  }
+  m.sigma0 = sigma0 ? *sigma0 : m.r * *sigma_f;
+  m.m = config.number_or("material.m", 1.0, "1");
+  m.eta = config.number("material.eta", "s");
+  m.mu = config.number_or("material.mu", 1.0, "1");
+  return m;
+}
+
+double read_bodies(const SceneConfig& config, solver::WorldOptions& world) {
+  world.thickness = config.positive_or("material.thickness", kDefaultThickness, "m");
+  world.friction = config.non_negative_or("contact.friction", kDefaultFriction, "1");
+  return config.positive_or("material.density", kDefaultDensity, "kg/m^3");
+}
+
+void read_time_stepping(const SceneConfig& config, solver::WorldOptions& world) {
+  world.dt = config.positive_or("solver.dt", kDefaultDt, "s");
+  world.theta = config.number_or("solver.theta", world.theta, "1");
+  world.gravity = {0.0, -config.non_negative_or("solver.gravity", kDefaultGravity, "m/s^2")};
+}
+
+void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs) {
+  const solver::NlgsOptions defaults;
+  nlgs.max_iterations = static_cast<int>(
+      config.integer_in_or("solver.max_iterations", defaults.max_iterations, 1, 100'000'000));
+  nlgs.tolerance = config.positive_or("solver.tolerance", defaults.tolerance, "1");
+  nlgs.check_every =
+      static_cast<int>(config.integer_in_or("solver.check_every", defaults.check_every, 1, 1'000'000));
+  const std::string norm = config.choice_or("solver.norm", "quad", {"quad", "maxm", "both"});
+  nlgs.norm = norm == "quad"   ? solver::ConvergenceNorm::quad
+              : norm == "maxm" ? solver::ConvergenceNorm::maxm
+                               : solver::ConvergenceNorm::both;
+  const std::string order = config.choice_or("solver.order", "fixed", {"fixed", "shuffled"});
+  nlgs.order = order == "fixed" ? solver::RowOrder::fixed : solver::RowOrder::shuffled;
+  nlgs.shuffle_seed = config.seed_or("solver.shuffle_seed", defaults.shuffle_seed);
+  nlgs.relaxation = config.number_or("solver.relaxation", defaults.relaxation, "1");
+}
+
+void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOptions& options) {
+  try {
+    options.world.damage_update =
+        law::parse_damage_update(config.string_or("solver.damage_update", "exact"));
+  } catch (const std::invalid_argument& e) {
+    config.fail("solver.damage_update", e.what());
+  }
+  try {
+    options.fracture =
+        solver::parse_fracture_policy(config.string_or("solver.fracture_policy", "defer"));
+  } catch (const std::invalid_argument& e) {
+    config.fail("solver.fracture_policy", e.what());
+  }
+  try {
+    options.hinges = solver::parse_hinge_policy(config.string_or("solver.hinges", "joint"));
+  } catch (const std::invalid_argument& e) {
+    config.fail("solver.hinges", e.what());
+  }
+  // One thread by default: the results are the same bits for any count, but with another job
+  // on the two cores a second (busy-waiting) OpenMP thread made runs several times slower
+  // (docs/fragment-solver.md, "Threads").
+  options.force_threads = static_cast<int>(config.integer_in_or("solver.force_threads", 1, 1, 256));
+}
+
+double read_compliance(const SceneConfig& config, SolverMethod method) {
+  const double compliance = config.non_negative_or("solver.compliance", 0.0, "m^3/N");
+  if (compliance > 0.0 && method == SolverMethod::fragment) {
+    config.fail("solver.compliance", "the fragment method has rigid interfaces by construction; "
+                                     "glue compliance is a particle-method option");
+  }
+  return compliance;
+}
+
+double read_interval(const SceneConfig& config, std::string_view key, double duration,
+                     std::string_view duration_key) {
+  const double interval = config.non_negative_or(key, 0.0, "s");
+  if (interval > duration * (1.0 + 1e-12)) {
+    config.fail(key, "an interval of " + std::to_string(interval) + " s is longer than " +
+                         std::string(duration_key) + " (" + std::to_string(duration) +
+                         " s): it would never fire; use 0 for the default");
+  }
+  return interval;
+}
+
+void check_solver_setup(const SceneConfig& config, const law::Material& material,
+                        const solver::FragmentWorldOptions& options, double duration,
+                        std::string_view duration_key) {
+  config.check_all_used();
+  try {
+    law::validate(material, 1.0, 0.0);
+    solver::validate(options);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(config.file().string() + ": " + e.what());
+  }
+  const solver::WorldOptions& w = options.world;
+  const law::StabilityCheck check = law::stability_check(material, w.dt, w.damage_update);
+  if (check.level == law::StabilityCheck::Level::error) {
+    config.fail("solver.dt", "damage update refused: " + check.reason);
+  }
+  if (w.dt > duration * (1.0 + 1e-12)) {
+    config.fail("solver.dt", "dt = " + std::to_string(w.dt) + " s is longer than " +
+                                 std::string(duration_key) + " (" + std::to_string(duration) +
+                                 " s): the run would take at most one step and end past it");
+  }
+  if (duration / w.dt > 1e8) {
+    config.fail("solver.dt", std::string(duration_key) + " / dt exceeds 1e8 steps");
+  }
+}
+
+} // namespace fracture::pipeline::detail

@@ -1,0 +1,79 @@
+// The keys that more than one scene kind reads, each read here once, under one name, with one
+// default, so that `material.thickness` or `contact.friction` means the same thing and has the
+// same default in every kind (docs/oedometer.md and docs/fragment-solver.md list them with
+// units). A scene file then differs from another only by the keys of its own experiment.
+//
+// Renamed keys are refused with a message naming the new key (refuse_renamed_keys), never
+// silently accepted: a scene written for the old name would otherwise run with a default.
+// Internal to pipeline/src.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "fracture/pipeline/scene_config.hpp"
+#include "fracture/solver/contact_solver.hpp"
+#include "fracture/solver/fragment_world.hpp"
+#include "fracture/solver/interface_law.hpp"
+#include "fracture/solver/nscd.hpp"
+
+namespace fracture::pipeline::detail {
+
+// The shared defaults (SI). Each is the value a scene gets when it leaves the key out.
+inline constexpr double kDefaultDensity = 2600.0;     // material.density, kg/m^3
+inline constexpr double kDefaultThickness = 1.0;      // material.thickness, m
+inline constexpr double kDefaultFriction = 0.5;       // contact.friction, 1
+inline constexpr double kDefaultDt = 5e-4;            // solver.dt, s
+inline constexpr double kDefaultGravity = 9.81;       // solver.gravity, m/s^2
+inline constexpr double kDefaultParticleSize = 0.0055; // grains.particle_size, m
+inline constexpr double kDefaultPlatenGap = 1e-4;     // platen.gap, m
+
+// Every old key name with its new one; a scene that still uses an old name is refused.
+void refuse_renamed_keys(const SceneConfig& config);
+
+// solver.method. The crushing kinds take "fragment" (the default) or "particle"; the interface
+// kind also "law" (the damage law alone, its reference).
+enum class SolverMethod { fragment, particle, law };
+std::string_view to_string(SolverMethod method);
+SolverMethod read_solver_method(const SceneConfig& config, bool law_allowed = false);
+
+// The interface law: material.sigma0 or material.sigma_f (Pa, exactly one; sigma0 = r sigma_f),
+// material.r (1), material.eta (s), all required; material.m (1, default 1), material.mu (1,
+// friction of a broken interface, default 1).
+law::Material read_material(const SceneConfig& config);
+
+// Rigid bodies and their contacts: material.thickness (m, out-of-plane e), contact.friction (1,
+// Coulomb, grain-grain and grain-wall) into `world`; returns material.density (kg/m^3).
+double read_bodies(const SceneConfig& config, solver::WorldOptions& world);
+
+// Time stepping: solver.dt (s, > 0), solver.theta (1, Moreau-Jean, 0.5), solver.gravity (m/s^2,
+// downwards, >= 0, 9.81).
+void read_time_stepping(const SceneConfig& config, solver::WorldOptions& world);
+
+// NLGS: solver.max_iterations (500), solver.tolerance (1e-4, on solver.norm), solver.check_every
+// (1), solver.norm ("quad" | "maxm" | "both"), solver.order ("fixed" | "shuffled"),
+// solver.shuffle_seed (1), solver.relaxation (1, in (0, 2)). The defaults are the solver's own.
+void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs);
+
+// solver.damage_update ("exact"), solver.fracture_policy ("defer"), solver.hinges ("joint") and
+// solver.force_threads (1; threads of the fragment method's interface-force stage, same bits
+// for any count; why 1: docs/fragment-solver.md) into `options`.
+void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOptions& options);
+
+// solver.compliance (m^3/N, >= 0, default 0): glue compliance, a particle-method option (the
+// fragment method's interfaces are rigid by construction; asked of it, it fails).
+double read_compliance(const SceneConfig& config, SolverMethod method);
+
+// An output interval in s (>= 0; 0 keeps the kind's meaning, e.g. every step). Larger than
+// `duration` it would never fire (and 1e300 / dt overflows a step count): refused, naming the key.
+double read_interval(const SceneConfig& config, std::string_view key, double duration,
+                     std::string_view duration_key);
+
+// The checks after every key is read: no unused key, a valid law and solver options, a damage
+// update that is stable at dt, a dt no longer than `duration` (else the run would take 0 or 1
+// steps and end past it) and at most 1e8 steps (both name `duration_key`).
+void check_solver_setup(const SceneConfig& config, const law::Material& material,
+                        const solver::FragmentWorldOptions& options, double duration,
+                        std::string_view duration_key);
+
+} // namespace fracture::pipeline::detail
