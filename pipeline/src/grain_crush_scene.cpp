@@ -260,6 +260,14 @@ void run_grain_crush_scene(const SceneConfig& config, const RunContext& context)
   summary["column_height_m"] = col.height;
   summary["grain_width_m"] = col.max_width;
   summary["dt_s"] = scene.options.world.dt;
+  summary["keys"] = detail::merged(
+      {detail::material_keys(scene.material), detail::body_keys(scene.options.world, scene.density),
+       detail::time_stepping_keys(scene.options.world), detail::nlgs_keys(scene.options.world.nlgs),
+       detail::policy_keys(scene.options),
+       {{"platen.gap", scene.platen_gap},
+        {"grains.particle_size", scene.grains.particle_size},
+        {"grains.mesh_seed", scene.grains.mesh_seed},
+        {"solver.compliance", scene.compliance}}});
   summary["steps"] = out.steps;
   summary["wall_time_s"] = out.wall_time;
   summary["steps_per_s"] = out.wall_time > 0.0 ? static_cast<double>(out.steps) / out.wall_time : 0.0;

@@ -87,7 +87,7 @@ InterfaceScene read_scene(const SceneConfig& config) {
                         : 1.01 * ramp_end_time;
   scene.duration = config.positive_or("loading.duration", default_duration, "s");
 
-  scene.dt = config.positive("solver.dt", "s");
+  scene.dt = config.positive_or("solver.dt", detail::kDefaultDt, "s");
   if (scene.dt > scene.duration) {
     config.fail("solver.dt", "dt = " + std::to_string(scene.dt) + " s is longer than the loading "
                              "duration (" + std::to_string(scene.duration) + " s)");
@@ -352,6 +352,10 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
   summary["method"] = detail::to_string(scene.method);
   summary["max_interface_force_error"] = sim.max_force_error;
   summary["dt_s"] = scene.dt;
+  summary["keys"] = detail::merged(
+      {detail::material_keys(scene.material), detail::nlgs_keys(scene.nlgs),
+       {{"solver.dt", scene.dt},
+        {"solver.damage_update", std::string(law::to_string(scene.update))}}});
   summary["m_dt_over_eta"] = scene.material.m * scene.dt / scene.material.eta;
   summary["steps"] = sim.steps;
   summary["wall_time_s"] = wall;

@@ -102,6 +102,14 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
   summary["deposit"] = {{"time_s", sample.deposit_time}, {"steps", sample.deposit_steps},
                         {"rest_speed_m_per_s", s.rest_speed}, {"rest_duration_s", s.rest_duration}};
   summary["dt_s"] = s.options.world.dt;
+  summary["keys"] = detail::merged(
+      {detail::material_keys(s.material), detail::body_keys(s.options.world, s.density),
+       detail::time_stepping_keys(s.options.world), detail::nlgs_keys(s.options.world.nlgs),
+       detail::policy_keys(s.options),
+       {{"platen.gap", s.platen_gap},
+        {"grains.particle_size", s.grains.particle_size},
+        {"grains.mesh_seed", s.grains.mesh_seed},
+        {"solver.compliance", s.compliance}}});
   summary["material"] = {{"sigma0", s.material.sigma0}, {"sigma_f", s.material.sigma0 / s.material.r},
                          {"r", s.material.r}, {"m", s.material.m}, {"eta", s.material.eta},
                          {"mu", s.material.mu}, {"density", s.density},

@@ -112,6 +112,9 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
   const solver::Profile& p = world.total_profile();
   nlohmann::json summary;
   summary["kind"] = "pile";
+  summary["keys"] = detail::merged({detail::body_keys(scene.world, scene.pile.density),
+                                    detail::time_stepping_keys(scene.world),
+                                    detail::nlgs_keys(scene.world.nlgs)});
   summary["bodies"] = world.body_count();
   summary["wall_time_s"] = wall;
   summary["steps"] = scene.steps;

@@ -129,6 +129,42 @@ double read_interval(const SceneConfig& config, std::string_view key, double dur
   return interval;
 }
 
+nlohmann::json material_keys(const law::Material& m) {
+  return {{"material.sigma0", m.sigma0}, {"material.r", m.r}, {"material.m", m.m},
+          {"material.eta", m.eta},       {"material.mu", m.mu}};
+}
+
+nlohmann::json body_keys(const solver::WorldOptions& w, double density) {
+  return {{"material.thickness", w.thickness},
+          {"material.density", density},
+          {"contact.friction", w.friction}};
+}
+
+nlohmann::json time_stepping_keys(const solver::WorldOptions& w) {
+  return {{"solver.dt", w.dt}, {"solver.theta", w.theta}, {"solver.gravity", -w.gravity.y}};
+}
+
+nlohmann::json nlgs_keys(const solver::NlgsOptions& n) {
+  return {{"solver.max_iterations", n.max_iterations},
+          {"solver.tolerance", n.tolerance},
+          {"solver.check_every", n.check_every},
+          {"solver.relaxation", n.relaxation},
+          {"solver.order", n.order == solver::RowOrder::fixed ? "fixed" : "shuffled"}};
+}
+
+nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
+  return {{"solver.force_threads", o.force_threads},
+          {"solver.damage_update", std::string(law::to_string(o.world.damage_update))},
+          {"solver.fracture_policy", o.fracture == solver::FracturePolicy::defer ? "defer" : "resolve"},
+          {"solver.hinges", o.hinges == solver::HingePolicy::joint ? "joint" : "rigid"}};
+}
+
+nlohmann::json merged(std::initializer_list<nlohmann::json> parts) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const nlohmann::json& p : parts) out.update(p);
+  return out;
+}
+
 void check_solver_setup(const SceneConfig& config, const law::Material& material,
                         const solver::FragmentWorldOptions& options, double duration,
                         std::string_view duration_key) {

@@ -8,8 +8,11 @@
 // Internal to pipeline/src.
 #pragma once
 
+#include <initializer_list>
 #include <string>
 #include <string_view>
+
+#include <nlohmann/json.hpp>
 
 #include "fracture/pipeline/scene_config.hpp"
 #include "fracture/solver/contact_solver.hpp"
@@ -68,6 +71,16 @@ double read_compliance(const SceneConfig& config, SolverMethod method);
 // `duration` it would never fire (and 1e300 / dt overflows a step count): refused, naming the key.
 double read_interval(const SceneConfig& config, std::string_view key, double duration,
                      std::string_view duration_key);
+
+// The values a kind used for the shared keys, by key name (SI), for summary.json "keys": the
+// proof that every kind reads the same key for the same quantity with the same default
+// (tests/pipeline/test_scene_keys.cpp). Merge the parts a kind reads.
+nlohmann::json material_keys(const law::Material& material);
+nlohmann::json body_keys(const solver::WorldOptions& world, double density);
+nlohmann::json time_stepping_keys(const solver::WorldOptions& world);
+nlohmann::json nlgs_keys(const solver::NlgsOptions& nlgs);
+nlohmann::json policy_keys(const solver::FragmentWorldOptions& options);
+nlohmann::json merged(std::initializer_list<nlohmann::json> parts);
 
 // The checks after every key is read: no unused key, a valid law and solver options, a damage
 // update that is stable at dt, a dt no longer than `duration` (else the run would take 0 or 1

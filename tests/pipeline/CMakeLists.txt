@@ -8,6 +8,8 @@ fracture_add_test(test_run_control SOURCES test_run_control.cpp LIBS fracture_pi
 fracture_add_test(test_grain_crush_scene SOURCES test_grain_crush_scene.cpp LIBS fracture_pipeline LABELS "pipeline;slow")
 fracture_add_test(test_oedometer SOURCES test_oedometer.cpp LIBS fracture_pipeline VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS pipeline)
 target_compile_definitions(test_oedometer PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
+# Tests of pipeline-internal pieces (pipeline/src/*.hpp: no public header holds them).
+target_include_directories(test_oedometer PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
 add_dependencies(test_oedometer fracture)
 # `fracture mesh` and `fracture shapes generate` end to end (runs the fracture executable).
 fracture_add_test(test_mesh_command SOURCES test_mesh_command.cpp
@@ -17,3 +19,6 @@ fracture_add_test(test_mesh_command SOURCES test_mesh_command.cpp
 add_dependencies(test_mesh_command fracture)
 target_compile_definitions(test_mesh_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>"
                                                      FRACTURE_SHAPES_DIR="${PROJECT_SOURCE_DIR}/shapes")
+fracture_add_test(test_scene_keys SOURCES test_scene_keys.cpp LIBS fracture_pipeline LABELS pipeline)
+fracture_add_test(test_child_process SOURCES test_child_process.cpp LIBS fracture_pipeline LABELS pipeline)
+target_include_directories(test_child_process PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)

@@ -7,10 +7,11 @@
 #include "fracture/pipeline/oedometer.hpp"
 #include "fracture/pipeline/scenes.hpp"
 
+#include "child_process.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -271,15 +272,22 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
 }
 
 #ifdef FRACTURE_EXE
+// `fracture ARGS...` without a shell (the arguments are passed as they are), output to `log`.
+int fracture_cli(std::vector<std::string> args, const std::filesystem::path& log) {
+  args.insert(args.begin(), FRACTURE_EXE);
+  return detail::run_process(args, log).exit_code;
+}
+
 TEST(OedometerCommand, ResumeDirContinuesTheRunFromTheCommandLine) {
   const auto dir = fresh_dir("cli");
-  std::string command = std::string(FRACTURE_EXE) + " run " + kScene.string() + " --out " + dir.string();
+  std::vector<std::string> args = {"run", kScene.string(), "--out", dir.string()};
   for (const std::string& o : with(kTiny, {"output.stop_at_step=300", "loading.duration=0.2"})) {
-    command += " --set '" + o + "'";
+    args.insert(args.end(), {"--set", o});
   }
-  ASSERT_EQ(std::system((command + " > /dev/null").c_str()), 0);
+  ASSERT_EQ(fracture_cli(args, dir / "log1.txt"), 0) << read_text(dir / "log1.txt");
   EXPECT_EQ(read_json(dir / "summary.json")["steps"].get<int>(), 300);
-  ASSERT_EQ(std::system((std::string(FRACTURE_EXE) + " run --resume " + dir.string() + " > /dev/null").c_str()), 0);
+  ASSERT_EQ(fracture_cli({"run", "--resume", dir.string()}, dir / "log2.txt"), 0)
+      << read_text(dir / "log2.txt");
   const nlohmann::json s = read_json(dir / "summary.json");
   EXPECT_EQ(s["steps"].get<int>(), 400);
   EXPECT_EQ(s["resumed_from_step"].get<int>(), 300);
@@ -287,6 +295,26 @@ TEST(OedometerCommand, ResumeDirContinuesTheRunFromTheCommandLine) {
   std::filesystem::remove_all(dir);
 }
 #endif
+
+// The pictures' child process gets the run directory as one argument, never through a shell:
+// a directory whose name holds quotes, spaces, $() and a newline is a plain path (issue 11).
+TEST(OedometerPictures, AnOutputPathWithQuotesSpacesDollarAndNewlinesIsAPlainPath) {
+  const auto parent = fresh_dir("pictures");
+  const auto dir = parent / ("x';touch " + (parent / "PWNED").string() + ";' $(touch " +
+                             (parent / "PWNED2").string() + ") \"q\"\nline");
+  std::filesystem::create_directories(dir);
+  const nlohmann::json s =
+      run(with(kTiny, {"loading.duration=0.02", "output.frame_interval=0",
+                       "output.checkpoint_interval=0", "output.pictures=true"}),
+          dir);
+  EXPECT_FALSE(std::filesystem::exists(parent / "PWNED"));
+  EXPECT_FALSE(std::filesystem::exists(parent / "PWNED2"));
+  ASSERT_TRUE(s["pictures"].is_array()) << s["pictures"] << "\n"
+                                        << read_text(dir / "pictures/log.txt");
+  EXPECT_TRUE(std::filesystem::exists(dir / "pictures/start.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "pictures/end.png"));
+  std::filesystem::remove_all(parent);
+}
 
 // --- bad input ------------------------------------------------------------------------------
 
@@ -347,6 +375,58 @@ TEST(OedometerErrors, ResumeWithoutCheckpointIsRefused) {
   context.resume = true;
   EXPECT_THROW(run_oedometer_scene(SceneConfig::load(kScene, kTiny), context), ConfigError);
   std::filesystem::remove_all(dir);
+}
+
+TEST(OedometerErrors, GrainCountZeroIsRefusedNotTakenAsAll) {
+  const std::string e = error_of(with(kTiny, {"grains.count=0"}));
+  EXPECT_NE(e.find("grains.count"), std::string::npos) << e;
+  EXPECT_NE(e.find("found 0"), std::string::npos) << e;
+}
+
+TEST(OedometerErrors, AnOutputIntervalOf1e300IsRefusedNotTakenAsEveryStep) {
+  for (const std::string key :
+       {"output.interval", "output.frame_interval", "output.checkpoint_interval"}) {
+    const std::string e = error_of(with(kTiny, {key + "=1e300"}));
+    EXPECT_NE(e.find("key '" + key + "'"), std::string::npos) << e;
+    EXPECT_NE(e.find("longer than loading.duration"), std::string::npos) << e;
+  }
+}
+
+TEST(OedometerErrors, ADtLongerThanTheDurationIsRefused) {
+  const std::string e = error_of(with(kTiny, {"solver.dt=0.6"}));
+  EXPECT_NE(e.find("'solver.dt'"), std::string::npos) << e;
+  EXPECT_NE(e.find("longer than loading.duration"), std::string::npos) << e;
+}
+
+// --resume checks the checkpoint's step count against the scene before replaying anything.
+std::string resume_error_with_checkpoint_steps(const std::string& name, long long steps) {
+  const auto dir = fresh_dir(name);
+  std::ofstream(dir / "checkpoint.json")
+      << "{\"steps\": " << steps << ", \"state_hash\": \"1\", \"frame_times\": []}\n";
+  RunContext context;
+  context.out_dir = dir;
+  context.resume = true;
+  std::string message = "no error";
+  try {
+    run_oedometer_scene(SceneConfig::load(kScene, kTiny), context);
+  } catch (const ConfigError& e) {
+    message = e.what();
+  }
+  message += "\n(dir " + dir.string() + ")";
+  std::filesystem::remove_all(dir);
+  return message;
+}
+
+TEST(OedometerErrors, ResumeRefusesACheckpointWithNegativeSteps) {
+  const std::string e = resume_error_with_checkpoint_steps("negative", -5);
+  EXPECT_NE(e.find("checkpoint.json: steps = -5 is negative"), std::string::npos) << e;
+}
+
+TEST(OedometerErrors, ResumeRefusesACheckpointBeyondTheScenesLastStep) {
+  const std::string e = resume_error_with_checkpoint_steps("beyond", 1001); // 0.5 s / 5e-4 s = 1000
+  EXPECT_NE(e.find("checkpoint.json: steps = 1001 is beyond the scene's last step (1000"),
+            std::string::npos)
+      << e;
 }
 
 TEST(OedometerGlob, MatchesWildcardsInTheFileName) {

@@ -1,0 +1,160 @@
+// The keys that several scene kinds share (pipeline/src/scene_keys.cpp, grain_source.cpp,
+// platen_loading.cpp): every kind reads the same key for the same quantity with one default,
+// and a renamed key is refused with a message that names its new name. Each kind runs a minimal
+// scene that leaves every shared key out; its summary.json "keys" then holds the defaults used.
+#include "fracture/pipeline/scenes.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <map>
+
+#include <unistd.h>
+
+namespace fracture::pipeline {
+namespace {
+
+const std::filesystem::path kShapes = std::filesystem::path(FRACTURE_SOURCE_DIR) / "shapes";
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("fracture_keys_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+using Runner = void (*)(const SceneConfig&, const RunContext&);
+
+nlohmann::json run_text(const std::string& name, const std::string& text, Runner runner,
+                        const std::vector<std::string>& overrides = {}) {
+  const auto dir = fresh_dir(name);
+  std::ofstream(dir / "scene.toml") << text;
+  RunContext context;
+  context.out_dir = dir / "run";
+  std::filesystem::create_directories(context.out_dir);
+  runner(SceneConfig::load(dir / "scene.toml", overrides), context);
+  std::ifstream in(context.out_dir / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(in);
+  std::filesystem::remove_all(dir);
+  return summary;
+}
+
+std::string error_of(const std::string& name, const std::string& text, Runner runner,
+                     const std::vector<std::string>& overrides = {}) {
+  try {
+    run_text(name, text, runner, overrides);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// Minimal scenes: only what the kind cannot do without.
+const std::string kMaterial = "[material]\nsigma0 = 0.2e6\nr = 0.25\neta = 0.05\n";
+const std::string kLoading =
+    "[loading]\nstress_rate = 2.3e7\nhold_stress = 1.2e6\nduration = 0.005\n";
+std::string grain_crush_scene() {
+  return "kind = \"grain_crush\"\n[grains]\nfiles = \"" + (kShapes / "grain_55mm.wkt").string() +
+         "\"\nparticle_size = 0.011\n" + kMaterial + kLoading;
+}
+std::string oedometer_scene() {
+  return "kind = \"oedometer\"\n[grains]\nfiles = [\"" + (kShapes / "paper_75_grains.wkt").string() +
+         "\"]\ncount = 3\nparticle_size = 0.012\n[box]\nwidth = 0.13\n" + kMaterial + kLoading +
+         "[output]\npictures = false\n";
+}
+const std::string kPileScene = "kind = \"pile\"\n[pile]\ncount = 12\ncolumns = 4\n[solver]\nsteps = 2\n";
+const std::string kInterfaceScene =
+    "kind = \"interface\"\n" + kMaterial + "[interface]\narea = 5.5e-3\n[loading]\nstress_rate = 2.3e6\n";
+
+// The shared defaults, as documented (docs/oedometer.md, docs/fragment-solver.md).
+const std::map<std::string, nlohmann::json> kDefaults = {
+    {"material.thickness", 1.0},     {"material.density", 2600.0},
+    {"contact.friction", 0.5},       {"material.m", 1.0},
+    {"material.mu", 1.0},            {"solver.dt", 5e-4},
+    {"solver.theta", 0.5},           {"solver.gravity", 9.81},
+    {"solver.max_iterations", 500},  {"solver.tolerance", 1e-4},
+    {"solver.check_every", 1},       {"solver.relaxation", 1.0},
+    {"solver.order", "fixed"},       {"solver.force_threads", 1},
+    {"solver.damage_update", "exact"}, {"solver.fracture_policy", "defer"},
+    {"solver.hinges", "joint"},      {"platen.gap", 1e-4},
+    {"grains.particle_size", 0.0055}, {"grains.mesh_seed", 1},
+    {"solver.compliance", 0.0}};
+
+TEST(SharedKeys, EveryKindReadsTheSameKeyForTheSameQuantityWithOneDefault) {
+  const std::map<std::string, nlohmann::json> kinds = {
+      {"grain_crush", run_text("gc", grain_crush_scene(), run_grain_crush_scene)["keys"]},
+      {"oedometer", run_text("oed", oedometer_scene(), run_oedometer_scene)["keys"]},
+      {"pile", run_text("pile", kPileScene, run_pile_scene)["keys"]},
+      {"interface", run_text("if", kInterfaceScene, run_interface_scene)["keys"]}};
+  std::map<std::string, int> kinds_per_key;
+  for (const auto& [kind, keys] : kinds) {
+    ASSERT_TRUE(keys.is_object()) << kind;
+    for (const auto& [key, value] : keys.items()) {
+      ++kinds_per_key[key];
+      if (key == "grains.particle_size") continue; // set by the minimal scenes (coarse, fast)
+      const auto expected = kDefaults.find(key);
+      if (expected == kDefaults.end()) continue; // a required key, set by the scene
+      EXPECT_EQ(value, expected->second) << kind << ": " << key;
+    }
+  }
+  // The bodies, time stepping and NLGS keys are read by every kind that has bodies.
+  for (const char* key : {"material.thickness", "material.density", "contact.friction",
+                          "solver.dt", "solver.max_iterations", "solver.tolerance"}) {
+    EXPECT_GE(kinds_per_key[key], 3) << key;
+  }
+  EXPECT_EQ(kinds_per_key["solver.max_iterations"], 4);
+  EXPECT_EQ(kinds_per_key["platen.gap"], 2);
+}
+
+TEST(SharedKeys, RenamedKeysAreRefusedNamingTheNewKey) {
+  const struct {
+    std::string scene;
+    Runner runner;
+    std::string old_key, new_key;
+  } cases[] = {
+      {grain_crush_scene(), run_grain_crush_scene, "grains.thickness=1.0", "material.thickness"},
+      {grain_crush_scene(), run_grain_crush_scene, "grains.density=2600.0", "material.density"},
+      {grain_crush_scene(), run_grain_crush_scene, "grains.seed=1", "grains.mesh_seed"},
+      {grain_crush_scene(), run_grain_crush_scene, "grains.file=\"a.wkt\"", "grains.files"},
+      {oedometer_scene(), run_oedometer_scene, "grains.seed=1", "grains.mesh_seed"},
+      {kPileScene, run_pile_scene, "solver.friction=0.5", "contact.friction"},
+      {kPileScene, run_pile_scene, "pile.density=2600.0", "material.density"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = error_of("renamed", c.scene, c.runner, {c.old_key});
+    const std::string old_name = c.old_key.substr(0, c.old_key.find('='));
+    EXPECT_NE(e.find("'" + old_name + "'"), std::string::npos) << e;
+    EXPECT_NE(e.find("renamed: use '" + c.new_key + "'"), std::string::npos) << e;
+  }
+}
+
+TEST(SharedKeys, TheLoadingKeysAreRequiredByBothPlatenKinds) {
+  for (const char* key : {"stress_rate", "hold_stress", "duration"}) {
+    for (const auto& [name, runner, scene] :
+         {std::tuple{"gc", Runner{run_grain_crush_scene}, grain_crush_scene()},
+          std::tuple{"oed", Runner{run_oedometer_scene}, oedometer_scene()}}) {
+      std::string text = scene;
+      const std::string line = std::string(key) + " = ";
+      const std::size_t at = text.find(line, text.find("[loading]"));
+      ASSERT_NE(at, std::string::npos);
+      text.erase(at, text.find('\n', at) + 1 - at);
+      const std::string e = error_of(name, text, runner);
+      EXPECT_NE(e.find("'loading." + std::string(key) + "': missing"), std::string::npos) << e;
+    }
+  }
+}
+
+TEST(SharedKeys, ADtLongerThanTheDurationIsRefusedByBothPlatenKinds) {
+  for (const auto& [name, runner, scene] :
+       {std::tuple{"gc", Runner{run_grain_crush_scene}, grain_crush_scene()},
+        std::tuple{"oed", Runner{run_oedometer_scene}, oedometer_scene()}}) {
+    const std::string e = error_of(name, scene, runner, {"solver.dt=0.01"});
+    EXPECT_NE(e.find("'solver.dt'"), std::string::npos) << e;
+    EXPECT_NE(e.find("longer than loading.duration"), std::string::npos) << e;
+  }
+}
+
+} // namespace
+} // namespace fracture::pipeline
