@@ -18,7 +18,8 @@ std::string ProcessResult::describe() const {
 }
 
 ProcessResult run_process(const std::vector<std::string>& argv,
-                          const std::filesystem::path& log_file) {
+                          const std::filesystem::path& log_file,
+                          const std::filesystem::path& stderr_file) {
   ProcessResult result;
   if (argv.empty()) {
     result.error = "no program given";
@@ -30,10 +31,14 @@ ProcessResult run_process(const std::vector<std::string>& argv,
 
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  const std::string log = log_file.string();
+  const std::string log = log_file.string(), err = stderr_file.string();
   posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  if (err.empty()) {
+    posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  } else {
+    posix_spawn_file_actions_addopen(&actions, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  }
   pid_t pid = 0;
   const bool search = argv[0].find('/') == std::string::npos;
   const int rc = search ? posix_spawnp(&pid, args[0], &actions, nullptr, args.data(), environ)

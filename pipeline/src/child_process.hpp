@@ -23,8 +23,10 @@ struct ProcessResult {
   std::string describe() const;
 };
 
-// argv[0]: a path (or a name looked up in PATH when it has no '/'). `log_file` is truncated.
+// argv[0]: a path (or a name looked up in PATH when it has no '/'). `log_file` (stdout, and
+// stderr unless `stderr_file` is given) is truncated.
 ProcessResult run_process(const std::vector<std::string>& argv,
-                          const std::filesystem::path& log_file);
+                          const std::filesystem::path& log_file,
+                          const std::filesystem::path& stderr_file = {});
 
 } // namespace fracture::pipeline::detail

@@ -308,12 +308,14 @@ std::uint64_t SceneConfig::seed_or(std::string_view key, std::uint64_t fallback)
 std::string SceneConfig::choice_or(std::string_view key, std::string fallback,
                                    std::initializer_list<std::string_view> choices) const {
   std::string v = string_or(key, std::move(fallback));
-  std::string listed;
+  std::string listed; // "'a', 'b' or 'c'"
+  std::size_t i = 0;
   for (std::string_view c : choices) {
     if (c == v) return v;
-    listed += (listed.empty() ? "'" : ", '") + std::string(c) + "'";
+    listed += (i == 0 ? "'" : i + 1 == choices.size() ? " or '" : ", '") + std::string(c) + "'";
+    ++i;
   }
-  fail(key, "expected one of " + listed + ", found '" + v + "'");
+  fail(key, "expected " + listed + ", found '" + v + "'");
 }
 
 void SceneConfig::refuse_renamed(std::string_view old_key, std::string_view new_key) const {

@@ -2,6 +2,7 @@
 fracture_add_test(test_scene_config SOURCES test_scene_config.cpp LIBS fracture_pipeline LABELS pipeline)
 fracture_add_test(test_interface_scene SOURCES test_interface_scene.cpp LIBS fracture_pipeline LABELS pipeline)
 target_compile_definitions(test_interface_scene PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
+target_include_directories(test_interface_scene PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
 add_dependencies(test_interface_scene fracture)
 fracture_add_test(test_sample_preparation SOURCES test_sample_preparation.cpp LIBS fracture_pipeline LABELS pipeline)
 fracture_add_test(test_run_control SOURCES test_run_control.cpp LIBS fracture_pipeline LABELS pipeline)
@@ -13,10 +14,11 @@ target_include_directories(test_oedometer PRIVATE ${PROJECT_SOURCE_DIR}/pipeline
 add_dependencies(test_oedometer fracture)
 # `fracture mesh` and `fracture shapes generate` end to end (runs the fracture executable).
 fracture_add_test(test_mesh_command SOURCES test_mesh_command.cpp
-                  LIBS fracture_mesher nlohmann_json::nlohmann_json VTK::CommonCore
+                  LIBS fracture_mesher fracture_pipeline nlohmann_json::nlohmann_json VTK::CommonCore
                        VTK::CommonDataModel VTK::IOXML
                   LABELS pipeline)
 add_dependencies(test_mesh_command fracture)
+target_include_directories(test_mesh_command PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
 target_compile_definitions(test_mesh_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>"
                                                      FRACTURE_SHAPES_DIR="${PROJECT_SOURCE_DIR}/shapes")
 fracture_add_test(test_scene_keys SOURCES test_scene_keys.cpp LIBS fracture_pipeline LABELS pipeline)

@@ -3,10 +3,11 @@
 // written files, and the command line's errors.
 #include "fracture/pipeline/scenes.hpp"
 
+#include "child_process.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -166,10 +167,13 @@ TEST(InterfaceScene, SeriesHasUnitsAndMonotonicDamageEndingWithTheJump) {
   EXPECT_DOUBLE_EQ(d, 0.5); // 1/m
 }
 
+// `fracture ARGS` (split at spaces, no shell), stdout and stderr into `log`; the exit status.
 int run_cli(const std::string& args, const std::filesystem::path& log) {
-  const std::string cmd = std::string(FRACTURE_EXE) + " " + args + " > " + log.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::vector<std::string> argv = {FRACTURE_EXE};
+  std::istringstream words(args);
+  for (std::string w; words >> w;) argv.push_back(w);
+  const detail::ProcessResult r = detail::run_process(argv, log);
+  return r.started && r.signal == 0 ? r.exit_code : -1;
 }
 
 std::string slurp(const std::filesystem::path& p) {

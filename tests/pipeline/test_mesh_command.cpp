@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -19,6 +18,8 @@
 #include <vtkXMLPolyDataReader.h>
 
 #include "fracture/mesher/outline.hpp"
+
+#include "child_process.hpp"
 
 namespace {
 
@@ -37,14 +38,16 @@ protected:
 
   /// Runs `fracture ARGS`, returns the exit status; stderr goes to err_.
   int run(const std::string& args) {
-    const std::string command =
-        std::string(FRACTURE_EXE) + " " + args + " > /dev/null 2> " + (dir_ / "stderr").string();
-    const int status = std::system(command.c_str());
+    std::vector<std::string> argv = {FRACTURE_EXE}; // split at spaces, run without a shell
+    std::istringstream words(args);
+    for (std::string w; words >> w;) argv.push_back(w);
+    const fracture::pipeline::detail::ProcessResult r =
+        fracture::pipeline::detail::run_process(argv, "/dev/null", dir_ / "stderr");
     std::ifstream in(dir_ / "stderr");
     std::stringstream text;
     text << in.rdbuf();
     err_ = text.str();
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r.started && r.signal == 0 ? r.exit_code : -1;
   }
 
   static std::string text_of(const fs::path& path) {
