@@ -19,8 +19,8 @@
 #include "fracture/mesher/mesher.hpp"
 #include "fracture/pipeline/oedometer.hpp"
 #include "fracture/solver/body.hpp"
-#include "fracture/solver/vec2.hpp"
 #include "fracture/solver/interface_law.hpp"
+#include "fracture/solver/vec2.hpp"
 
 #include "scene_world.hpp"
 
@@ -35,8 +35,8 @@ struct GlueMaterial {
 
 // Where add_glued_particles put a sample.
 struct GluedBodies {
-  std::uint32_t first = 0;  ///< body index of particle 0 (particle p is body first + p)
-  std::size_t count = 0;    ///< particles
+  std::uint32_t first = 0; ///< body index of particle 0 (particle p is body first + p)
+  std::size_t count = 0;   ///< particles
   /// Per sample interface: its index in world.interfaces(), -1 when it was broken in the sample
   /// (not glued; it enters as an ordinary frictional contact).
   std::vector<std::int64_t> interface_index;

@@ -50,8 +50,8 @@ using detail::SolverMethod;
 // guided platen; every other key is shared (scene_keys.hpp, grain_source.hpp, platen_loading.hpp).
 struct CrushScene {
   detail::GrainSource grains;
-  double density = detail::kDefaultDensity; ///< kg/m^3
-  double gap = 0.0;                         ///< between stacked grains, m
+  double density = detail::kDefaultDensity;      ///< kg/m^3
+  double gap = 0.0;                              ///< between stacked grains, m
   double platen_gap = detail::kDefaultPlatenGap; ///< between the column and the platen, m
   law::Material material;
   detail::RampHold loading;
@@ -76,10 +76,8 @@ CrushScene read_scene(const SceneConfig& config) {
   detail::read_nlgs(config, s.options.world.nlgs);
   detail::read_solver_policies(config, s.options);
   s.compliance = detail::read_compliance(config, s.method);
-  s.output_interval =
-      detail::read_interval(config, "output.interval", s.loading.duration, "loading.duration");
-  detail::check_solver_setup(config, s.material, s.options, s.loading.duration,
-                             "loading.duration");
+  s.output_interval = detail::read_interval(config, "output.interval", s.options.world.dt);
+  detail::check_solver_setup(config, s.material, s.options, s.loading.duration, "loading.duration");
   return s;
 }
 
@@ -142,8 +140,7 @@ Column build_column(const CrushScene& scene, const SceneConfig& config) {
     base = top + scene.gap;
     placed.push_back(std::move(o));
   }
-  col.assembly =
-      detail::mesh_grains(placed, scene.grains, scene.options.world.thickness, config);
+  col.assembly = detail::mesh_grains(placed, scene.grains, scene.options.world.thickness, config);
   return col;
 }
 
@@ -171,9 +168,8 @@ Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::C
   const detail::GluedBodies glued = detail::add_glued_particles(
       world, detail::sample_of(col.assembly), {scene.density, scene.material, scene.compliance});
   const double platen_bottom = col.height + scene.platen_gap;
-  const std::uint32_t platen_body =
-      world.add_body(detail::box_body(-half, platen_bottom, half, platen_bottom + 0.02,
-                                      solver::BodyKind::dynamic, scene.density));
+  const std::uint32_t platen_body = world.add_body(detail::box_body(
+      -half, platen_bottom, half, platen_bottom + 0.02, solver::BodyKind::dynamic, scene.density));
   // Guides: two fixed walls 20 um clear of the platen's ends keep it from toppling off a
   // grain's top vertex (a platen of thickness t tilts by at most 2 x clearance / t = 2e-3 rad).
   // They stand half a grain width away from the column, so only flying pieces touch them.
@@ -260,17 +256,19 @@ void run_grain_crush_scene(const SceneConfig& config, const RunContext& context)
   summary["column_height_m"] = col.height;
   summary["grain_width_m"] = col.max_width;
   summary["dt_s"] = scene.options.world.dt;
-  summary["keys"] = detail::merged(
-      {detail::material_keys(scene.material), detail::body_keys(scene.options.world, scene.density),
-       detail::time_stepping_keys(scene.options.world), detail::nlgs_keys(scene.options.world.nlgs),
-       detail::policy_keys(scene.options),
-       {{"platen.gap", scene.platen_gap},
-        {"grains.particle_size", scene.grains.particle_size},
-        {"grains.mesh_seed", scene.grains.mesh_seed},
-        {"solver.compliance", scene.compliance}}});
+  summary["keys"] = detail::merged({detail::material_keys(scene.material),
+                                    detail::body_keys(scene.options.world, scene.density),
+                                    detail::time_stepping_keys(scene.options.world),
+                                    detail::nlgs_keys(scene.options.world.nlgs),
+                                    detail::policy_keys(scene.options),
+                                    {{"platen.gap", scene.platen_gap},
+                                     {"grains.particle_size", scene.grains.particle_size},
+                                     {"grains.mesh_seed", scene.grains.mesh_seed},
+                                     {"solver.compliance", scene.compliance}}});
   summary["steps"] = out.steps;
   summary["wall_time_s"] = out.wall_time;
-  summary["steps_per_s"] = out.wall_time > 0.0 ? static_cast<double>(out.steps) / out.wall_time : 0.0;
+  summary["steps_per_s"] =
+      out.wall_time > 0.0 ? static_cast<double>(out.steps) / out.wall_time : 0.0;
   summary["iterations_mean"] = out.iterations_mean;
   summary["first_fracture_time"] =
       out.first_fracture_time ? nlohmann::json(*out.first_fracture_time) : nlohmann::json(nullptr);
@@ -279,21 +277,27 @@ void run_grain_crush_scene(const SceneConfig& config, const RunContext& context)
                       {"stress", out.stress},
                       {"fragments", out.fragments},
                       {"time", static_cast<double>(out.steps) * scene.options.world.dt}};
-  summary["options"] = {{"fracture_policy", scene.options.fracture == solver::FracturePolicy::defer ? "defer" : "resolve"},
-                        {"hinges", scene.options.hinges == solver::HingePolicy::joint ? "joint" : "rigid"},
-                        {"max_iterations", scene.options.world.nlgs.max_iterations},
-                        {"tolerance", scene.options.world.nlgs.tolerance},
-                        {"compliance_m3_per_N", scene.compliance}};
+  summary["options"] = {
+      {"fracture_policy",
+       scene.options.fracture == solver::FracturePolicy::defer ? "defer" : "resolve"},
+      {"hinges", scene.options.hinges == solver::HingePolicy::joint ? "joint" : "rigid"},
+      {"max_iterations", scene.options.world.nlgs.max_iterations},
+      {"tolerance", scene.options.world.nlgs.tolerance},
+      {"compliance_m3_per_N", scene.compliance}};
   summary["profile"] = out.profile;
   summary["final_state_hash"] = out.state_hash;
-  summary["units"] = {{"first_fracture_time", "s"}, {"final.broken_fraction", "1 (broken / initial interfaces)"},
+  summary["units"] = {{"first_fracture_time", "s"},
+                      {"final.broken_fraction", "1 (broken / initial interfaces)"},
                       {"final.strain", "1 (platen displacement / initial column height)"},
-                      {"final.stress", "Pa (T / (e W))"}, {"wall_time_s", "s"}, {"dt_s", "s"}};
+                      {"final.stress", "Pa (T / (e W))"},
+                      {"wall_time_s", "s"},
+                      {"dt_s", "s"}};
   series.write(context.out_dir / "series.csv");
   output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
   if (context.interactive) {
-    std::cerr << "grain_crush (" << detail::to_string(scene.method) << "): " << out.steps << " steps in " << out.wall_time
-              << " s, broken fraction " << out.broken_fraction << ", strain " << out.strain << '\n';
+    std::cerr << "grain_crush (" << detail::to_string(scene.method) << "): " << out.steps
+              << " steps in " << out.wall_time << " s, broken fraction " << out.broken_fraction
+              << ", strain " << out.strain << '\n';
   }
 }
 

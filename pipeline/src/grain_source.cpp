@@ -45,8 +45,10 @@ GrainSource read_grain_source(const SceneConfig& config) {
     s.count = g.count;
     g.diameter_min = config.positive_or("grains.diameter_min", g.diameter_min, "m");
     g.diameter_max = config.positive_or("grains.diameter_max", g.diameter_max, "m");
-    g.vertices_min = static_cast<int>(config.integer_in_or("grains.vertices_min", g.vertices_min, 3, 1000));
-    g.vertices_max = static_cast<int>(config.integer_in_or("grains.vertices_max", g.vertices_max, 3, 1000));
+    g.vertices_min =
+        static_cast<int>(config.integer_in_or("grains.vertices_min", g.vertices_min, 3, 1000));
+    g.vertices_max =
+        static_cast<int>(config.integer_in_or("grains.vertices_max", g.vertices_max, 3, 1000));
     g.area_min = config.non_negative_or("grains.area_min", 0.0, "m^2");
     g.area_max = config.non_negative_or("grains.area_max", 0.0, "m^2");
     g.seed = config.seed_or("grains.seed", 1);

@@ -30,8 +30,8 @@ struct GrainSource {
   const char* files_key = "grains.files";   ///< the key that gave the files (for messages)
   bool generated = false;
   mesher::OutlineGeneratorOptions generator;
-  std::optional<int> count;     ///< first N outlines; nullopt: all
-  double particle_size = 0.0;   ///< m
+  std::optional<int> count;   ///< first N outlines; nullopt: all
+  double particle_size = 0.0; ///< m
   std::uint64_t mesh_seed = 1;
 };
 

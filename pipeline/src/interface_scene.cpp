@@ -36,7 +36,7 @@ using Method = detail::SolverMethod;
 
 struct InterfaceScene {
   Method method = Method::fragment;
-  solver::NlgsOptions nlgs;    ///< cap and tolerance (scene_keys.hpp)
+  solver::NlgsOptions nlgs; ///< cap and tolerance (scene_keys.hpp)
   law::Material material;
   double initial_damage = 0.0; ///< d0
   double area = 0.0;           ///< S, m^2
@@ -89,8 +89,9 @@ InterfaceScene read_scene(const SceneConfig& config) {
 
   scene.dt = config.positive_or("solver.dt", detail::kDefaultDt, "s");
   if (scene.dt > scene.duration) {
-    config.fail("solver.dt", "dt = " + std::to_string(scene.dt) + " s is longer than the loading "
-                             "duration (" + std::to_string(scene.duration) + " s)");
+    config.fail("solver.dt", "dt = " + std::to_string(scene.dt) +
+                                 " s is longer than the loading duration (" +
+                                 std::to_string(scene.duration) + " s)");
   }
   if (scene.duration / scene.dt > 1e9) {
     config.fail("solver.dt", "duration / dt exceeds 1e9 steps; choose a larger dt");
@@ -110,8 +111,7 @@ InterfaceScene read_scene(const SceneConfig& config) {
   }
   scene.method = detail::read_solver_method(config, /*law_allowed=*/true);
   detail::read_nlgs(config, scene.nlgs);
-  scene.output_interval =
-      detail::read_interval(config, "output.interval", scene.duration, "loading.duration");
+  scene.output_interval = detail::read_interval(config, "output.interval", scene.dt);
   config.check_all_used();
   return scene;
 }
@@ -305,7 +305,6 @@ Outcome run_method(const InterfaceScene& scene, output::CsvSeries& series) {
   return simulate(scene, stepper, series);
 }
 
-
 nlohmann::json fracture_json(bool fractures, double damage, double ratio, double time) {
   nlohmann::json j;
   j["fractured"] = fractures;
@@ -352,10 +351,11 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
   summary["method"] = detail::to_string(scene.method);
   summary["max_interface_force_error"] = sim.max_force_error;
   summary["dt_s"] = scene.dt;
-  summary["keys"] = detail::merged(
-      {detail::material_keys(scene.material), detail::nlgs_keys(scene.nlgs),
-       {{"solver.dt", scene.dt},
-        {"solver.damage_update", std::string(law::to_string(scene.update))}}});
+  summary["keys"] =
+      detail::merged({detail::material_keys(scene.material),
+                      detail::nlgs_keys(scene.nlgs),
+                      {{"solver.dt", scene.dt},
+                       {"solver.damage_update", std::string(law::to_string(scene.update))}}});
   summary["m_dt_over_eta"] = scene.material.m * scene.dt / scene.material.eta;
   summary["steps"] = sim.steps;
   summary["wall_time_s"] = wall;

@@ -15,8 +15,8 @@
 namespace fracture::pipeline::detail {
 
 struct Checkpoint {
-  std::int64_t steps = 0;      ///< loading steps done
-  std::uint64_t state_hash = 0; ///< World/FragmentWorld::state_hash() after them
+  std::int64_t steps = 0;          ///< loading steps done
+  std::uint64_t state_hash = 0;    ///< World/FragmentWorld::state_hash() after them
   std::vector<double> frame_times; ///< s, of the VTK frames written
 };
 

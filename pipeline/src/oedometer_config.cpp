@@ -18,8 +18,7 @@ OedometerScene read_oedometer_scene(const SceneConfig& config) {
   s.placement.seed = config.seed_or("box.placement_seed", 1);
   s.target_height = config.non_negative_or("box.target_height", 0.0, "m");
   s.wall_thickness = config.positive_or("box.wall_thickness", s.wall_thickness, "m");
-  s.platen_thickness =
-      config.positive_or("platen.thickness", 0.25 * s.placement.box_width, "m");
+  s.platen_thickness = config.positive_or("platen.thickness", 0.25 * s.placement.box_width, "m");
   s.platen_density = config.positive_or("platen.density", s.platen_density, "kg/m^3");
   s.platen_clearance = config.non_negative_or("platen.clearance", s.platen_clearance, "m");
   s.platen_gap = config.non_negative_or("platen.gap", s.platen_gap, "m");
@@ -55,10 +54,10 @@ OedometerScene read_oedometer_scene(const SceneConfig& config) {
 
   // --- output --------------------------------------------------------------------------------
   const double duration = s.loading.duration;
-  s.output_interval = read_interval(config, "output.interval", duration, "loading.duration");
-  s.frame_interval = read_interval(config, "output.frame_interval", duration, "loading.duration");
-  s.checkpoint_interval =
-      read_interval(config, "output.checkpoint_interval", duration, "loading.duration");
+  const double dt = s.options.world.dt;
+  s.output_interval = read_interval(config, "output.interval", dt);
+  s.frame_interval = read_interval(config, "output.frame_interval", dt);
+  s.checkpoint_interval = read_interval(config, "output.checkpoint_interval", dt);
   s.pictures = config.boolean_or("output.pictures", true);
   s.stop_at_step = config.integer_in_or("output.stop_at_step", 0, 0, 2'000'000'000);
 

@@ -26,12 +26,12 @@ namespace fracture::pipeline::detail {
 struct OedometerScene {
   GrainSource grains;
   // box
-  PlacementOptions placement;     ///< box.width (W, m), box.placement, .gap_fraction, ...
-  double target_height = 0.0;     ///< m, 0 = none (reported against the settled height)
-  double wall_thickness = 0.05;   ///< m
-  double platen_thickness = 0.0;  ///< m (a quarter of the box width unless given)
-  double platen_density = 2600.0; ///< kg/m^3
-  double platen_clearance = 1e-4; ///< m, each side
+  PlacementOptions placement;            ///< box.width (W, m), box.placement, .gap_fraction, ...
+  double target_height = 0.0;            ///< m, 0 = none (reported against the settled height)
+  double wall_thickness = 0.05;          ///< m
+  double platen_thickness = 0.0;         ///< m (a quarter of the box width unless given)
+  double platen_density = 2600.0;        ///< kg/m^3
+  double platen_clearance = 1e-4;        ///< m, each side
   double platen_gap = kDefaultPlatenGap; ///< m, above the sample's highest point
   // material
   law::Material material;
@@ -39,12 +39,12 @@ struct OedometerScene {
   double compliance = 0.0;          ///< m^3/N, particle method only
   RampHold loading;
   // deposit
-  double rest_speed = 1e-3;         ///< m/s
-  double rest_duration = 0.05;      ///< s
-  double max_deposit = 5.0;         ///< s
-  bool deposit_breakable = false;   ///< interfaces may break during the deposit
-  double deposit_tolerance = 1e-4;  ///< NLGS tolerance of the deposit (it only prepares a packing)
-  int deposit_max_iterations = 200; ///< NLGS cap of the deposit
+  double rest_speed = 1e-3;          ///< m/s
+  double rest_duration = 0.05;       ///< s
+  double max_deposit = 5.0;          ///< s
+  bool deposit_breakable = false;    ///< interfaces may break during the deposit
+  double deposit_tolerance = 1e-4;   ///< NLGS tolerance of the deposit (it only prepares a packing)
+  int deposit_max_iterations = 200;  ///< NLGS cap of the deposit
   std::filesystem::path sample_file; ///< load this sample instead of depositing (empty: deposit)
   // solver
   SolverMethod method = SolverMethod::fragment;

@@ -140,8 +140,7 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
 template DepositOutcome deposit_sample<solver::World>(const OedometerScene&, const SceneConfig&,
                                                       const StopSignal&, bool, nlohmann::json&);
 template DepositOutcome deposit_sample<solver::FragmentWorld>(const OedometerScene&,
-                                                              const SceneConfig&,
-                                                              const StopSignal&, bool,
-                                                              nlohmann::json&);
+                                                              const SceneConfig&, const StopSignal&,
+                                                              bool, nlohmann::json&);
 
 } // namespace fracture::pipeline::detail

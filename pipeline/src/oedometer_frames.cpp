@@ -54,8 +54,8 @@ output::AssemblyFrame frame_of(const W& world, const PreparedSample& sample,
     f.damage.push_back(g.damage);
     f.normal_force.push_back(force.normal);
     f.tangential_force.push_back(force.tangential);
-    f.break_time.push_back(
-        g.intact ? -1.0 : static_cast<double>(g.broken_at_step) * dt + g.fracture_time);
+    f.break_time.push_back(g.intact ? -1.0
+                                    : static_cast<double>(g.broken_at_step) * dt + g.fracture_time);
     f.broken.push_back(g.intact ? 0 : 1);
   }
   // The contact force network, body centroid to body centroid (a wall's centroid is its own).
@@ -101,9 +101,9 @@ void draw_pictures(const std::filesystem::path& run_dir, nlohmann::json& summary
       std::filesystem::path(FRACTURE_SOURCE_DIR) / "studies" / "oedometer_pictures.py";
   const ProcessResult r = run_process({"/usr/bin/python3", script.string(), run_dir.string()},
                                       run_dir / "pictures" / "log.txt");
-  summary["pictures"] = r.ok() ? nlohmann::json({"pictures/start.png", "pictures/end.png"})
-                               : nlohmann::json("failed (" + r.describe() +
-                                                "): see pictures/log.txt");
+  summary["pictures"] = r.ok()
+                            ? nlohmann::json({"pictures/start.png", "pictures/end.png"})
+                            : nlohmann::json("failed (" + r.describe() + "): see pictures/log.txt");
 }
 
 } // namespace fracture::pipeline::detail

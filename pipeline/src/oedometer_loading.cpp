@@ -46,8 +46,7 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
                                       std::optional<Checkpoint> resume_from)
     : s_(scene), sample_(sample), context_(context), stop_(stop),
       resume_from_(std::move(resume_from)), world_(make_world<W>(scene.options)),
-      series_(loading_series()),
-      frames_(context.out_dir / "vtk", previous_frames(resume_from_)) {
+      series_(loading_series()), frames_(context.out_dir / "vtk", previous_frames(resume_from_)) {
   const auto t_build = Clock::now();
   const solver::WorldOptions& wo = s_.options.world;
   const double e = wo.thickness, width = sample_.box_width, H = sample_.settled_height;
@@ -55,10 +54,9 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
   const double wall_top = platen_bottom + s_.platen_thickness + 0.5 * H + s_.wall_thickness;
   add_box(world_, width, wall_top, s_.wall_thickness);
   glued_ = add_glued_particles(world_, sample_, {s_.density, s_.material, s_.compliance});
-  platen_ = world_.add_body(box_body(s_.platen_clearance, platen_bottom,
-                                     width - s_.platen_clearance,
-                                     platen_bottom + s_.platen_thickness,
-                                     solver::BodyKind::dynamic, s_.platen_density));
+  platen_ = world_.add_body(
+      box_body(s_.platen_clearance, platen_bottom, width - s_.platen_clearance,
+               platen_bottom + s_.platen_thickness, solver::BodyKind::dynamic, s_.platen_density));
   platen_y0_ = world_.position(platen_).y;
   load_.emplace(s_.loading, e, width, world_.mass(platen_) * -wo.gravity.y);
   initial_intact_ = glued_.intact();
@@ -111,11 +109,11 @@ template <SceneWorld W> void OedometerLoading<W>::record() {
   const auto t0 = Clock::now();
   fragment_ids(glued_.count, world_.interfaces(), glued_.first, &fragments_);
   const double u = platen_displacement();
-  series_.add_row({world_.time(), s_.loading.stress_at(world_.time()),
-                   u / sample_.settled_height, broken_fraction(), u,
-                   static_cast<double>(fragments_), static_cast<double>(last_contacts_),
-                   static_cast<double>(last_iterations_), last_residual_,
-                   world_.kinetic_energy(), world_.velocity(platen_).y, overlap_now()});
+  series_.add_row({world_.time(), s_.loading.stress_at(world_.time()), u / sample_.settled_height,
+                   broken_fraction(), u, static_cast<double>(fragments_),
+                   static_cast<double>(last_contacts_), static_cast<double>(last_iterations_),
+                   last_residual_, world_.kinetic_energy(), world_.velocity(platen_).y,
+                   overlap_now()});
   check_inside();
   output_time_ += seconds_since(t0);
 }
@@ -152,8 +150,8 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   std::int64_t n_step = 0;
   for (; n_step < total_steps; ++n_step) {
     const bool replaying = n_step < replay_until;
-    if (!replaying && (stop_.requested() ||
-                       (s_.stop_at_step > replay_until && n_step == s_.stop_at_step))) {
+    if (!replaying &&
+        (stop_.requested() || (s_.stop_at_step > replay_until && n_step == s_.stop_at_step))) {
       stopped = true;
       break;
     }
@@ -197,9 +195,9 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   series_.write(dir / "series.csv");
   const output::AssemblyFrame last =
       frame_of(world_, sample_, glued_, platen_, s_.material.m, fragments_);
-  output::write_file_atomically(
-      dir / "pictures" / "end.json",
-      picture_json(last, stopped ? "stopped" : "end of loading").dump() + "\n");
+  output::write_file_atomically(dir / "pictures" / "end.json",
+                                picture_json(last, stopped ? "stopped" : "end of loading").dump() +
+                                    "\n");
   check_inside();
   LoadingOutcome out;
   out.stopped = stopped;
@@ -224,11 +222,13 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
   j["interfaces_initial"] = initial_intact_;
   j["interfaces_broken_in_deposit"] = sample_.interfaces.size() - initial_intact_;
   j["first_fracture_time"] = first_fracture_.json();
-  // Paper: t_F = F0f / |T_dot|, F0f of an interface of the mean area S: sigma_f S / (sigma_dot e W).
+  // Paper: t_F = F0f / |T_dot|, F0f of an interface of the mean area S: sigma_f S / (sigma_dot e
+  // W).
   double mean_area = 0.0;
   for (const PreparedSample::Interface& f : sample_.interfaces) mean_area += f.length * e;
   mean_area /= static_cast<double>(std::max<std::size_t>(1, sample_.interfaces.size()));
-  j["t_F"] = law::fracture_yield_force(s_.material, mean_area) / (s_.loading.stress_rate * e * width);
+  j["t_F"] =
+      law::fracture_yield_force(s_.material, mean_area) / (s_.loading.stress_rate * e * width);
   j["mean_interface_area"] = mean_area;
   j["final"] = {{"time", world_.time()},
                 {"strain", u / sample_.settled_height},

@@ -60,8 +60,8 @@ private:
   void check_inside();                ///< updates outside_max_
   void record();                      ///< one series row
   void write_frame();
-  nlohmann::json summary(std::int64_t steps, bool stopped, double loop_time,
-                         double replay_time, double final_output_time) const;
+  nlohmann::json summary(std::int64_t steps, bool stopped, double loop_time, double replay_time,
+                         double final_output_time) const;
 
   const OedometerScene& s_;
   const PreparedSample& sample_;
@@ -72,11 +72,11 @@ private:
   W world_;
   GluedBodies glued_;
   std::uint32_t platen_ = 0;
-  double platen_y0_ = 0.0;       ///< m
+  double platen_y0_ = 0.0; ///< m
   std::optional<PlatenLoad> load_;
   std::size_t initial_intact_ = 0;
-  double mass_initial_ = 0.0;    ///< kg, from the sample's polygons (independent of the solver)
-  double build_time_ = 0.0;      ///< s
+  double mass_initial_ = 0.0; ///< kg, from the sample's polygons (independent of the solver)
+  double build_time_ = 0.0;   ///< s
 
   output::CsvSeries series_;
   output::AssemblyFrameWriter frames_;

@@ -98,22 +98,31 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
   summary["particles"] = sample.particles.size();
   summary["sample_height"] = sample.settled_height;
   summary["sample_width"] = sample.box_width;
-  summary["target_height"] = s.target_height > 0.0 ? nlohmann::json(s.target_height) : nlohmann::json(nullptr);
-  summary["deposit"] = {{"time_s", sample.deposit_time}, {"steps", sample.deposit_steps},
-                        {"rest_speed_m_per_s", s.rest_speed}, {"rest_duration_s", s.rest_duration}};
+  summary["target_height"] =
+      s.target_height > 0.0 ? nlohmann::json(s.target_height) : nlohmann::json(nullptr);
+  summary["deposit"] = {{"time_s", sample.deposit_time},
+                        {"steps", sample.deposit_steps},
+                        {"rest_speed_m_per_s", s.rest_speed},
+                        {"rest_duration_s", s.rest_duration}};
   summary["dt_s"] = s.options.world.dt;
-  summary["keys"] = detail::merged(
-      {detail::material_keys(s.material), detail::body_keys(s.options.world, s.density),
-       detail::time_stepping_keys(s.options.world), detail::nlgs_keys(s.options.world.nlgs),
-       detail::policy_keys(s.options),
-       {{"platen.gap", s.platen_gap},
-        {"grains.particle_size", s.grains.particle_size},
-        {"grains.mesh_seed", s.grains.mesh_seed},
-        {"solver.compliance", s.compliance}}});
-  summary["material"] = {{"sigma0", s.material.sigma0}, {"sigma_f", s.material.sigma0 / s.material.r},
-                         {"r", s.material.r}, {"m", s.material.m}, {"eta", s.material.eta},
-                         {"mu", s.material.mu}, {"density", s.density},
-                         {"thickness", s.options.world.thickness}, {"contact_friction", s.options.world.friction}};
+  summary["keys"] = detail::merged({detail::material_keys(s.material),
+                                    detail::body_keys(s.options.world, s.density),
+                                    detail::time_stepping_keys(s.options.world),
+                                    detail::nlgs_keys(s.options.world.nlgs),
+                                    detail::policy_keys(s.options),
+                                    {{"platen.gap", s.platen_gap},
+                                     {"grains.particle_size", s.grains.particle_size},
+                                     {"grains.mesh_seed", s.grains.mesh_seed},
+                                     {"solver.compliance", s.compliance}}});
+  summary["material"] = {{"sigma0", s.material.sigma0},
+                         {"sigma_f", s.material.sigma0 / s.material.r},
+                         {"r", s.material.r},
+                         {"m", s.material.m},
+                         {"eta", s.material.eta},
+                         {"mu", s.material.mu},
+                         {"density", s.density},
+                         {"thickness", s.options.world.thickness},
+                         {"contact_friction", s.options.world.friction}};
   summary["loading"] = {{"stress_rate", s.loading.stress_rate},
                         {"hold_stress", s.loading.hold_stress},
                         {"duration", s.loading.duration},
@@ -127,16 +136,21 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
   }
   summary["wall_time_s"] = seconds_since(t_start);
   summary["timing"] = timing;
-  summary["units"] = {{"time", "s"}, {"stress", "Pa (|T| / (e W))"},
+  summary["units"] = {{"time", "s"},
+                      {"stress", "Pa (|T| / (e W))"},
                       {"strain", "1 (platen displacement / sample_height)"},
                       {"broken_fraction", "1 (broken / interfaces_initial)"},
-                      {"sample_height", "m"}, {"sample_width", "m"}, {"wall_time_s", "s"},
+                      {"sample_height", "m"},
+                      {"sample_width", "m"},
+                      {"wall_time_s", "s"},
                       {"t_F", "s (F0f / |T_dot| = sigma_f S_mean / (stress_rate e W))"}};
   output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
   if (context.interactive) {
-    std::cerr << "oedometer (" << detail::to_string(s.method) << "): " << summary["steps"] << " steps, strain "
-              << summary["final"]["strain"] << ", nu " << summary["final"]["broken_fraction"]
-              << (outcome.stopped ? " (stopped; resume with fracture run --resume DIR)" : "") << '\n';
+    std::cerr << "oedometer (" << detail::to_string(s.method) << "): " << summary["steps"]
+              << " steps, strain " << summary["final"]["strain"] << ", nu "
+              << summary["final"]["broken_fraction"]
+              << (outcome.stopped ? " (stopped; resume with fracture run --resume DIR)" : "")
+              << '\n';
   }
 }
 
@@ -144,9 +158,8 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
 
 void run_oedometer_scene(const SceneConfig& config, const RunContext& context) {
   const OedometerScene scene = detail::read_oedometer_scene(config);
-  detail::with_world_type(scene.method, [&]<class W>(std::type_identity<W>) {
-    run_with<W>(scene, config, context);
-  });
+  detail::with_world_type(
+      scene.method, [&]<class W>(std::type_identity<W>) { run_with<W>(scene, config, context); });
 }
 
 } // namespace fracture::pipeline

@@ -40,8 +40,10 @@ PileScene read_scene(const SceneConfig& config) {
   p.jitter = config.non_negative_or("pile.jitter", p.jitter, "m");
   p.diameter_min = config.positive_or("pile.diameter_min", p.diameter_min, "m");
   p.diameter_max = config.positive_or("pile.diameter_max", p.diameter_max, "m");
-  p.vertices_min = static_cast<int>(config.integer_in_or("pile.vertices_min", p.vertices_min, 3, 1000));
-  p.vertices_max = static_cast<int>(config.integer_in_or("pile.vertices_max", p.vertices_max, 3, 1000));
+  p.vertices_min =
+      static_cast<int>(config.integer_in_or("pile.vertices_min", p.vertices_min, 3, 1000));
+  p.vertices_max =
+      static_cast<int>(config.integer_in_or("pile.vertices_max", p.vertices_max, 3, 1000));
   p.box_width = config.positive_or("pile.box_width", p.box_width, "m");
   p.seed = config.seed_or("pile.seed", p.seed);
 
@@ -98,12 +100,13 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
     converged += r.solve.converged ? 1 : 0;
     contacts_final = r.contact_points;
     active_final = active;
-    rows.insert(rows.end(), {static_cast<double>(n), world.time(),
-                             static_cast<double>(r.contact_points), static_cast<double>(active),
-                             static_cast<double>(r.solve.iterations), r.solve.quad,
-                             r.solve.converged ? 1.0 : 0.0, world.kinetic_energy()});
+    rows.insert(rows.end(),
+                {static_cast<double>(n), world.time(), static_cast<double>(r.contact_points),
+                 static_cast<double>(active), static_cast<double>(r.solve.iterations), r.solve.quad,
+                 r.solve.converged ? 1.0 : 0.0, world.kinetic_energy()});
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (std::size_t k = 0; k < rows.size(); k += 8) {
     series.add_row(std::vector<double>(rows.begin() + static_cast<std::ptrdiff_t>(k),
                                        rows.begin() + static_cast<std::ptrdiff_t>(k + 8)));
@@ -125,11 +128,11 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
   summary["ns_per_contact_iteration"] =
       contact_iterations > 0.0 ? 1e9 * p.iterate / contact_iterations : 0.0;
   summary["stages"] = detail::profile_json(p);
-  summary["stage_groups"] = {{"broad_phase_s", p.broad_phase},
-                             {"narrow_phase_s", p.narrow_phase},
-                             {"solve_s", p.prepare + p.warm_start + p.iterate},
-                             {"update_s", p.free_velocity + p.integrate + p.update_damage +
-                                              p.store_impulses}};
+  summary["stage_groups"] = {
+      {"broad_phase_s", p.broad_phase},
+      {"narrow_phase_s", p.narrow_phase},
+      {"solve_s", p.prepare + p.warm_start + p.iterate},
+      {"update_s", p.free_velocity + p.integrate + p.update_damage + p.store_impulses}};
   summary["final_state_hash"] = std::to_string(world.state_hash());
   output::write_file_atomically(context.out_dir / "series.csv", series.to_string());
   output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");

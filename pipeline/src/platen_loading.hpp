@@ -31,7 +31,7 @@ struct RampHold {
   double hold_stress = 0.0; ///< Pa
   double duration = 0.0;    ///< s of loading
   double stress_at(double t) const { return std::min(stress_rate * t, hold_stress); } ///< Pa
-  double ramp_end_time() const { return hold_stress / stress_rate; }                ///< s
+  double ramp_end_time() const { return hold_stress / stress_rate; }                  ///< s
 };
 RampHold read_ramp_hold(const SceneConfig& config);
 

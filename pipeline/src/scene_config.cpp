@@ -271,8 +271,7 @@ double SceneConfig::number_in_or(std::string_view key, double fallback, double l
   return v;
 }
 
-std::optional<std::int64_t> SceneConfig::optional_integer_in(std::string_view key,
-                                                             std::int64_t lo,
+std::optional<std::int64_t> SceneConfig::optional_integer_in(std::string_view key, std::int64_t lo,
                                                              std::int64_t hi) const {
   if (!has(key)) {
     find(key); // recorded as read

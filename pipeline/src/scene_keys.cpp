@@ -5,6 +5,9 @@
 #include <utility>
 
 namespace fracture::pipeline::detail {
+namespace {
+constexpr double kMaxSteps = 1e8; // steps of one run, at most
+} // namespace
 
 void refuse_renamed_keys(const SceneConfig& config) {
   // old name -> new name (issue 9: one name per quantity across the scene kinds).
@@ -23,9 +26,12 @@ void refuse_renamed_keys(const SceneConfig& config) {
 
 std::string_view to_string(SolverMethod method) {
   switch (method) {
-  case SolverMethod::fragment: return "fragment";
-  case SolverMethod::particle: return "particle";
-  case SolverMethod::law: return "law";
+  case SolverMethod::fragment:
+    return "fragment";
+  case SolverMethod::particle:
+    return "particle";
+  case SolverMethod::law:
+    return "law";
   }
   return "?";
 }
@@ -73,8 +79,8 @@ void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs) {
   nlgs.max_iterations = static_cast<int>(
       config.integer_in_or("solver.max_iterations", defaults.max_iterations, 1, 100'000'000));
   nlgs.tolerance = config.positive_or("solver.tolerance", defaults.tolerance, "1");
-  nlgs.check_every =
-      static_cast<int>(config.integer_in_or("solver.check_every", defaults.check_every, 1, 1'000'000));
+  nlgs.check_every = static_cast<int>(
+      config.integer_in_or("solver.check_every", defaults.check_every, 1, 1'000'000));
   const std::string norm = config.choice_or("solver.norm", "quad", {"quad", "maxm", "both"});
   nlgs.norm = norm == "quad"   ? solver::ConvergenceNorm::quad
               : norm == "maxm" ? solver::ConvergenceNorm::maxm
@@ -118,20 +124,23 @@ double read_compliance(const SceneConfig& config, SolverMethod method) {
   return compliance;
 }
 
-double read_interval(const SceneConfig& config, std::string_view key, double duration,
-                     std::string_view duration_key) {
+double read_interval(const SceneConfig& config, std::string_view key, double dt) {
   const double interval = config.non_negative_or(key, 0.0, "s");
-  if (interval > duration * (1.0 + 1e-12)) {
-    config.fail(key, "an interval of " + std::to_string(interval) + " s is longer than " +
-                         std::string(duration_key) + " (" + std::to_string(duration) +
-                         " s): it would never fire; use 0 for the default");
+  if (interval / dt > kMaxSteps) {
+    config.fail(key, "an interval of " + std::to_string(interval) +
+                         " s is more than 1e8 steps of solver.dt (" + std::to_string(dt) +
+                         " s), longer than any run: give at most the run's duration (0: the "
+                         "default)");
   }
   return interval;
 }
 
 nlohmann::json material_keys(const law::Material& m) {
-  return {{"material.sigma0", m.sigma0}, {"material.r", m.r}, {"material.m", m.m},
-          {"material.eta", m.eta},       {"material.mu", m.mu}};
+  return {{"material.sigma0", m.sigma0},
+          {"material.r", m.r},
+          {"material.m", m.m},
+          {"material.eta", m.eta},
+          {"material.mu", m.mu}};
 }
 
 nlohmann::json body_keys(const solver::WorldOptions& w, double density) {
@@ -153,10 +162,11 @@ nlohmann::json nlgs_keys(const solver::NlgsOptions& n) {
 }
 
 nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
-  return {{"solver.force_threads", o.force_threads},
-          {"solver.damage_update", std::string(law::to_string(o.world.damage_update))},
-          {"solver.fracture_policy", o.fracture == solver::FracturePolicy::defer ? "defer" : "resolve"},
-          {"solver.hinges", o.hinges == solver::HingePolicy::joint ? "joint" : "rigid"}};
+  return {
+      {"solver.force_threads", o.force_threads},
+      {"solver.damage_update", std::string(law::to_string(o.world.damage_update))},
+      {"solver.fracture_policy", o.fracture == solver::FracturePolicy::defer ? "defer" : "resolve"},
+      {"solver.hinges", o.hinges == solver::HingePolicy::joint ? "joint" : "rigid"}};
 }
 
 nlohmann::json merged(std::initializer_list<nlohmann::json> parts) {
@@ -185,7 +195,7 @@ void check_solver_setup(const SceneConfig& config, const law::Material& material
                                  std::string(duration_key) + " (" + std::to_string(duration) +
                                  " s): the run would take at most one step and end past it");
   }
-  if (duration / w.dt > 1e8) {
+  if (duration / w.dt > kMaxSteps) {
     config.fail("solver.dt", std::string(duration_key) + " / dt exceeds 1e8 steps");
   }
 }

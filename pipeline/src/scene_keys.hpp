@@ -23,13 +23,13 @@
 namespace fracture::pipeline::detail {
 
 // The shared defaults (SI). Each is the value a scene gets when it leaves the key out.
-inline constexpr double kDefaultDensity = 2600.0;     // material.density, kg/m^3
-inline constexpr double kDefaultThickness = 1.0;      // material.thickness, m
-inline constexpr double kDefaultFriction = 0.5;       // contact.friction, 1
-inline constexpr double kDefaultDt = 5e-4;            // solver.dt, s
-inline constexpr double kDefaultGravity = 9.81;       // solver.gravity, m/s^2
+inline constexpr double kDefaultDensity = 2600.0;      // material.density, kg/m^3
+inline constexpr double kDefaultThickness = 1.0;       // material.thickness, m
+inline constexpr double kDefaultFriction = 0.5;        // contact.friction, 1
+inline constexpr double kDefaultDt = 5e-4;             // solver.dt, s
+inline constexpr double kDefaultGravity = 9.81;        // solver.gravity, m/s^2
 inline constexpr double kDefaultParticleSize = 0.0055; // grains.particle_size, m
-inline constexpr double kDefaultPlatenGap = 1e-4;     // platen.gap, m
+inline constexpr double kDefaultPlatenGap = 1e-4;      // platen.gap, m
 
 // Every old key name with its new one; a scene that still uses an old name is refused.
 void refuse_renamed_keys(const SceneConfig& config);
@@ -67,10 +67,11 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
 // fragment method's interfaces are rigid by construction; asked of it, it fails).
 double read_compliance(const SceneConfig& config, SolverMethod method);
 
-// An output interval in s (>= 0; 0 keeps the kind's meaning, e.g. every step). Larger than
-// `duration` it would never fire (and 1e300 / dt overflows a step count): refused, naming the key.
-double read_interval(const SceneConfig& config, std::string_view key, double duration,
-                     std::string_view duration_key);
+// An output interval in s (>= 0; 0 keeps the kind's meaning, e.g. every step). Longer than the
+// longest possible run (1e8 steps of `dt`, check_solver_setup) it is a mistake, and its step
+// count would overflow (1e300 / dt made llround return garbage, which meant "every step"):
+// refused, naming the key. Longer than the run but below that it means "first and last only".
+double read_interval(const SceneConfig& config, std::string_view key, double dt);
 
 // The values a kind used for the shared keys, by key name (SI), for summary.json "keys": the
 // proof that every kind reads the same key for the same quantity with the same default

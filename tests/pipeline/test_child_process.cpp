@@ -23,8 +23,8 @@ std::string read_text(const std::filesystem::path& file) {
 class ChildProcess : public ::testing::Test {
 protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() /
-           ("fracture_child_" + std::to_string(::getpid()));
+    dir_ =
+        std::filesystem::temp_directory_path() / ("fracture_child_" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir_);
     std::filesystem::create_directories(dir_);
   }
@@ -48,16 +48,16 @@ TEST_F(ChildProcess, ExitStatusAndSignalAreReported) {
   EXPECT_FALSE(fail.ok());
   EXPECT_EQ(fail.exit_code, 1);
   EXPECT_EQ(fail.describe(), "exit 1");
-  const ProcessResult killed =
-      run_process({"/usr/bin/python3", "-c", "import os, signal; os.kill(os.getpid(), signal.SIGKILL)"},
-                  dir_ / "log.txt");
+  const ProcessResult killed = run_process(
+      {"/usr/bin/python3", "-c", "import os, signal; os.kill(os.getpid(), signal.SIGKILL)"},
+      dir_ / "log.txt");
   EXPECT_FALSE(killed.ok());
   EXPECT_EQ(killed.signal, 9) << killed.describe();
 }
 
 TEST_F(ChildProcess, StderrGoesToTheLogAndAMissingProgramIsAnError) {
-  const ProcessResult r =
-      run_process({"/usr/bin/python3", "-c", "import sys; sys.stderr.write('oops')"}, dir_ / "log.txt");
+  const ProcessResult r = run_process(
+      {"/usr/bin/python3", "-c", "import sys; sys.stderr.write('oops')"}, dir_ / "log.txt");
   EXPECT_TRUE(r.ok()) << r.describe();
   EXPECT_EQ(read_text(dir_ / "log.txt"), "oops");
   const ProcessResult missing = run_process({"/no/such/program"}, dir_ / "log.txt");

@@ -303,10 +303,7 @@ TEST(OedometerPictures, AnOutputPathWithQuotesSpacesDollarAndNewlinesIsAPlainPat
   const auto dir = parent / ("x';touch " + (parent / "PWNED").string() + ";' $(touch " +
                              (parent / "PWNED2").string() + ") \"q\"\nline");
   std::filesystem::create_directories(dir);
-  const nlohmann::json s =
-      run(with(kTiny, {"loading.duration=0.02", "output.frame_interval=0",
-                       "output.checkpoint_interval=0", "output.pictures=true"}),
-          dir);
+  const nlohmann::json s = run(with(kTiny, {"loading.duration=0.02", "output.pictures=true"}), dir);
   EXPECT_FALSE(std::filesystem::exists(parent / "PWNED"));
   EXPECT_FALSE(std::filesystem::exists(parent / "PWNED2"));
   ASSERT_TRUE(s["pictures"].is_array()) << s["pictures"] << "\n"
@@ -340,8 +337,9 @@ TEST(OedometerErrors, OverlappingShapesAsGivenAreRefused) {
   const auto dir = fresh_dir("overlap");
   std::ofstream(dir / "two.wkt") << "POLYGON ((0.01 0.01, 0.05 0.01, 0.05 0.05, 0.01 0.05, 0.01 0.01))\n"
                                     "POLYGON ((0.03 0.03, 0.07 0.03, 0.07 0.07, 0.03 0.07, 0.03 0.03))\n";
-  const std::string e = error_of(with(kTiny, {"grains.files=[\"" + (dir / "two.wkt").string() + "\"]",
-                                              "grains.count=2", "box.placement=\"as_given\""}));
+  const std::string e =
+      error_of(with(kTiny, {"grains.files=[\"" + (dir / "two.wkt").string() + "\"]",
+                            "grains.count=2", "box.placement=\"as_given\""}));
   EXPECT_NE(e.find("overlap"), std::string::npos) << e;
   EXPECT_NE(e.find("box.placement"), std::string::npos) << e;
   std::filesystem::remove_all(dir);
@@ -388,7 +386,7 @@ TEST(OedometerErrors, AnOutputIntervalOf1e300IsRefusedNotTakenAsEveryStep) {
        {"output.interval", "output.frame_interval", "output.checkpoint_interval"}) {
     const std::string e = error_of(with(kTiny, {key + "=1e300"}));
     EXPECT_NE(e.find("key '" + key + "'"), std::string::npos) << e;
-    EXPECT_NE(e.find("longer than loading.duration"), std::string::npos) << e;
+    EXPECT_NE(e.find("more than 1e8 steps of solver.dt"), std::string::npos) << e;
   }
 }
 

@@ -60,27 +60,38 @@ std::string grain_crush_scene() {
          "\"\nparticle_size = 0.011\n" + kMaterial + kLoading;
 }
 std::string oedometer_scene() {
-  return "kind = \"oedometer\"\n[grains]\nfiles = [\"" + (kShapes / "paper_75_grains.wkt").string() +
+  return "kind = \"oedometer\"\n[grains]\nfiles = [\"" +
+         (kShapes / "paper_75_grains.wkt").string() +
          "\"]\ncount = 3\nparticle_size = 0.012\n[box]\nwidth = 0.13\n" + kMaterial + kLoading +
          "[output]\npictures = false\n";
 }
-const std::string kPileScene = "kind = \"pile\"\n[pile]\ncount = 12\ncolumns = 4\n[solver]\nsteps = 2\n";
-const std::string kInterfaceScene =
-    "kind = \"interface\"\n" + kMaterial + "[interface]\narea = 5.5e-3\n[loading]\nstress_rate = 2.3e6\n";
+const std::string kPileScene =
+    "kind = \"pile\"\n[pile]\ncount = 12\ncolumns = 4\n[solver]\nsteps = 2\n";
+const std::string kInterfaceScene = "kind = \"interface\"\n" + kMaterial +
+                                    "[interface]\narea = 5.5e-3\n[loading]\nstress_rate = 2.3e6\n";
 
 // The shared defaults, as documented (docs/oedometer.md, docs/fragment-solver.md).
-const std::map<std::string, nlohmann::json> kDefaults = {
-    {"material.thickness", 1.0},     {"material.density", 2600.0},
-    {"contact.friction", 0.5},       {"material.m", 1.0},
-    {"material.mu", 1.0},            {"solver.dt", 5e-4},
-    {"solver.theta", 0.5},           {"solver.gravity", 9.81},
-    {"solver.max_iterations", 500},  {"solver.tolerance", 1e-4},
-    {"solver.check_every", 1},       {"solver.relaxation", 1.0},
-    {"solver.order", "fixed"},       {"solver.force_threads", 1},
-    {"solver.damage_update", "exact"}, {"solver.fracture_policy", "defer"},
-    {"solver.hinges", "joint"},      {"platen.gap", 1e-4},
-    {"grains.particle_size", 0.0055}, {"grains.mesh_seed", 1},
-    {"solver.compliance", 0.0}};
+const std::map<std::string, nlohmann::json> kDefaults = {{"material.thickness", 1.0},
+                                                         {"material.density", 2600.0},
+                                                         {"contact.friction", 0.5},
+                                                         {"material.m", 1.0},
+                                                         {"material.mu", 1.0},
+                                                         {"solver.dt", 5e-4},
+                                                         {"solver.theta", 0.5},
+                                                         {"solver.gravity", 9.81},
+                                                         {"solver.max_iterations", 500},
+                                                         {"solver.tolerance", 1e-4},
+                                                         {"solver.check_every", 1},
+                                                         {"solver.relaxation", 1.0},
+                                                         {"solver.order", "fixed"},
+                                                         {"solver.force_threads", 1},
+                                                         {"solver.damage_update", "exact"},
+                                                         {"solver.fracture_policy", "defer"},
+                                                         {"solver.hinges", "joint"},
+                                                         {"platen.gap", 1e-4},
+                                                         {"grains.particle_size", 0.0055},
+                                                         {"grains.mesh_seed", 1},
+                                                         {"solver.compliance", 0.0}};
 
 TEST(SharedKeys, EveryKindReadsTheSameKeyForTheSameQuantityWithOneDefault) {
   const std::map<std::string, nlohmann::json> kinds = {
@@ -100,8 +111,8 @@ TEST(SharedKeys, EveryKindReadsTheSameKeyForTheSameQuantityWithOneDefault) {
     }
   }
   // The bodies, time stepping and NLGS keys are read by every kind that has bodies.
-  for (const char* key : {"material.thickness", "material.density", "contact.friction",
-                          "solver.dt", "solver.max_iterations", "solver.tolerance"}) {
+  for (const char* key : {"material.thickness", "material.density", "contact.friction", "solver.dt",
+                          "solver.max_iterations", "solver.tolerance"}) {
     EXPECT_GE(kinds_per_key[key], 3) << key;
   }
   EXPECT_EQ(kinds_per_key["solver.max_iterations"], 4);
