@@ -13,6 +13,7 @@
 #include "fracture/pipeline/scenes.hpp"
 
 #include "scene_keys.hpp"
+#include "scene_world.hpp"
 
 #include "fracture/output/atomic_file.hpp"
 #include "fracture/output/csv_series.hpp"
@@ -26,8 +27,8 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
-#include <type_traits>
 #include <optional>
+#include <type_traits>
 
 namespace fracture::pipeline {
 namespace {
@@ -38,13 +39,13 @@ struct InterfaceScene {
   Method method = Method::fragment;
   solver::NlgsOptions nlgs; ///< cap and tolerance (scene_keys.hpp)
   law::Material material;
-  double initial_damage = 0.0; ///< d0
-  double area = 0.0;           ///< S, m^2
-  bool shear = false;          ///< loading.mode
-  double stress_rate = 0.0;    ///< Pa/s
+  double initial_damage = 0.0;       ///< d0
+  double area = 0.0;                 ///< S, m^2
+  bool shear = false;                ///< loading.mode
+  double stress_rate = 0.0;          ///< Pa/s
   std::optional<double> hold_stress; ///< Pa
-  double duration = 0.0;       ///< s
-  double dt = 0.0;             ///< s
+  double duration = 0.0;             ///< s
+  double dt = 0.0;                   ///< s
   law::DamageUpdate update = law::DamageUpdate::exact;
   double output_interval = 0.0; ///< s; 0 writes every step
   std::vector<std::string> warnings;
@@ -78,10 +79,10 @@ InterfaceScene read_scene(const SceneConfig& config) {
   scene.hold_stress = config.optional_positive("loading.hold_stress", "Pa");
   // Without a hold the ramp always breaks the interface by x = 1/r; with a hold, creep may
   // take long: by default run 100 eta/m past the start of the hold.
-  const double ramp_end_time =
-      scene.hold_stress ? *scene.hold_stress / scene.stress_rate
-                        : scene.material.sigma0 / (scene.material.r * scene.stress_rate) *
-                              (scene.shear ? scene.material.mu : 1.0);
+  const double ramp_end_time = scene.hold_stress ? *scene.hold_stress / scene.stress_rate
+                                                 : scene.material.sigma0 /
+                                                       (scene.material.r * scene.stress_rate) *
+                                                       (scene.shear ? scene.material.mu : 1.0);
   const double default_duration =
       scene.hold_stress ? ramp_end_time + 100.0 * scene.material.eta / scene.material.m
                         : 1.01 * ramp_end_time;
@@ -162,8 +163,8 @@ public:
   explicit LawStepper(const InterfaceScene& scene) : scene_(scene), damage_(scene.initial_damage) {}
   InterfaceStep step(double load, double dt) {
     InterfaceStep out;
-    out.damage = law::update_damage(scene_.material, scene_.area, force_for_load(load), damage_,
-                                    dt, scene_.update);
+    out.damage = law::update_damage(scene_.material, scene_.area, force_for_load(load), damage_, dt,
+                                    scene_.update);
     out.force = load;
     damage_ = out.damage.damage;
     return out;
@@ -179,10 +180,11 @@ private:
 
 // Two particles in a solver: a (fixed) below, b (free, no gravity) glued on top of it by the
 // interface along their shared edge y = 0; b is pulled up (tension) or along +x (shear).
-template <class WorldT> class SolverStepper {
+template <detail::SceneWorld WorldT> class SolverStepper {
 public:
   SolverStepper(const InterfaceScene& scene, solver::WorldOptions options)
-      : world_(make_options(options)), scene_(scene) {
+      : world_(detail::make_world<WorldT>(solver::FragmentWorldOptions{.world = options})),
+        scene_(scene) {
     const double side = scene.area / options.thickness; // edge length, m
     solver::BodyDef fixed;
     fixed.kind = solver::BodyKind::fixed;
@@ -223,23 +225,14 @@ public:
   }
 
 private:
-  static auto make_options(const solver::WorldOptions& o) {
-    if constexpr (std::is_same_v<WorldT, solver::FragmentWorld>) {
-      solver::FragmentWorldOptions f;
-      f.world = o;
-      return f;
-    } else {
-      return o;
-    }
-  }
   WorldT world_;
   const InterfaceScene& scene_;
   std::uint32_t free_ = 0;
   solver::Vec2 interface_point_; ///< centre of the shared edge, m (b does not move while glued)
 };
 
-template <class Stepper> Outcome simulate(const InterfaceScene& scene, Stepper& stepper,
-                                          output::CsvSeries& series) {
+template <class Stepper>
+Outcome simulate(const InterfaceScene& scene, Stepper& stepper, output::CsvSeries& series) {
   Outcome out;
   double damage = scene.initial_damage;
   double next_output = 0.0;
@@ -274,7 +267,7 @@ template <class Stepper> Outcome simulate(const InterfaceScene& scene, Stepper& 
       out.rupture_time = t0 + step.damage.fracture_fraction * scene.dt;
       out.critical_stress_ratio = stress_ratio(scene, stress_at(scene, out.rupture_time));
       record(out.rupture_time, step.damage.critical_damage, false); // last point of the evolution
-      record(out.rupture_time, step.damage.damage, true);          // the jump to 1/m
+      record(out.rupture_time, step.damage.damage, true);           // the jump to 1/m
       return out;
     }
     damage = step.damage.damage;
@@ -290,19 +283,14 @@ Outcome run_method(const InterfaceScene& scene, output::CsvSeries& series) {
   options.dt = scene.dt;
   options.damage_update = scene.update;
   options.nlgs = scene.nlgs;
-  switch (scene.method) {
-  case Method::fragment: {
-    SolverStepper<solver::FragmentWorld> stepper(scene, options);
+  if (scene.method == Method::law) {
+    LawStepper stepper(scene);
     return simulate(scene, stepper, series);
   }
-  case Method::particle: {
-    SolverStepper<solver::World> stepper(scene, options);
+  return detail::with_world_type(scene.method, [&]<class W>(std::type_identity<W>) {
+    SolverStepper<W> stepper(scene, options);
     return simulate(scene, stepper, series);
-  }
-  case Method::law: break;
-  }
-  LawStepper stepper(scene);
-  return simulate(scene, stepper, series);
+  });
 }
 
 nlohmann::json fracture_json(bool fractures, double damage, double ratio, double time) {
@@ -332,7 +320,8 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
                             {"broken", "1"}});
   const auto start = std::chrono::steady_clock::now();
   const Outcome sim = run_method(scene, series);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   // Closed forms in terms of the effective stress (tension: sigma_N; shear: |tau|/mu).
   const double mu_factor = scene.shear ? scene.material.mu : 1.0;
@@ -360,21 +349,25 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
   summary["steps"] = sim.steps;
   summary["wall_time_s"] = wall;
   summary["duration_s"] = scene.duration;
-  summary["simulated"] =
-      fracture_json(sim.fractured, sim.critical_damage, sim.critical_stress_ratio, sim.rupture_time);
+  summary["simulated"] = fracture_json(sim.fractured, sim.critical_damage,
+                                       sim.critical_stress_ratio, sim.rupture_time);
   summary["analytic"] = fracture_json(analytic_within_run, exact.critical_damage,
                                       exact.critical_stress_ratio, exact.rupture_time);
   if (sim.fractured && analytic_within_run) {
     summary["error"] = {
         {"critical_damage_abs", std::abs(sim.critical_damage - exact.critical_damage)},
-        {"critical_stress_ratio_rel", std::abs(sim.critical_stress_ratio / exact.critical_stress_ratio - 1.0)},
+        {"critical_stress_ratio_rel",
+         std::abs(sim.critical_stress_ratio / exact.critical_stress_ratio - 1.0)},
         {"rupture_time_rel", std::abs(sim.rupture_time / exact.rupture_time - 1.0)}};
   }
   summary["warnings"] = scene.warnings;
-  summary["units"] = {{"rupture_time", "s"}, {"critical_damage", "1"},
-                      {"critical_stress_ratio", "1 (effective stress / sigma0)"},
-                      {"dt_s", "s"}, {"wall_time_s", "s"},
-                      {"max_interface_force_error", "1 (|solver force / load - 1|, max over steps)"}};
+  summary["units"] = {
+      {"rupture_time", "s"},
+      {"critical_damage", "1"},
+      {"critical_stress_ratio", "1 (effective stress / sigma0)"},
+      {"dt_s", "s"},
+      {"wall_time_s", "s"},
+      {"max_interface_force_error", "1 (|solver force / load - 1|, max over steps)"}};
 
   series.write(context.out_dir / "series.csv");
   output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");

@@ -1,6 +1,7 @@
 // The oedometric crushing scene (paper §3.2, Fig. 2; issue 6): its parts that tests and other
-// scenes may reuse. pipeline/src/oedometer_scene.cpp runs the scene; docs/oedometer.md lists
-// every key with its unit.
+// scenes may reuse. pipeline/src/oedometer_scene.cpp runs the scene from its stages
+// (oedometer_config, _deposit, _loading, _frames, _checkpoint in pipeline/src/);
+// docs/oedometer.md lists every key with its unit.
 //
 // A run goes through three stages, each timed into summary.json:
 //   prepare  outlines (files, a glob, or generated) placed without overlap in the box
