@@ -82,5 +82,52 @@ TEST(SceneConfig, UnknownKeysInTheFileOrFromSetAreErrors) {
   EXPECT_NO_THROW(c.check_all_used());
 }
 
+
+// The one set of checked getters every scene kind uses (issue 9: three variants disagreed on
+// infinity, on messages and on whether 0 meant "all").
+TEST(SceneConfig, CheckedGettersRefuseOutOfRangeValuesNamingKeyRangeAndValue) {
+  const SceneConfig c = SceneConfig::parse(R"(kind = "x"
+[a]
+zero = 0.0
+negative = -2.5
+infinite = inf
+not_a_number = nan
+count0 = 0
+count3 = 3
+big = 7
+word = "twist"
+)",
+                                           "scene.toml");
+  const std::string zero = error_of([&] { c.positive("a.zero", "Pa"); });
+  EXPECT_NE(zero.find("scene.toml:3: key 'a.zero': expected > 0 Pa, found 0"), std::string::npos)
+      << zero;
+  const std::string negative = error_of([&] { c.non_negative_or("a.negative", 1.0, "m"); });
+  EXPECT_NE(negative.find("expected >= 0 m, found -2.5"), std::string::npos) << negative;
+  for (const char* key : {"a.infinite", "a.not_a_number"}) {
+    const std::string e = error_of([&] { c.positive_or(key, 1.0, "s"); });
+    EXPECT_NE(e.find("expected a finite number in s"), std::string::npos) << e;
+  }
+  const std::string missing = error_of([&] { c.positive("a.absent", "Pa/s"); });
+  EXPECT_NE(missing.find("key 'a.absent': missing"), std::string::npos) << missing;
+  EXPECT_DOUBLE_EQ(c.positive_or("a.absent", 2.0, "s"), 2.0);
+
+  const std::string count0 = error_of([&] { c.optional_count("a.count0", 100); });
+  EXPECT_NE(count0.find("found 0 (0 does not mean \"all\""), std::string::npos) << count0;
+  EXPECT_EQ(c.optional_count("a.count3", 100), 3);
+  EXPECT_FALSE(c.optional_count("a.absent_count", 100).has_value());
+  const std::string big = error_of([&] { c.integer_in_or("a.big", 1, 1, 5); });
+  EXPECT_NE(big.find("expected an integer in [1, 5], found 7"), std::string::npos) << big;
+  const std::string range = error_of([&] { c.number_in_or("a.negative", 0.0, 0.0, 1.0, "1"); });
+  EXPECT_NE(range.find("expected a number in [0, 1] 1, found -2.5"), std::string::npos) << range;
+
+  const std::string word = error_of([&] { c.choice_or("a.word", "x", {"tension", "shear"}); });
+  EXPECT_NE(word.find("expected 'tension' or 'shear', found 'twist'"), std::string::npos) << word;
+  EXPECT_EQ(c.choice_or("a.absent_word", "shear", {"tension", "shear"}), "shear");
+
+  const std::string renamed = error_of([&] { c.refuse_renamed("a.count3", "b.count"); });
+  EXPECT_NE(renamed.find("key 'a.count3': renamed: use 'b.count'"), std::string::npos) << renamed;
+  EXPECT_NO_THROW(c.refuse_renamed("a.absent_old", "b.new"));
+}
+
 } // namespace
 } // namespace fracture::pipeline

@@ -167,5 +167,13 @@ TEST(SharedKeys, ADtLongerThanTheDurationIsRefusedByBothPlatenKinds) {
   }
 }
 
+// With another job on the two cores a second, busy-waiting OpenMP thread made runs about 5x
+// slower (docs/fragment-solver.md); the same bits come out of any count, so the default is 1.
+TEST(SharedKeys, ForceThreadsDefaultToOneThread) {
+  EXPECT_EQ(run_text("threads", grain_crush_scene(),
+                     run_grain_crush_scene)["keys"]["solver.force_threads"],
+            1);
+}
+
 } // namespace
 } // namespace fracture::pipeline
