@@ -12,6 +12,9 @@
 // x = s / sigma0 in tension and s / (mu sigma0) in shear.
 #include "fracture/pipeline/scenes.hpp"
 
+#include "scene_keys.hpp"
+#include "scene_world.hpp"
+
 #include "fracture/output/atomic_file.hpp"
 #include "fracture/output/csv_series.hpp"
 #include "fracture/solver/fragment_world.hpp"
@@ -24,26 +27,25 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
-#include <type_traits>
 #include <optional>
+#include <type_traits>
 
 namespace fracture::pipeline {
 namespace {
 
-enum class Method { fragment, particle, law };
+using Method = detail::SolverMethod;
 
 struct InterfaceScene {
   Method method = Method::fragment;
-  int max_iterations = 50;     ///< NLGS cap
-  double tolerance = 1e-10;    ///< NLGS tolerance (Quad)
+  solver::NlgsOptions nlgs; ///< cap and tolerance (scene_keys.hpp)
   law::Material material;
-  double initial_damage = 0.0; ///< d0
-  double area = 0.0;           ///< S, m^2
-  bool shear = false;          ///< loading.mode
-  double stress_rate = 0.0;    ///< Pa/s
+  double initial_damage = 0.0;       ///< d0
+  double area = 0.0;                 ///< S, m^2
+  bool shear = false;                ///< loading.mode
+  double stress_rate = 0.0;          ///< Pa/s
   std::optional<double> hold_stress; ///< Pa
-  double duration = 0.0;       ///< s
-  double dt = 0.0;             ///< s
+  double duration = 0.0;             ///< s
+  double dt = 0.0;                   ///< s
   law::DamageUpdate update = law::DamageUpdate::exact;
   double output_interval = 0.0; ///< s; 0 writes every step
   std::vector<std::string> warnings;
@@ -51,14 +53,11 @@ struct InterfaceScene {
 
 InterfaceScene read_scene(const SceneConfig& config) {
   InterfaceScene scene;
-  if (config.string_or("kind", "interface") != "interface") config.fail("kind", "expected 'interface'");
-  scene.material.sigma0 = config.number("material.sigma0", "Pa");
-  scene.material.r = config.number("material.r", "1");
-  scene.material.m = config.number("material.m", "1");
-  scene.material.eta = config.number("material.eta", "s");
-  scene.material.mu = config.number_or("material.mu", 1.0, "1");
-  scene.initial_damage = config.number_or("interface.d0", 0.0, "1");
-  scene.area = config.number("interface.area", "m^2");
+  config.choice_or("kind", "interface", {"interface"});
+  detail::refuse_renamed_keys(config);
+  scene.material = detail::read_material(config);
+  scene.initial_damage = config.non_negative_or("interface.d0", 0.0, "1");
+  scene.area = config.positive("interface.area", "m^2");
   try {
     law::validate(scene.material, scene.area, scene.initial_damage);
   } catch (const std::invalid_argument& e) {
@@ -74,26 +73,27 @@ InterfaceScene read_scene(const SceneConfig& config) {
     config.fail("material.mu", "shear loading needs mu > 0 (with mu = 0 any shear force breaks "
                                "the interface at once)");
   }
-  scene.stress_rate = config.number("loading.stress_rate", "Pa/s");
-  if (!(scene.stress_rate > 0.0)) config.fail("loading.stress_rate", "expected > 0 Pa/s");
-  scene.hold_stress = config.optional_number("loading.hold_stress", "Pa");
-  if (scene.hold_stress && !(*scene.hold_stress > 0.0)) {
-    config.fail("loading.hold_stress", "expected > 0 Pa");
-  }
+  // Unlike the platen kinds (platen_loading.hpp) the hold is optional here: without it the
+  // ramp runs until the interface breaks, the paper's Fig. 1.
+  scene.stress_rate = config.positive("loading.stress_rate", "Pa/s");
+  scene.hold_stress = config.optional_positive("loading.hold_stress", "Pa");
   // Without a hold the ramp always breaks the interface by x = 1/r; with a hold, creep may
   // take long: by default run 100 eta/m past the start of the hold.
-  const double ramp_end_time =
-      scene.hold_stress ? *scene.hold_stress / scene.stress_rate
-                        : scene.material.sigma0 / (scene.material.r * scene.stress_rate) *
-                              (scene.shear ? scene.material.mu : 1.0);
+  const double ramp_end_time = scene.hold_stress ? *scene.hold_stress / scene.stress_rate
+                                                 : scene.material.sigma0 /
+                                                       (scene.material.r * scene.stress_rate) *
+                                                       (scene.shear ? scene.material.mu : 1.0);
   const double default_duration =
       scene.hold_stress ? ramp_end_time + 100.0 * scene.material.eta / scene.material.m
                         : 1.01 * ramp_end_time;
-  scene.duration = config.number_or("loading.duration", default_duration, "s");
-  if (!(scene.duration > 0.0)) config.fail("loading.duration", "expected > 0 s");
+  scene.duration = config.positive_or("loading.duration", default_duration, "s");
 
-  scene.dt = config.number("solver.dt", "s");
-  if (!(scene.dt > 0.0)) config.fail("solver.dt", "expected > 0 s");
+  scene.dt = config.positive_or("solver.dt", detail::kDefaultDt, "s");
+  if (scene.dt > scene.duration) {
+    config.fail("solver.dt", "dt = " + std::to_string(scene.dt) +
+                                 " s is longer than the loading duration (" +
+                                 std::to_string(scene.duration) + " s)");
+  }
   if (scene.duration / scene.dt > 1e9) {
     config.fail("solver.dt", "duration / dt exceeds 1e9 steps; choose a larger dt");
   }
@@ -110,22 +110,9 @@ InterfaceScene read_scene(const SceneConfig& config) {
   if (check.level == law::StabilityCheck::Level::warning) {
     scene.warnings.push_back("solver.dt: damage update '" + update + "': " + check.reason);
   }
-  const std::string method = config.string_or("solver.method", "fragment");
-  if (method == "fragment") {
-    scene.method = Method::fragment;
-  } else if (method == "particle") {
-    scene.method = Method::particle;
-  } else if (method == "law") {
-    scene.method = Method::law;
-  } else {
-    config.fail("solver.method", "expected 'fragment', 'particle' or 'law', found '" + method + "'");
-  }
-  scene.max_iterations = static_cast<int>(config.integer_or("solver.max_iterations", 50));
-  if (scene.max_iterations < 1) config.fail("solver.max_iterations", "expected >= 1");
-  scene.tolerance = config.number_or("solver.tolerance", 1e-10, "1");
-  if (!(scene.tolerance > 0.0)) config.fail("solver.tolerance", "expected > 0");
-  scene.output_interval = config.number_or("output.interval", 0.0, "s");
-  if (scene.output_interval < 0.0) config.fail("output.interval", "expected >= 0 s");
+  scene.method = detail::read_solver_method(config, /*law_allowed=*/true);
+  detail::read_nlgs(config, scene.nlgs);
+  scene.output_interval = detail::read_interval(config, "output.interval", scene.dt);
   config.check_all_used();
   return scene;
 }
@@ -176,8 +163,8 @@ public:
   explicit LawStepper(const InterfaceScene& scene) : scene_(scene), damage_(scene.initial_damage) {}
   InterfaceStep step(double load, double dt) {
     InterfaceStep out;
-    out.damage = law::update_damage(scene_.material, scene_.area, force_for_load(load), damage_,
-                                    dt, scene_.update);
+    out.damage = law::update_damage(scene_.material, scene_.area, force_for_load(load), damage_, dt,
+                                    scene_.update);
     out.force = load;
     damage_ = out.damage.damage;
     return out;
@@ -193,10 +180,11 @@ private:
 
 // Two particles in a solver: a (fixed) below, b (free, no gravity) glued on top of it by the
 // interface along their shared edge y = 0; b is pulled up (tension) or along +x (shear).
-template <class WorldT> class SolverStepper {
+template <detail::SceneWorld WorldT> class SolverStepper {
 public:
   SolverStepper(const InterfaceScene& scene, solver::WorldOptions options)
-      : world_(make_options(options)), scene_(scene) {
+      : world_(detail::make_world<WorldT>(solver::FragmentWorldOptions{.world = options})),
+        scene_(scene) {
     const double side = scene.area / options.thickness; // edge length, m
     solver::BodyDef fixed;
     fixed.kind = solver::BodyKind::fixed;
@@ -237,23 +225,14 @@ public:
   }
 
 private:
-  static auto make_options(const solver::WorldOptions& o) {
-    if constexpr (std::is_same_v<WorldT, solver::FragmentWorld>) {
-      solver::FragmentWorldOptions f;
-      f.world = o;
-      return f;
-    } else {
-      return o;
-    }
-  }
   WorldT world_;
   const InterfaceScene& scene_;
   std::uint32_t free_ = 0;
   solver::Vec2 interface_point_; ///< centre of the shared edge, m (b does not move while glued)
 };
 
-template <class Stepper> Outcome simulate(const InterfaceScene& scene, Stepper& stepper,
-                                          output::CsvSeries& series) {
+template <class Stepper>
+Outcome simulate(const InterfaceScene& scene, Stepper& stepper, output::CsvSeries& series) {
   Outcome out;
   double damage = scene.initial_damage;
   double next_output = 0.0;
@@ -288,7 +267,7 @@ template <class Stepper> Outcome simulate(const InterfaceScene& scene, Stepper& 
       out.rupture_time = t0 + step.damage.fracture_fraction * scene.dt;
       out.critical_stress_ratio = stress_ratio(scene, stress_at(scene, out.rupture_time));
       record(out.rupture_time, step.damage.critical_damage, false); // last point of the evolution
-      record(out.rupture_time, step.damage.damage, true);          // the jump to 1/m
+      record(out.rupture_time, step.damage.damage, true);           // the jump to 1/m
       return out;
     }
     damage = step.damage.damage;
@@ -303,30 +282,15 @@ Outcome run_method(const InterfaceScene& scene, output::CsvSeries& series) {
   options.gravity = {0.0, 0.0};
   options.dt = scene.dt;
   options.damage_update = scene.update;
-  options.nlgs.tolerance = scene.tolerance;
-  options.nlgs.max_iterations = scene.max_iterations;
-  switch (scene.method) {
-  case Method::fragment: {
-    SolverStepper<solver::FragmentWorld> stepper(scene, options);
+  options.nlgs = scene.nlgs;
+  if (scene.method == Method::law) {
+    LawStepper stepper(scene);
     return simulate(scene, stepper, series);
   }
-  case Method::particle: {
-    SolverStepper<solver::World> stepper(scene, options);
+  return detail::with_world_type(scene.method, [&]<class W>(std::type_identity<W>) {
+    SolverStepper<W> stepper(scene, options);
     return simulate(scene, stepper, series);
-  }
-  case Method::law: break;
-  }
-  LawStepper stepper(scene);
-  return simulate(scene, stepper, series);
-}
-
-const char* method_name(Method m) {
-  switch (m) {
-  case Method::fragment: return "fragment";
-  case Method::particle: return "particle";
-  case Method::law: return "law";
-  }
-  return "?";
+  });
 }
 
 nlohmann::json fracture_json(bool fractures, double damage, double ratio, double time) {
@@ -356,7 +320,8 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
                             {"broken", "1"}});
   const auto start = std::chrono::steady_clock::now();
   const Outcome sim = run_method(scene, series);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   // Closed forms in terms of the effective stress (tension: sigma_N; shear: |tau|/mu).
   const double mu_factor = scene.shear ? scene.material.mu : 1.0;
@@ -372,28 +337,37 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
   summary["kind"] = "interface";
   summary["loading_mode"] = scene.shear ? "shear" : "tension";
   summary["damage_update"] = std::string(law::to_string(scene.update));
-  summary["method"] = method_name(scene.method);
+  summary["method"] = detail::to_string(scene.method);
   summary["max_interface_force_error"] = sim.max_force_error;
   summary["dt_s"] = scene.dt;
+  summary["keys"] =
+      detail::merged({detail::material_keys(scene.material),
+                      detail::nlgs_keys(scene.nlgs),
+                      {{"solver.dt", scene.dt},
+                       {"solver.damage_update", std::string(law::to_string(scene.update))}}});
   summary["m_dt_over_eta"] = scene.material.m * scene.dt / scene.material.eta;
   summary["steps"] = sim.steps;
   summary["wall_time_s"] = wall;
   summary["duration_s"] = scene.duration;
-  summary["simulated"] =
-      fracture_json(sim.fractured, sim.critical_damage, sim.critical_stress_ratio, sim.rupture_time);
+  summary["simulated"] = fracture_json(sim.fractured, sim.critical_damage,
+                                       sim.critical_stress_ratio, sim.rupture_time);
   summary["analytic"] = fracture_json(analytic_within_run, exact.critical_damage,
                                       exact.critical_stress_ratio, exact.rupture_time);
   if (sim.fractured && analytic_within_run) {
     summary["error"] = {
         {"critical_damage_abs", std::abs(sim.critical_damage - exact.critical_damage)},
-        {"critical_stress_ratio_rel", std::abs(sim.critical_stress_ratio / exact.critical_stress_ratio - 1.0)},
+        {"critical_stress_ratio_rel",
+         std::abs(sim.critical_stress_ratio / exact.critical_stress_ratio - 1.0)},
         {"rupture_time_rel", std::abs(sim.rupture_time / exact.rupture_time - 1.0)}};
   }
   summary["warnings"] = scene.warnings;
-  summary["units"] = {{"rupture_time", "s"}, {"critical_damage", "1"},
-                      {"critical_stress_ratio", "1 (effective stress / sigma0)"},
-                      {"dt_s", "s"}, {"wall_time_s", "s"},
-                      {"max_interface_force_error", "1 (|solver force / load - 1|, max over steps)"}};
+  summary["units"] = {
+      {"rupture_time", "s"},
+      {"critical_damage", "1"},
+      {"critical_stress_ratio", "1 (effective stress / sigma0)"},
+      {"dt_s", "s"},
+      {"wall_time_s", "s"},
+      {"max_interface_force_error", "1 (|solver force / load - 1|, max over steps)"}};
 
   series.write(context.out_dir / "series.csv");
   output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
