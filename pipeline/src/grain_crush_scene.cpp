@@ -256,15 +256,11 @@ void run_grain_crush_scene(const SceneConfig& config, const RunContext& context)
   summary["column_height_m"] = col.height;
   summary["grain_width_m"] = col.max_width;
   summary["dt_s"] = scene.options.world.dt;
-  summary["keys"] = detail::merged({detail::material_keys(scene.material),
-                                    detail::body_keys(scene.options.world, scene.density),
-                                    detail::time_stepping_keys(scene.options.world),
-                                    detail::nlgs_keys(scene.options.world.nlgs),
-                                    detail::policy_keys(scene.options),
-                                    {{"platen.gap", scene.platen_gap},
-                                     {"grains.particle_size", scene.grains.particle_size},
-                                     {"grains.mesh_seed", scene.grains.mesh_seed},
-                                     {"solver.compliance", scene.compliance}}});
+  summary["keys"] = detail::merged(
+      {detail::crushing_keys(scene.material, scene.options, scene.density, scene.compliance),
+       {{"platen.gap", scene.platen_gap},
+        {"grains.particle_size", scene.grains.particle_size},
+        {"grains.mesh_seed", scene.grains.mesh_seed}}});
   summary["steps"] = out.steps;
   summary["wall_time_s"] = out.wall_time;
   summary["steps_per_s"] =

@@ -105,15 +105,11 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
                         {"rest_speed_m_per_s", s.rest_speed},
                         {"rest_duration_s", s.rest_duration}};
   summary["dt_s"] = s.options.world.dt;
-  summary["keys"] = detail::merged({detail::material_keys(s.material),
-                                    detail::body_keys(s.options.world, s.density),
-                                    detail::time_stepping_keys(s.options.world),
-                                    detail::nlgs_keys(s.options.world.nlgs),
-                                    detail::policy_keys(s.options),
-                                    {{"platen.gap", s.platen_gap},
-                                     {"grains.particle_size", s.grains.particle_size},
-                                     {"grains.mesh_seed", s.grains.mesh_seed},
-                                     {"solver.compliance", s.compliance}}});
+  summary["keys"] =
+      detail::merged({detail::crushing_keys(s.material, s.options, s.density, s.compliance),
+                      {{"platen.gap", s.platen_gap},
+                       {"grains.particle_size", s.grains.particle_size},
+                       {"grains.mesh_seed", s.grains.mesh_seed}}});
   summary["material"] = {{"sigma0", s.material.sigma0},
                          {"sigma_f", s.material.sigma0 / s.material.r},
                          {"r", s.material.r},

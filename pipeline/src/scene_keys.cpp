@@ -175,6 +175,17 @@ nlohmann::json merged(std::initializer_list<nlohmann::json> parts) {
   return out;
 }
 
+nlohmann::json crushing_keys(const law::Material& material,
+                             const solver::FragmentWorldOptions& options, double density,
+                             double compliance) {
+  return merged({material_keys(material),
+                 body_keys(options.world, density),
+                 time_stepping_keys(options.world),
+                 nlgs_keys(options.world.nlgs),
+                 policy_keys(options),
+                 {{"solver.compliance", compliance}}});
+}
+
 void check_solver_setup(const SceneConfig& config, const law::Material& material,
                         const solver::FragmentWorldOptions& options, double duration,
                         std::string_view duration_key) {

@@ -82,6 +82,10 @@ nlohmann::json time_stepping_keys(const solver::WorldOptions& world);
 nlohmann::json nlgs_keys(const solver::NlgsOptions& nlgs);
 nlohmann::json policy_keys(const solver::FragmentWorldOptions& options);
 nlohmann::json merged(std::initializer_list<nlohmann::json> parts);
+// The keys of a crushing kind (grain_crush, oedometer): all of the above plus solver.compliance.
+nlohmann::json crushing_keys(const law::Material& material,
+                             const solver::FragmentWorldOptions& options, double density,
+                             double compliance);
 
 // The checks after every key is read: no unused key, a valid law and solver options, a damage
 // update that is stable at dt, a dt no longer than `duration` (else the run would take 0 or 1
