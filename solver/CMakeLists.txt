@@ -5,6 +5,8 @@ add_library(fracture_solver
   src/broad_phase.cpp
   src/manifold.cpp
   src/contact_solver.cpp
+  src/contact_residual.cpp
+  src/newton_contact.cpp
   src/interface.cpp
   src/nscd.cpp
   src/reference_pile.cpp

@@ -7,3 +7,5 @@ fracture_add_test(test_nscd SOURCES test_nscd.cpp LIBS fracture_solver LABELS so
 fracture_add_test(test_interface SOURCES test_interface.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_fragment_forces SOURCES test_fragment_forces.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_fragment_world SOURCES test_fragment_world.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_contact_residual SOURCES test_contact_residual.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_newton_contact SOURCES test_newton_contact.cpp LIBS fracture_solver LABELS solver)

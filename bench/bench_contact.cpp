@@ -1,0 +1,108 @@
+// NLGS against the Newton contact solver (solver/newton_contact.hpp) on generated hyperstatic
+// problems (issue 10): the time each needs per solve and the natural-map residual
+// (solver/contact_residual.hpp) it reaches. Problems (built once, a few seconds):
+//   pile:  a settled pile of random 6–8-gons (tests/solver/solver_fixtures.hpp), mu = 1;
+//   boxes: square boxes stacked in touching columns in a box, mu = 1 (2 points per face).
+// Each is solved from a cold start (zero impulses, v = v_free) and from a hot start (the
+// generating world's NLGS answer, as a warm start would give). Counters: residual (relative
+// natural map), iterations (sweeps or Newton iterations), converged, fell_back, and for
+// Newton factorizations. Run by hand, never by ctest:
+//
+//   build/bench/bench_contact --benchmark_filter=pile
+#include <benchmark/benchmark.h>
+
+#include <cstdint>
+#include <map>
+#include <string>
+
+#include "fracture/solver/contact_residual.hpp"
+#include "fracture/solver/newton_contact.hpp"
+#include "solver/contact_problems.hpp"
+
+namespace {
+
+using namespace fracture::solver;
+using testing::ContactProblem;
+
+// Built on first use; std::map (ordered) keeps the bench free of hashing.
+const ContactProblem& problem(const std::string& name) {
+  static std::map<std::string, ContactProblem> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  ContactProblem p;
+  if (name == "pile_hot" || name == "pile_cold") {
+    p = testing::problem_of(testing::settled_pile(1000, 40, 1.0, 600));
+  } else {
+    p = testing::problem_of(testing::boxes_in_a_box(30, 30, 1.0, 100));
+  }
+  if (name.ends_with("_cold")) p = testing::cold(p);
+  return cache.emplace(name, std::move(p)).first->second;
+}
+
+const char* kNames[] = {"pile_cold", "pile_hot", "boxes_cold", "boxes_hot"};
+
+void count_rows(benchmark::State& state, const ContactProblem& p) {
+  std::size_t contacts = 0, bodies = 0;
+  for (const ConstraintRow& r : p.rows) contacts += r.kind == RowKind::contact ? 1 : 0;
+  for (const InverseMass& m : p.inv) bodies += m.mass != 0.0 ? 1 : 0;
+  state.counters["contacts"] = static_cast<double>(contacts);
+  state.counters["bodies"] = static_cast<double>(bodies);
+}
+
+// NLGS to a Quad tolerance (range(1): -log10) with a cap (range(2) sweeps), checked every 10.
+void BM_Nlgs(benchmark::State& state) {
+  const ContactProblem& p = problem(kNames[state.range(0)]);
+  NlgsOptions o;
+  o.tolerance = std::pow(10.0, -static_cast<double>(state.range(1)));
+  o.max_iterations = static_cast<int>(state.range(2));
+  o.check_every = 10;
+  NlgsReport rep;
+  ContactProblem q;
+  for (auto _ : state) {
+    state.PauseTiming();
+    q = p;
+    state.ResumeTiming();
+    rep = solve_nlgs(q.rows, q.v, q.inv, o);
+  }
+  state.SetLabel(kNames[state.range(0)]);
+  count_rows(state, p);
+  state.counters["residual"] = contact_residual(q.rows, q.v).relative;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["converged"] = rep.converged;
+}
+BENCHMARK(BM_Nlgs)
+    ->ArgsProduct({{0, 1, 2, 3}, {4, 6, 8}, {3000}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// Newton to a natural-map tolerance (range(1): -log10), compliance 10^-range(2).
+void BM_Newton(benchmark::State& state) {
+  const ContactProblem& p = problem(kNames[state.range(0)]);
+  NewtonContactOptions o;
+  o.tolerance = std::pow(10.0, -static_cast<double>(state.range(1)));
+  o.compliance = std::pow(10.0, -static_cast<double>(state.range(2)));
+  o.fall_back_to_nlgs = false;
+  NewtonContactReport rep;
+  ContactProblem q;
+  for (auto _ : state) {
+    state.PauseTiming();
+    q = p;
+    state.ResumeTiming();
+    rep = solve_newton_contact(q.rows, q.v, q.inv, o);
+  }
+  state.SetLabel(std::string(kNames[state.range(0)]) +
+                 (rep.fell_back ? " FAILED: " + rep.failure : ""));
+  count_rows(state, p);
+  state.counters["residual"] = rep.residual;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["factorizations"] = rep.factorizations;
+  state.counters["converged"] = rep.converged;
+}
+BENCHMARK(BM_Newton)
+    ->ArgsProduct({{0, 1, 2, 3}, {8}, {4, 6, 8}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+} // namespace
+
+BENCHMARK_MAIN();
