@@ -75,11 +75,12 @@ BENCHMARK(BM_Nlgs)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// Newton to a natural-map tolerance (range(1): -log10), compliance 10^-range(2).
+// Newton to 1e-8 on the natural map after range(1) NLGS sweeps, compliance 10^-range(2).
 void BM_Newton(benchmark::State& state) {
   const ContactProblem& p = problem(kNames[state.range(0)]);
   NewtonContactOptions o;
-  o.tolerance = std::pow(10.0, -static_cast<double>(state.range(1)));
+  o.tolerance = 1e-8;
+  o.nlgs_presweeps = static_cast<int>(state.range(1));
   o.compliance = std::pow(10.0, -static_cast<double>(state.range(2)));
   o.fall_back_to_nlgs = false;
   NewtonContactReport rep;
@@ -97,9 +98,11 @@ void BM_Newton(benchmark::State& state) {
   state.counters["iterations"] = rep.iterations;
   state.counters["factorizations"] = rep.factorizations;
   state.counters["converged"] = rep.converged;
+  state.counters["selected"] = rep.selected;
+  state.counters["selection_iterations"] = rep.selection_iterations;
 }
 BENCHMARK(BM_Newton)
-    ->ArgsProduct({{0, 1, 2, 3}, {8}, {4, 6, 8}})
+    ->ArgsProduct({{0, 1, 2, 3}, {0, 200, 500}, {7, 8}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

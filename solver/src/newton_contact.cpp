@@ -4,6 +4,7 @@
 #include "fracture/solver/newton_contact.hpp"
 
 #include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 
@@ -11,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -20,16 +22,32 @@ namespace fracture::solver {
 
 void validate(const NewtonContactOptions& o) {
   auto fail = [](const std::string& field, double value, const char* rule) {
-    throw std::invalid_argument("Newton contact: " + field + " must be " + rule + ", got " +
-                                std::to_string(value));
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", value);
+    throw std::invalid_argument("Newton contact: " + field + " must be " + rule + ", got " + buf);
   };
   if (!(o.tolerance > 0.0)) fail("tolerance", o.tolerance, "> 0");
   if (o.max_iterations < 1) fail("max_iterations", o.max_iterations, ">= 1");
   if (!(o.compliance > 0.0 && o.compliance < 1.0)) fail("compliance", o.compliance, "in (0, 1)");
+  if (!(o.initial_compliance >= o.compliance && o.initial_compliance < 1.0)) {
+    fail("initial_compliance", o.initial_compliance, "in [compliance, 1)");
+  }
+  if (!(o.compliance_decrease > 0.0 && o.compliance_decrease <= 1.0)) {
+    fail("compliance_decrease", o.compliance_decrease, "in (0, 1]");
+  }
+  if (!(o.min_step > 0.0 && o.min_step <= 1.0)) fail("min_step", o.min_step, "in (0, 1]");
   if (o.stall_iterations < 1) fail("stall_iterations", o.stall_iterations, ">= 1");
   if (o.refinement_steps < 0 || o.refinement_steps > 10) {
     fail("refinement_steps", o.refinement_steps, "in [0, 10]");
   }
+  if (o.nlgs_presweeps < 0) fail("nlgs_presweeps", o.nlgs_presweeps, ">= 0");
+  if (!(o.selection_threshold > 0.0 && o.selection_threshold < 1.0)) {
+    fail("selection_threshold", o.selection_threshold, "in (0, 1)");
+  }
+  if (!(o.selection_tolerance > 0.0 && o.selection_tolerance < 1.0)) {
+    fail("selection_tolerance", o.selection_tolerance, "in (0, 1)");
+  }
+  if (o.selection_iterations < 1) fail("selection_iterations", o.selection_iterations, ">= 1");
   for (std::size_t k = 0; k < o.row_weights.size(); ++k) {
     const double w = o.row_weights[k];
     if (!(w > 0.0) || !std::isfinite(w)) {
@@ -59,7 +77,8 @@ struct Problem {
   std::vector<double> inv_mass; // per mobile dof
   std::vector<double> v_free;   // per body component (3 per body), the start minus H r0
   std::vector<RowJacobian> jac;
-  std::vector<double> eps_d; // per row, 1/kg
+  std::vector<double> d;     // per row, d_k = w_k d0, 1/kg
+  std::vector<double> eps_d; // per row, eps d_k of the current iteration, 1/kg
   std::vector<double> rho;   // per row, kg
 };
 
@@ -120,13 +139,10 @@ Problem build(std::span<const ConstraintRow> rows, std::span<const BodyVelocity>
     diag_sum += 0.5 * (r.w_nn + r.w_tt);
   }
   const double d0 = rows.empty() ? 0.0 : diag_sum / static_cast<double>(rows.size());
-  p.eps_d.resize(rows.size());
-  p.rho.resize(rows.size());
+  p.d.resize(rows.size());
+  p.eps_d.assign(rows.size(), 0.0);
   for (std::size_t k = 0; k < rows.size(); ++k) {
-    const double w = o.row_weights.empty() ? 1.0 : o.row_weights[k];
-    p.eps_d[k] = o.compliance * d0 * w;
-    const double c = rows[k].kind == RowKind::interface ? rows[k].compliance : 0.0;
-    p.rho[k] = 1.0 / (0.5 * (rows[k].w_nn + rows[k].w_tt) + p.eps_d[k] + c);
+    p.d[k] = d0 * (o.row_weights.empty() ? 1.0 : o.row_weights[k]);
   }
   return p;
 }
@@ -161,12 +177,31 @@ std::array<double, 4> law_matrix(const ConstraintRow& row, State s, double eps_d
   return {};
 }
 
-State classify(const ConstraintRow& row, Vec2 U, double rho) {
-  if (row.kind == RowKind::interface) return State::bilateral;
-  const double tau_n = row.impulse_n - rho * U.x;
+// Alart–Curnier function of row k of the current subproblem at impulse r and local velocity
+// U = H^T v + b (m/s): F = r - P(r - rho (U + C r + eps d (r - p))), N s. Continuous and
+// piecewise linear; its pieces are the states of classify(), so the Newton step of the active
+// set is a semismooth Newton step for F and a descent direction for |F|^2.
+struct RowLaw {
+  double rho = 0, eps_d = 0, c = 0, mu = 0;
+  bool bilateral = false;
+};
+
+inline Vec2 ac_function(const RowLaw& l, Vec2 r, Vec2 u, Vec2 p) {
+  const double en = u.x + l.c * r.x + l.eps_d * (r.x - p.x);
+  const double et = u.y + l.c * r.y + l.eps_d * (r.y - p.y);
+  if (l.bilateral) return {l.rho * en, l.rho * et};
+  const double tau_n = r.x - l.rho * en;
+  const double tau_t = r.y - l.rho * et;
+  const double bound = l.mu * std::max(tau_n, 0.0);
+  return {r.x - std::max(tau_n, 0.0), r.y - std::clamp(tau_t, -bound, bound)};
+}
+
+inline State classify_law(const RowLaw& l, Vec2 r, Vec2 u, Vec2 p) {
+  if (l.bilateral) return State::bilateral;
+  const double tau_n = r.x - l.rho * (u.x + l.eps_d * (r.x - p.x));
   if (tau_n <= 0.0) return State::open;
-  const double tau_t = row.impulse_t - rho * U.y;
-  if (std::abs(tau_t) <= row.friction * tau_n) return State::stick;
+  const double tau_t = r.y - l.rho * (u.y + l.eps_d * (r.y - p.y));
+  if (std::abs(tau_t) <= l.mu * tau_n) return State::stick;
   return tau_t > 0.0 ? State::slide_neg : State::slide_pos; // s = -sign(tau_t)
 }
 
@@ -175,115 +210,407 @@ public:
   NewtonSolver(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
                std::span<const InverseMass> inv, const NewtonContactOptions& o)
       : rows_(rows), v_(v), o_(o), p_(build(rows, v, inv, o)) {
+    const std::size_t m = rows.size();
+    law_.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      law_[k].bilateral = rows[k].kind == RowKind::interface;
+      law_[k].c = law_[k].bilateral ? rows[k].compliance : 0.0;
+      law_[k].mu = rows[k].friction;
+      r_.push_back({rows[k].impulse_n, rows[k].impulse_t});
+    }
+    prox_.assign(m, Vec2{});
+    state_.assign(m, State::open);
+    factored_.assign(m, State::open);
     vb_.resize(3 * v.size());
-    sync_body_components();
-    prox_.assign(2 * rows.size(), 0.0);
-    state_.assign(rows.size(), State::open);
-    factored_.assign(rows.size(), State::open);
+    for (std::size_t b = 0; b < v.size(); ++b) {
+      vb_[3 * b] = v[b].vx;
+      vb_[3 * b + 1] = v[b].vy;
+      vb_[3 * b + 2] = v[b].w;
+    }
+    u_.resize(m);
+    for (std::size_t k = 0; k < m; ++k) u_[k] = row_velocity(k, vb_);
+    build_pattern();
   }
 
-  // Returns an empty string on success, else the reason.
+  // vb = v_free + M^-1 H r, in row order (deterministic).
+  void rebuild_velocities(const std::vector<Vec2>& r, std::vector<double>& vb) const {
+    vb = p_.v_free;
+    for (std::size_t k = 0; k < p_.rows; ++k) {
+      const RowJacobian& j = p_.jac[k];
+      for (std::size_t c = 0; c < 6; ++c) {
+        const int d = j.dof[c];
+        if (d < 0) continue;
+        vb[j.body_dof[c]] += p_.inv_mass[static_cast<std::size_t>(d)] *
+                             (j.coef[0][c] * r[k].x + j.coef[1][c] * r[k].y);
+      }
+    }
+  }
+
+  // Returns an empty string on success, else the reason. Writes the iterate to rows and v.
   std::string run(NewtonContactReport& report) {
-    bool proximal = false;
+    const std::size_t m = p_.rows;
     bool have_factorisation = false;
     double best = HUGE_VAL;
     int best_at = 0;
+    double eps = o_.initial_compliance, factored_eps = 0.0;
     for (int it = 1; it <= o_.max_iterations; ++it) {
       report.iterations = it;
-      // 1. Classify every row at the current iterate for the current subproblem.
-      bool changed = !have_factorisation;
-      for (std::size_t k = 0; k < p_.rows; ++k) {
-        const State s = classify(rows_[k], regularised_velocity(k), p_.rho[k]);
-        if (s != state_[k]) changed = true;
+      // 1. Proximal centre: the current iterate; compliance of this step.
+      prox_ = r_;
+      set_compliance(eps);
+      // 2. Classify every row at the current iterate (with p = r: the rigid classification).
+      bool changed = false;
+      for (std::size_t k = 0; k < m; ++k) {
+        const State s = classify_law(law_[k], r_[k], u_[k], prox_[k]);
+        changed = changed || s != state_[k];
         state_[k] = s;
       }
       if (changed && it > 1) ++report.active_set_changes;
-      // 2. Factorise when the matrix changed (it depends on the states only).
-      if (!have_factorisation || state_ != factored_) {
-        assemble();
-        if (!analysed_) {
-          lu_.analyzePattern(a_);
-          analysed_ = true;
-        }
-        lu_.factorize(a_);
+      // 3. Factorise when the matrix changed (it depends on the states and eps only).
+      if (!have_factorisation || state_ != factored_ || eps != factored_eps) {
+        if (!factorise())
+          return "sparse factorisation failed at Newton iteration " + std::to_string(it);
         ++report.factorizations;
-        if (lu_.info() != Eigen::Success)
-          return "sparse LU factorisation failed: " + lu_.lastErrorMessage();
         factored_ = state_;
+        factored_eps = eps;
         have_factorisation = true;
       }
-      // 3. Solve for the mobile velocities, recover the impulses from the laws, and rebuild v
-      // from the impulses so that v = v_free + M^-1 H r holds to rounding.
-      if (!solve_step()) return "non-finite iterate at Newton iteration " + std::to_string(it);
-      // 4. The elastic stage ends at its exact solution: the classification reproduces itself.
-      bool fixed_point = true;
-      for (std::size_t k = 0; k < p_.rows && fixed_point; ++k) {
-        fixed_point = classify(rows_[k], regularised_velocity(k), p_.rho[k]) == state_[k];
+      // 4. Newton point: velocities from the linear system, impulses from the laws.
+      if (!newton_point()) return "non-finite Newton point at iteration " + std::to_string(it);
+      // 5. Backtracking (Armijo) on |F|^2 of the proximal subproblem along the straight line
+      // to it; the iterate stays linear in r, so v = v_free + M^-1 H r holds along it.
+      const double phi0 = merit(1.0, false);
+      double t = 1.0, phi = merit(1.0, true);
+      while (phi > (1.0 - 1e-4 * t) * phi0 && t > o_.min_step) {
+        t *= 0.5;
+        phi = merit(t, true);
       }
-      if (fixed_point) proximal = true;
-      if (proximal) {
-        for (std::size_t k = 0; k < p_.rows; ++k) {
-          prox_[2 * k] = rows_[k].impulse_n;
-          prox_[2 * k + 1] = rows_[k].impulse_t;
-        }
-      }
-      // 5. Judge by the rigid problem's natural-map residual only.
-      const double res = rigid_residual();
+      take_step(t);
+      // 6. A full step: the model is adequate, stiffen towards the target compliance.
+      if (t == 1.0) eps = std::max(o_.compliance, eps * o_.compliance_decrease);
+      // 7. Judge by the rigid problem's natural-map residual only.
+      write_back();
+      const double res = contact_residual(rows_, v_).relative;
       if (o_.record_history) report.residual_history.push_back(res);
-      if (proximal && res <= o_.tolerance) return {};
+      if (!std::isfinite(res)) return "non-finite residual at iteration " + std::to_string(it);
+      if (res <= o_.tolerance) return {};
       if (res < 0.5 * best) {
         best = res;
         best_at = it;
       } else if (it - best_at >= o_.stall_iterations) {
-        return "residual stalled at " + std::to_string(res) + " (best " + std::to_string(best) +
-               ") after " + std::to_string(it) + " iterations";
+        return "residual stalled at " + sci(res) + " (best " + sci(best) + ") after " +
+               std::to_string(it) + " iterations";
       }
     }
     return "iteration cap " + std::to_string(o_.max_iterations) + " reached above tolerance";
   }
 
-private:
-  void sync_body_components() {
-    for (std::size_t b = 0; b < v_.size(); ++b) {
-      vb_[3 * b] = v_[b].vx;
-      vb_[3 * b + 1] = v_[b].vy;
-      vb_[3 * b + 2] = v_[b].w;
+  void set_compliance(double eps) {
+    for (std::size_t k = 0; k < p_.rows; ++k) {
+      p_.eps_d[k] = eps * p_.d[k];
+      law_[k].eps_d = p_.eps_d[k];
+      law_[k].rho = 1.0 / (0.5 * (rows_[k].w_nn + rows_[k].w_tt) + p_.eps_d[k] + law_[k].c);
     }
   }
 
-  // U + C r + eps d (r - p) at the current iterate (the subproblem's velocity), m/s.
-  Vec2 regularised_velocity(std::size_t k) const {
-    const ConstraintRow& row = rows_[k];
-    const Vec2 u = local_u(p_.jac[k], vb_);
-    const double c = row.kind == RowKind::interface ? row.compliance : 0.0;
-    const double e = p_.eps_d[k];
-    return {u.x + row.bias_n + c * row.impulse_n + e * (row.impulse_n - prox_[2 * k]),
-            u.y + row.bias_t + c * row.impulse_t + e * (row.impulse_t - prox_[2 * k + 1])};
+public:
+  // Selection: among all impulses compatible with the converged velocities v* (each row's
+  // admissible set C_k fixed by U_k(v*): open -> {0}; closed and not slipping -> the cone K;
+  // slipping -> the friction ray r = t (1, -mu sign U_t), t >= 0; rigid interface -> R^2;
+  // compliant interface -> its single value -U/C), the one of least complementary energy
+  //   min sum_k |r_k|^2 / (2 w_k)   subject to   H r = M (v* - v_free),  r_k in C_k.
+  // A strictly convex QP: its solution is unique. Solved through its dual, the convex C^1
+  // function psi(lambda) = sum_k w_k/2 |P_k(H_k^T lambda)|^2 - f^T lambda (lambda: one
+  // multiplier per mobile dof, P_k the projection on C_k, r_k = w_k P_k(H_k^T lambda)), by
+  // Newton with the generalised Hessian sum_k w_k H_k P'_k H_k^T (symmetric, LDL^T) and an
+  // Armijo line search on psi: globally convergent, finite in exact arithmetic.
+  std::string select(NewtonContactReport& report) {
+    const std::size_t m = p_.rows;
+    const int n = p_.mobile;
+    // 1. Admissible sets from v*, thresholds in impulse units (rho U against the scale).
+    const ContactResidual res0 = contact_residual(rows_, v_);
+    const double tau = o_.selection_threshold * res0.scale / std::sqrt(static_cast<double>(m));
+    kind_.assign(m, Admissible::zero);
+    dir_.assign(m, Vec2{});
+    std::vector<Vec2> fixed(m, Vec2{});
+    for (std::size_t k = 0; k < m; ++k) {
+      const ConstraintRow& row = rows_[k];
+      const double rho = 2.0 / (row.w_nn + row.w_tt);
+      const Vec2 u = u_[k];
+      if (row.kind == RowKind::interface) {
+        if (row.compliance > 0.0) {
+          kind_[k] = Admissible::zero;
+          fixed[k] = r_[k]; // -U/C: determined by v*
+        } else {
+          kind_[k] = Admissible::plane;
+        }
+      } else if (rho * u.x > tau) {
+        kind_[k] = Admissible::zero;
+      } else if (std::abs(rho * u.y) <= tau) {
+        kind_[k] = Admissible::cone;
+      } else {
+        kind_[k] = Admissible::ray;
+        const double s = u.y > 0.0 ? 1.0 : -1.0;
+        const double l = std::sqrt(1.0 + row.friction * row.friction);
+        dir_[k] = {1.0 / l, -s * row.friction / l};
+      }
+    }
+    // 2. f = M (v* - v_free) - H r_fixed on the mobile dofs.
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(n);
+    for (std::size_t b = 0; b < p_.v_free.size(); ++b) {
+      const int d = p_.dof_of[b];
+      if (d >= 0) f[d] = p_.mass[static_cast<std::size_t>(d)] * (vb_[b] - p_.v_free[b]);
+    }
+    for (std::size_t k = 0; k < m; ++k) {
+      if (kind_[k] != Admissible::zero) continue;
+      const RowJacobian& j = p_.jac[k];
+      for (std::size_t c = 0; c < 6; ++c) {
+        if (j.dof[c] >= 0) f[j.dof[c]] -= j.coef[0][c] * fixed[k].x + j.coef[1][c] * fixed[k].y;
+      }
+    }
+    const double f_norm = std::max(f.norm(), 1e-300);
+    // 3. Newton on psi from lambda = 0.
+    Eigen::VectorXd lambda = Eigen::VectorXd::Zero(n);
+    std::vector<Vec2> r(m), x(m);
+    auto evaluate = [&](const Eigen::VectorXd& l, Eigen::VectorXd* grad) {
+      double psi = -f.dot(l);
+      if (grad) *grad = -f;
+      for (std::size_t k = 0; k < m; ++k) {
+        if (kind_[k] == Admissible::zero) {
+          r[k] = fixed[k];
+          continue;
+        }
+        const RowJacobian& j = p_.jac[k];
+        double xn = 0.0, xt = 0.0;
+        for (std::size_t c = 0; c < 6; ++c) {
+          if (j.dof[c] < 0) continue;
+          xn += j.coef[0][c] * l[j.dof[c]];
+          xt += j.coef[1][c] * l[j.dof[c]];
+        }
+        x[k] = {xn, xt};
+        const Vec2 pr = project(k, x[k]);
+        const double w = weight(k);
+        psi += 0.5 * w * dot(pr, pr);
+        r[k] = w * pr;
+        if (grad) {
+          for (std::size_t c = 0; c < 6; ++c) {
+            if (j.dof[c] >= 0) (*grad)[j.dof[c]] += j.coef[0][c] * r[k].x + j.coef[1][c] * r[k].y;
+          }
+        }
+      }
+      return psi;
+    };
+    Eigen::VectorXd grad, trial_grad, step;
+    double psi = evaluate(lambda, &grad);
+    bool done = false;
+    for (int it = 1; it <= o_.selection_iterations; ++it) {
+      report.selection_iterations = it;
+      if (grad.norm() <= o_.selection_tolerance * f_norm) {
+        done = true;
+        break;
+      }
+      if (!factorise_hessian(x)) return "selection: Hessian factorisation failed";
+      ++report.factorizations;
+      step = -ldlt_.solve(grad);
+      if (!step.allFinite()) return "selection: non-finite Newton step";
+      double t = 1.0;
+      const double slope = grad.dot(step);
+      double trial = evaluate(lambda + step, nullptr);
+      while (trial > psi + 1e-4 * t * slope && t > o_.min_step) {
+        t *= 0.5;
+        trial = evaluate(lambda + t * step, nullptr);
+      }
+      lambda += t * step;
+      psi = evaluate(lambda, &grad);
+    }
+    if (!done && grad.norm() > o_.selection_tolerance * f_norm) {
+      return "selection: dual Newton did not converge (|H r - f| / |f| = " +
+             sci(grad.norm() / f_norm) + ")";
+    }
+    // 4. The selected impulses; v rebuilt from them (equal to v* to the QP's tolerance).
+    std::vector<double> vb;
+    rebuild_velocities(r, vb);
+    for (const double y : vb) {
+      if (!std::isfinite(y)) return "selection: non-finite result";
+    }
+    r_ = r;
+    vb_ = vb;
+    for (std::size_t k = 0; k < m; ++k) u_[k] = row_velocity(k, vb_);
+    write_back();
+    return {};
   }
 
-  void assemble() {
-    const int n = p_.mobile;
-    triplets_.clear();
-    triplets_.reserve(static_cast<std::size_t>(n) + 36 * p_.rows);
-    for (int i = 0; i < n; ++i) triplets_.emplace_back(i, i, p_.mass[static_cast<std::size_t>(i)]);
+private:
+  enum class Admissible : std::uint8_t { zero, plane, cone, ray };
+
+  double weight(std::size_t k) const { return o_.row_weights.empty() ? 1.0 : o_.row_weights[k]; }
+
+  // Projection of x on row k's admissible set (not called for `zero`).
+  Vec2 project(std::size_t k, Vec2 x) const {
+    switch (kind_[k]) {
+    case Admissible::plane:
+      return x;
+    case Admissible::cone:
+      return project_on_coulomb_cone(x, rows_[k].friction);
+    case Admissible::ray: {
+      const double s = std::max(0.0, dot(x, dir_[k]));
+      return s * dir_[k];
+    }
+    case Admissible::zero:
+      break;
+    }
+    return {};
+  }
+
+  // Derivative of the projection at x (2x2, row-major); at the origin of a cone the interior
+  // piece, so that the first step from lambda = 0 is the unconstrained least-norm one.
+  std::array<double, 4> projection_derivative(std::size_t k, Vec2 x) const {
+    switch (kind_[k]) {
+    case Admissible::plane:
+      return {1.0, 0.0, 0.0, 1.0};
+    case Admissible::cone: {
+      const double mu = rows_[k].friction;
+      const double at = std::abs(x.y);
+      if (at <= mu * x.x || (x.x == 0.0 && x.y == 0.0)) return {1.0, 0.0, 0.0, 1.0};
+      if (mu * at <= -x.x) return {0.0, 0.0, 0.0, 0.0};
+      const double l = std::sqrt(1.0 + mu * mu);
+      const Vec2 e{1.0 / l, (x.y >= 0.0 ? mu : -mu) / l};
+      return {e.x * e.x, e.x * e.y, e.x * e.y, e.y * e.y};
+    }
+    case Admissible::ray: {
+      const Vec2 e = dir_[k];
+      if (dot(x, e) <= 0.0 && !(x.x == 0.0 && x.y == 0.0)) return {0.0, 0.0, 0.0, 0.0};
+      return {e.x * e.x, e.x * e.y, e.x * e.y, e.y * e.y};
+    }
+    case Admissible::zero:
+      break;
+    }
+    return {0.0, 0.0, 0.0, 0.0};
+  }
+
+  // sum_k w_k H_k P'_k H_k^T plus a tiny diagonal shift (dofs with no admissible row have an
+  // empty Hessian row; their multiplier stays 0), into the shared pattern; LDL^T.
+  bool factorise_hessian(const std::vector<Vec2>& x) {
+    double* val = a_.valuePtr();
+    std::fill(val, val + a_.nonZeros(), 0.0);
     for (std::size_t k = 0; k < p_.rows; ++k) {
+      if (kind_[k] == Admissible::zero) continue;
+      const std::array<double, 4> P = projection_derivative(k, x[k]);
+      const double w = weight(k);
       const RowJacobian& j = p_.jac[k];
-      const std::array<double, 4> K = law_matrix(rows_[k], state_[k], p_.eps_d[k]);
-      // Block H K H^T over the row's mobile dofs; open rows add explicit zeros so that the
-      // pattern never changes within a solve (one symbolic analysis).
       for (std::size_t a = 0; a < 6; ++a) {
         if (j.dof[a] < 0) continue;
-        // (H K)_a = sum_c J[c][a] K[c][.]
-        const double hk0 = j.coef[0][a] * K[0] + j.coef[1][a] * K[2];
-        const double hk1 = j.coef[0][a] * K[1] + j.coef[1][a] * K[3];
+        const double hk0 = w * (j.coef[0][a] * P[0] + j.coef[1][a] * P[2]);
+        const double hk1 = w * (j.coef[0][a] * P[1] + j.coef[1][a] * P[3]);
         for (std::size_t b = 0; b < 6; ++b) {
-          if (j.dof[b] < 0) continue;
-          triplets_.emplace_back(j.dof[a], j.dof[b], hk0 * j.coef[0][b] + hk1 * j.coef[1][b]);
+          const int s = block_slot_[36 * k + 6 * a + b];
+          if (s >= 0) val[s] += hk0 * j.coef[0][b] + hk1 * j.coef[1][b];
+        }
+      }
+    }
+    double max_diag = 0.0;
+    for (const int s : diag_slot_) max_diag = std::max(max_diag, val[s]);
+    const double shift = 1e-12 * std::max(max_diag, 1e-300);
+    for (const int s : diag_slot_) val[s] += val[s] > shift ? shift : 1.0 * max_diag;
+    if (!ldlt_analysed_) {
+      ldlt_.analyzePattern(a_);
+      ldlt_analysed_ = true;
+    }
+    ldlt_.factorize(a_);
+    return ldlt_.info() == Eigen::Success;
+  }
+
+  std::vector<Admissible> kind_;
+  std::vector<Vec2> dir_;
+
+private:
+  static std::string sci(double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3e", x);
+    return buf;
+  }
+
+  Vec2 row_velocity(std::size_t k, const std::vector<double>& vb) const {
+    const Vec2 u = local_u(p_.jac[k], vb);
+    return {u.x + rows_[k].bias_n, u.y + rows_[k].bias_t};
+  }
+
+  // The sparsity pattern of M + sum_k H_k K_k H_k^T with every row present, and for each row
+  // the positions of its 6x6 block in the value array: numeric assembly is then a scatter.
+  void build_pattern() {
+    const int n = p_.mobile;
+    std::vector<Eigen::Triplet<double>> tr;
+    tr.reserve(static_cast<std::size_t>(n) + 36 * p_.rows);
+    for (int i = 0; i < n; ++i) tr.emplace_back(i, i, 1.0);
+    for (const RowJacobian& j : p_.jac) {
+      for (std::size_t a = 0; a < 6; ++a) {
+        for (std::size_t b = 0; b < 6; ++b) {
+          if (j.dof[a] >= 0 && j.dof[b] >= 0) tr.emplace_back(j.dof[a], j.dof[b], 1.0);
         }
       }
     }
     a_.resize(n, n);
-    a_.setFromTriplets(triplets_.begin(), triplets_.end());
+    a_.setFromTriplets(tr.begin(), tr.end());
+    a_.makeCompressed();
+    auto slot = [&](int i, int j) {
+      const int* begin = a_.innerIndexPtr() + a_.outerIndexPtr()[j];
+      const int* end = a_.innerIndexPtr() + a_.outerIndexPtr()[j + 1];
+      return static_cast<int>(std::lower_bound(begin, end, i) - a_.innerIndexPtr());
+    };
+    diag_slot_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) diag_slot_[static_cast<std::size_t>(i)] = slot(i, i);
+    block_slot_.assign(36 * p_.rows, -1);
+    for (std::size_t k = 0; k < p_.rows; ++k) {
+      const RowJacobian& j = p_.jac[k];
+      for (std::size_t a = 0; a < 6; ++a) {
+        for (std::size_t b = 0; b < 6; ++b) {
+          if (j.dof[a] >= 0 && j.dof[b] >= 0)
+            block_slot_[36 * k + 6 * a + b] = slot(j.dof[a], j.dof[b]);
+        }
+      }
+    }
+  }
+
+  bool factorise() {
+    double* val = a_.valuePtr();
+    std::fill(val, val + a_.nonZeros(), 0.0);
+    for (std::size_t i = 0; i < diag_slot_.size(); ++i) val[diag_slot_[i]] += p_.mass[i];
+    bool symmetric = true;
+    for (std::size_t k = 0; k < p_.rows; ++k) {
+      if (state_[k] == State::open) continue;
+      symmetric = symmetric && state_[k] != State::slide_pos && state_[k] != State::slide_neg;
+      const RowJacobian& j = p_.jac[k];
+      const std::array<double, 4> K = law_matrix(rows_[k], state_[k], p_.eps_d[k]);
+      for (std::size_t a = 0; a < 6; ++a) {
+        if (j.dof[a] < 0) continue;
+        const double hk0 = j.coef[0][a] * K[0] + j.coef[1][a] * K[2];
+        const double hk1 = j.coef[0][a] * K[1] + j.coef[1][a] * K[3];
+        for (std::size_t b = 0; b < 6; ++b) {
+          const int s = block_slot_[36 * k + 6 * a + b];
+          if (s >= 0) val[s] += hk0 * j.coef[0][b] + hk1 * j.coef[1][b];
+        }
+      }
+    }
+    // Symmetric (no sliding contact): LDL^T, about 3x cheaper than LU on these matrices.
+    symmetric_ = symmetric;
+    if (symmetric) {
+      if (!ldlt_analysed_) {
+        ldlt_.analyzePattern(a_);
+        ldlt_analysed_ = true;
+      }
+      ldlt_.factorize(a_);
+      return ldlt_.info() == Eigen::Success;
+    }
+    if (!lu_analysed_) {
+      lu_.analyzePattern(a_);
+      lu_analysed_ = true;
+    }
+    lu_.factorize(a_);
+    return lu_.info() == Eigen::Success;
+  }
+
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) const {
+    return symmetric_ ? Eigen::VectorXd(ldlt_.solve(b)) : Eigen::VectorXd(lu_.solve(b));
   }
 
   // g_k - H_k^T v_immobile: the part of the row's right-hand side that is known, m/s.
@@ -291,8 +618,8 @@ private:
     const ConstraintRow& row = rows_[k];
     const RowJacobian& j = p_.jac[k];
     const double e = p_.eps_d[k];
-    double gn = e * prox_[2 * k] - row.bias_n;
-    double gt = e * prox_[2 * k + 1] - row.bias_t;
+    double gn = e * prox_[k].x - row.bias_n;
+    double gt = e * prox_[k].y - row.bias_t;
     for (std::size_t c = 0; c < 6; ++c) {
       if (j.dof[c] >= 0) continue;
       const double x = p_.v_free[j.body_dof[c]]; // immobile: its velocity never changes
@@ -302,16 +629,19 @@ private:
     return {gn, gt};
   }
 
-  bool solve_step() {
+  // The Newton point (rn_, un_, vbn_) of the current states.
+  bool newton_point() {
     const int n = p_.mobile;
+    const std::size_t m = p_.rows;
     rhs_.setZero(n);
     for (std::size_t b = 0; b < p_.v_free.size(); ++b) {
       const int d = p_.dof_of[b];
       if (d >= 0) rhs_[d] = p_.mass[static_cast<std::size_t>(d)] * p_.v_free[b];
     }
-    known_.resize(p_.rows);
-    for (std::size_t k = 0; k < p_.rows; ++k) {
+    known_.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
       known_[k] = known_part(k);
+      if (state_[k] == State::open) continue;
       const std::array<double, 4> K = law_matrix(rows_[k], state_[k], p_.eps_d[k]);
       const double fn = K[0] * known_[k].x + K[1] * known_[k].y;
       const double ft = K[2] * known_[k].x + K[3] * known_[k].y;
@@ -320,11 +650,15 @@ private:
         if (j.dof[c] >= 0) rhs_[j.dof[c]] += j.coef[0][c] * fn + j.coef[1][c] * ft;
       }
     }
-    x_ = lu_.solve(rhs_);
-    for (int s = 0; s < o_.refinement_steps; ++s) x_ += lu_.solve(rhs_ - a_ * x_);
+    x_ = solve(rhs_);
+    for (int s = 0; s < o_.refinement_steps; ++s) x_ += solve(rhs_ - a_ * x_);
     if (!x_.allFinite()) return false;
-    // Impulses from the laws at the solved velocities.
-    for (std::size_t k = 0; k < p_.rows; ++k) {
+    rn_.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      if (state_[k] == State::open) {
+        rn_[k] = {0.0, 0.0};
+        continue;
+      }
       const RowJacobian& j = p_.jac[k];
       double un = 0.0, ut = 0.0;
       for (std::size_t c = 0; c < 6; ++c) {
@@ -334,45 +668,69 @@ private:
       }
       const double wn = known_[k].x - un, wt = known_[k].y - ut;
       const std::array<double, 4> K = law_matrix(rows_[k], state_[k], p_.eps_d[k]);
-      rows_[k].impulse_n = K[0] * wn + K[1] * wt;
-      rows_[k].impulse_t = K[2] * wn + K[3] * wt;
-      if (state_[k] == State::open) rows_[k].impulse_n = rows_[k].impulse_t = 0.0;
+      rn_[k] = {K[0] * wn + K[1] * wt, K[2] * wn + K[3] * wt};
     }
-    // v = v_free + M^-1 H r, in row order (deterministic).
-    vb_ = p_.v_free;
-    for (std::size_t k = 0; k < p_.rows; ++k) {
-      const RowJacobian& j = p_.jac[k];
-      for (std::size_t c = 0; c < 6; ++c) {
-        const int d = j.dof[c];
-        if (d < 0) continue;
-        vb_[j.body_dof[c]] +=
-            p_.inv_mass[static_cast<std::size_t>(d)] *
-            (j.coef[0][c] * rows_[k].impulse_n + j.coef[1][c] * rows_[k].impulse_t);
-      }
-    }
-    for (std::size_t b = 0; b < v_.size(); ++b) {
-      v_[b] = {vb_[3 * b], vb_[3 * b + 1], vb_[3 * b + 2]};
-    }
-    for (const double x : vb_) {
+    rebuild_velocities(rn_, vbn_);
+    un_.resize(m);
+    for (std::size_t k = 0; k < m; ++k) un_[k] = row_velocity(k, vbn_);
+    for (const double x : vbn_) {
       if (!std::isfinite(x)) return false;
     }
     return true;
   }
 
-  double rigid_residual() const { return contact_residual(rows_, v_).relative; }
+  // |F|^2 at r + t (rn - r) (along = true) or at r (along = false).
+  double merit(double t, bool along) const {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < p_.rows; ++k) {
+      const Vec2 r = along ? r_[k] + t * (rn_[k] - r_[k]) : r_[k];
+      const Vec2 u = along ? u_[k] + t * (un_[k] - u_[k]) : u_[k];
+      const Vec2 f = ac_function(law_[k], r, u, prox_[k]);
+      sum += dot(f, f);
+    }
+    return sum;
+  }
+
+  void take_step(double t) {
+    if (t == 1.0) {
+      r_ = rn_;
+      u_ = un_;
+      vb_ = vbn_;
+      return;
+    }
+    for (std::size_t k = 0; k < p_.rows; ++k) {
+      r_[k] = r_[k] + t * (rn_[k] - r_[k]);
+      u_[k] = u_[k] + t * (un_[k] - u_[k]);
+    }
+    for (std::size_t i = 0; i < vb_.size(); ++i) vb_[i] += t * (vbn_[i] - vb_[i]);
+  }
+
+  void write_back() {
+    for (std::size_t k = 0; k < p_.rows; ++k) {
+      rows_[k].impulse_n = r_[k].x;
+      rows_[k].impulse_t = r_[k].y;
+    }
+    for (std::size_t b = 0; b < v_.size(); ++b)
+      v_[b] = {vb_[3 * b], vb_[3 * b + 1], vb_[3 * b + 2]};
+  }
 
   std::span<ConstraintRow> rows_;
   std::span<BodyVelocity> v_;
   const NewtonContactOptions& o_;
   Problem p_;
-  std::vector<double> vb_;   // body-component velocities (3 per body), m/s or rad/s
-  std::vector<double> prox_; // proximal centre p, N s (2 per row)
+  std::vector<RowLaw> law_;
+  std::vector<Vec2> r_, u_;   // iterate: impulses (N s), local velocities with bias (m/s)
+  std::vector<double> vb_;    // iterate: body-component velocities (3 per body)
+  std::vector<Vec2> rn_, un_; // Newton point
+  std::vector<double> vbn_;
+  std::vector<Vec2> prox_; // proximal centre p, N s
   std::vector<State> state_, factored_;
   std::vector<Vec2> known_;
-  std::vector<Eigen::Triplet<double>> triplets_;
+  std::vector<int> diag_slot_, block_slot_;
   Eigen::SparseMatrix<double> a_;
   Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu_;
-  bool analysed_ = false;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
+  bool lu_analysed_ = false, ldlt_analysed_ = false, symmetric_ = true;
   Eigen::VectorXd rhs_, x_;
 };
 
@@ -397,10 +755,44 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
   for (std::size_t k = 0; k < rows.size(); ++k) start_r[k] = {rows[k].impulse_n, rows[k].impulse_t};
   const std::vector<BodyVelocity> start_v(v.begin(), v.end());
 
+  // Optional NLGS sweeps shape the start (they depend on the row order; the selection below
+  // removes that dependence from the answer).
+  if (options.nlgs_presweeps > 0) {
+    NlgsOptions pre = options.fallback;
+    pre.max_iterations = options.nlgs_presweeps;
+    pre.tolerance = 1e-300;
+    pre.record_history = false;
+    solve_nlgs(rows, v, inv, pre);
+  }
   std::string failure;
   {
     NewtonSolver solver(rows, v, inv, options);
     failure = solver.run(report);
+    if (failure.empty() && options.select_least_energy) {
+      // Keep the rigid solution in case the selection fails or loses accuracy.
+      std::vector<Vec2> solved_r(rows.size());
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        solved_r[k] = {rows[k].impulse_n, rows[k].impulse_t};
+      const std::vector<BodyVelocity> solved_v(v.begin(), v.end());
+      std::string why = solver.select(report);
+      if (why.empty()) {
+        const double res = contact_residual(rows, v).relative;
+        if (res > options.tolerance) {
+          char buf[32];
+          std::snprintf(buf, sizeof buf, "%.3e", res);
+          why = std::string("selection: residual ") + buf + " above tolerance";
+        }
+      }
+      report.selected = why.empty();
+      report.selection_failure = why;
+      if (!why.empty()) {
+        for (std::size_t k = 0; k < rows.size(); ++k) {
+          rows[k].impulse_n = solved_r[k].x;
+          rows[k].impulse_t = solved_r[k].y;
+        }
+        std::copy(solved_v.begin(), solved_v.end(), v.begin());
+      }
+    }
   }
   if (failure.empty()) {
     const ContactResidual res = contact_residual(rows, v);

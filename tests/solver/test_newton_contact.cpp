@@ -1,1 +1,313 @@
+#include "fracture/solver/newton_contact.hpp"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "fracture/solver/contact_residual.hpp"
+#include "solver/contact_problems.hpp"
+
+namespace fracture::solver {
+namespace {
+
+using testing::ContactProblem;
+
+// Impulses of a permuted problem back in the original row order: (r_n0, r_t0, r_n1, ...).
+Eigen::VectorXd impulses(const ContactProblem& p, const std::vector<std::uint32_t>& row_order) {
+  Eigen::VectorXd r(static_cast<int>(2 * p.rows.size()));
+  for (std::size_t i = 0; i < p.rows.size(); ++i) {
+    r[static_cast<int>(2 * row_order[i])] = p.rows[i].impulse_n;
+    r[static_cast<int>(2 * row_order[i] + 1)] = p.rows[i].impulse_t;
+  }
+  return r;
+}
+
+NewtonContactOptions no_fallback(double tolerance = 1e-8) {
+  NewtonContactOptions o;
+  o.fall_back_to_nlgs = false;
+  o.tolerance = tolerance;
+  // Tight tolerances need a larger final compliance: the velocity form's rounding floor on
+  // the residual is ~1e-17 / compliance (measured; see the header).
+  if (tolerance < 1e-9) o.compliance = 1e-6;
+  return o;
+}
+
+// (a) Well-posed problems (W positive definite): the same answer as NLGS run to 1e-12, and
+// as the enumeration of all active sets.
+TEST(NewtonContact, AgreesWithTightNlgsOnWellPosedChains) {
+  for (const double mu : {0.3, 1.0}) {
+    for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+      const ContactProblem start = testing::random_chain(6, mu, seed);
+      ContactProblem nlgs = start, newton = start;
+      NlgsOptions g;
+      g.tolerance = 1e-12;
+      g.max_iterations = 100000;
+      g.norm = ConvergenceNorm::both;
+      ASSERT_TRUE(solve_nlgs(nlgs.rows, nlgs.v, nlgs.inv, g).converged) << mu << " " << seed;
+      const NewtonContactReport rep =
+          solve_newton_contact(newton.rows, newton.v, newton.inv, no_fallback(1e-10));
+      ASSERT_TRUE(rep.converged) << rep.failure << " mu " << mu << " seed " << seed;
+      EXPECT_FALSE(rep.fell_back);
+      EXPECT_TRUE(rep.selected) << rep.selection_failure;
+      EXPECT_LE(rep.residual, 1e-10);
+      const Eigen::VectorXd a = impulses(nlgs, testing::identity(nlgs.rows.size()));
+      const Eigen::VectorXd b = impulses(newton, testing::identity(newton.rows.size()));
+      EXPECT_LT((a - b).norm(), 1e-8 * a.norm()) << "mu " << mu << " seed " << seed;
+    }
+  }
+}
+
+TEST(NewtonContact, FindsTheEnumeratedSolutionOfSmallChains) {
+  int checked = 0;
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    ContactProblem p = testing::random_chain(3, 0.3, seed);
+    const std::vector<Eigen::VectorXd> sols = testing::enumerate_solutions(p);
+    ASSERT_FALSE(sols.empty());
+    const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, no_fallback(1e-10));
+    ASSERT_TRUE(rep.converged) << rep.failure;
+    const Eigen::VectorXd r = impulses(p, testing::identity(p.rows.size()));
+    double nearest = HUGE_VAL;
+    for (const Eigen::VectorXd& s : sols) nearest = std::min(nearest, (s - r).norm());
+    EXPECT_LT(nearest, 1e-9 * std::max(r.norm(), 1e-12)) << seed;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 12);
+}
+
+// (b) A hyperstatic packing: 64 boxes in a box, 2 points per face, mu = 1 (at 4 x 4 NLGS
+// still converges; at 8 x 8 it stops at ~4e-9 after 3000 sweeps).
+TEST(NewtonContact, ReachesTightResidualOnBoxesWhereNlgsStalls) {
+  const World world = testing::boxes_in_a_box(8, 8, 1.0, 60);
+  const ContactProblem start = testing::problem_of(world);
+  ASSERT_GT(start.rows.size(), 50u);
+  ContactProblem nlgs = start, newton = start;
+  NlgsOptions g;
+  g.tolerance = 1e-12;
+  g.max_iterations = 3000;
+  const NlgsReport nrep = solve_nlgs(nlgs.rows, nlgs.v, nlgs.inv, g);
+  const double nlgs_residual = contact_residual(nlgs.rows, nlgs.v).relative;
+  const NewtonContactReport rep =
+      solve_newton_contact(newton.rows, newton.v, newton.inv, no_fallback());
+  ASSERT_TRUE(rep.converged) << rep.failure;
+  EXPECT_TRUE(rep.selected) << rep.selection_failure;
+  EXPECT_LT(rep.residual, 1e-8);
+  EXPECT_LT(contact_residual(newton.rows, newton.v).relative, 1e-8); // not the report's word
+  EXPECT_FALSE(nrep.converged);
+  EXPECT_GT(nlgs_residual, 1e-8) << "NLGS reached it: the scene no longer shows the issue";
+}
+
+// (c) Uniqueness. A rigid block on a flat floor at 2 and 3 points, pushed sideways slowly
+// (it sticks): the tangential split (and at 3 points the normal split too) is not unique.
+ContactProblem block_on_floor(int points) {
+  const double h = 1e-3, g = 9.81;
+  ContactProblem p;
+  p.inv = {{0.0, 0.0}, {1.0, 6.0}}; // 1 kg, I = 1/6 kg m^2 (side 1 m)
+  p.v = {{}, {0.1 * g * h, -g * h, 0.0}};
+  for (int k = 0; k < points; ++k) {
+    ConstraintRow r;
+    r.body_a = 0;
+    r.body_b = 1;
+    r.normal = {0.0, 1.0};
+    r.friction = 0.5;
+    const double x = points == 1 ? 0.0 : -0.5 + static_cast<double>(k) / (points - 1);
+    prepare_row(r, {}, {x, -0.5}, p.inv);
+    p.rows.push_back(r);
+  }
+  return p;
+}
+
+TEST(NewtonContact, BlockOnFloorImpulsesAreTheLeastNormOnesInEveryRowOrder) {
+  for (const int points : {2, 3}) {
+    const ContactProblem base = block_on_floor(points);
+    Eigen::VectorXd reference;
+    double nlgs_spread = 0.0;
+    Eigen::VectorXd nlgs_first;
+    for (std::uint64_t variant = 0; variant < 6; ++variant) {
+      const std::vector<std::uint32_t> order = variant == 0
+                                                   ? testing::identity(base.rows.size())
+                                                   : testing::shuffled(base.rows.size(), variant);
+      const std::vector<std::uint32_t> bodies =
+          variant % 2 == 1 ? std::vector<std::uint32_t>{1, 0} : testing::identity(2);
+      ContactProblem p = testing::permuted(base, order, bodies);
+      ContactProblem q = p;
+      const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, no_fallback(1e-10));
+      ASSERT_TRUE(rep.converged) << rep.failure;
+      ASSERT_TRUE(rep.selected) << rep.selection_failure;
+      const Eigen::VectorXd r = impulses(p, order);
+      if (variant == 0) reference = r;
+      EXPECT_LT((r - reference).norm(), 1e-9 * reference.norm()) << points << " " << variant;
+      // NLGS on the same rows, same order: its split depends on the order.
+      NlgsOptions g;
+      g.tolerance = 1e-12;
+      g.max_iterations = 20000;
+      solve_nlgs(q.rows, q.v, q.inv, g);
+      const Eigen::VectorXd s = impulses(q, order);
+      if (variant == 0) nlgs_first = s;
+      nlgs_spread = std::max(nlgs_spread, (s - nlgs_first).norm() / nlgs_first.norm());
+    }
+    // Least complementary energy: equal tangential impulses, the weight and the push shared.
+    const double g = 9.81, h = 1e-3;
+    double rn = 0.0, rt = 0.0;
+    for (int k = 0; k < points; ++k) {
+      rn += reference[2 * k];
+      rt += reference[2 * k + 1];
+      EXPECT_NEAR(reference[2 * k + 1], reference[1], 1e-12) << points;
+    }
+    EXPECT_NEAR(rn, g * h, 1e-9 * g * h);
+    EXPECT_NEAR(rt, 0.1 * g * h, 1e-9 * g * h); // t = perp(n) = -x: opposes the push
+    if (points == 3) {
+      // Least norm with the moment balance: the middle point carries the mean.
+      EXPECT_NEAR(reference[2], g * h / 3.0, 1e-9 * g * h);
+    }
+    EXPECT_GT(nlgs_spread, 1e-3) << "NLGS no longer order-dependent here: " << points;
+  }
+}
+
+TEST(NewtonContact, SmallHyperstaticPileGivesTheSameImpulsesInEveryOrderAndNumbering) {
+  const World world = testing::boxes_in_a_box(3, 3, 1.0, 60);
+  const ContactProblem base = testing::problem_of(world);
+  Eigen::VectorXd reference;
+  for (std::uint64_t variant = 0; variant < 6; ++variant) {
+    const std::vector<std::uint32_t> order = variant == 0
+                                                 ? testing::identity(base.rows.size())
+                                                 : testing::shuffled(base.rows.size(), variant);
+    const std::vector<std::uint32_t> bodies = variant == 0
+                                                  ? testing::identity(base.v.size())
+                                                  : testing::shuffled(base.v.size(), variant + 9);
+    ContactProblem p = testing::permuted(base, order, bodies);
+    const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, no_fallback());
+    ASSERT_TRUE(rep.converged) << rep.failure;
+    ASSERT_TRUE(rep.selected) << rep.selection_failure;
+    const Eigen::VectorXd r = impulses(p, order);
+    if (variant == 0) reference = r;
+    EXPECT_LT((r - reference).norm(), 1e-9 * reference.norm()) << variant;
+  }
+}
+
+TEST(NewtonContact, DuplicatedContactPointsShareTheirImpulseEqually) {
+  // Redundant rows (the same point twice): NLGS gives all to whichever row comes first.
+  ContactProblem p = block_on_floor(2);
+  p.rows.push_back(p.rows[0]);
+  const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, no_fallback());
+  ASSERT_TRUE(rep.converged) << rep.failure;
+  EXPECT_NEAR(p.rows[0].impulse_n, p.rows[2].impulse_n, 1e-12 * p.rows[0].impulse_n);
+  EXPECT_NEAR(p.rows[0].impulse_t, p.rows[2].impulse_t, 1e-12 * p.rows[0].impulse_n);
+  EXPECT_GT(p.rows[2].impulse_n, 0.0);
+  const double g = 9.81, h = 1e-3;
+  EXPECT_NEAR(p.rows[0].impulse_n + p.rows[1].impulse_n + p.rows[2].impulse_n, g * h, 1e-8 * g * h);
+}
+
+// (d) Where Newton does not converge: the report says so and the answer is NLGS's, from the
+// same start, bit for bit.
+void expect_fallback_is_nlgs(const ContactProblem& start, const NewtonContactOptions& o,
+                             const char* expected_reason) {
+  ContactProblem p = start, q = start;
+  const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, o);
+  EXPECT_TRUE(rep.fell_back);
+  EXPECT_NE(rep.failure.find(expected_reason), std::string::npos) << rep.failure;
+  const NlgsReport nlgs = solve_nlgs(q.rows, q.v, q.inv, o.fallback);
+  EXPECT_EQ(rep.nlgs.iterations, nlgs.iterations);
+  EXPECT_EQ(rep.converged, nlgs.converged);
+  // Bit for bit (NaN included: compare the representations).
+  auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  for (std::size_t k = 0; k < p.rows.size(); ++k) {
+    EXPECT_TRUE(same(p.rows[k].impulse_n, q.rows[k].impulse_n)) << k;
+    EXPECT_TRUE(same(p.rows[k].impulse_t, q.rows[k].impulse_t)) << k;
+  }
+  for (std::size_t b = 0; b < p.v.size(); ++b) {
+    EXPECT_TRUE(same(p.v[b].vx, q.v[b].vx)) << b;
+    EXPECT_TRUE(same(p.v[b].vy, q.v[b].vy)) << b;
+    EXPECT_TRUE(same(p.v[b].w, q.v[b].w)) << b;
+  }
+}
+
+TEST(NewtonContactFailure, ColdStartOfADenseFrictionalPileFallsBackToNlgs) {
+  // mu = 1, ~3 contacts per body, zero start: the active-set search wanders (line search
+  // steps of 1e-3) and the residual stalls around 1e-3.
+  const World world = testing::settled_pile(60, 10, 1.0, 300);
+  NewtonContactOptions o;
+  o.fallback.max_iterations = 200;
+  expect_fallback_is_nlgs(testing::cold(testing::problem_of(world)), o, "stalled");
+}
+
+TEST(NewtonContactFailure, IterationCapAboveToleranceFallsBackToNlgs) {
+  const World world = testing::boxes_in_a_box(3, 3, 1.0, 60);
+  NewtonContactOptions o;
+  o.max_iterations = 1;
+  o.tolerance = 1e-15;
+  expect_fallback_is_nlgs(testing::problem_of(world), o, "iteration cap");
+}
+
+TEST(NewtonContactFailure, NonFiniteStartFallsBackAndSaysSo) {
+  ContactProblem p = block_on_floor(2);
+  p.v[1].vy = std::numeric_limits<double>::quiet_NaN();
+  NewtonContactOptions o;
+  o.fallback.max_iterations = 5;
+  expect_fallback_is_nlgs(p, o, "non-finite");
+}
+
+TEST(NewtonContactFailure, WithoutFallbackTheStartIsReturnedUntouched) {
+  const World world = testing::settled_pile(60, 10, 1.0, 300);
+  const ContactProblem start = testing::cold(testing::problem_of(world));
+  ContactProblem p = start;
+  const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, no_fallback());
+  EXPECT_TRUE(rep.fell_back);
+  EXPECT_FALSE(rep.converged);
+  EXPECT_FALSE(rep.failure.empty());
+  for (std::size_t k = 0; k < p.rows.size(); ++k) EXPECT_EQ(p.rows[k].impulse_n, 0.0);
+  for (std::size_t b = 0; b < p.v.size(); ++b) EXPECT_EQ(p.v[b].vy, start.v[b].vy);
+  EXPECT_GT(rep.residual, 1e-3); // the start's residual, reported honestly
+}
+
+TEST(NewtonContact, NlgsPresweepsRescueTheColdStart) {
+  const World world = testing::settled_pile(60, 10, 1.0, 300);
+  ContactProblem p = testing::cold(testing::problem_of(world));
+  NewtonContactOptions o = no_fallback();
+  o.nlgs_presweeps = 300;
+  const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, o);
+  ASSERT_TRUE(rep.converged) << rep.failure;
+  EXPECT_LT(contact_residual(p.rows, p.v).relative, 1e-8);
+}
+
+TEST(NewtonContact, EmptyProblemAndOptionValidation) {
+  std::vector<ConstraintRow> rows;
+  std::vector<BodyVelocity> v;
+  std::vector<InverseMass> inv;
+  EXPECT_TRUE(solve_newton_contact(rows, v, inv, {}).converged);
+  auto expect_invalid = [&](NewtonContactOptions o, const char* field) {
+    try {
+      solve_newton_contact(rows, v, inv, o);
+      ADD_FAILURE() << field << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  NewtonContactOptions o;
+  o.tolerance = 0.0;
+  expect_invalid(o, "tolerance");
+  o = {};
+  o.max_iterations = 0;
+  expect_invalid(o, "max_iterations");
+  o = {};
+  o.compliance = 0.0;
+  expect_invalid(o, "compliance");
+  o = {};
+  o.initial_compliance = 1e-9; // below the target
+  expect_invalid(o, "initial_compliance");
+  o = {};
+  o.row_weights = {1.0, -1.0};
+  expect_invalid(o, "row_weights[1]");
+  o = {};
+  o.fallback.relaxation = 2.5;
+  expect_invalid(o, "relaxation");
+  ContactProblem p = block_on_floor(2);
+  o = {};
+  o.row_weights = {1.0};
+  EXPECT_THROW(solve_newton_contact(p.rows, p.v, p.inv, o), std::invalid_argument);
+}
+
+} // namespace
+} // namespace fracture::solver

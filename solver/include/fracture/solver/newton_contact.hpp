@@ -74,9 +74,29 @@ struct NewtonContactOptions {
   double tolerance = 1e-8;
   /// Cap on Newton iterations (linear solves, elastic and proximal stages together), >= 1.
   int max_iterations = 60;
-  /// eps: contact compliance relative to the mean local Delassus diagonal, dimensionless, in
-  /// (0, 1). Smaller: faster proximal stage, worse conditioned systems (cond ~ 1/eps).
-  double compliance = 1e-6;
+  /// Target eps: proximal contact compliance relative to the mean local Delassus diagonal,
+  /// dimensionless, in (0, 1). Smaller: faster proximal convergence, worse conditioned
+  /// systems (cond ~ 1/eps).
+  double compliance = 1e-8;
+  /// eps of the first iteration, dimensionless, in [compliance, 1): a softer first model
+  /// keeps the first Newton steps from jumping far from the start.
+  double initial_compliance = 1e-4;
+  /// Factor on eps after every full (undamped) Newton step, in (0, 1].
+  double compliance_decrease = 1e-2;
+  /// NLGS sweeps (with `fallback`'s order and relaxation) before the first Newton step, >= 0.
+  int nlgs_presweeps = 0;
+  /// Select the least-complementary-energy impulses among those compatible with the solved
+  /// velocities (the uniqueness principle above); false: return the proximal iterate.
+  bool select_least_energy = true;
+  /// Rows whose rho |U| (impulse units) is below this fraction of the impulse scale per row
+  /// count as closed / not slipping in the selection, dimensionless, in (0, 1).
+  double selection_threshold = 1e-6;
+  /// Selection stops when |H r - M (v* - v_free)| <= this times its right-hand side, (0, 1).
+  double selection_tolerance = 1e-12;
+  /// Cap on the selection's dual Newton iterations, >= 1.
+  int selection_iterations = 50;
+  /// Smallest step of the backtracking line search, in (0, 1].
+  double min_step = 1.0 / 1024.0;
   /// Give up when the residual has not halved within this many iterations, >= 1.
   int stall_iterations = 12;
   /// Iterative refinement steps per linear solve (same factorisation), [0, 10].
@@ -100,13 +120,16 @@ struct NewtonContactReport {
   /// The returned answer met its solver's criterion: Newton's residual <= tolerance, or, after
   /// a fallback, NLGS's own tolerance.
   bool converged = false;
-  double residual = 0.0;      ///< contact_residual().relative of the returned answer
-  double max_residual = 0.0;  ///< contact_residual().max_relative of the returned answer
-  int factorizations = 0;     ///< numeric sparse factorisations
-  int active_set_changes = 0; ///< iterations whose classification differed from the previous
-  bool fell_back = false;     ///< Newton failed; the answer is NLGS's from the same start
-  std::string failure;        ///< why Newton failed (empty when it converged)
-  NlgsReport nlgs;            ///< the fallback's report (fell_back only)
+  double residual = 0.0;         ///< contact_residual().relative of the returned answer
+  double max_residual = 0.0;     ///< contact_residual().max_relative of the returned answer
+  int factorizations = 0;        ///< numeric sparse factorisations
+  int active_set_changes = 0;    ///< iterations whose classification differed from the previous
+  bool fell_back = false;        ///< Newton failed; the answer is NLGS's from the same start
+  std::string failure;           ///< why Newton failed (empty when it converged)
+  bool selected = false;         ///< the least-energy selection succeeded (the unique answer)
+  std::string selection_failure; ///< why it did not (the rigid iterate is returned then)
+  int selection_iterations = 0;  ///< dual Newton iterations of the selection
+  NlgsReport nlgs;               ///< the fallback's report (fell_back only)
   std::vector<double> residual_history; ///< residual after each iteration (record_history)
 };
 
