@@ -1,8 +1,9 @@
 // NLGS against the Newton contact solver (solver/newton_contact.hpp) on generated hyperstatic
 // problems (issue 10): the time each needs per solve and the natural-map residual
 // (solver/contact_residual.hpp) it reaches. Problems (built once, a few seconds):
-//   pile:  a settled pile of random 6–8-gons (tests/solver/solver_fixtures.hpp), mu = 1;
-//   boxes: square boxes stacked in touching columns in a box, mu = 1 (2 points per face).
+//   pile:  a settled pile of 1000 random 6–8-gons (tests/solver/solver_fixtures.hpp), mu = 1;
+//   pile03: the same contacts with mu = 0.3;
+//   boxes: 900 square boxes stacked in touching columns in a box, mu = 1 (2 points per face).
 // Each is solved from a cold start (zero impulses, v = v_free) and from a hot start (the
 // generating world's NLGS answer, as a warm start would give). Counters: residual (relative
 // natural map), iterations (sweeps or Newton iterations), converged, fell_back, and for
@@ -30,8 +31,12 @@ const ContactProblem& problem(const std::string& name) {
   auto it = cache.find(name);
   if (it != cache.end()) return it->second;
   ContactProblem p;
-  if (name == "pile_hot" || name == "pile_cold") {
+  if (name.starts_with("pile")) {
     p = testing::problem_of(testing::settled_pile(1000, 40, 1.0, 600));
+    // The same contacts with mu = 0.3: the regime where the Newton solver converges.
+    if (name.starts_with("pile03")) {
+      for (ConstraintRow& r : p.rows) r.friction = 0.3;
+    }
   } else {
     p = testing::problem_of(testing::boxes_in_a_box(30, 30, 1.0, 100));
   }
@@ -39,7 +44,7 @@ const ContactProblem& problem(const std::string& name) {
   return cache.emplace(name, std::move(p)).first->second;
 }
 
-const char* kNames[] = {"pile_cold", "pile_hot", "boxes_cold", "boxes_hot"};
+const char* kNames[] = {"pile_cold", "pile_hot", "boxes_cold", "boxes_hot", "pile03_cold"};
 
 void count_rows(benchmark::State& state, const ContactProblem& p) {
   std::size_t contacts = 0, bodies = 0;
@@ -71,7 +76,7 @@ void BM_Nlgs(benchmark::State& state) {
   state.counters["converged"] = rep.converged;
 }
 BENCHMARK(BM_Nlgs)
-    ->ArgsProduct({{0, 1, 2, 3}, {4, 6, 8}, {3000}})
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {4, 6, 8}, {3000}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
@@ -102,7 +107,7 @@ void BM_Newton(benchmark::State& state) {
   state.counters["selection_iterations"] = rep.selection_iterations;
 }
 BENCHMARK(BM_Newton)
-    ->ArgsProduct({{0, 1, 2, 3}, {0, 200, 500}, {7, 8}})
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 200}, {8}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

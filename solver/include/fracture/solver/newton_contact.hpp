@@ -92,7 +92,7 @@ struct NewtonContactOptions {
   /// count as closed / not slipping in the selection, dimensionless, in (0, 1).
   double selection_threshold = 1e-6;
   /// Selection stops when |H r - M (v* - v_free)| <= this times its right-hand side, (0, 1).
-  double selection_tolerance = 1e-12;
+  double selection_tolerance = 1e-10;
   /// Cap on the selection's dual Newton iterations, >= 1.
   int selection_iterations = 50;
   /// Smallest step of the backtracking line search, in (0, 1].
