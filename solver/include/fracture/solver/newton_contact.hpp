@@ -1,64 +1,95 @@
-// A Newton-type contact solver for one Moreau–Jean step: a primal–dual active-set (semismooth
-// Newton) method on the velocity form of the problem, with a proximal contact compliance that
-// selects one impulse set out of the hyperstatic family and then vanishes. Same problem, same
-// arguments and same in/out conventions as solve_nlgs (contact_solver.hpp): rows whose warm
-// start impulses are already applied to v; on return rows hold r and v = v_free + M^-1 H r.
+// A Newton-type contact solver for one Moreau–Jean step, with a uniqueness rule for the
+// impulses. Same problem, arguments and in/out conventions as solve_nlgs (contact_solver.hpp):
+// rows whose warm-start impulses are already applied to v; on return the rows hold r and
+// v = v_free + M^-1 H r.
 //
 // Why. In a dense packing W = H^T M^-1 H (2 rows per contact) has rank <= 3 x bodies: the
-// velocities are unique, the impulses are not (a block on two floor points can split its
-// friction between them in any way). NLGS converges on the velocities but drifts along that
-// family at a rate set by the row order, so it neither reaches a tight residual nor returns a
-// reproducible answer.
+// velocities are (generically) unique, the impulses are not (a block on two floor points can
+// split its friction between them in any way). NLGS converges on the velocities but drifts
+// along that family at a rate set by the row order, so it neither reaches a tight residual nor
+// returns a reproducible answer (1000-polygon pile, mu = 0.3, 3000 sweeps: natural-map residual
+// 6e-8, and the impulses of three row orders differ by 4 %).
 //
-// Uniqueness principle (a model choice). Every row k gets a small compliance eps d_k: its law
-// is written on U_k + eps d_k (r_k - p_k) instead of U_k, with d_k = w_k d0, d0 the mean of the
-// rows' local Delassus diagonals (1/kg), w_k = NewtonContactOptions::row_weights (default 1),
-// eps = NewtonContactOptions::compliance (dimensionless). With p = 0 this is an elastic contact
-// layer; among the rigid solutions its eps -> 0 limit is the one of least complementary energy
-// sum_k |r_k|^2 / (2 w_k) (for a fixed set of sticking / sliding / open contacts, the w-least-
-// norm solution of the rigid equations). That is the same principle as the forces inside a
-// fragment (least complementary energy sum |F|^2 / S, the stiff limit of elastic interfaces):
-// set w_k = 1 / S_k there (S_k the interface area) to get exactly it; contact points carry no
-// area, so they are weighted equally. The solve has two stages:
-//   1. elastic stage, p = 0: the compliant problem, whose solution does not depend on the start,
-//      the row order or the body numbering (W + eps D is positive definite);
-//   2. proximal stage, p = previous iterate (iterated Tikhonov / proximal point): each step
-//      removes a factor ~ eps d / (lambda + eps d) of the compliance's elastic error along each
-//      mode lambda of W and leaves the component along the null space of W untouched, so the
-//      iterates converge to an exact rigid solution, the one selected by stage 1.
-// The answer therefore depends only on the problem (rows as a set, masses, free velocities),
-// up to rounding of the sparse factorisation (~ cond / eps_machine).
+// Uniqueness principle (a model choice). Among all impulses compatible with the solved
+// velocities v* the solver returns the one of least complementary energy,
+//   min sum_k |r_k|^2 / (2 w_k)   subject to   H r = M (v* - v_free),   r_k in C_k(v*),
+// where C_k is what the law allows row k at v*: {0} if it opens (U_n > 0); the Coulomb cone
+// if it is closed and does not slip; the friction ray r = t (1, -mu sign U_t), t >= 0, if it
+// slips; R^2 for a rigid interface; the single value -U/C for a compliant one. w_k =
+// NewtonContactOptions::row_weights (default 1). It is the stiff limit of elastic contact
+// layers of equal stiffness (stiffness proportional to w_k), the same principle that fixes the
+// forces inside a fragment (least complementary energy sum |F|^2 / S, stiffness proportional to
+// area): pass w_k = S_k for interface rows to get exactly that one; contact points carry no
+// area, so they weigh the same. The QP is strictly convex: its answer does not depend on the
+// start, the row order or the body numbering (measured: 4e-9 relative spread over three row
+// orders and numberings on the 1000-polygon pile at mu = 0.3, against 4 % for NLGS).
+// What it does not fix: with large friction the Coulomb problem can have several solutions
+// with different velocities (on the 60-polygon test pile at mu = 1, the solutions reached from
+// its NLGS answer and from zero both have residual < 3e-10 and are 4 % apart in v); which one is
+// found then depends on the start. From the same start the solver is independent of the row order
+// and the body numbering, unless nlgs_presweeps > 0 (NLGS sweeps are order-dependent; they change
+// the start, rarely the solution reached).
 //
-// Newton iteration. Given the current (r, v), each row is classified with the Alart–Curnier
-// indicators tau = r - rho (U + eps d (r - p)), rho = 2 / (W_nn + W_tt):
-//   open   (tau_n <= 0):              r = 0
-//   stick  (|tau_t| <= mu tau_n):     U + eps d (r - p) = 0
-//   slide s = -sign(tau_t):            U_n + eps d (r_n - p_n) = 0,  r_t = -s mu r_n
-//   interface (always):               U + C r + eps d (r - p) = 0
-// Each law is then linear, r_k = K_k (g_k - H_k^T v) with g_k = eps d_k p_k - b_k, and the
-// momentum balance M (v - v_free) = H r gives one sparse system in the mobile velocities,
-//   (M + sum_k H_k K_k H_k^T) v = M v_free + sum_k H_k K_k g_k,
-// of size 3 x bodies (not 2 x contacts as W would be), non-symmetric where a contact slides,
-// factorised by Eigen's SparseLU (COLAMD; the pattern, built with every row, is analysed once
-// per solve; a new numeric factorisation only when the active set changes; one step of
-// iterative refinement). A fixed point of the classification is an exact solution of the
-// current subproblem: this is the finite active-set method of Hüeber, Stadler and Wohlmuth
-// (2008), i.e. semismooth Newton on the Alart–Curnier equations, which in 2D are piecewise
-// linear. Convergence is judged only by contact_residual() of the rigid problem.
-// Failure and fallback. If the factorisation fails, the iterate stops being finite, the
-// residual stalls (no halving within `stall_iterations`) or the cap is met above `tolerance`,
-// the report says why, the rows and v are reset to the start and NLGS (fallback options) runs
-// on them: the caller gets NLGS's answer and both reports, never a silent half-solved state.
-// Deterministic: no threads, no hashing; Eigen's own parallelism is disabled in this file.
+// Method, in three stages.
+//   0. Optional NLGS sweeps (nlgs_presweeps) to move a cold start into Newton's basin.
+//   1. Proximal semismooth Newton on the velocity form. Each iteration takes the current
+//      iterate as proximal centre p and gives every row a compliance eps d_k (d_k = w_k d0,
+//      d0 the mean local Delassus diagonal): its law is written on U_k + eps d_k (r_k - p_k).
+//      The rows are classified with the Alart–Curnier indicators tau = r - rho (U + eps d (r -
+//      p)), rho = 1 / ((W_nn + W_tt)/2 + eps d):
+//        open   (tau_n <= 0):          r = 0
+//        stick  (|tau_t| <= mu tau_n): U + eps d (r - p) = 0
+//        slide  s = -sign(tau_t):      U_n + eps d (r_n - p_n) = 0,  r_t = -s mu r_n
+//        interface:                    U + C r + eps d (r - p) = 0
+//      Each law is then linear, r_k = K_k (g_k - H_k^T v), and the momentum balance gives one
+//      sparse system in the mobile velocities (3 per body, not 2 per contact as W would be):
+//        (M + sum_k H_k K_k H_k^T) v = M v_free + sum_k H_k K_k g_k,
+//      symmetric unless a row slides (Eigen SimplicialLDLT, else SparseLU with COLAMD; the
+//      pattern, built with every row, is analysed once per solve; a numeric factorisation only
+//      when the states or eps change). This is the primal–dual active-set method of Hüeber,
+//      Stadler and Wohlmuth (2008), i.e. semismooth Newton on the Alart–Curnier function,
+//      which in 2D is piecewise linear. Globalised by an Armijo backtracking line search on
+//      |F_AC|^2 of the proximal subproblem (v stays v_free + M^-1 H r along the line). eps
+//      starts at initial_compliance (1e-4) and drops by compliance_decrease (1e-2) after each
+//      full step down to `compliance` (1e-8): each proximal step removes a factor
+//      eps d / (lambda + eps d) of the error along each mode lambda of W, so a small final eps
+//      converges in 1–3 steps once the active set is right, while a larger first eps keeps
+//      the first steps short. Convergence is judged only by contact_residual() (natural map,
+//      De Saxcé) of the rigid problem, never by the solver's own quantities.
+//   2. The selection QP above, solved through its dual: the convex C^1 function
+//      psi(lambda) = sum_k w_k/2 |P_k(H_k^T lambda)|^2 - f^T lambda (one multiplier per mobile
+//      dof; P_k the projection on C_k; r_k = w_k P_k(H_k^T lambda)) is minimised by Newton with
+//      the generalised Hessian sum_k w_k H_k P'_k H_k^T (LDL^T on the same pattern) and an
+//      Armijo line search: globally convergent, 2–6 iterations measured. C_k is read off v*
+//      with the threshold `selection_threshold` (impulse units). If it fails or the selected
+//      answer's residual exceeds `tolerance`, stage 1's answer is returned with
+//      selected = false and the reason.
+// Accuracy floor. Recovering r from v through 1/(eps d) loses digits: the residual floor is
+// ~1e-17 / eps (measured on random chains: eps 1e-6 -> 1e-11, 1e-8 -> 1e-9, 1e-10 -> 1e-7).
+// Keep tolerance >= ~10 x that floor (the default 1e-8 with eps 1e-8 leaves a factor 10).
+// Failure and fallback. If a factorisation fails, the iterate stops being finite, the
+// residual does not halve within `stall_iterations` or the cap is met above `tolerance`, the
+// report says why, the rows and v are reset to the start (before any presweeps) and NLGS (the
+// `fallback` options) runs on them: the caller gets NLGS's answer and both reports, never a
+// silently half-solved state. Measured regimes where stage 1 fails: the 1000-polygon pile at
+// mu = 1 from every start tried (its NLGS answer, zero, 200 or 500 presweeps) and at mu = 0.6
+// (zero, 300 presweeps); cold starts of dense piles at mu = 1 in general (the first active set has
+// no rigid solution; its Newton point runs far along a null direction of W and the line search
+// crawls at steps ~1e-2). Deterministic: no threads, no hashing; Eigen's own parallelism is
+// disabled in the source.
 //
-// Alternatives set aside, with their cost measured on this project's problems (see
-// docs/solver.md): Newton on the Delassus form W r + q (2 unknowns per contact, W assembled,
-// twice the size of the velocity form and no better conditioned); Newton without compliance
-// (the Jacobian is singular as soon as a body has more than 3 independent closed directions:
-// every hyperstatic packing); a fixed compliance as the answer (residual of the rigid problem
-// stuck at ~eps); NLGS followed by Newton from its iterate (the limit would inherit NLGS's
-// row-order-dependent null-space component); interior point / APGD / ADMM (solve the
-// associated-friction relaxation, not Coulomb).
+// Alternatives set aside, measured on bench/bench_contact.cpp's problems:
+//  - Elastic selection by Newton (p = 0 throughout, eps -> 0): unique in principle, but from
+//    NLGS's answer the active-set iteration cycled (residual ~0.5 after 13 iterations on the
+//    1000-polygon pile and on 900 boxes): the least-norm impulses of NLGS's active set leave
+//    their cones. The QP selection after the solve has no such search.
+//  - Full (undamped) active-set steps: the same cycling; a projection of the Newton point on
+//    the cones and a Levenberg–Marquardt increase of eps on damped steps: no gain on the
+//    mu = 1 pile (residual stuck at ~1e-5 from a hot start).
+//  - A fixed compliance as the model: residual of the rigid problem stuck at ~eps.
+//  - The Delassus form W r + q (2 unknowns per contact, W to assemble; twice the size); it
+//    would avoid the 1/eps accuracy floor and is the next step if tighter residuals matter.
+//  - Interior point / APGD / ADMM: they solve the associated-friction relaxation, not Coulomb.
 #pragma once
 
 #include <span>
@@ -74,9 +105,9 @@ struct NewtonContactOptions {
   double tolerance = 1e-8;
   /// Cap on Newton iterations (linear solves, elastic and proximal stages together), >= 1.
   int max_iterations = 60;
-  /// Target eps: proximal contact compliance relative to the mean local Delassus diagonal,
-  /// dimensionless, in (0, 1). Smaller: faster proximal convergence, worse conditioned
-  /// systems (cond ~ 1/eps).
+  /// Final eps: proximal contact compliance relative to the mean local Delassus diagonal,
+  /// dimensionless, in (0, 1). Smaller: faster proximal convergence, higher accuracy floor
+  /// (residual ~1e-17 / eps, see above).
   double compliance = 1e-8;
   /// eps of the first iteration, dimensionless, in [compliance, 1): a softer first model
   /// keeps the first Newton steps from jumping far from the start.
