@@ -4,3 +4,7 @@ fracture_add_test(test_vtk_writer SOURCES test_vtk_writer.cpp
                   LIBS fracture_output VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS output)
 fracture_add_test(test_assembly_frames SOURCES test_assembly_frames.cpp
                   LIBS fracture_output VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS output)
+if(TARGET fracture_fclib)
+  fracture_add_test(test_fclib_export SOURCES test_fclib_export.cpp
+                    LIBS fracture_fclib FCLIB::fclib LABELS output)
+endif()
