@@ -4,10 +4,12 @@
 //   pile:  a settled pile of 1000 random 6–8-gons (tests/solver/solver_fixtures.hpp), mu = 1;
 //   pile03: the same contacts with mu = 0.3;
 //   boxes: 900 square boxes stacked in touching columns in a box, mu = 1 (2 points per face).
-// Each is solved from a cold start (zero impulses, v = v_free) and from a hot start (the
-// generating world's NLGS answer, as a warm start would give). Counters: residual (relative
-// natural map), iterations (sweeps or Newton iterations), converged, fell_back, and for
-// Newton factorizations. Run by hand, never by ctest:
+// Each is solved from a cold start (zero impulses, v = v_free) and (pile, boxes) from a hot
+// start (the generating world's NLGS answer, as a warm start would give). Counters: residual
+// (relative natural map), iterations (sweeps or Newton iterations), converged, and for Newton
+// fell_back (no NLGS fallback runs here: a failure is timed as Newton's attempt alone),
+// factorizations, selected. Reading FCLib files (output/fclib_export.hpp) is not wired in.
+// Quote ratios from one run: the machine is shared. Run by hand, never by ctest:
 //
 //   build/bench/bench_contact --benchmark_filter=pile
 #include <benchmark/benchmark.h>
@@ -104,6 +106,7 @@ void BM_Newton(benchmark::State& state) {
   state.counters["factorizations"] = rep.factorizations;
   state.counters["converged"] = rep.converged;
   state.counters["selected"] = rep.selected;
+  state.counters["fell_back"] = rep.fell_back;
   state.counters["selection_iterations"] = rep.selection_iterations;
 }
 BENCHMARK(BM_Newton)
