@@ -79,7 +79,6 @@ struct Problem {
   std::vector<RowJacobian> jac;
   std::vector<double> d;     // per row, d_k = w_k d0, 1/kg
   std::vector<double> eps_d; // per row, eps d_k of the current iteration, 1/kg
-  std::vector<double> rho;   // per row, kg
 };
 
 double component(const BodyVelocity& b, int c) {
@@ -744,6 +743,16 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
     throw std::invalid_argument("Newton contact: row_weights has " +
                                 std::to_string(options.row_weights.size()) + " entries for " +
                                 std::to_string(rows.size()) + " rows");
+  }
+  if (v.size() != inv.size()) {
+    throw std::invalid_argument("Newton contact: " + std::to_string(v.size()) + " velocities for " +
+                                std::to_string(inv.size()) + " inverse masses");
+  }
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    if (rows[k].body_a >= v.size() || rows[k].body_b >= v.size()) {
+      throw std::invalid_argument("Newton contact: row " + std::to_string(k) +
+                                  " refers to a body out of range");
+    }
   }
   NewtonContactReport report;
   if (rows.empty()) {

@@ -307,6 +307,8 @@ TEST(NewtonContact, EmptyProblemAndOptionValidation) {
   o = {};
   o.row_weights = {1.0};
   EXPECT_THROW(solve_newton_contact(p.rows, p.v, p.inv, o), std::invalid_argument);
+  p.rows[1].body_b = 7; // no such body
+  EXPECT_THROW(solve_newton_contact(p.rows, p.v, p.inv, {}), std::invalid_argument);
 }
 
 } // namespace

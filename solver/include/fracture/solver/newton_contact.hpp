@@ -167,7 +167,9 @@ struct NewtonContactReport {
 /// Throws std::invalid_argument naming the field and its value.
 void validate(const NewtonContactOptions& options);
 
-/// Solves the rows (warm start impulses already applied to v, as for solve_nlgs).
+/// Solves the rows (warm start impulses already applied to v, as for solve_nlgs). Throws
+/// std::invalid_argument for bad options, v and inv of different sizes, or a row whose body
+/// index is out of range.
 NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
                                          std::span<const InverseMass> inv,
                                          const NewtonContactOptions& options);
