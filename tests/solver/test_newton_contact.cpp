@@ -233,6 +233,25 @@ TEST(NewtonContactFailure, ColdStartOfADenseFrictionalPileFallsBackToNlgs) {
   expect_fallback_is_nlgs(testing::cold(testing::problem_of(world)), o, "stalled");
 }
 
+TEST(NewtonContactFailure, TinyBodyAmongBigOnesFallsBackToNlgs) {
+  // One box of 16 made 1e6 times lighter (inverse mass and inertia x 1e6): its rows' W_kk are
+  // 1e6 times the mean one that scales the compliance, and the Newton stage stalls (at ~1e-2;
+  // at a ratio of 1e3 it still converges to 3e-10).
+  ContactProblem p = testing::problem_of(testing::boxes_in_a_box(4, 4, 1.0, 60));
+  const std::uint32_t tiny = 3 + 5; // a box of the second layer (bodies 0-2 are the walls)
+  p.inv[tiny].mass *= 1e6;
+  p.inv[tiny].inertia *= 1e6;
+  for (ConstraintRow& r : p.rows) {
+    // Arms back from (cross(arm, n), dot(arm, n)), then W_kk for the new masses.
+    const Vec2 n = r.normal, m{n.y, -n.x};
+    prepare_row(r, r.ra_t * n + r.ra_n * m, r.rb_t * n + r.rb_n * m, p.inv);
+  }
+  NewtonContactOptions o;
+  o.nlgs_presweeps = 200;
+  o.fallback.max_iterations = 300;
+  expect_fallback_is_nlgs(testing::cold(p), o, "stalled");
+}
+
 TEST(NewtonContactFailure, IterationCapAboveToleranceFallsBackToNlgs) {
   const World world = testing::boxes_in_a_box(3, 3, 1.0, 60);
   NewtonContactOptions o;
