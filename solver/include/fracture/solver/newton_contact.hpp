@@ -71,12 +71,16 @@
 // residual does not halve within `stall_iterations` or the cap is met above `tolerance`, the
 // report says why, the rows and v are reset to the start (before any presweeps) and NLGS (the
 // `fallback` options) runs on them: the caller gets NLGS's answer and both reports, never a
-// silently half-solved state. Measured regimes where stage 1 fails: the 1000-polygon pile at
-// mu = 1 from every start tried (its NLGS answer, zero, 200 or 500 presweeps) and at mu = 0.6
-// (zero, 300 presweeps); cold starts of dense piles at mu = 1 in general (the first active set has
-// no rigid solution; its Newton point runs far along a null direction of W and the line search
-// crawls at steps ~1e-2). Deterministic: no threads, no hashing; Eigen's own parallelism is
-// disabled in the source.
+// silently half-solved state. Measured regimes where stage 1 fails:
+//  - the 1000-polygon pile at mu = 1 from every start tried (its NLGS answer, zero, 200 or 500
+//    presweeps) and at mu = 0.6 (zero, 300 presweeps); cold starts of dense piles at mu = 1 in
+//    general. The active set met has no rigid solution; its Newton point runs far along a null
+//    direction of W (a stick row driven to a tension 50 times the largest impulse) and the line
+//    search crawls at steps ~1e-2;
+//  - a body 1e6 times lighter than its neighbours (16 boxes: stalls at ~1e-2; at 1e3 it still
+//    converges): one compliance scale d0 serves all rows.
+// Deterministic: no threads, no hashing; Eigen's own parallelism is disabled in the source
+// (measured: the same bits with OMP_NUM_THREADS = 1, 2, 4 on 144 boxes).
 //
 // Alternatives set aside, measured on bench/bench_contact.cpp's problems:
 //  - Elastic selection by Newton (p = 0 throughout, eps -> 0): unique in principle, but from
