@@ -10,6 +10,8 @@ add_library(fracture_solver
   src/event_jump.cpp
   src/step_profile.cpp
   src/topology.cpp
+  src/contact_residual.cpp
+  src/newton_contact.cpp
   src/interface.cpp
   src/nscd.cpp
   src/reference_pile.cpp

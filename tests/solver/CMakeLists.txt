@@ -9,3 +9,5 @@ fracture_add_test(test_fragment_forces SOURCES test_fragment_forces.cpp LIBS fra
 fracture_add_test(test_fragment_world SOURCES test_fragment_world.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_topology SOURCES test_topology.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_local_problem SOURCES test_local_problem.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_contact_residual SOURCES test_contact_residual.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_newton_contact SOURCES test_newton_contact.cpp LIBS fracture_solver LABELS solver)

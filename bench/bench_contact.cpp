@@ -1,0 +1,119 @@
+// NLGS against the Newton contact solver (solver/newton_contact.hpp) on generated hyperstatic
+// problems (issue 10): the time each needs per solve and the natural-map residual
+// (solver/contact_residual.hpp) it reaches. Problems (built once, a few seconds):
+//   pile:  a settled pile of 1000 random 6–8-gons (tests/solver/solver_fixtures.hpp), mu = 1;
+//   pile03: the same contacts with mu = 0.3;
+//   boxes: 900 square boxes stacked in touching columns in a box, mu = 1 (2 points per face).
+// Each is solved from a cold start (zero impulses, v = v_free) and (pile, boxes) from a hot
+// start (the generating world's NLGS answer, as a warm start would give). Counters: residual
+// (relative natural map), iterations (sweeps or Newton iterations), converged, and for Newton
+// fell_back (no NLGS fallback runs here: a failure is timed as Newton's attempt alone),
+// factorizations, selected. Reading FCLib files (output/fclib_file.hpp) is not wired in.
+// Quote ratios from one run: the machine is shared. Run by hand, never by ctest:
+//
+//   build/bench/bench_contact --benchmark_filter=pile
+#include <benchmark/benchmark.h>
+
+#include <cstdint>
+#include <map>
+#include <string>
+
+#include "fracture/solver/contact_residual.hpp"
+#include "fracture/solver/newton_contact.hpp"
+#include "solver/contact_problems.hpp"
+
+namespace {
+
+using namespace fracture::solver;
+using testing::ContactProblem;
+
+// Built on first use; std::map (ordered) keeps the bench free of hashing.
+const ContactProblem& problem(const std::string& name) {
+  static std::map<std::string, ContactProblem> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  ContactProblem p;
+  if (name.starts_with("pile")) {
+    p = testing::problem_of(testing::settled_pile(1000, 40, 1.0, 600));
+    // The same contacts with mu = 0.3: the regime where the Newton solver converges.
+    if (name.starts_with("pile03")) {
+      for (ConstraintRow& r : p.rows) r.friction = 0.3;
+    }
+  } else {
+    p = testing::problem_of(testing::boxes_in_a_box(30, 30, 1.0, 100));
+  }
+  if (name.ends_with("_cold")) p = testing::cold(p);
+  return cache.emplace(name, std::move(p)).first->second;
+}
+
+const char* kNames[] = {"pile_cold", "pile_hot", "boxes_cold", "boxes_hot", "pile03_cold"};
+
+void count_rows(benchmark::State& state, const ContactProblem& p) {
+  std::size_t contacts = 0, bodies = 0;
+  for (const ConstraintRow& r : p.rows) contacts += r.kind == RowKind::contact ? 1 : 0;
+  for (const InverseMass& m : p.inv) bodies += m.mass != 0.0 ? 1 : 0;
+  state.counters["contacts"] = static_cast<double>(contacts);
+  state.counters["bodies"] = static_cast<double>(bodies);
+}
+
+// NLGS to a Quad tolerance (range(1): -log10) with a cap (range(2) sweeps), checked every 10.
+void BM_Nlgs(benchmark::State& state) {
+  const ContactProblem& p = problem(kNames[state.range(0)]);
+  NlgsOptions o;
+  o.tolerance = std::pow(10.0, -static_cast<double>(state.range(1)));
+  o.max_iterations = static_cast<int>(state.range(2));
+  o.check_every = 10;
+  NlgsReport rep;
+  ContactProblem q;
+  for (auto _ : state) {
+    state.PauseTiming();
+    q = p;
+    state.ResumeTiming();
+    rep = solve_nlgs(q.rows, q.v, q.inv, o);
+  }
+  state.SetLabel(kNames[state.range(0)]);
+  count_rows(state, p);
+  state.counters["residual"] = contact_residual(q.rows, q.v).relative;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["converged"] = rep.converged;
+}
+BENCHMARK(BM_Nlgs)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {4, 6, 8}, {3000}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// Newton to 1e-8 on the natural map after range(1) NLGS sweeps, compliance 10^-range(2).
+void BM_Newton(benchmark::State& state) {
+  const ContactProblem& p = problem(kNames[state.range(0)]);
+  NewtonContactOptions o;
+  o.tolerance = 1e-8;
+  o.nlgs_presweeps = static_cast<int>(state.range(1));
+  o.compliance = std::pow(10.0, -static_cast<double>(state.range(2)));
+  o.fall_back_to_nlgs = false;
+  NewtonContactReport rep;
+  ContactProblem q;
+  for (auto _ : state) {
+    state.PauseTiming();
+    q = p;
+    state.ResumeTiming();
+    rep = solve_newton_contact(q.rows, q.v, q.inv, o);
+  }
+  state.SetLabel(std::string(kNames[state.range(0)]) +
+                 (rep.fell_back ? " FAILED: " + rep.failure : ""));
+  count_rows(state, p);
+  state.counters["residual"] = rep.residual;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["factorizations"] = rep.factorizations;
+  state.counters["converged"] = rep.converged;
+  state.counters["selected"] = rep.selected;
+  state.counters["fell_back"] = rep.fell_back;
+  state.counters["selection_iterations"] = rep.selection_iterations;
+}
+BENCHMARK(BM_Newton)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 200}, {8}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+} // namespace
+
+BENCHMARK_MAIN();
