@@ -59,6 +59,9 @@ OedometerScene read_oedometer_scene(const SceneConfig& config) {
   s.frame_interval = read_interval(config, "output.frame_interval", dt);
   s.checkpoint_interval = read_interval(config, "output.checkpoint_interval", dt);
   s.pictures = config.boolean_or("output.pictures", true);
+  s.contact_problems_every =
+      config.integer_in_or("output.contact_problems_every", 0, 0, 2'000'000'000);
+  s.contact_problems_max = config.integer_in_or("output.contact_problems_max", 20, 1, 100'000);
   s.stop_at_step = config.integer_in_or("output.stop_at_step", 0, 0, 2'000'000'000);
 
   check_solver_setup(config, s.material, s.options, duration, "loading.duration");

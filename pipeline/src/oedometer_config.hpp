@@ -54,6 +54,9 @@ struct OedometerScene {
   double frame_interval = 0.0;      ///< s between VTK frames (0: none but first and last)
   double checkpoint_interval = 0.0; ///< s between checkpoints (0: only on stop)
   bool pictures = true;             ///< PNG pictures through studies/oedometer_pictures.py
+  /// Export every N-th loading step's contact problem in FCLib's format (0: off), steps.
+  std::int64_t contact_problems_every = 0;
+  std::int64_t contact_problems_max = 20; ///< at most this many files
   std::int64_t stop_at_step = 0; ///< tests: act as if SIGINT came after this loading step (0: no)
 
   /// Loading steps of the run.

@@ -1,5 +1,7 @@
 #include "oedometer_loading.hpp"
 
+#include "fracture/output/fclib_file.hpp"
+
 #include "fracture/output/atomic_file.hpp"
 
 #include "oedometer_box.hpp"
@@ -29,6 +31,7 @@ output::CsvSeries loading_series() {
                             {"contacts", "1"},
                             {"iterations", "1"},
                             {"residual", "1"},
+                            {"contact_residual", "1"},
                             {"kinetic_energy", "J"},
                             {"platen_velocity", "m/s"},
                             {"max_overlap", "m"}});
@@ -112,7 +115,8 @@ template <SceneWorld W> void OedometerLoading<W>::record() {
   series_.add_row({world_.time(), s_.loading.stress_at(world_.time()), u / sample_.settled_height,
                    broken_fraction(), u, static_cast<double>(fragments_),
                    static_cast<double>(last_contacts_), static_cast<double>(last_iterations_),
-                   last_residual_, world_.kinetic_energy(), world_.velocity(platen_).y,
+                   last_residual_, last_contact_residual_, world_.kinetic_energy(),
+                   world_.velocity(platen_).y,
                    overlap_now()});
   check_inside();
   output_time_ += seconds_since(t0);
@@ -161,6 +165,10 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
     last_residual_ = report.solve.quad;
     last_contacts_ = report.contact_points;
     iterations_sum_ += report.solve.iterations;
+    last_contact_residual_ = report.contact.residual;
+    contact_residual_sum_ += report.contact.residual;
+    contact_residual_max_ = std::max(contact_residual_max_, report.contact.residual);
+    if (report.contact.fell_back) ++newton_fallbacks_;
     first_fracture_.observe(world_, report, dt);
     const std::int64_t done = n_step + 1;
     if (done % series_every == 0 || done == total_steps) record();
@@ -176,6 +184,10 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
       continue;
     }
     if ((frame_every > 0 && done % frame_every == 0) || done == total_steps) write_frame();
+    if (s_.contact_problems_every > 0 && done % s_.contact_problems_every == 0 &&
+        contact_problems_written_ < s_.contact_problems_max) {
+      export_contact_problem(done, report.contact);
+    }
     if (checkpoint_every > 0 && done % checkpoint_every == 0 && done < total_steps) {
       series_.write(dir / "series.csv");
       write_checkpoint(dir, {done, world_.state_hash(), frames_.times()});
@@ -203,6 +215,41 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   out.stopped = stopped;
   out.summary = summary(steps, stopped, loop_time, replay_time, seconds_since(t_out));
   return out;
+}
+
+// One step's contact problem as RUN_DIR/contact_problems/step_<n>.hdf5 (FCLib, docs/output.md).
+template <SceneWorld W>
+void OedometerLoading<W>::export_contact_problem(std::int64_t step,
+                                                 const solver::ContactSolveReport& contact) {
+  const auto t0 = Clock::now();
+  const solver::LocalProblem p = world_.last_local_problem();
+  output::FclibLocal f;
+  f.contacts = static_cast<int>(p.contacts);
+  f.column_start = p.column_start;
+  f.row_index = p.row_index;
+  f.value = p.value;
+  f.q = p.q;
+  f.mu = p.mu;
+  f.guess_r = p.guess;
+  f.solution_r = p.r;
+  f.solution_u = p.u;
+  f.title = "fracture oedometer, loading step " + std::to_string(step);
+  f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
+                  "r: impulses (N s), U: formal local velocities (m/s), normal component first";
+  f.math_info = "W = H^T M^-1 H positive semi-definite (hyperstatic packings: rank-deficient); "
+                "solution from " + std::string(contact.fell_back ? "nlgs (newton fell back)"
+                                                : contact.solver == solver::ContactSolverKind::nlgs
+                                                    ? "nlgs"
+                                                    : "newton") +
+                ", natural-map residual " + std::to_string(contact.residual) +
+                (p.joint_rows > 0 ? "; " + std::to_string(p.joint_rows) +
+                                        " joint rows left out, their impulses frozen in q"
+                                  : "");
+  const std::filesystem::path dir = context_.out_dir / "contact_problems";
+  std::filesystem::create_directories(dir);
+  output::write_fclib_local(dir / ("step_" + std::to_string(step) + ".hdf5"), f);
+  ++contact_problems_written_;
+  output_time_ += seconds_since(t0);
 }
 
 template <SceneWorld W>
@@ -243,6 +290,14 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
   j["max_outside_box_m"] = outside_max_;
   j["max_overlap_m"] = overlap_max_;
   j["iterations_mean"] = steps > 0 ? iterations_sum_ / static_cast<double>(steps) : 0.0;
+  j["contact_residual"] = {
+      {"mean", steps > 0 ? contact_residual_sum_ / static_cast<double>(steps) : 0.0},
+      {"max", contact_residual_max_}};
+  j["contact_solver"] = {
+      {"solver", s_.options.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs"
+                                                                                  : "newton"},
+      {"newton_fallback_steps", newton_fallbacks_}};
+  j["contact_problems_written"] = contact_problems_written_;
   if (const auto factorizations = force_factorizations(world_)) {
     j["force_factorizations"] = *factorizations; // fragments formed + closed-crack sets
   }

@@ -113,6 +113,12 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
   // on the two cores a second (busy-waiting) OpenMP thread made runs several times slower
   // (docs/fragment-solver.md, "Threads").
   options.force_threads = static_cast<int>(config.integer_in_or("solver.force_threads", 1, 1, 256));
+  // Stage 6's contact solver: NLGS (the default) or the Newton solver with least-energy
+  // impulses, which falls back to NLGS (same NLGS keys) where it does not converge.
+  options.world.contact_solver = solver::parse_contact_solver(
+      config.choice_or("solver.contact_solver", "nlgs", {"nlgs", "newton"}));
+  options.world.newton.tolerance =
+      config.positive_or("solver.newton_tolerance", options.world.newton.tolerance, "1");
 }
 
 double read_compliance(const SceneConfig& config, SolverMethod method) {
@@ -166,7 +172,10 @@ nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
       {"solver.force_threads", o.force_threads},
       {"solver.damage_update", std::string(law::to_string(o.world.damage_update))},
       {"solver.fracture_policy", o.fracture == solver::FracturePolicy::defer ? "defer" : "resolve"},
-      {"solver.hinges", o.hinges == solver::HingePolicy::joint ? "joint" : "rigid"}};
+      {"solver.hinges", o.hinges == solver::HingePolicy::joint ? "joint" : "rigid"},
+      {"solver.contact_solver",
+       o.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs" : "newton"},
+      {"solver.newton_tolerance", o.world.newton.tolerance}};
 }
 
 nlohmann::json merged(std::initializer_list<nlohmann::json> parts) {

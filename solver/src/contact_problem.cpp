@@ -137,6 +137,7 @@ void ContactProblem::warm_start(bool on, std::span<BodyVelocity> velocity,
                                 std::span<const InverseMass> inv_mass) {
   if (!on) {
     for (ConstraintRow& r : rows_) r.impulse_n = r.impulse_t = 0.0;
+    warm_impulses_.assign(rows_.size(), Vec2{});
     return;
   }
   // Both key lists are sorted by pair (the broad phase reports sorted pairs): a merge-walk.
@@ -154,6 +155,10 @@ void ContactProblem::warm_start(bool on, std::span<BodyVelocity> velocity,
     }
   }
   apply_impulses(rows_, velocity, inv_mass);
+  warm_impulses_.resize(rows_.size());
+  for (std::size_t k = 0; k < rows_.size(); ++k) {
+    warm_impulses_[k] = {rows_[k].impulse_n, rows_[k].impulse_t};
+  }
 }
 
 void ContactProblem::store_impulses() {

@@ -449,8 +449,9 @@ FragmentStepReport FragmentWorld::step() {
     problem_.warm_start(o.warm_start, velocity_, inv_mass_);
     lap(clock, prof[Stage::warm_start]);
 
-    // Stage 6 — iterate: the particle-level NLGS on fragment bodies.
-    report.solve = solve_nlgs(problem_.rows(), velocity_, inv_mass_, o.nlgs);
+    // Stage 6 — iterate: the contact solver (NLGS, or Newton) on fragment bodies.
+    report.solve =
+        detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, o, report.contact);
     lap(clock, prof[Stage::iterate]);
 
     // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.
@@ -711,6 +712,16 @@ std::size_t FragmentWorld::advance_at_rest(double duration) {
 
 double FragmentWorld::next_fracture_in() const {
   return solver::next_fracture_in(interfaces_, options_.world.dt);
+}
+
+LocalProblem FragmentWorld::last_local_problem() const {
+  LocalProblem p = local_problem(problem_.rows(), problem_.interface_rows(), velocity_, inv_mass_);
+  const std::span<const Vec2> warm = problem_.warm_start_impulses();
+  for (std::size_t k = problem_.interface_rows(); k < warm.size(); ++k) {
+    p.guess.push_back(warm[k].x);
+    p.guess.push_back(warm[k].y);
+  }
+  return p;
 }
 
 std::vector<ContactPoint> FragmentWorld::contacts() const {

@@ -10,6 +10,7 @@ LocalProblem local_problem(std::span<const ConstraintRow> rows, std::size_t firs
                            std::span<const BodyVelocity> v, std::span<const InverseMass> inv) {
   LocalProblem out;
   const std::size_t nc = rows.size() - first_contact;
+  out.joint_rows = first_contact;
   out.contacts = nc;
   const auto m = static_cast<Eigen::Index>(2 * nc);
   const auto nb = static_cast<Eigen::Index>(3 * v.size());

@@ -16,6 +16,12 @@ using detail::finite;
 using detail::lap;
 using detail::num;
 
+ContactSolverKind parse_contact_solver(std::string_view name) {
+  if (name == "nlgs") return ContactSolverKind::nlgs;
+  if (name == "newton") return ContactSolverKind::newton;
+  bad("contact solver must be 'nlgs' or 'newton', got '" + std::string(name) + "'");
+}
+
 void validate(const WorldOptions& o) {
   if (!(o.dt > 0.0 && std::isfinite(o.dt))) bad("NSCD: dt must be > 0 s, got " + num(o.dt));
   if (o.allow_unstable_theta) {
@@ -48,6 +54,7 @@ void validate(const WorldOptions& o) {
   }
   if (!finite(o.gravity)) bad("NSCD: gravity is not finite");
   validate(o.nlgs);
+  if (o.contact_solver == ContactSolverKind::newton) validate(o.newton);
 }
 
 World::World(const WorldOptions& options) : options_(options), broad_phase_(options.broad_phase) {
@@ -177,8 +184,10 @@ StepReport World::step() {
   problem_.warm_start(options_.warm_start, velocity_, inv_mass_);
   lap(clock, prof[Stage::warm_start]);
 
-  // Stage 6 — iterate: NLGS on the Signorini–Coulomb and bilateral rows.
-  report.solve = solve_nlgs(problem_.rows(), velocity_, inv_mass_, options_.nlgs);
+  // Stage 6 — iterate: the contact solver (NLGS, or Newton) on the Signorini–Coulomb and
+  // bilateral rows.
+  report.solve = detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, options_,
+                                               report.contact);
   lap(clock, prof[Stage::iterate]);
 
   // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on non-finite state.
@@ -252,6 +261,16 @@ std::size_t World::advance_at_rest(double duration) {
 }
 
 double World::next_fracture_in() const { return solver::next_fracture_in(interfaces_, options_.dt); }
+
+LocalProblem World::last_local_problem() const {
+  LocalProblem p = local_problem(problem_.rows(), problem_.interface_rows(), velocity_, inv_mass_);
+  const std::span<const Vec2> warm = problem_.warm_start_impulses();
+  for (std::size_t k = problem_.interface_rows(); k < warm.size(); ++k) {
+    p.guess.push_back(warm[k].x);
+    p.guess.push_back(warm[k].y);
+  }
+  return p;
+}
 
 std::vector<ContactPoint> World::contacts() const { return problem_.contact_points(options_.dt); }
 

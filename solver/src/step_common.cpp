@@ -1,5 +1,7 @@
 #include "step_common.hpp"
 
+#include "fracture/solver/contact_residual.hpp"
+
 #include <charconv>
 #include <stdexcept>
 
@@ -66,6 +68,32 @@ void check_imposed_velocity(std::uint32_t body, bool velocity_driven, Vec2 v, do
     bad("set_imposed_velocity: body " + std::to_string(body) + " is not velocity-driven");
   }
   if (!finite(v) || !std::isfinite(w)) bad("set_imposed_velocity: velocity is not finite");
+}
+
+NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
+                                 std::span<const InverseMass> inv, const WorldOptions& options,
+                                 ContactSolveReport& contact) {
+  contact = {};
+  contact.solver = options.contact_solver;
+  NlgsReport out;
+  if (options.contact_solver == ContactSolverKind::nlgs) {
+    out = solve_nlgs(rows, v, inv, options.nlgs);
+    contact.residual = contact_residual(rows, v).relative;
+    return out;
+  }
+  NewtonContactOptions newton = options.newton;
+  newton.fallback = options.nlgs;
+  const NewtonContactReport r = solve_newton_contact(rows, v, inv, newton);
+  contact.fell_back = r.fell_back;
+  contact.failure = r.failure;
+  contact.newton_iterations = r.iterations;
+  contact.factorizations = r.factorizations;
+  contact.selected = r.selected;
+  contact.residual = r.residual;
+  if (r.fell_back) return r.nlgs;
+  out.iterations = r.iterations;
+  out.converged = r.converged;
+  return out;
 }
 
 void check_applied_force(std::uint32_t body, bool dynamic, Vec2 force, double torque) {

@@ -103,6 +103,13 @@ void check_applied_force(std::uint32_t body, bool dynamic, Vec2 force, double to
 
 // --- stepping -------------------------------------------------------------------------------
 
+// Stage 6: the contact solver the options ask for on rows whose warm start is applied to v.
+// Returns the NLGS-shaped report (iterations are Newton's when it converged) and fills
+// `contact`, the natural-map residual included.
+NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
+                                 std::span<const InverseMass> inv, const WorldOptions& options,
+                                 ContactSolveReport& contact);
+
 // The predicted configuration q_m = q- + h (1 - theta) v- of a body (or fragment) at q-.
 inline Transform predicted_transform(Vec2 position, double angle, const BodyVelocity& v0, double h,
                                      double theta) {

@@ -8,6 +8,7 @@
 #include "fracture/pipeline/scenes.hpp"
 
 #include "child_process.hpp"
+#include "fracture/output/fclib_file.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -246,6 +247,53 @@ TEST_F(OedometerRun, ASavedSampleReusedSkipsTheDepositAndGivesTheSameRun) {
   EXPECT_FALSE(s["timing"].contains("deposit_s"));
   EXPECT_EQ(s["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
   EXPECT_EQ(read_text(dir / "series.csv"), read_text(*dir_ / "series.csv"));
+  std::filesystem::remove_all(dir);
+}
+
+// The newton contact solver runs the scene (reported in the summary, the natural-map residual
+// in the series), and the exported contact problems read back as FCLib files whose solution
+// satisfies their own U = W r + q.
+TEST_F(OedometerRun, NewtonSolverRunsAndExportedContactProblemsReadBack) {
+  const auto dir = fresh_dir("newton");
+  const nlohmann::json s =
+      run(with(kTiny, {"sample.load=\"" + (*dir_ / "sample.json").string() + "\"",
+                       "loading.duration=0.1", "solver.contact_solver=\"newton\"",
+                       "output.contact_problems_every=20", "output.contact_problems_max=3"}),
+          dir);
+  EXPECT_EQ(s["contact_solver"]["solver"], "newton");
+  EXPECT_EQ(s["contact_problems_written"], 3);
+  EXPECT_TRUE(s["contact_residual"]["max"].is_number());
+  EXPECT_GE(s["contact_residual"]["mean"].get<double>(), 0.0);
+  for (int step : {20, 40, 60}) {
+    const auto file = dir / "contact_problems" / ("step_" + std::to_string(step) + ".hdf5");
+    ASSERT_TRUE(std::filesystem::exists(file)) << file;
+    const output::FclibLocal p = output::read_fclib_local(file);
+    ASSERT_GT(p.contacts, 0) << file;
+    ASSERT_EQ(p.solution_r.size(), 2u * static_cast<std::size_t>(p.contacts));
+    ASSERT_EQ(p.guess_r.size(), p.solution_r.size());
+    // U = W r + q, column by column (W in compressed columns)
+    std::vector<double> u = p.q;
+    double scale = 0.0;
+    for (std::size_t j = 0; j + 1 < p.column_start.size(); ++j) {
+      for (int k = p.column_start[j]; k < p.column_start[j + 1]; ++k) {
+        u[static_cast<std::size_t>(p.row_index[static_cast<std::size_t>(k)])] +=
+            p.value[static_cast<std::size_t>(k)] * p.solution_r[j];
+      }
+    }
+    for (std::size_t i = 0; i < u.size(); ++i) scale = std::max(scale, std::abs(p.solution_u[i]));
+    for (std::size_t i = 0; i < u.size(); ++i) {
+      EXPECT_NEAR(u[i], p.solution_u[i], 1e-9 * std::max(scale, 1e-6)) << file << " row " << i;
+    }
+    EXPECT_NE(p.math_info.find("natural-map residual"), std::string::npos);
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "contact_problems" / "step_80.hdf5"))
+      << "at most output.contact_problems_max files";
+  const Series series = read_series(dir / "series.csv");
+  const std::size_t c = series.column("contact_residual");
+  for (const auto& row : series.rows) EXPECT_TRUE(std::isfinite(row[c]) && row[c] >= 0.0);
+  // The NLGS run reports the same measure.
+  EXPECT_EQ((*summary_)["contact_solver"]["solver"], "nlgs");
+  EXPECT_GT((*summary_)["contact_residual"]["max"].get<double>(), 0.0);
   std::filesystem::remove_all(dir);
 }
 

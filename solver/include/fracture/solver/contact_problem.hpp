@@ -89,6 +89,8 @@ public:
   std::span<const RowSite> sites() const { return sites_; }
   std::size_t interface_rows() const { return interface_rows_; }
   std::size_t contact_rows() const { return rows_.size() - interface_rows_; }
+  /// Each row's impulse as the warm start left it (the contact solver's start), N s.
+  std::span<const Vec2> warm_start_impulses() const { return warm_impulses_; }
 
   /// The contact rows as points with forces (impulse / dt, N).
   std::vector<ContactPoint> contact_points(double dt) const;
@@ -108,6 +110,7 @@ private:
   std::vector<RowSite> sites_;     ///< parallel to rows_
   std::size_t interface_rows_ = 0;
   std::vector<ContactKey> keys_, previous_; ///< parallel to the contact rows; last step's
+  std::vector<Vec2> warm_impulses_;         ///< parallel to rows_
 };
 
 } // namespace fracture::solver

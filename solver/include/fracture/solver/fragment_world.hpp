@@ -82,6 +82,7 @@
 #include "fracture/solver/fragment_forces.hpp"
 #include "fracture/solver/interface.hpp"
 #include "fracture/solver/interface_law.hpp"
+#include "fracture/solver/local_problem.hpp"
 #include "fracture/solver/manifold.hpp"
 #include "fracture/solver/nscd.hpp"
 #include "fracture/solver/step_profile.hpp"
@@ -106,6 +107,7 @@ struct FragmentWorldOptions {
 struct FragmentStepReport {
   std::int64_t step = 0;            ///< index of the step just done (0-based)
   NlgsReport solve;                 ///< of the last pass
+  ContactSolveReport contact;       ///< of the last pass: solver, fallback, residual
   std::size_t contact_points = 0;   ///< contact rows of the last pass
   std::size_t interface_rows = 0;   ///< joint rows (intact interfaces between fragments)
   std::size_t broken_this_step = 0; ///< interfaces that fractured in this step (all passes)
@@ -147,6 +149,9 @@ public:
   /// Seconds until the first intact interface would break at the last step's forces
   /// (+infinity if none would).
   double next_fracture_in() const;
+  /// The local problem U = W r + q of the last step's contact rows (local_problem.hpp), with
+  /// the step's warm start as the guess and its answer: what an FCLib export writes.
+  LocalProblem last_local_problem() const;
 
   // --- state, per body (particle, wall or platen), as in World ------------------------------
   std::size_t body_count() const { return particles_.size(); }

@@ -30,6 +30,8 @@ struct LocalProblem {
   std::vector<double> mu;        ///< per contact, dimensionless
   std::vector<double> r;         ///< impulses of the rows as given, N s
   std::vector<double> u;         ///< formal local velocities U = W r + q, m/s
+  std::vector<double> guess;     ///< the solver's start (warm start), N s; empty if not known
+  std::size_t joint_rows = 0;    ///< interface rows left out (their impulses are frozen in q)
 };
 
 /// The local problem of the rows from `first_contact` on, at velocities `v` into which every

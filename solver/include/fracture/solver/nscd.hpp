@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "fracture/solver/body.hpp"
@@ -30,10 +31,35 @@
 #include "fracture/solver/contact_solver.hpp"
 #include "fracture/solver/interface.hpp"
 #include "fracture/solver/interface_law.hpp"
+#include "fracture/solver/local_problem.hpp"
 #include "fracture/solver/manifold.hpp"
+#include "fracture/solver/newton_contact.hpp"
 #include "fracture/solver/step_profile.hpp"
 
 namespace fracture::solver {
+
+/// The contact solver of stage 6 (step_profile.hpp).
+enum class ContactSolverKind {
+  nlgs,   ///< nonlinear Gauss–Seidel (contact_solver.hpp), the default
+  newton, ///< proximal semismooth Newton with least-energy impulses (newton_contact.hpp);
+          ///< falls back to NLGS, saying so in the step report, when it does not converge
+};
+
+/// "nlgs" | "newton"; throws std::invalid_argument otherwise.
+ContactSolverKind parse_contact_solver(std::string_view name);
+
+/// What stage 6 did, whichever solver ran (StepReport, FragmentStepReport).
+struct ContactSolveReport {
+  ContactSolverKind solver = ContactSolverKind::nlgs; ///< the one asked for
+  bool fell_back = false;  ///< newton asked, did not converge: the answer is NLGS's
+  std::string failure;     ///< why Newton failed (empty otherwise)
+  int newton_iterations = 0;
+  int factorizations = 0;  ///< sparse factorisations (newton)
+  bool selected = false;   ///< newton: the least-energy impulses were selected (unique answer)
+  /// Natural-map residual (De Saxcé) of the returned impulses, relative (contact_residual.hpp),
+  /// computed from the rows and velocities alone, for either solver. Dimensionless.
+  double residual = 0.0;
+};
 
 struct WorldOptions {
   Vec2 gravity{0.0, -9.81};     ///< m/s^2
@@ -58,6 +84,9 @@ struct WorldOptions {
   double overlap_correction = 0.0;
   double overlap_slop = 1e-5; ///< overlap left alone, metres, >= 0
   NlgsOptions nlgs;             ///< iteration cap, tolerance, norm, order, relaxation
+  ContactSolverKind contact_solver = ContactSolverKind::nlgs; ///< stage 6's solver
+  /// Settings of the newton solver; its `fallback` is replaced by `nlgs` at every solve.
+  NewtonContactOptions newton;
   law::DamageUpdate damage_update = law::DamageUpdate::exact; ///< scheme for d over a step
   BroadPhaseOptions broad_phase; ///< tree scaling (broad_phase.hpp)
 };
@@ -76,6 +105,7 @@ struct InterfaceDef {
 struct StepReport {
   std::int64_t step = 0;           ///< index of the step just done (0-based)
   NlgsReport solve;                ///< iterations, Quad, Maxm, converged
+  ContactSolveReport contact;      ///< which solver, fallback, natural-map residual
   std::size_t contact_points = 0;  ///< contact rows in the problem
   std::size_t interface_rows = 0;  ///< intact interfaces in the problem
   std::size_t broken_this_step = 0; ///< interfaces that fractured at the end of the step
@@ -113,6 +143,9 @@ public:
   /// Seconds until the first intact interface would break at the last step's forces
   /// (+infinity if none would).
   double next_fracture_in() const;
+  /// The local problem U = W r + q of the last step's contact rows (local_problem.hpp), with
+  /// the step's warm start as the guess and its answer: what an FCLib export writes.
+  LocalProblem last_local_problem() const;
 
   // --- state ------------------------------------------------------------------------------
   std::size_t body_count() const { return position_.size(); }
