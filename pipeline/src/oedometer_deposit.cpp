@@ -62,6 +62,10 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
   solver::FragmentWorldOptions options = s.options;
   options.world.nlgs.tolerance = s.deposit_tolerance;
   options.world.nlgs.max_iterations = s.deposit_max_iterations;
+  // The deposit only prepares a packing at a loose tolerance: NLGS whatever solver.contact_solver
+  // says, so that both solvers load the same sample (the newton solver made the small scene's
+  // deposit 10 times slower and, through a different packing, a different run).
+  options.world.contact_solver = solver::ContactSolverKind::nlgs;
   GlueMaterial glue{s.density, s.material, s.compliance};
   if (!s.deposit_breakable) glue.law.sigma0 = 1e30; // Pa: g_d < 0 for any force
   W world = make_world<W>(options);
