@@ -59,6 +59,11 @@ OedometerScene read_oedometer_scene(const SceneConfig& config) {
   s.frame_interval = read_interval(config, "output.frame_interval", dt);
   s.checkpoint_interval = read_interval(config, "output.checkpoint_interval", dt);
   s.pictures = config.boolean_or("output.pictures", true);
+  s.event_jump = config.boolean_or("solver.event_jump", false);
+  s.quiet.speed = config.positive_or("solver.quiet_speed", s.quiet.speed, "m/s");
+  s.quiet.window = config.positive_or("solver.quiet_window", s.quiet.window, "s");
+  s.quiet.force_tolerance =
+      config.positive_or("solver.quiet_force_tolerance", s.quiet.force_tolerance, "1");
   s.contact_problems_every =
       config.integer_in_or("output.contact_problems_every", 0, 0, 2'000'000'000);
   s.contact_problems_max = config.integer_in_or("output.contact_problems_max", 20, 1, 100'000);

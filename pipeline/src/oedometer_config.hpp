@@ -9,6 +9,8 @@
 // Internal to pipeline/src.
 #pragma once
 
+#include "fracture/solver/event_jump.hpp"
+
 #include <cstdint>
 #include <filesystem>
 
@@ -49,6 +51,9 @@ struct OedometerScene {
   // solver
   SolverMethod method = SolverMethod::fragment;
   solver::FragmentWorldOptions options; ///< .world serves the particle method too
+  // event-driven hold (solver/.../event_jump.hpp): off unless solver.event_jump
+  bool event_jump = false;
+  solver::QuietOptions quiet; ///< solver.quiet_speed (m/s), quiet_window (s), quiet_force_tolerance
   // output
   double output_interval = 0.0;     ///< s between series rows (0: every step)
   double frame_interval = 0.0;      ///< s between VTK frames (0: none but first and last)

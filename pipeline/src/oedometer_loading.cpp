@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 
 namespace fracture::pipeline::detail {
@@ -137,6 +138,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   const std::int64_t frame_every = interval_steps(s_.frame_interval, dt);
   const std::int64_t checkpoint_every = interval_steps(s_.checkpoint_interval, dt);
   const std::int64_t replay_until = resume_from_ ? resume_from_->steps : 0;
+  if (s_.event_jump) quiet_.emplace(s_.quiet);
 
   record();
   std::filesystem::create_directories(dir / "pictures");
@@ -153,9 +155,26 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   bool stopped = false;
   std::int64_t n_step = 0;
   for (; n_step < total_steps; ++n_step) {
+    // Event jumps: whole steps of a quiet hold crossed at once, chained across output
+    // boundaries (whose rows, frames and checkpoints are written as if stepped) until a
+    // fracture ends the quiet; then stepping resumes.
+    while (quiet_ready_ && n_step < total_steps) {
+      const std::int64_t k = jump(n_step, total_steps, series_every, frame_every, checkpoint_every);
+      if (k == 0) break;
+      n_step += k;
+      if (n_step % series_every == 0 || n_step == total_steps) record();
+      if (n_step > replay_until) {
+        if ((frame_every > 0 && n_step % frame_every == 0) || n_step == total_steps) write_frame();
+        if (checkpoint_every > 0 && n_step % checkpoint_every == 0 && n_step < total_steps) {
+          series_.write(dir / "series.csv");
+          write_checkpoint(dir, {n_step, world_.state_hash(), frames_.times()});
+        }
+      }
+    }
+    if (n_step >= total_steps) break;
     const bool replaying = n_step < replay_until;
     if (!replaying &&
-        (stop_.requested() || (s_.stop_at_step > replay_until && n_step == s_.stop_at_step))) {
+        (stop_.requested() || (s_.stop_at_step > replay_until && n_step >= s_.stop_at_step))) {
       stopped = true;
       break;
     }
@@ -169,6 +188,12 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
     contact_residual_sum_ += report.contact.residual;
     contact_residual_max_ = std::max(contact_residual_max_, report.contact.residual);
     if (report.contact.fell_back) ++newton_fallbacks_;
+    if (quiet_) {
+      // Quiet only with the whole step in the hold (the load constant) and nothing broken.
+      const bool held = world_.time() - dt >= s_.loading.ramp_end_time();
+      quiet_ready_ = quiet_->observe(world_.time(), max_speed(), world_.interfaces(), held) &&
+                     report.broken_this_step == 0;
+    }
     first_fracture_.observe(world_, report, dt);
     const std::int64_t done = n_step + 1;
     if (done % series_every == 0 || done == total_steps) record();
@@ -215,6 +240,50 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   out.stopped = stopped;
   out.summary = summary(steps, stopped, loop_time, replay_time, seconds_since(t_out));
   return out;
+}
+
+namespace {
+// Steps from `done` to the next multiple of `every` (0: never).
+std::int64_t steps_to_boundary(std::int64_t done, std::int64_t every) {
+  return every > 0 ? every - done % every : std::numeric_limits<std::int64_t>::max();
+}
+} // namespace
+
+template <SceneWorld W> double OedometerLoading<W>::max_speed() const {
+  double v = length(world_.velocity(platen_));
+  for (std::uint32_t b = glued_.first; b < glued_.first + glued_.count; ++b) {
+    v = std::max(v, length(world_.velocity(b)));
+  }
+  return v;
+}
+
+template <SceneWorld W>
+std::int64_t OedometerLoading<W>::jump(std::int64_t done, std::int64_t total,
+                                       std::int64_t series_every, std::int64_t frame_every,
+                                       std::int64_t checkpoint_every) {
+  const double dt = s_.options.world.dt;
+  std::int64_t k = std::min({total - done, steps_to_boundary(done, series_every),
+                             steps_to_boundary(done, frame_every),
+                             steps_to_boundary(done, checkpoint_every)});
+  const double wait = world_.next_fracture_in();
+  if (std::isfinite(wait)) {
+    // The jump ends on the step grid at or after the next fracture; the fracture itself is
+    // placed at its own instant inside the jump (broken_at_time).
+    k = std::min<std::int64_t>(k, std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(wait / dt))));
+  }
+  if (k < 2) {
+    quiet_ready_ = false; // a single step is stepped
+    return 0;
+  }
+  const std::size_t broken = world_.advance_at_rest(static_cast<double>(k) * dt);
+  ++jumps_;
+  steps_jumped_ += k;
+  if (broken > 0) {
+    first_fracture_.observe_jump(world_);
+    quiet_->reset(); // the sample may move now: step until it is quiet again
+    quiet_ready_ = false;
+  }
+  return k;
 }
 
 // One step's contact problem as RUN_DIR/contact_problems/step_<n>.hdf5 (FCLib, docs/output.md).
@@ -298,6 +367,10 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
                                                                                   : "newton"},
       {"newton_fallback_steps", newton_fallbacks_}};
   j["contact_problems_written"] = contact_problems_written_;
+  j["event_jump"] = {{"enabled", s_.event_jump},
+                     {"jumps", jumps_},
+                     {"steps_saved", steps_jumped_},
+                     {"time_jumped_s", static_cast<double>(steps_jumped_) * s_.options.world.dt}};
   if (const auto factorizations = force_factorizations(world_)) {
     j["force_factorizations"] = *factorizations; // fragments formed + closed-crack sets
   }

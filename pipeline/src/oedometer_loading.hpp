@@ -91,6 +91,14 @@ private:
   std::int64_t newton_fallbacks_ = 0;  ///< steps on which the newton solver fell back to NLGS
   std::int64_t contact_problems_written_ = 0;
   void export_contact_problem(std::int64_t step, const solver::ContactSolveReport& contact);
+  double max_speed() const; ///< fastest particle or platen, m/s
+  /// Event jump after a step (event_jump.hpp): when the hold is quiet, advances by whole steps
+  /// up to the next fracture, output boundary or the end; returns the steps jumped (0: none).
+  std::int64_t jump(std::int64_t done, std::int64_t total, std::int64_t series_every,
+                    std::int64_t frame_every, std::int64_t checkpoint_every);
+  std::optional<solver::QuietDetector> quiet_;
+  std::int64_t jumps_ = 0, steps_jumped_ = 0;
+  bool quiet_ready_ = false; ///< the last step ended a quiet window: the next may jump
   std::size_t last_contacts_ = 0;
   double output_time_ = 0.0; ///< s spent on output inside the loop
 };

@@ -69,13 +69,24 @@ public:
   template <SceneWorld W, SceneStepReport R>
   void observe(const W& world, const R& report, double dt) {
     if (report.broken_this_step == 0 || time_) return;
+    (void)dt;
     double t_first = world.time();
     for (const solver::GluedInterface& g : world.interfaces()) {
-      if (!g.intact && g.broken_at_step == report.step) {
-        t_first = std::min(t_first, static_cast<double>(g.broken_at_step) * dt + g.fracture_time);
-      }
+      // broken_at_time: the step's start plus the law's instant within it (the world's own
+      // clock, right after event jumps too, where step index x dt is not the time).
+      if (!g.intact && g.broken_at_step == report.step) t_first = std::min(t_first, g.broken_at_time);
     }
     time_ = t_first;
+  }
+  /// After an event jump (World/FragmentWorld::advance_at_rest) that broke interfaces: the
+  /// earliest broken_at_time among them.
+  template <SceneWorld W> void observe_jump(const W& world) {
+    if (time_) return;
+    for (const solver::GluedInterface& g : world.interfaces()) {
+      if (!g.intact && g.broken_at_time >= 0.0 && (!time_ || g.broken_at_time < *time_)) {
+        time_ = g.broken_at_time;
+      }
+    }
   }
   const std::optional<double>& time() const { return time_; }
   /// The time, or null when nothing broke.

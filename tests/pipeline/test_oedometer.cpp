@@ -319,6 +319,46 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
   std::filesystem::remove_all(dir);
 }
 
+// The event-driven hold on the shipped small scene (12 grains) with the newton contact solver
+// (unique forces): its first fracture comes in the hold, after 0.45 s at rest. Stepped and
+// jumped runs from one sample agree on it to within a step and on nu and the strain at the end;
+// the jumped run skips most steps; a run stopped between jumps resumes to the same bits.
+TEST(OedometerEventJump, AgreesWithSteppingAndResumesToTheSameBits) {
+  const auto base = fresh_dir("jump_base");
+  const std::vector<std::string> common = {"loading.duration=0.7", "output.pictures=false",
+                                           "solver.contact_solver=\"newton\"",
+                                           "output.checkpoint_interval=0.25"};
+  run(with(common, {"loading.duration=0.001"}), base); // deposit once
+  const std::vector<std::string> from_sample =
+      with(common, {"sample.load=\"" + (base / "sample.json").string() + "\""});
+  const auto plain_dir = fresh_dir("jump_plain");
+  const nlohmann::json plain = run(from_sample, plain_dir);
+  const auto jump_dir = fresh_dir("jump_on");
+  const auto jumping = with(from_sample, {"solver.event_jump=true"});
+  const nlohmann::json jumped = run(jumping, jump_dir);
+  const double dt = 5e-4;
+  ASSERT_TRUE(plain["first_fracture_time"].is_number());
+  const double t_plain = plain["first_fracture_time"], t_jump = jumped["first_fracture_time"];
+  EXPECT_GT(t_plain, 0.3) << "the first fracture must come in the hold (ramp ends at 0.17 s)";
+  EXPECT_NEAR(t_jump, t_plain, dt);
+  EXPECT_NEAR(jumped["final"]["broken_fraction"].get<double>(),
+              plain["final"]["broken_fraction"].get<double>(), 0.005);
+  EXPECT_NEAR(jumped["final"]["strain"].get<double>(), plain["final"]["strain"].get<double>(), 1e-5);
+  EXPECT_GT(jumped["event_jump"]["jumps"].get<int>(), 0);
+  EXPECT_GT(jumped["event_jump"]["steps_saved"].get<int>(), 700) << "of 1400 steps";
+  EXPECT_EQ(plain["event_jump"]["jumps"].get<int>(), 0);
+  // Stopped in the hold (between jumps), resumed: the same bits as the uninterrupted jumped run.
+  const auto resume_dir = fresh_dir("jump_resume");
+  const auto stop = with(jumping, {"output.stop_at_step=900"});
+  const nlohmann::json stopped = run(stop, resume_dir);
+  EXPECT_FALSE(stopped["completed"].get<bool>());
+  const nlohmann::json resumed = run(stop, resume_dir, /*resume=*/true);
+  EXPECT_TRUE(resumed["completed"].get<bool>());
+  EXPECT_EQ(resumed["final"]["state_hash"], jumped["final"]["state_hash"]);
+  EXPECT_EQ(read_text(resume_dir / "series.csv"), read_text(jump_dir / "series.csv"));
+  for (const auto& d : {base, plain_dir, jump_dir, resume_dir}) std::filesystem::remove_all(d);
+}
+
 #ifdef FRACTURE_EXE
 // `fracture ARGS...` without a shell (the arguments are passed as they are), output to `log`.
 int fracture_cli(std::vector<std::string> args, const std::filesystem::path& log) {
