@@ -2,6 +2,7 @@
 add_library(fracture_output
   src/atomic_file.cpp
   src/csv_series.cpp
+  src/json_file.cpp
   src/vtk_polydata.cpp
   src/vtk_collection.cpp
   src/assembly_frames.cpp

@@ -3,6 +3,8 @@
 #include "fracture/output/atomic_file.hpp"
 
 #include <charconv>
+#include <cmath>
+#include <string>
 #include <stdexcept>
 
 namespace fracture::output {
@@ -15,6 +17,22 @@ void CsvSeries::add_row(const std::vector<double>& values) {
   if (values.size() != columns_.size()) {
     throw std::invalid_argument("CsvSeries row has " + std::to_string(values.size()) +
                                 " values, header has " + std::to_string(columns_.size()));
+  }
+  // A NaN or infinity stops the run here, at the step that produced it, rather than reaching
+  // series.csv as "nan" that every reader would take for data.
+  for (std::size_t c = 0; c < values.size(); ++c) {
+    if (std::isfinite(values[c])) continue;
+    std::string row = "row " + std::to_string(rows() + 1);
+    if (c != 0 && std::isfinite(values[0])) {
+      char first[32];
+      const auto end = std::to_chars(first, first + sizeof first, values[0]).ptr;
+      row += " (" + columns_[0].name + " = " + std::string(first, end) + " " + columns_[0].unit +
+             ")";
+    }
+    throw std::runtime_error("series: column '" + columns_[c].name + " [" + columns_[c].unit +
+                             "]' is " + (std::isnan(values[c]) ? "nan" : "infinite") + " at " +
+                             row + ": expected a finite number (the run diverged or the "
+                             "quantity is undefined)");
   }
   values_.insert(values_.end(), values.begin(), values.end());
 }

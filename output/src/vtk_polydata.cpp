@@ -100,17 +100,21 @@ void write_vtp(const std::filesystem::path& path, const VtkPolyData& data) {
   add_arrays(data.cell_data, data.cells.size(), "cell", poly->GetCellData());
   add_arrays(data.point_data, data.points.size(), "point", poly->GetPointData());
 
-  write_via_temporary(path, [&](const std::filesystem::path& temporary) {
-    vtkNew<vtkXMLPolyDataWriter> writer;
-    writer->SetInputData(poly);
-    writer->SetFileName(temporary.string().c_str());
-    writer->SetDataModeToAppended();
-    writer->SetCompressorTypeToZLib();
-    writer->SetHeaderTypeToUInt64(); // block sizes past 4 GiB for long solver outputs
-    if (writer->Write() != 1) {
-      throw std::runtime_error("cannot write " + path.string() + ": vtkXMLPolyDataWriter failed");
-    }
-  });
+  // VTK renders into memory and the bytes go through write_file_atomically, where every write
+  // is checked: vtkXMLWriter's own file output does not report every failed write (a full disk
+  // left truncated frames under their final names).
+  vtkNew<vtkXMLPolyDataWriter> writer;
+  writer->SetInputData(poly);
+  writer->WriteToOutputStringOn();
+  writer->SetDataModeToAppended();
+  writer->SetCompressorTypeToZLib();
+  writer->SetHeaderTypeToUInt64(); // block sizes past 4 GiB for long solver outputs
+  if (writer->Write() != 1 || writer->GetErrorCode() != 0) {
+    throw std::runtime_error("cannot write " + path.string() +
+                             ": vtkXMLPolyDataWriter failed (VTK error code " +
+                             std::to_string(writer->GetErrorCode()) + ")");
+  }
+  write_file_atomically(path, writer->GetOutputString());
 }
 
 } // namespace fracture::output

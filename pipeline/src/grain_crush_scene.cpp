@@ -21,6 +21,7 @@
 #include "fracture/mesher/mesher.hpp"
 #include "fracture/mesher/outline.hpp"
 #include "fracture/output/atomic_file.hpp"
+#include "fracture/output/json_file.hpp"
 #include "fracture/output/csv_series.hpp"
 #include "fracture/solver/fragment_world.hpp"
 #include "fracture/solver/nscd.hpp"
@@ -378,7 +379,7 @@ void run_grain_crush_scene(const SceneConfig& config, const RunContext& context)
                       {"final.strain", "1 (platen displacement / initial column height)"},
                       {"final.stress", "Pa (T / (e W))"}, {"wall_time_s", "s"}, {"dt_s", "s"}};
   series.write(context.out_dir / "series.csv");
-  output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
+  output::write_json_atomically(context.out_dir / "summary.json", summary);
   if (context.interactive) {
     std::cerr << "grain_crush (" << scene.method << "): " << out.steps << " steps in " << out.wall_time
               << " s, broken fraction " << out.broken_fraction << ", strain " << out.strain << '\n';

@@ -13,6 +13,7 @@
 #include "fracture/pipeline/scenes.hpp"
 
 #include "fracture/output/atomic_file.hpp"
+#include "fracture/output/json_file.hpp"
 #include "fracture/output/csv_series.hpp"
 #include "fracture/solver/fragment_world.hpp"
 #include "fracture/solver/interface_law.hpp"
@@ -396,7 +397,7 @@ void run_interface_scene(const SceneConfig& config, const RunContext& context) {
                       {"max_interface_force_error", "1 (|solver force / load - 1|, max over steps)"}};
 
   series.write(context.out_dir / "series.csv");
-  output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
+  output::write_json_atomically(context.out_dir / "summary.json", summary);
 }
 
 } // namespace fracture::pipeline

@@ -19,6 +19,7 @@
 
 #include "fracture/mesher/mesher.hpp"
 #include "fracture/output/atomic_file.hpp"
+#include "fracture/output/json_file.hpp"
 #include "fracture/output/vtk_polydata.hpp"
 
 namespace fracture::pipeline {
@@ -171,7 +172,7 @@ void run_mesh(const MeshCommandOptions& options) {
   };
   output::write_vtp(out / "particles.vtp", particles_polydata(assembly, neighbours));
   output::write_vtp(out / "interfaces.vtp", interfaces_polydata(assembly));
-  output::write_file_atomically(out / "summary.json", summary.dump(2) + "\n");
+  output::write_json_atomically(out / "summary.json", summary);
   std::cout << assembly.particles.size() << " particles, " << assembly.interfaces.size()
             << " interfaces in " << assembly.grains.size() << " grain(s); results in "
             << (out / "summary.json").string() << '\n';

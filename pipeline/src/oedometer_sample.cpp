@@ -2,7 +2,7 @@
 // fracture/pipeline/oedometer.hpp.
 #include "fracture/pipeline/oedometer.hpp"
 
-#include "fracture/output/atomic_file.hpp"
+#include "fracture/output/json_file.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -78,7 +78,7 @@ void write_prepared_sample(const std::filesystem::path& file, const PreparedSamp
                           {"broken", f.broken}});
   }
   j["interfaces"] = std::move(interfaces);
-  output::write_file_atomically(file, j.dump() + "\n");
+  output::write_json_atomically(file, j, -1);
 }
 
 PreparedSample read_prepared_sample(const std::filesystem::path& file) {

@@ -29,6 +29,7 @@
 #include "fracture/mesher/outline_generator.hpp"
 #include "fracture/output/assembly_frames.hpp"
 #include "fracture/output/atomic_file.hpp"
+#include "fracture/output/json_file.hpp"
 #include "fracture/output/csv_series.hpp"
 #include "fracture/solver/fragment_world.hpp"
 #include "fracture/solver/nscd.hpp"
@@ -899,7 +900,7 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
       summary["completed"] = false;
       summary["stopped_in"] = "deposit";
       summary["stop_signal"] = stop.signal_number();
-      output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
+      output::write_json_atomically(context.out_dir / "summary.json", summary);
       return;
     }
     write_prepared_sample(sample_path, settled);
@@ -940,7 +941,7 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
                       {"broken_fraction", "1 (broken / interfaces_initial)"},
                       {"sample_height", "m"}, {"sample_width", "m"}, {"wall_time_s", "s"},
                       {"t_F", "s (F0f / |T_dot| = sigma_f S_mean / (stress_rate e W))"}};
-  output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
+  output::write_json_atomically(context.out_dir / "summary.json", summary);
   if (context.interactive) {
     std::cerr << "oedometer (" << s.method << "): " << summary["steps"] << " steps, strain "
               << summary["final"]["strain"] << ", nu " << summary["final"]["broken_fraction"]

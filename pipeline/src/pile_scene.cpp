@@ -8,6 +8,7 @@
 #include "scene_common.hpp"
 
 #include "fracture/output/atomic_file.hpp"
+#include "fracture/output/json_file.hpp"
 #include "fracture/output/csv_series.hpp"
 #include "fracture/solver/nscd.hpp"
 #include "fracture/solver/reference_pile.hpp"
@@ -155,7 +156,7 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
                                               p.store_impulses}};
   summary["final_state_hash"] = std::to_string(world.state_hash());
   output::write_file_atomically(context.out_dir / "series.csv", series.to_string());
-  output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
+  output::write_json_atomically(context.out_dir / "summary.json", summary);
   if (context.interactive) {
     std::cerr << "pile: " << scene.steps << " steps in " << wall << " s, " << contacts_final
               << " contact points, " << iterations / static_cast<double>(scene.steps)

@@ -6,6 +6,7 @@
 #include "fracture/pipeline/scenes.hpp"
 
 #include "fracture/output/atomic_file.hpp"
+#include "fracture/output/json_file.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -85,7 +86,7 @@ void run(RunOptions options) {
   if (!context.resume) {
     const nlohmann::json j = {
         {"scene", std::filesystem::absolute(options.scene).string()}, {"overrides", options.overrides}};
-    output::write_file_atomically(context.out_dir / kRunFile, j.dump(2) + "\n");
+    output::write_json_atomically(context.out_dir / kRunFile, j);
   }
   runner->second(config, context);
   std::cout << "results in " << context.out_dir.string() << "/summary.json\n";

@@ -18,6 +18,7 @@
 
 #include "fracture/mesher/outline_generator.hpp"
 #include "fracture/output/atomic_file.hpp"
+#include "fracture/output/json_file.hpp"
 
 namespace fracture::pipeline {
 namespace {
@@ -98,7 +99,7 @@ void run_generate(const ShapesGenerateOptions& options, const std::string& comma
       {"file", "outlines.wkt"},
   };
   output::write_file_atomically(out / "outlines.wkt", wkt);
-  output::write_file_atomically(out / "summary.json", summary.dump(2) + "\n");
+  output::write_json_atomically(out / "summary.json", summary);
   std::cout << outlines.size() << " outlines in " << (out / "outlines.wkt").string() << '\n';
 }
 

@@ -4,3 +4,4 @@ fracture_add_test(test_vtk_writer SOURCES test_vtk_writer.cpp
                   LIBS fracture_output VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS output)
 fracture_add_test(test_assembly_frames SOURCES test_assembly_frames.cpp
                   LIBS fracture_output VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS output)
+fracture_add_test(test_atomic_file SOURCES test_atomic_file.cpp LIBS fracture_output LABELS output)

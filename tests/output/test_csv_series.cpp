@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -63,6 +64,21 @@ TEST(AtomicFile, FailedWriteLeavesThePreviousFileIntact) {
   EXPECT_EQ(slurp(path), "new");
   EXPECT_THROW(write_file_atomically(dir / "missing_dir" / "x", "y"), std::runtime_error);
   std::filesystem::remove_all(dir);
+}
+
+TEST(CsvSeries, NonFiniteValueIsRefusedNamingTheColumnAndTheRow) {
+  CsvSeries series({{"time", "s"}, {"stress", "Pa"}});
+  series.add_row({0.1, 1.0});
+  try {
+    series.add_row({0.25, std::nan("")});
+    FAIL() << "a NaN was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("column 'stress [Pa]' is nan at row 2 (time = 0.25 s)"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(series.add_row({HUGE_VAL, 1.0}), std::runtime_error);
+  EXPECT_EQ(series.rows(), 1u); // the refused rows were not kept
 }
 
 } // namespace

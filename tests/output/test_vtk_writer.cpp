@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <cmath>
 #include <sstream>
 
 #include <vtkCellArray.h>
@@ -18,6 +19,8 @@
 #include <vtkPointData.h>
 #include <vtkPolyData.h>
 #include <vtkXMLPolyDataReader.h>
+
+#include "output/full_disk.hpp"
 
 namespace fracture::output {
 namespace {
@@ -147,6 +150,47 @@ TEST_F(VtkWriter, BadInputIsRefusedAndNoFileWritten) {
   bad.cell_data[2].components = 4; // 6 values are not 4-component tuples
   EXPECT_THROW(write_vtp(dir_ / "d.vtp", bad), std::invalid_argument);
   EXPECT_EQ(files_in_dir(), 0u);
+}
+
+// A frame of 20000 squares compresses to well over 4 KiB, so a 4 KiB file-size cap is a disk
+// that fills up in the middle of the frame.
+VtkPolyData many_squares() {
+  VtkPolyData data;
+  data.kind = VtkCellKind::polygons;
+  std::vector<double> area;
+  for (int k = 0; k < 20000; ++k) {
+    const double x = 1.37 * k;
+    const auto first = static_cast<std::int64_t>(data.points.size());
+    data.points.insert(data.points.end(), {{x, 0, 0}, {x + 1, 0.3, 0}, {x + 1, 1, 0}, {x, 1.7, 0}});
+    data.cells.push_back({first, first + 1, first + 2, first + 3});
+    area.push_back(std::sin(x));
+  }
+  data.cell_data = {{"area", 1, area}};
+  return data;
+}
+
+TEST_F(VtkWriter, FullDiskLeavesNoTruncatedFrameAndNamesTheFile) {
+  const auto path = dir_ / "particles_000004.vtp";
+  write_vtp(path, two_squares());
+  const auto before = std::filesystem::file_size(path);
+  std::string message;
+  {
+    testing::FullDisk full(4096);
+    try {
+      write_vtp(path, many_squares());
+    } catch (const std::runtime_error& e) {
+      message = e.what();
+    }
+  }
+  EXPECT_NE(message.find(path.string()), std::string::npos) << message;
+  EXPECT_EQ(std::filesystem::file_size(path), before); // the previous frame, whole
+  EXPECT_EQ(read(path)->GetNumberOfPolys(), 2);
+  EXPECT_EQ(files_in_dir(), 1u);
+  {
+    testing::FullDisk full(4096);
+    EXPECT_THROW(write_vtp(dir_ / "new.vtp", many_squares()), std::runtime_error);
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "new.vtp"));
 }
 
 TEST_F(VtkWriter, UnwritableDirectoryIsAnError) {

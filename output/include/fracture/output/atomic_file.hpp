@@ -1,26 +1,46 @@
 // Files that are either complete or absent: content goes to a temporary file in the same
-// directory, is flushed, then renamed over the target (rename is atomic on POSIX). An
-// interrupted run therefore never leaves a half-written result behind.
+// directory, is written with every write checked, fsync'ed, closed (checked too: some file
+// systems report a full disk only there), then renamed over the target (rename is atomic on
+// POSIX) and the directory is fsync'ed so the rename survives a crash. Any failure removes the
+// temporary, leaves the target as it was, and throws std::runtime_error naming the target
+// file and the system's reason ("No space left on device"). A run that is killed between
+// creating a temporary and renaming it leaves an orphan "<name>.tmp.<pid>.<n>";
+// remove_orphan_temporaries() clears them (`fracture run --resume` does).
+//
+// Everything goes through plain POSIX calls rather than std::ofstream, whose buffered writes
+// can fail silently at close; content is built in memory first (frames, series and summaries
+// are at most a few tens of MB).
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
 #include <string_view>
+#include <vector>
 
 namespace fracture::output {
 
 /// Writes `content` to `path` atomically. Throws std::runtime_error naming the path on failure.
 void write_file_atomically(const std::filesystem::path& path, std::string_view content);
 
-/// Calls `fill` with a stream to a temporary file, then renames it to `path`. If `fill`
-/// throws, the temporary file is removed and `path` is left as it was.
+/// Calls `fill` with an in-memory stream, then writes what it produced atomically to `path`.
+/// If `fill` throws (or leaves the stream failed), `path` is left as it was.
 void write_stream_atomically(const std::filesystem::path& path,
                              const std::function<void(std::ostream&)>& fill);
 
-/// Atomic write for producers that only take a file name (VTK writers): `produce` writes the
-/// file it is given, which is then renamed to `path`.
+/// Atomic write for producers that only take a file name: `produce` writes the file it is
+/// given, which is then fsync'ed and renamed to `path`. The producer must report its own
+/// write errors by throwing (a truncated temporary cannot be told from a complete one).
 void write_via_temporary(const std::filesystem::path& path,
                          const std::function<void(const std::filesystem::path&)>& produce);
+
+/// True for a name this module gives its temporaries: "<name>.tmp.<pid>.<counter>".
+bool is_temporary_name(std::string_view file_name);
+
+/// Removes every temporary (is_temporary_name) under `directory`, recursively, and returns
+/// the paths removed. For a directory no process is writing to (the caller holds its lock).
+std::vector<std::filesystem::path>
+remove_orphan_temporaries(const std::filesystem::path& directory);
 
 } // namespace fracture::output

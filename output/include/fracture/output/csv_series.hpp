@@ -18,7 +18,9 @@ class CsvSeries {
 public:
   explicit CsvSeries(std::vector<Column> columns);
 
-  /// Appends one row; throws std::invalid_argument if its size differs from the header's.
+  /// Appends one row; throws std::invalid_argument if its size differs from the header's, and
+  /// std::runtime_error naming the column and the row (with the first column's value, the time)
+  /// if a value is NaN or infinite.
   void add_row(const std::vector<double>& values);
 
   std::size_t rows() const { return values_.size() / columns_.size(); }

@@ -1,7 +1,8 @@
 // VTK XML poly data (.vtp) from plain arrays, for ParaView: polygons (particles), lines
 // (interfaces, contacts) or vertices (points), each with named cell and point data. The file is
-// written by VTK 9's vtkXMLPolyDataWriter (binary, appended, zlib-compressed) to a temporary
-// file and renamed into place, so a reader never sees a half-written frame.
+// rendered by VTK 9's vtkXMLPolyDataWriter (binary, appended, zlib-compressed) into memory and
+// written through write_file_atomically, so a reader never sees a half-written frame and a
+// full disk is an error naming the file.
 //
 // The types are plain on purpose: the mesher, the solver outputs and the tests fill them
 // without including VTK, which stays inside output/src.
