@@ -1,6 +1,7 @@
 # mesher/: grain outlines to glued-particle assemblies (CGAL inside, plain types outside).
 add_library(fracture_mesher
   src/geometry.cpp
+  src/input_file.cpp
   src/random.cpp
   src/outline.cpp
   src/outline_generator.cpp

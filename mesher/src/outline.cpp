@@ -4,13 +4,13 @@
 // that touching edges are caught however close to degenerate they are.
 #include "fracture/mesher/outline.hpp"
 
+#include "fracture/mesher/input_file.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -141,6 +141,10 @@ private:
       if (pos_ < text_.size() && text_[pos_] != ',' && text_[pos_] != ')') {
         fail("expected ',' or ')' after the point " + format_point({x, y}) + ", found " + found() +
              " (only 2D coordinates x y are read)");
+      }
+      if (points.size() == max_outline_vertices) {
+        fail("a ring has more than " + std::to_string(max_outline_vertices) +
+             " vertices (the limit per outline: validation is quadratic in the count)");
       }
       points.push_back({x, y});
     } while (take(','));
@@ -310,7 +314,7 @@ bool is_convex(const std::vector<Point>& polygon, std::size_t* reflex_vertex) {
 }
 
 std::vector<Outline> parse_outlines(std::string_view text, std::string_view origin) {
-  const std::vector<RawPolygon> raw = WktParser(text, origin).parse();
+  const std::vector<RawPolygon> raw = WktParser(without_utf8_bom(text), origin).parse();
   if (raw.empty()) throw MesherError(std::string(origin) + ": no POLYGON in the file");
   std::vector<Outline> outlines;
   outlines.reserve(raw.size());
@@ -327,12 +331,13 @@ std::vector<Outline> parse_outlines(std::string_view text, std::string_view orig
 }
 
 std::vector<Outline> read_outlines(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw MesherError(file.string() + ": cannot open the outline file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw MesherError(file.string() + ": cannot read the outline file");
-  return parse_outlines(text.str(), file.string());
+  std::string text;
+  try {
+    text = read_input_file(file, "outline file");
+  } catch (const std::runtime_error& e) {
+    throw MesherError(e.what());
+  }
+  return parse_outlines(text, file.string());
 }
 
 std::string to_wkt(const std::vector<Point>& polygon) {

@@ -1,6 +1,8 @@
 // `fracture`: from grain outlines to crushed samples. Each subcommand lives in its own file;
-// errors reach here as exceptions and leave with a one-line message and exit code 1.
+// errors reach here as exceptions and leave with a one-line message and one of the exit
+// statuses of exit_status.hpp (1 error, 2 usage, 3 stopped by a signal).
 #include "fracture/pipeline/commands.hpp"
+#include "fracture/pipeline/exit_status.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -8,18 +10,24 @@
 #include <iostream>
 
 int main(int argc, char** argv) {
+  using namespace fracture::pipeline;
   CLI::App app{"fracture: rigid particles glued by damaging interfaces (NSCD)"};
   app.require_subcommand(1);
-  fracture::pipeline::add_run_command(app);
-  fracture::pipeline::add_mesh_command(app);
-  fracture::pipeline::add_shapes_command(app);
+  add_run_command(app);
+  add_mesh_command(app);
+  add_shapes_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version arrive here too, with CLI11's status 0.
+    return app.exit(e) == 0 ? exit_ok : exit_usage;
+  } catch (const RunStopped& e) {
+    // Printed whether or not stderr is a terminal: scripts need the hint as much as people.
+    std::cerr << "fracture: " << e.what() << '\n';
+    return exit_stopped;
   } catch (const std::exception& e) {
     std::cerr << "fracture: error: " << e.what() << '\n';
-    return 1;
+    return exit_error;
   }
-  return 0;
+  return exit_ok;
 }

@@ -1,8 +1,12 @@
 // `fracture run SCENE.toml [--set KEY=VALUE]... [--out DIR]`: reads the scene, picks the
 // runner for its `kind`, and lets it write its results into DIR (default runs/<scene name>).
 // The command is kept as DIR/run.json; `fracture run --resume DIR` repeats it on the same DIR
-// for the kinds that checkpoint (oedometer).
+// for the kinds that checkpoint (oedometer). The directory is locked for the whole run and a new
+// run refuses a directory holding another run unless --force (run_control.hpp); a run stopped by
+// a signal ends with RunStopped, which main turns into exit status 3 (exit_status.hpp).
 #include "fracture/pipeline/commands.hpp"
+#include "fracture/pipeline/exit_status.hpp"
+#include "fracture/pipeline/run_control.hpp"
 #include "fracture/pipeline/scenes.hpp"
 
 #include "fracture/output/atomic_file.hpp"
@@ -11,8 +15,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <fstream>
-
+#include <csignal>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -41,28 +44,44 @@ struct RunOptions {
   std::vector<std::string> overrides;
   std::string out;
   std::string resume; ///< run directory to continue
+  bool force = false; ///< clear a previous run in the run directory
 };
 
-// The command that started a run, kept in its directory so that --resume can repeat it.
-const char* const kRunFile = "run.json";
+std::string signal_name(int signal_number) {
+  switch (signal_number) {
+  case SIGINT:
+    return "SIGINT";
+  case SIGTERM:
+    return "SIGTERM";
+  default:
+    return "signal " + std::to_string(signal_number);
+  }
+}
 
 void run(RunOptions options) {
-  if (!options.resume.empty()) {
-    if (!options.scene.empty() || !options.overrides.empty() || !options.out.empty()) {
+  const bool resume = !options.resume.empty();
+  if (resume) {
+    if (!options.scene.empty() || !options.overrides.empty() || !options.out.empty() ||
+        options.force) {
       throw ConfigError("--resume DIR takes the scene and overrides from DIR/run.json; give no "
-                        "scene, --set or --out with it");
-    }
-    const std::filesystem::path file = std::filesystem::path(options.resume) / kRunFile;
-    std::ifstream in(file);
-    if (!in) throw ConfigError("--resume: " + file.string() + " not found (not a run directory)");
-    try {
-      const nlohmann::json j = nlohmann::json::parse(in);
-      options.scene = j.at("scene").get<std::string>();
-      options.overrides = j.at("overrides").get<std::vector<std::string>>();
-    } catch (const nlohmann::json::exception& e) {
-      throw ConfigError("--resume: " + file.string() + " is malformed: " + e.what());
+                        "scene, --set, --out or --force with it");
     }
     options.out = options.resume;
+  }
+  // The run directory is locked before anything in it is read or written, so two runs never
+  // see each other's half-done state.
+  std::filesystem::path out_dir;
+  if (resume) out_dir = options.out;
+  std::unique_ptr<RunDirectoryLock> lock;
+  if (resume) {
+    lock = std::make_unique<RunDirectoryLock>(out_dir);
+    try {
+      const RunRecord record = read_run_record(out_dir);
+      options.scene = record.scene;
+      options.overrides = record.overrides;
+    } catch (const std::runtime_error& e) {
+      throw ConfigError("--resume: " + std::string(e.what()));
+    }
   }
   if (options.scene.empty()) throw ConfigError("a scene file (or --resume DIR) is required");
   const SceneConfig config = SceneConfig::load(options.scene, options.overrides);
@@ -73,22 +92,45 @@ void run(RunOptions options) {
     for (const auto& [name, _] : scene_kinds()) known += (known.empty() ? "" : ", ") + name;
     config.fail("kind", "unknown scene kind '" + kind + "': expected one of " + known);
   }
-  RunContext context;
-  context.out_dir = options.out.empty()
-                        ? std::filesystem::path("runs") / std::filesystem::path(options.scene).stem()
-                        : std::filesystem::path(options.out);
-  context.interactive = ::isatty(STDERR_FILENO) != 0;
-  context.resume = !options.resume.empty();
-  if (context.resume && kind != "oedometer") {
+  if (resume && kind != "oedometer") {
     config.fail("kind", "scene kind '" + kind + "' cannot be resumed (only oedometer runs can)");
   }
-  std::filesystem::create_directories(context.out_dir);
-  if (!context.resume) {
-    const nlohmann::json j = {
-        {"scene", std::filesystem::absolute(options.scene).string()}, {"overrides", options.overrides}};
-    output::write_json_atomically(context.out_dir / kRunFile, j);
+  RunContext context;
+  context.out_dir = options.out.empty() ? std::filesystem::path("runs") /
+                                              std::filesystem::path(options.scene).stem()
+                                        : std::filesystem::path(options.out);
+  context.interactive = ::isatty(STDERR_FILENO) != 0;
+  context.resume = resume;
+  if (!resume) {
+    std::filesystem::create_directories(context.out_dir);
+    lock = std::make_unique<RunDirectoryLock>(context.out_dir);
   }
+  const std::vector<std::filesystem::path> removed =
+      prepare_run_directory(context.out_dir, resume          ? RunDirectoryMode::resume
+                                             : options.force ? RunDirectoryMode::force
+                                                             : RunDirectoryMode::fresh);
+  if (resume && !removed.empty()) {
+    std::cerr << "fracture: --resume: removed " << removed.size()
+              << " unfinished temporary file(s) left by the interrupted run\n";
+  } else if (!removed.empty()) {
+    std::cerr << "fracture: --force: cleared the previous run in " << context.out_dir.string()
+              << " (" << removed.size() << " entries)\n";
+  }
+  if (!resume) {
+    const nlohmann::json j = {{"scene", std::filesystem::absolute(options.scene).string()},
+                              {"overrides", options.overrides}};
+    output::write_json_atomically(context.out_dir / run_record_file, j);
+  }
+  StopSignal::clear();
   runner->second(config, context);
+  if (const int signal_number = StopSignal::received(); signal_number != 0) {
+    std::string message = "stopped by " + signal_name(signal_number) + "; results so far in " +
+                          context.out_dir.string();
+    if (kind == "oedometer") {
+      message += "; continue with: fracture run --resume " + context.out_dir.string();
+    }
+    throw RunStopped(message);
+  }
   std::cout << "results in " << context.out_dir.string() << "/summary.json\n";
 }
 
@@ -103,6 +145,9 @@ void add_run_command(CLI::App& app) {
                   "(a bare word is a string); repeatable")
       ->take_all();
   cmd->add_option("--out", options->out, "Run directory (default runs/<scene name>)");
+  cmd->add_flag("--force", options->force,
+                "Clear the run directory first when it holds an earlier run (its results are "
+                "deleted)");
   cmd->add_option("--resume", options->resume,
                   "Continue the interrupted run in DIR (oedometer scenes) from its checkpoint")
       ->check(CLI::ExistingDirectory);

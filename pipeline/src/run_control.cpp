@@ -1,9 +1,21 @@
 #include "fracture/pipeline/run_control.hpp"
 
 #include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "fracture/mesher/input_file.hpp"
+#include "fracture/output/atomic_file.hpp"
 
 namespace fracture::pipeline {
 namespace {
@@ -31,9 +43,113 @@ StopSignal::~StopSignal() {
   std::signal(SIGTERM, SIG_DFL);
 }
 
-bool StopSignal::requested() const { return g_signal.load() != 0; }
-int StopSignal::signal_number() const { return g_signal.load(); }
-void StopSignal::simulate(int signal_number) { g_signal = signal_number; }
+bool StopSignal::requested() const {
+  return g_signal.load() != 0;
+}
+int StopSignal::signal_number() const {
+  return g_signal.load();
+}
+void StopSignal::simulate(int signal_number) {
+  g_signal = signal_number;
+}
+int StopSignal::received() {
+  return g_signal.load();
+}
+void StopSignal::clear() {
+  g_signal = 0;
+}
+
+RunDirectoryLock::RunDirectoryLock(const std::filesystem::path& directory) {
+  const std::filesystem::path file = directory / run_lock_file;
+  fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (fd_ < 0) {
+    throw std::runtime_error("cannot lock the run directory " + directory.string() + ": " +
+                             file.string() + ": " + std::strerror(errno));
+  }
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int error = errno;
+    char pid[32] = {};
+    const ::ssize_t n = ::pread(fd_, pid, sizeof pid - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    if (error != EWOULDBLOCK) {
+      throw std::runtime_error("cannot lock the run directory " + directory.string() + ": " +
+                               std::strerror(error));
+    }
+    std::string holder = n > 0 ? std::string(pid, static_cast<std::size_t>(n)) : "";
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+    throw std::runtime_error("run directory " + directory.string() +
+                             " is in use by another fracture run (pid " +
+                             (holder.empty() ? std::string("unknown") : holder) +
+                             "); wait for it to end or choose another --out");
+  }
+  // Ours: record the pid for the message above (best effort, the lock is what counts).
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 ||
+      ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<::ssize_t>(pid.size())) {
+    // A lock file we cannot write still locks.
+  }
+}
+
+RunDirectoryLock::~RunDirectoryLock() {
+  if (fd_ >= 0) ::close(fd_); // releases the flock
+}
+
+std::vector<std::filesystem::path> prepare_run_directory(const std::filesystem::path& directory,
+                                                         RunDirectoryMode mode) {
+  if (mode == RunDirectoryMode::resume) return output::remove_orphan_temporaries(directory);
+  std::vector<std::filesystem::path> others; // besides run.lock and run.json
+  bool has_record = false;
+  for (const auto& entry : std::filesystem::directory_iterator(directory)) {
+    const std::string name = entry.path().filename().string();
+    if (name == run_lock_file) continue;
+    if (name == run_record_file) {
+      has_record = true;
+      continue;
+    }
+    others.push_back(entry.path());
+  }
+  if (others.empty()) return {};
+  if (!has_record) {
+    throw std::runtime_error(
+        "run directory " + directory.string() + " is not empty (" + std::to_string(others.size()) +
+        (others.size() == 1 ? " entry: " : " entries, e.g. ") + others.front().filename().string() +
+        ") and holds no run (no run.json); choose an empty or new "
+        "--out (--force only clears directories of earlier runs)");
+  }
+  if (mode == RunDirectoryMode::fresh) {
+    throw std::runtime_error("run directory " + directory.string() +
+                             " holds another run (run.json and " + std::to_string(others.size()) +
+                             " other entries); give --force to clear it, --resume " +
+                             directory.string() + " to continue it, or choose another --out");
+  }
+  for (const std::filesystem::path& p : others) std::filesystem::remove_all(p);
+  std::filesystem::remove(directory / run_record_file);
+  return others;
+}
+
+RunRecord parse_run_record(std::string_view text, const std::string& origin) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(mesher::without_utf8_bom(text));
+    RunRecord r;
+    r.scene = j.at("scene").get<std::string>();
+    r.overrides = j.at("overrides").get<std::vector<std::string>>();
+    if (r.scene.empty()) throw std::runtime_error(origin + ": 'scene' is empty");
+    return r;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(origin + " is malformed: " + e.what() +
+                             " (expected {\"scene\": \"FILE\", \"overrides\": [\"KEY=VALUE\", "
+                             "...]})");
+  }
+}
+
+RunRecord read_run_record(const std::filesystem::path& directory) {
+  const std::filesystem::path file = directory / run_record_file;
+  if (!std::filesystem::exists(file)) {
+    throw std::runtime_error(file.string() + " not found (not a run directory)");
+  }
+  return parse_run_record(mesher::read_input_file(file, "run record"), file.string());
+}
 
 std::string format_duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0) return "?";

@@ -1,8 +1,11 @@
 #include "fracture/pipeline/scene_config.hpp"
 
+#include <cctype>
 #include <cmath>
-#include <fstream>
+#include <cstdio>
 #include <sstream>
+
+#include "fracture/mesher/input_file.hpp"
 
 namespace fracture::pipeline {
 namespace {
@@ -53,8 +56,46 @@ toml::table parse_override_value(const std::string& value) {
   }
 }
 
+// The assignment as it can be printed on one line: control characters as \n, \r, \xNN.
+std::string printable(std::string_view text) {
+  std::string out;
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (u < 0x20 || u == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", u);
+      out += hex;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+bool is_bare_key(std::string_view segment) {
+  if (segment.empty()) return false;
+  for (const char c : segment) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-') return false;
+  }
+  return true;
+}
+
 void apply_override(toml::table& root, const std::string& assignment,
                     std::set<std::string, std::less<>>& overridden) {
+  // One --set is exactly one key and one value: a line break would let TOML read a second
+  // assignment from the value, which used to be dropped silently.
+  for (const char c : assignment) {
+    const auto u = static_cast<unsigned char>(c);
+    if ((u < 0x20 && c != '\t') || u == 0x7f) {
+      throw ConfigError("--set " + printable(assignment) +
+                        ": holds a line break or control character; one --set sets exactly "
+                        "one key to one value (give each key its own --set)");
+    }
+  }
   const std::size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
     throw ConfigError("--set " + assignment + ": expected KEY=VALUE (for example "
@@ -62,9 +103,15 @@ void apply_override(toml::table& root, const std::string& assignment,
   }
   const std::string key = assignment.substr(0, eq);
   const std::vector<std::string> parts = split_key(key);
+  for (const std::string& part : parts) {
+    if (!is_bare_key(part)) {
+      throw ConfigError("--set " + assignment + ": key segment '" + part +
+                        "' is not a bare TOML key (expected letters, digits, '_' or '-', "
+                        "segments separated by '.')");
+    }
+  }
   toml::table* table = &root;
   for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
-    if (parts[i].empty()) throw ConfigError("--set " + assignment + ": empty key segment");
     toml::node* child = table->get(parts[i]);
     if (!child) {
       table->insert_or_assign(parts[i], toml::table{});
@@ -77,6 +124,9 @@ void apply_override(toml::table& root, const std::string& assignment,
     table = child->as_table();
   }
   toml::table parsed = parse_override_value(assignment.substr(eq + 1));
+  if (parsed.size() != 1 || !parsed.get("value")) {
+    throw ConfigError("--set " + assignment + ": VALUE must be one TOML value");
+  }
   table->insert_or_assign(parts.back(), std::move(*parsed.get("value")));
   overridden.insert(key);
 }
@@ -102,7 +152,8 @@ SceneConfig SceneConfig::parse(std::string_view text, std::string origin,
   config.origin_ = std::move(origin);
   config.file_ = config.origin_;
   try {
-    config.table_ = toml::parse(text, config.origin_);
+    // A byte order mark is not TOML, but editors write one; the line numbers are unchanged.
+    config.table_ = toml::parse(mesher::without_utf8_bom(text), config.origin_);
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << config.origin_ << ":" << e.source().begin.line << ":" << e.source().begin.column
@@ -117,11 +168,13 @@ SceneConfig SceneConfig::parse(std::string_view text, std::string origin,
 
 SceneConfig SceneConfig::load(const std::filesystem::path& file,
                               const std::vector<std::string>& overrides) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw ConfigError(file.string() + ": cannot open scene file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  SceneConfig config = parse(text.str(), file.string(), overrides);
+  std::string text;
+  try {
+    text = mesher::read_input_file(file, "scene file");
+  } catch (const std::runtime_error& e) {
+    throw ConfigError(e.what());
+  }
+  SceneConfig config = parse(text, file.string(), overrides);
   config.file_ = file;
   return config;
 }

@@ -10,3 +10,4 @@ fracture_add_test(test_mesher SOURCES test_mesher.cpp LIBS fracture_mesher LABEL
 foreach(target test_outline test_poisson_disk test_mesher)
   target_compile_definitions(${target} PRIVATE FRACTURE_SHAPES_DIR="${PROJECT_SOURCE_DIR}/shapes")
 endforeach()
+fracture_add_test(test_input_file SOURCES test_input_file.cpp LIBS fracture_mesher LABELS mesher)

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "mesher/mesher_fixtures.hpp"
 
@@ -156,6 +157,38 @@ TEST(Outline, WktRoundTripIsExact) {
     EXPECT_EQ(back.vertices[k].x, o.vertices[k].x);
     EXPECT_EQ(back.vertices[k].y, o.vertices[k].y);
   }
+}
+
+std::string error_text(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(Outline, Utf8ByteOrderMarkIsAccepted) {
+  const auto outlines = parse_outlines("\xEF\xBB\xBFPOLYGON ((0 0, 1 0, 1 1, 0 1, 0 0))", "bom.wkt");
+  ASSERT_EQ(outlines.size(), 1u);
+  EXPECT_EQ(outlines[0].vertices.size(), 4u);
+  EXPECT_EQ(outlines[0].source, "bom.wkt:1: grain #1");
+}
+
+TEST(Outline, EndlessOutlineFileIsRefused) {
+  const std::string message = error_text([] { read_outlines("/dev/zero"); });
+  EXPECT_NE(message.find("/dev/zero: the outline file is larger than 256 MiB"), std::string::npos)
+      << message;
+}
+
+TEST(Outline, RingWithTooManyVerticesIsRefused) {
+  std::string wkt = "POLYGON ((";
+  for (std::size_t k = 0; k <= max_outline_vertices; ++k) wkt += std::to_string(k) + " 0, ";
+  wkt += "0 1))";
+  const std::string message = error_text([&] { parse_outlines(wkt, "big.wkt"); });
+  EXPECT_NE(message.find("big.wkt:1: unreadable WKT: a ring has more than 10000 vertices"),
+            std::string::npos)
+      << message;
 }
 
 } // namespace

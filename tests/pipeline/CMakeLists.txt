@@ -17,3 +17,7 @@ fracture_add_test(test_mesh_command SOURCES test_mesh_command.cpp
 add_dependencies(test_mesh_command fracture)
 target_compile_definitions(test_mesh_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>"
                                                      FRACTURE_SHAPES_DIR="${PROJECT_SOURCE_DIR}/shapes")
+# `fracture run` end to end: run directory lock, --force, --resume cleanup, exit statuses.
+fracture_add_test(test_run_command SOURCES test_run_command.cpp LIBS fracture_pipeline LABELS pipeline)
+target_compile_definitions(test_run_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
+add_dependencies(test_run_command fracture)

@@ -1,10 +1,15 @@
-// Clean stops and progress lines (pipeline/src/run_control.cpp).
+// Clean stops, progress lines, run directory locks and checks (pipeline/src/run_control.cpp).
 #include "fracture/pipeline/run_control.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <csignal>
+#include <fstream>
+#include <functional>
+#include <stdexcept>
+
+#include <unistd.h>
 
 namespace fracture::pipeline {
 namespace {
@@ -18,7 +23,11 @@ TEST(RunControl, SignalsSetTheStopFlagInsteadOfKilling) {
 }
 
 TEST(RunControl, FreshStopSignalStartsClear) {
-  { StopSignal first; StopSignal::simulate(SIGINT); EXPECT_TRUE(first.requested()); }
+  {
+    StopSignal first;
+    StopSignal::simulate(SIGINT);
+    EXPECT_TRUE(first.requested());
+  }
   StopSignal second;
   EXPECT_FALSE(second.requested());
 }
@@ -44,6 +53,131 @@ TEST(RunControl, ProgressLineIsSilentWhenNotInteractive) {
   const std::string text = testing::internal::GetCapturedStderr();
   EXPECT_NE(text.find("%"), std::string::npos) << text;
   EXPECT_EQ(text.back(), '\n');
+}
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("fracture_run_control_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(RunControl, ReceivedSignalOutlivesTheStopSignalUntilCleared) {
+  {
+    StopSignal stop;
+    StopSignal::simulate(SIGTERM);
+  }
+  EXPECT_EQ(StopSignal::received(), SIGTERM);
+  StopSignal::clear();
+  EXPECT_EQ(StopSignal::received(), 0);
+}
+
+TEST(RunDirectoryLock, SecondLockIsRefusedNamingTheDirectoryAndTheHoldersPid) {
+  const auto dir = fresh_dir("lock");
+  {
+    RunDirectoryLock first(dir);
+    // flock conflicts between two open files even within one process.
+    const std::string message = error_of([&] { RunDirectoryLock second(dir); });
+    EXPECT_NE(message.find("run directory " + dir.string() +
+                           " is in use by another fracture run (pid " + std::to_string(::getpid()) +
+                           ")"),
+              std::string::npos)
+        << message;
+  }
+  // Released with the holder: the stale run.lock file locks nothing.
+  EXPECT_TRUE(std::filesystem::exists(dir / run_lock_file));
+  EXPECT_NO_THROW(RunDirectoryLock again(dir));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunDirectory, FreshRunRefusesADirectoryHoldingAnotherRun) {
+  const auto dir = fresh_dir("another_run");
+  std::ofstream(dir / "run.json") << "{}";
+  std::ofstream(dir / "summary.json") << "{}";
+  std::filesystem::create_directories(dir / "vtk");
+  const std::string message =
+      error_of([&] { prepare_run_directory(dir, RunDirectoryMode::fresh); });
+  EXPECT_NE(message.find("run directory " + dir.string() + " holds another run"), std::string::npos)
+      << message;
+  EXPECT_NE(message.find("--force"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir / "summary.json"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunDirectory, ForceClearsAPreviousRunButKeepsTheLock) {
+  const auto dir = fresh_dir("force");
+  RunDirectoryLock lock(dir);
+  std::ofstream(dir / "run.json") << "{}";
+  std::ofstream(dir / "sample.json") << "{}";
+  std::filesystem::create_directories(dir / "vtk");
+  std::ofstream(dir / "vtk" / "particles_000000.vtp") << "<";
+  EXPECT_EQ(prepare_run_directory(dir, RunDirectoryMode::force).size(), 2u);
+  EXPECT_FALSE(std::filesystem::exists(dir / "sample.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "vtk"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "run.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir / run_lock_file));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunDirectory, ForceNeverClearsADirectoryThatIsNoRun) {
+  const auto dir = fresh_dir("not_a_run");
+  std::ofstream(dir / "thesis.tex") << "\\documentclass";
+  const std::string message =
+      error_of([&] { prepare_run_directory(dir, RunDirectoryMode::force); });
+  EXPECT_NE(message.find("is not empty (1 entry: thesis.tex) and holds no run"), std::string::npos)
+      << message;
+  EXPECT_TRUE(std::filesystem::exists(dir / "thesis.tex"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunDirectory, EmptyDirectoryOrOneWithOnlyAFailedRunsRecordIsReused) {
+  const auto dir = fresh_dir("reuse");
+  EXPECT_TRUE(prepare_run_directory(dir, RunDirectoryMode::fresh).empty());
+  std::ofstream(dir / "run.json") << "{}"; // a run that stopped on a bad key
+  EXPECT_TRUE(prepare_run_directory(dir, RunDirectoryMode::fresh).empty());
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunDirectory, ResumeRemovesOrphanTemporariesOnly) {
+  const auto dir = fresh_dir("resume");
+  std::filesystem::create_directories(dir / "vtk");
+  std::ofstream(dir / "checkpoint.json") << "{}";
+  std::ofstream(dir / "checkpoint.json.tmp.4242.7") << "{";
+  std::ofstream(dir / "vtk" / "walls_000002.vtp.tmp.4242.9") << "<";
+  EXPECT_EQ(prepare_run_directory(dir, RunDirectoryMode::resume).size(), 2u);
+  EXPECT_TRUE(std::filesystem::exists(dir / "checkpoint.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "checkpoint.json.tmp.4242.7"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunRecord, ReadsSceneAndOverridesAndNamesTheFileWhenMalformed) {
+  const RunRecord r =
+      parse_run_record(R"({"scene": "/s.toml", "overrides": ["a.b=1"]})", "run.json");
+  EXPECT_EQ(r.scene, "/s.toml");
+  ASSERT_EQ(r.overrides.size(), 1u);
+  EXPECT_EQ(r.overrides[0], "a.b=1");
+  EXPECT_NE(error_of([] {
+              parse_run_record(R"({"scene": 3, "overrides": []})", "d/run.json");
+            }).find("d/run.json is malformed"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { parse_run_record("{", "d/run.json"); }).find("d/run.json is malformed"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              parse_run_record(R"({"scene": "", "overrides": []})", "r.json");
+            }).find("'scene' is empty"),
+            std::string::npos);
+  EXPECT_NE(error_of([] { read_run_record("/nonexistent_dir"); }).find("not a run directory"),
+            std::string::npos);
 }
 
 } // namespace

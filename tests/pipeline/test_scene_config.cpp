@@ -82,5 +82,39 @@ TEST(SceneConfig, UnknownKeysInTheFileOrFromSetAreErrors) {
   EXPECT_NO_THROW(c.check_all_used());
 }
 
+TEST(SceneConfig, OneSetIsExactlyOneKeyAndOneValue) {
+  const std::string newline =
+      error_of([] { SceneConfig::parse(kScene, "scene.toml", {"material.r=0.5\nmaterial.m=2"}); });
+  EXPECT_NE(newline.find("--set material.r=0.5\\nmaterial.m=2: holds a line break"),
+            std::string::npos)
+      << newline;
+  EXPECT_NE(error_of([] { SceneConfig::parse(kScene, "s.toml", {"material.r=0.5\r"}); })
+                .find("line break"),
+            std::string::npos);
+  const std::string segment =
+      error_of([] { SceneConfig::parse(kScene, "s.toml", {"material..r=0.5"}); });
+  EXPECT_NE(segment.find("key segment '' is not a bare TOML key"), std::string::npos) << segment;
+  EXPECT_NE(error_of([] { SceneConfig::parse(kScene, "s.toml", {"material.r x=1"}); })
+                .find("not a bare TOML key"),
+            std::string::npos);
+  // A value followed by a comment is still one value.
+  const SceneConfig c = SceneConfig::parse(kScene, "s.toml", {"material.r=0.5 # half"});
+  EXPECT_DOUBLE_EQ(c.number("material.r", "1"), 0.5);
+  EXPECT_DOUBLE_EQ(c.number("material.m", "1"), 1.0);
+}
+
+TEST(SceneConfig, Utf8ByteOrderMarkIsAccepted) {
+  const SceneConfig c = SceneConfig::parse("\xEF\xBB\xBF" + std::string(kScene), "bom.toml");
+  EXPECT_EQ(c.string("kind"), "interface");
+  EXPECT_DOUBLE_EQ(c.number("material.r", "1"), 0.25);
+}
+
+TEST(SceneConfig, EndlessFileIsRefusedNotReadForever) {
+  // /dev/zero never ends: the read stops at the input cap (mesher/input_file.hpp).
+  const std::string message = error_of([] { SceneConfig::load("/dev/zero"); });
+  EXPECT_NE(message.find("/dev/zero: the scene file is larger than 256 MiB"), std::string::npos)
+      << message;
+}
+
 } // namespace
 } // namespace fracture::pipeline

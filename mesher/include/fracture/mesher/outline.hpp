@@ -15,6 +15,10 @@
 
 namespace fracture::mesher {
 
+/// The most vertices one outline may have (a WKT ring with more is refused): the
+/// self-intersection test is quadratic, and real grains have tens to hundreds.
+inline constexpr std::size_t max_outline_vertices = 10000;
+
 /// Any input the mesher cannot use; what() is the full message, ready to print.
 class MesherError : public std::runtime_error {
 public:
@@ -29,7 +33,9 @@ struct Outline {
 };
 
 /// Reads every POLYGON (and every polygon of a MULTIPOLYGON) in a WKT file, in file order.
-/// Throws MesherError if the file cannot be read, holds no polygon, or any polygon is bad.
+/// Throws MesherError if the file cannot be read or exceeds max_input_file_bytes
+/// (input_file.hpp), holds no polygon, or any polygon is bad. A UTF-8 byte order mark at the
+/// start is skipped.
 std::vector<Outline> read_outlines(const std::filesystem::path& file);
 
 /// Same from text; `origin` stands for the file name in messages.

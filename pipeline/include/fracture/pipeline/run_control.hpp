@@ -1,14 +1,26 @@
-// Long runs: a clean stop on Ctrl-C / SIGTERM, and a progress line on an interactive stderr.
+// Long runs: a clean stop on Ctrl-C / SIGTERM, a progress line on an interactive stderr, and
+// one run per run directory.
 //
 // StopSignal installs SIGINT and SIGTERM handlers for its lifetime; the handler only sets a flag
 // (async-signal-safe), which the scene's time loop polls between steps. The loop then writes its
 // outputs (each atomically) and a checkpoint, so an interrupted run leaves only valid files and
 // can be resumed. A second signal while stopping restores the default action (kill).
+//
+// A run directory belongs to one run at a time: RunDirectoryLock holds an flock on DIR/run.lock
+// (which records the holder's pid) for the whole run, so a second run into the same directory
+// is refused while the first is alive, and the lock goes away with the process however it
+// ends (flock locks are released by the kernel; a stale run.lock file locks nothing).
+// prepare_run_directory() then refuses to mix runs: a new run needs an empty directory, or one
+// that holds only a previous run's run.json; --force clears a previous run; --resume keeps it
+// and removes the orphan temporaries a kill may have left.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <string>
+#include <string_view>
+#include <vector>
 
 namespace fracture::pipeline {
 
@@ -25,7 +37,52 @@ public:
   int signal_number() const;
   /// Tests: behave as if a signal had arrived.
   static void simulate(int signal_number);
+  /// The signal received by the latest StopSignal (0 if none), still readable after it is
+  /// gone: `fracture run` asks it once the scene has returned.
+  static int received();
+  /// Forgets a received signal (before a run starts).
+  static void clear();
 };
+
+/// An exclusive lock on a run directory, held until destruction. Throws std::runtime_error
+/// naming the directory and the holder's pid when another process holds it.
+class RunDirectoryLock {
+public:
+  explicit RunDirectoryLock(const std::filesystem::path& directory);
+  ~RunDirectoryLock();
+  RunDirectoryLock(const RunDirectoryLock&) = delete;
+  RunDirectoryLock& operator=(const RunDirectoryLock&) = delete;
+
+private:
+  int fd_ = -1;
+};
+
+/// The lock file's name inside a run directory.
+inline constexpr const char* run_lock_file = "run.lock";
+/// The command that started a run, kept in its directory so that --resume can repeat it.
+inline constexpr const char* run_record_file = "run.json";
+
+enum class RunDirectoryMode { fresh, force, resume };
+
+/// Makes `directory` ready for a run (the caller holds its lock). fresh: the directory must be
+/// empty, or hold nothing but run.json (a run that failed before writing results); anything
+/// else is refused, naming the directory and what it holds. force: a directory holding a
+/// previous run (run.json) is emptied first; a non-empty directory that is no run directory is
+/// still refused (--force never deletes files fracture did not write). resume: orphan
+/// temporaries are removed; returns the paths removed.
+std::vector<std::filesystem::path> prepare_run_directory(const std::filesystem::path& directory,
+                                                         RunDirectoryMode mode);
+
+/// What run.json holds: the scene file (absolute) and the --set overrides.
+struct RunRecord {
+  std::string scene;
+  std::vector<std::string> overrides;
+};
+
+/// Parses run.json text; throws std::runtime_error naming `origin` for malformed content.
+RunRecord parse_run_record(std::string_view text, const std::string& origin);
+/// Reads DIR/run.json (size-capped like every input file).
+RunRecord read_run_record(const std::filesystem::path& directory);
 
 /// Prints "\r 42.0 %  t = 1.234 s  1234 steps/s  ETA 0:01:23  nu = 0.0123" at most every
 /// `interval` seconds, to stderr, only when `enabled` (an interactive terminal).

@@ -1,0 +1,208 @@
+// `fracture run` end to end (pipeline/src/run_command.cpp, main.cpp): one run per directory,
+// --force, --resume clearing orphan temporaries, and the exit statuses of exit_status.hpp.
+// Runs the fracture executable; no test depends on timing (the stopped run is signalled once
+// its loading stage has started, whenever that is).
+#include "fracture/pipeline/exit_status.hpp"
+#include "fracture/pipeline/run_control.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace fracture::pipeline {
+namespace {
+
+const std::string kScenes = std::string(FRACTURE_SOURCE_DIR) + "/pipeline/scenes/";
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("fracture_run_cmd_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Exit status of `fracture ARGS`, stdout and stderr into `log`.
+int run_cli(const std::string& args, const std::filesystem::path& log) {
+  const std::string cmd = std::string(FRACTURE_EXE) + " " + args + " > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string interface_run(const std::filesystem::path& out) {
+  return "run " + kScenes + "interface_tension.toml --out " + out.string();
+}
+
+TEST(RunCommand, SecondRunIntoARunDirectoryIsRefusedUnlessForced) {
+  const auto dir = fresh_dir("second");
+  const auto log = dir / "log.txt";
+  const auto out = dir / "run";
+  ASSERT_EQ(run_cli(interface_run(out), log), exit_ok) << slurp(log);
+  std::ofstream(out / "sample.json") << "{}"; // as if an oedometer had run here before
+  EXPECT_EQ(run_cli(interface_run(out), log), exit_error);
+  EXPECT_NE(slurp(log).find("run directory " + out.string() + " holds another run"),
+            std::string::npos)
+      << slurp(log);
+  EXPECT_TRUE(std::filesystem::exists(out / "sample.json")); // nothing was touched
+  EXPECT_EQ(run_cli(interface_run(out) + " --force", log), exit_ok) << slurp(log);
+  EXPECT_NE(slurp(log).find("--force: cleared the previous run in " + out.string()),
+            std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(out / "sample.json")); // the old run's file is gone
+  EXPECT_TRUE(std::filesystem::exists(out / "summary.json"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunCommand, RunDirectoryInUseIsRefusedNamingTheHolder) {
+  const auto dir = fresh_dir("in_use");
+  const auto log = dir / "log.txt";
+  const auto out = dir / "run";
+  std::filesystem::create_directories(out);
+  RunDirectoryLock held(out); // this test process plays the running fracture
+  EXPECT_EQ(run_cli(interface_run(out), log), exit_error);
+  EXPECT_NE(slurp(log).find("run directory " + out.string() +
+                            " is in use by another fracture run (pid " +
+                            std::to_string(::getpid()) + ")"),
+            std::string::npos)
+      << slurp(log);
+  EXPECT_FALSE(std::filesystem::exists(out / "summary.json"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunCommand, UsageErrorsExitTwoAndBadInputOne) {
+  const auto dir = fresh_dir("usage");
+  const auto log = dir / "log.txt";
+  EXPECT_EQ(run_cli("run --no-such-option", log), exit_usage);
+  EXPECT_EQ(run_cli("run /no/such/scene.toml", log), exit_usage); // CLI11's file check
+  EXPECT_EQ(run_cli(interface_run(dir / "a") + " --set material.r=1.5", log), exit_error);
+  EXPECT_EQ(
+      run_cli(interface_run(dir / "b") + " --set \"$(printf 'material.r=0.5\\nmaterial.m=2')\"",
+              log),
+      exit_error);
+  EXPECT_NE(slurp(log).find("one --set sets exactly one key to one value"), std::string::npos)
+      << slurp(log);
+  EXPECT_EQ(run_cli("--help", log), exit_ok);
+  std::filesystem::remove_all(dir);
+}
+
+// The oedometer settings of tests/pipeline/test_oedometer.cpp's tiny sample.
+const std::vector<std::string> kTiny = {"grains.count=3",
+                                        "box.width=0.13",
+                                        "grains.particle_size=0.012",
+                                        "material.sigma0=0.2e6",
+                                        "material.eta=0.2",
+                                        "loading.hold_stress=150e3",
+                                        "solver.hinges=\"joint\"",
+                                        "output.interval=0.01",
+                                        "output.frame_interval=0.1",
+                                        "output.checkpoint_interval=0.2",
+                                        "output.pictures=false",
+                                        "solver.tolerance=1e-4",
+                                        "solver.max_iterations=200"};
+
+std::vector<std::string> oedometer_args(const std::filesystem::path& out,
+                                        const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {FRACTURE_EXE, "run", kScenes + "oedometer_small.toml", "--out",
+                                   out.string()};
+  for (const auto& list : {kTiny, extra}) {
+    for (const std::string& o : list) {
+      args.push_back("--set");
+      args.push_back(o);
+    }
+  }
+  return args;
+}
+
+TEST(RunCommand, StoppedRunExitsThreeAndPrintsTheResumeHintWithoutATerminal) {
+  const auto dir = fresh_dir("stopped");
+  const auto out = dir / "run";
+  const auto log = dir / "log.txt";
+  // Long enough that it cannot end before the signal, whatever the machine.
+  const std::vector<std::string> args = oedometer_args(out, {"loading.duration=1000"});
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, STDOUT_FILENO);
+    ::dup2(fd, STDERR_FILENO); // a file, not a terminal
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  // The first frame is written once the loading has started, well after the signal handlers
+  // are installed. Bounded wait, so a broken run fails the test instead of hanging it.
+  int status = 0;
+  bool exited = false;
+  for (int k = 0; k < 6000 && !std::filesystem::exists(out / "vtk" / "series.pvd"); ++k) {
+    if (::waitpid(child, &status, WNOHANG) == child) {
+      exited = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_FALSE(exited) << "fracture ended before it was signalled:\n" << slurp(log);
+  ::kill(child, SIGTERM);
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status)) << slurp(log);
+  EXPECT_EQ(WEXITSTATUS(status), exit_stopped) << slurp(log);
+  const std::string text = slurp(log);
+  EXPECT_NE(text.find("stopped by SIGTERM; results so far in " + out.string() +
+                      "; continue with: fracture run --resume " + out.string()),
+            std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("results in "), std::string::npos) << text; // no success line
+  EXPECT_TRUE(std::filesystem::exists(out / "checkpoint.json"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunCommand, ResumeRemovesTheOrphanTemporariesOfAKilledRun) {
+  const auto dir = fresh_dir("orphans");
+  const auto out = dir / "run";
+  const auto log = dir / "log.txt";
+  std::string command;
+  for (const std::string& a :
+       oedometer_args(out, {"output.stop_at_step=20", "loading.duration=0.02"})) {
+    command += "'" + a + "' ";
+  }
+  ASSERT_EQ(std::system((command + "> " + log.string() + " 2>&1").c_str()), 0) << slurp(log);
+  // What a kill between creating and renaming a temporary leaves behind.
+  std::ofstream(out / "series.csv.tmp.999999.0") << "time [s]";
+  std::ofstream(out / "vtk" / "particles_000009.vtp.tmp.999999.1") << "<VTK";
+  ASSERT_EQ(run_cli("run --resume " + out.string(), log), exit_ok) << slurp(log);
+  EXPECT_NE(slurp(log).find("removed 2 unfinished temporary file(s)"), std::string::npos)
+      << slurp(log);
+  EXPECT_FALSE(std::filesystem::exists(out / "series.csv.tmp.999999.0"));
+  EXPECT_FALSE(std::filesystem::exists(out / "vtk" / "particles_000009.vtp.tmp.999999.1"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(RunCommand, ResumeWithForceOrAnotherSceneIsRefused) {
+  const auto dir = fresh_dir("resume_args");
+  const auto log = dir / "log.txt";
+  EXPECT_EQ(run_cli("run --resume " + dir.string() + " --force", log), exit_error);
+  EXPECT_NE(slurp(log).find("give no scene, --set, --out or --force with it"), std::string::npos)
+      << slurp(log);
+  std::filesystem::remove_all(dir);
+}
+
+} // namespace
+} // namespace fracture::pipeline
