@@ -130,6 +130,15 @@ void check_particle_size(const MeshOptions& options) {
     throw MesherError("particle size must be a positive length in metres, got " +
                       format_number("%g", options.particle_size));
   }
+  // Cell areas and seed distances are compared squared: a size whose square overflows (or
+  // vanishes) would give an estimated count of 0 (or inf) and a sampler that never ends.
+  const double spacing = seed_spacing(options.particle_size);
+  if (!std::isfinite(16.0 * spacing * spacing) || !(spacing * spacing > 0.0)) {
+    throw MesherError("particle size " + format_number("%g", options.particle_size) +
+                      " m is out of range: its square " +
+                      (options.particle_size > 1.0 ? "overflows" : "underflows to zero") +
+                      " (expected a length in metres, like 0.0055)");
+  }
   if (!(options.thickness > 0.0) || !std::isfinite(options.thickness)) {
     throw MesherError("thickness must be a positive length in metres, got " +
                       format_number("%g", options.thickness));
@@ -138,7 +147,7 @@ void check_particle_size(const MeshOptions& options) {
 
 void check_count(double estimate, double area, const MeshOptions& options,
                  const std::string& what) {
-  if (estimate > static_cast<double>(options.max_particles)) {
+  if (!(estimate <= static_cast<double>(options.max_particles))) { // NaN is refused too
     throw MesherError(what + ": particle size " + format_number("%g", options.particle_size) +
                       " m would give about " + format_number("%.3g", estimate) +
                       " particles for an area of " + format_number("%.6g", area) + " m^2 (limit " +

@@ -198,6 +198,17 @@ Outline clean_outline(std::vector<Point> ring, std::string source) {
     fail("fewer than three vertices (" + std::to_string(ring.size()) + ")");
   }
   const double size = diagonal(ring);
+  // Areas and the tolerances below are products of two lengths: an outline whose size squared
+  // overflows would get an infinite or NaN area that passes every comparison (1e300 m grains
+  // did), and fail later as "zero area". Refused here with the real cause.
+  if (!std::isfinite(size) || !std::isfinite(size * size)) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "outline of size %.3g m is too large: its area overflows (coordinates are "
+                  "read as metres; expected grains of millimetres to metres)",
+                  size);
+    fail(text);
+  }
   if (!(size > 0.0)) fail("fewer than three distinct vertices (all vertices coincide)");
   // Points closer than this are the same vertex written twice (rounding, not geometry).
   const double same_point = 1e-12 * size;
@@ -281,6 +292,12 @@ Outline clean_outline(std::vector<Point> ring, std::string source) {
   }
 
   const double area = signed_area(ring);
+  if (!std::isfinite(area)) {
+    char text[160];
+    std::snprintf(text, sizeof text, "area is not finite (%g m^2 for a size of %.3g m)", area,
+                  size);
+    fail(text);
+  }
   if (std::abs(area) <= 1e-9 * size * size) {
     fail("zero or tiny area (" + std::to_string(std::abs(area)) + " m^2 for a size of " +
          std::to_string(size) + " m)");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <string>
 
@@ -17,6 +18,34 @@ std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& o
   }
   if (options.vertices_min < 3 || options.vertices_max < options.vertices_min) {
     throw MesherError("outline generator: need 3 <= vertices_min <= vertices_max");
+  }
+  if (options.count > max_generated_outlines) {
+    throw MesherError("outline generator: count " + std::to_string(options.count) +
+                      " is above the limit of " + std::to_string(max_generated_outlines));
+  }
+  if (static_cast<std::size_t>(options.vertices_max) > max_outline_vertices) {
+    throw MesherError("outline generator: vertices_max " + std::to_string(options.vertices_max) +
+                      " is above the limit of " + std::to_string(max_outline_vertices) +
+                      " per outline");
+  }
+  // Areas are diameter squared and the grid layout spans sqrt(count) pitches: both must stay
+  // finite, or the outlines get NaN areas (diameter 1e300 did) that no later check catches.
+  const double span =
+      1.1 * options.diameter_max * (std::sqrt(static_cast<double>(options.count)) + 1.0);
+  if (!std::isfinite(options.diameter_max * options.diameter_max) || !std::isfinite(span * span)) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "outline generator: diameter_max %.3g m is too large: the outline areas "
+                  "overflow (expected metres, like 0.06)",
+                  options.diameter_max);
+    throw MesherError(text);
+  }
+  if (!(options.diameter_min * options.diameter_min > 0.0)) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "outline generator: diameter_min %.3g m is too small: its square underflows",
+                  options.diameter_min);
+    throw MesherError(text);
   }
   Random random(options.seed);
   const int columns =
@@ -47,7 +76,10 @@ std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& o
       // Gaps between successive vertex angles, relative weights in [0.1, 1.9]; redrawn while
       // one would span 0.9 pi or more, so the circle stays the smallest enclosing one.
       std::vector<double> gaps(n);
-      for (;;) {
+      for (int draw = 0;; ++draw) {
+        // A gap needs over 45% of the total only for 3 vertices, and then rarely; 10000 misses
+        // are unreachable but bound the loop all the same.
+        if (draw == 10000) throw MesherError("outline generator: no vertex angles in 10000 draws");
         double total = 0.0;
         for (double& gap : gaps) total += (gap = random.uniform(0.1, 1.9));
         double largest = 0.0;

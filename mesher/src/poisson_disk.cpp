@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+#include <string>
 
 #include "fracture/mesher/random.hpp"
 
@@ -14,6 +16,18 @@ std::vector<Point> poisson_disk_samples(const std::vector<Point>& polygon, doubl
   if (!(spacing > 0.0) || !std::isfinite(spacing)) {
     throw std::invalid_argument("poisson_disk_samples: spacing must be positive");
   }
+  // The annulus test compares squared distances with 4 spacing^2: if that overflows, every
+  // candidate is rejected and the rejection loop below would never end (spacing 1e300 hung).
+  if (!std::isfinite(4.0 * spacing * spacing) || !(spacing * spacing > 0.0)) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "poisson_disk_samples: spacing %.3g m is out of range: its square %s", spacing,
+                  spacing > 1.0 ? "overflows" : "underflows to zero");
+    throw std::invalid_argument(text);
+  }
+  if (!std::isfinite(boundary_margin * boundary_margin)) {
+    throw std::invalid_argument("poisson_disk_samples: boundary margin's square overflows");
+  }
   double x_min = polygon.at(0).x, x_max = x_min, y_min = polygon[0].y, y_max = y_min;
   for (const Point& p : polygon) {
     x_min = std::min(x_min, p.x), x_max = std::max(x_max, p.x);
@@ -21,8 +35,22 @@ std::vector<Point> poisson_disk_samples(const std::vector<Point>& polygon, doubl
   }
   // Cell size spacing/sqrt(2): its diagonal is the spacing, so a cell holds at most one sample.
   const double cell = spacing / std::sqrt(2.0);
-  const auto nx = static_cast<std::int64_t>(std::floor((x_max - x_min) / cell)) + 1;
-  const auto ny = static_cast<std::int64_t>(std::floor((y_max - y_min) / cell)) + 1;
+  // The background grid must fit in memory (and its size in an int64): the mesher's particle
+  // count limit keeps real grids far below this; an outline of 1e300 m or a spacing of 1e-300 m
+  // does not, and is refused here rather than overflowing the cell count.
+  const double cells_x = std::floor((x_max - x_min) / cell) + 1.0;
+  const double cells_y = std::floor((y_max - y_min) / cell) + 1.0;
+  constexpr double max_cells = 1e9;
+  if (!(cells_x * cells_y <= max_cells)) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "poisson_disk_samples: spacing %.3g m on a %.3g m x %.3g m polygon needs %.3g "
+                  "grid cells (limit %.0g)",
+                  spacing, x_max - x_min, y_max - y_min, cells_x * cells_y, max_cells);
+    throw std::invalid_argument(text);
+  }
+  const auto nx = static_cast<std::int64_t>(cells_x);
+  const auto ny = static_cast<std::int64_t>(cells_y);
   std::vector<int> grid(static_cast<std::size_t>(nx * ny), -1);
   const auto cell_of = [&](Point p, std::int64_t& i, std::int64_t& j) {
     i = std::clamp(static_cast<std::int64_t>((p.x - x_min) / cell), std::int64_t{0}, nx - 1);
@@ -90,8 +118,16 @@ std::vector<Point> poisson_disk_samples(const std::vector<Point>& polygon, doubl
     bool placed = false;
     for (int trial = 0; trial < candidates_per_point && !placed; ++trial) {
       // Uniform in the annulus spacing <= r < 2 spacing, by rejection from its bounding square.
+      // A draw lands in the annulus with probability 3 pi / 16 (0.59): 1000 misses in a row
+      // mean broken arithmetic, never bad luck, and must not hang the run.
       double dx = 0.0, dy = 0.0, r2 = 0.0;
+      int draws = 0;
       do {
+        if (++draws > 1000) {
+          throw std::logic_error("poisson_disk_samples: no candidate in the annulus in 1000 "
+                                 "draws (spacing " +
+                                 std::to_string(spacing) + " m)");
+        }
         dx = random.uniform(-2.0, 2.0) * spacing;
         dy = random.uniform(-2.0, 2.0) * spacing;
         r2 = dx * dx + dy * dy;

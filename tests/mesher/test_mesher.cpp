@@ -349,5 +349,17 @@ TEST(Mesher, SpacingRuleIsDocumented) {
   EXPECT_NEAR(estimated_particle_count(std::numbers::pi / 4.0, 1.0), 1.0, 1e-15);
 }
 
+// grains.particle_size = 1e300 hung the oedometer in Poisson-disk sampling.
+TEST(Mesher, ParticleSizeWhoseSquareOverflowsIsRefused) {
+  MeshOptions options;
+  options.particle_size = 1e300;
+  const std::string message = error_of(testing::example_grain(), options);
+  EXPECT_NE(message.find("particle size 1e+300 m is out of range: its square overflows"),
+            std::string::npos)
+      << message;
+  options.particle_size = 1e-300;
+  EXPECT_NE(error_of(testing::example_grain(), options).find("underflows"), std::string::npos);
+}
+
 } // namespace
 } // namespace fracture::mesher

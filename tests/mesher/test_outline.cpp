@@ -191,5 +191,21 @@ TEST(Outline, RingWithTooManyVerticesIsRefused) {
       << message;
 }
 
+// Coordinates of 1e300 m: the area overflowed to inf or NaN, which passed the zero-area test and
+// reached the solver as "degenerate polygon: zero area".
+TEST(Outline, OutlineWhoseAreaOverflowsIsRefusedWithTheRealCause) {
+  const std::string huge =
+      error_text([] { parse_outlines("POLYGON ((0 0, 1e300 0, 1e300 1e300, 0 0))", "huge.wkt"); });
+  EXPECT_NE(huge.find("huge.wkt:1: grain #1: outline of size 1.41e+300 m is too large: its area "
+                      "overflows"),
+            std::string::npos)
+      << huge;
+  EXPECT_EQ(huge.find("zero"), std::string::npos) << huge;
+  // Far from the origin but of ordinary size: fine (the shoelace is about the first vertex).
+  EXPECT_EQ(parse_outlines("POLYGON ((1e150 0, 1.0000000001e150 0, 1e150 1e140, 1e150 0))", "far.wkt")
+                .size(),
+            1u);
+}
+
 } // namespace
 } // namespace fracture::mesher

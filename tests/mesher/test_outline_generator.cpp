@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include <cmath>
 
 namespace fracture::mesher {
@@ -90,6 +92,40 @@ TEST(OutlineGenerator, TrianglesAreFine) {
   for (const GeneratedOutline& g : generate_outlines(options)) {
     EXPECT_EQ(g.outline.vertices.size(), 3u);
     EXPECT_TRUE(is_convex(g.outline.vertices));
+  }
+}
+
+// Diameter 1e300 gave outlines with NaN areas that passed every check.
+TEST(OutlineGenerator, DiametersWhoseAreasOverflowAreRefusedNamingTheDiameter) {
+  OutlineGeneratorOptions options;
+  options.diameter_min = options.diameter_max = 1e300;
+  try {
+    generate_outlines(options);
+    FAIL() << "diameter 1e300 was accepted";
+  } catch (const MesherError& e) {
+    EXPECT_NE(std::string(e.what()).find("diameter_max 1e+300 m is too large: the outline areas "
+                                         "overflow"),
+              std::string::npos)
+        << e.what();
+  }
+  options.diameter_min = 1e-200;
+  options.diameter_max = 1e-200;
+  EXPECT_THROW(generate_outlines(options), MesherError);
+}
+
+TEST(OutlineGenerator, CountsAboveTheLimitsAreRefused) {
+  OutlineGeneratorOptions options;
+  options.count = max_generated_outlines + 1;
+  EXPECT_THROW(generate_outlines(options), MesherError);
+  options = {};
+  options.vertices_max = static_cast<int>(max_outline_vertices) + 1;
+  try {
+    generate_outlines(options);
+    FAIL() << "10001 vertices were accepted";
+  } catch (const MesherError& e) {
+    EXPECT_NE(std::string(e.what()).find("vertices_max 10001 is above the limit of 10000"),
+              std::string::npos)
+        << e.what();
   }
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+
 #include <algorithm>
 
 #include "mesher/mesher_fixtures.hpp"
@@ -71,6 +73,31 @@ TEST(PoissonDisk, PolygonThinnerThanTheMarginGetsItsCentroid) {
 
 TEST(PoissonDisk, RefusesNonPositiveSpacing) {
   EXPECT_THROW(poisson_disk_samples({{0, 0}, {1, 0}, {0, 1}}, 0.0, 1), std::invalid_argument);
+}
+
+// spacing 1e300: spacing^2 overflowed, every annulus draw was rejected and the loop never ended.
+TEST(PoissonDisk, SpacingWhoseSquareOverflowsIsRefusedNotAHang) {
+  const std::vector<Point> triangle{{0, 0}, {1, 0}, {0, 1}};
+  try {
+    poisson_disk_samples(triangle, 1e300, 1);
+    FAIL() << "spacing 1e300 was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("spacing 1e+300 m is out of range: its square overflows"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(poisson_disk_samples(triangle, 1e-300, 1), std::invalid_argument);
+}
+
+TEST(PoissonDisk, GridTooLargeForMemoryIsRefused) {
+  const std::vector<Point> big{{0, 0}, {1e6, 0}, {0, 1e6}};
+  try {
+    poisson_disk_samples(big, 1e-3, 1);
+    FAIL() << "a 1e18-cell grid was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("grid cells (limit 1e+09)"), std::string::npos)
+        << e.what();
+  }
 }
 
 } // namespace

@@ -17,6 +17,9 @@
 
 namespace fracture::mesher {
 
+/// The most outlines one call generates (`fracture shapes generate --count`).
+inline constexpr int max_generated_outlines = 1'000'000;
+
 struct OutlineGeneratorOptions {
   int count = 75;             ///< number of outlines
   double diameter_min = 0.05; ///< metres
@@ -41,8 +44,10 @@ struct GeneratedOutline {
   double diameter = 0.0; ///< circle diameter, metres
 };
 
-/// Throws MesherError for inconsistent options, or when 10000 draws in a row miss the area
-/// band (it is out of reach of the diameters and vertex counts).
+/// Throws MesherError for inconsistent options (also: a count above max_generated_outlines,
+/// more vertices than max_outline_vertices, diameters whose areas overflow or underflow), or
+/// when 10000 draws in a row miss the area band (it is out of reach of the diameters and
+/// vertex counts).
 std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& options);
 
 } // namespace fracture::mesher
