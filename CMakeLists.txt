@@ -15,6 +15,7 @@ option(FRACTURE_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(FRACTURE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FRACTURE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FRACTURE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(FRACTURE_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; tools/run-fuzzers.sh)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FractureWarnings)
@@ -28,11 +29,25 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(OpenMP COMPONENTS CXX)
 
+if(FRACTURE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FRACTURE_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Every library is instrumented for libFuzzer's coverage and checked by ASan and UBSan; only
+  # the fuzz targets link libFuzzer's main (fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(solver)
 add_subdirectory(mesher)
 add_subdirectory(output)
 add_subdirectory(pipeline)
 
+if(FRACTURE_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 if(FRACTURE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -25,7 +25,7 @@ def fracture_exe():
 
 def run_scene(scene, out, overrides=(), check=True):
     """Runs `fracture run`; returns (summary dict or None, wall seconds, stderr text)."""
-    cmd = [fracture_exe(), "run", str(ROOT / scene), "--out", str(out)]
+    cmd = [fracture_exe(), "run", str(ROOT / scene), "--out", str(out), "--force"]  # redo
     for o in overrides:
         cmd += ["--set", o]
     start = time.perf_counter()

@@ -65,7 +65,7 @@ def run(exe, out, overrides, replace_sigma0=False):
         # reused; delete the folder to redo it.
         print(f"reusing {out}", flush=True)
         return out
-    args = [exe, "run", str(SCENE), "--out", str(out)]
+    args = [exe, "run", str(SCENE), "--out", str(out), "--force"]  # redo an unfinished run
     scene_text = SCENE.read_text()
     if replace_sigma0:
         # The scene gives sigma0; panel (d) gives sigma_f: write a copy without sigma0.

@@ -29,7 +29,7 @@ TOLERANCES = [(1e-4, 200), (1e-5, 500), (1e-6, 1000), (1e-7, 3000)]  # (toleranc
 
 
 def run(exe, out, overrides):
-    args = [exe, "run", str(SCENE), "--out", str(out)]
+    args = [exe, "run", str(SCENE), "--out", str(out), "--force"]  # redo an unfinished run
     for o in overrides:
         args += ["--set", o]
     with open(str(out) + ".log", "w") as log:

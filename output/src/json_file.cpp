@@ -52,13 +52,38 @@ void check_finite_json(const nlohmann::json& document, std::string_view what) {
   }
   throw std::runtime_error(std::string(what) + ": key '" + (path.empty() ? "(root)" : path) +
                            "' is " + non_finite_name(value) + when +
-                           " (expected a finite number: the run diverged or a quantity is "
-                           "undefined; the file was not written)");
+                           ": expected a finite number");
+}
+
+std::int64_t json_integer(const nlohmann::json& node, std::string_view name, std::int64_t min,
+                          std::int64_t max) {
+  // Unsigned values above INT64_MAX are stored as number_unsigned: out of any range asked here.
+  if (node.is_number_integer() && !node.is_number_unsigned()) {
+    const auto value = node.get<std::int64_t>();
+    if (value >= min && value <= max) return value;
+  } else if (node.is_number_unsigned()) {
+    const auto value = node.get<std::uint64_t>();
+    if (max >= 0 && value <= static_cast<std::uint64_t>(max) &&
+        static_cast<std::int64_t>(value) >= min) {
+      return static_cast<std::int64_t>(value);
+    }
+  }
+  std::string found = node.dump();
+  if (found.size() > 40) found = found.substr(0, 40) + "...";
+  throw std::runtime_error("key '" + std::string(name) + "': expected an integer in [" +
+                           std::to_string(min) + ", " + std::to_string(max) + "], found " +
+                           found);
 }
 
 void write_json_atomically(const std::filesystem::path& path, const nlohmann::json& document,
                            int indent) {
-  check_finite_json(document, path.string());
+  try {
+    check_finite_json(document, path.string());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string(e.what()) +
+                             " (the run diverged or a quantity is undefined; the file was not "
+                             "written)");
+  }
   write_file_atomically(path, document.dump(indent) + "\n");
 }
 

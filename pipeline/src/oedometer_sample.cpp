@@ -2,12 +2,13 @@
 // fracture/pipeline/oedometer.hpp.
 #include "fracture/pipeline/oedometer.hpp"
 
+#include "fracture/mesher/input_file.hpp"
 #include "fracture/output/json_file.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <fstream>
+#include <cstdint>
 #include <stdexcept>
 
 namespace fracture::pipeline {
@@ -82,10 +83,19 @@ void write_prepared_sample(const std::filesystem::path& file, const PreparedSamp
 }
 
 PreparedSample read_prepared_sample(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error("cannot read prepared sample " + file.string());
+  std::string text;
   try {
-    const nlohmann::json j = nlohmann::json::parse(in);
+    text = mesher::read_input_file(file, "prepared sample");
+  } catch (const std::runtime_error&) {
+    throw std::runtime_error("cannot read prepared sample " + file.string());
+  }
+  return parse_prepared_sample(text, file.string());
+}
+
+PreparedSample parse_prepared_sample(std::string_view text, const std::string& origin) {
+  const std::string file = origin; // the messages below name it as they named the file
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
     if (j.at("format").get<std::string>() != "fracture oedometer sample 1") {
       throw std::runtime_error("unknown format '" + j.at("format").get<std::string>() + "'");
     }
@@ -93,19 +103,24 @@ PreparedSample read_prepared_sample(const std::filesystem::path& file) {
     s.box_width = j.at("box_width").get<double>();
     s.thickness = j.at("thickness").get<double>();
     s.settled_height = j.at("settled_height").get<double>();
-    s.grains = j.at("grains").get<int>();
+    s.grains = static_cast<int>(output::json_integer(j.at("grains"), "grains", 0, 1 << 30));
     s.deposit_time = j.at("deposit_time").get<double>();
-    s.deposit_steps = j.at("deposit_steps").get<std::int64_t>();
+    s.deposit_steps = output::json_integer(j.at("deposit_steps"), "deposit_steps", 0, INT64_MAX);
     for (const nlohmann::json& p : j.at("particles")) {
       PreparedSample::Particle q;
-      q.grain = p.at("grain").get<int>();
+      q.grain = static_cast<int>(output::json_integer(p.at("grain"), "grain", 0, 1 << 30));
       q.vertices = p.at("vertices").get<std::vector<std::array<double, 2>>>();
+      if (q.vertices.size() < 3) {
+        throw std::runtime_error("particle " + std::to_string(s.particles.size()) + " has " +
+                                 std::to_string(q.vertices.size()) +
+                                 " vertices (a polygon needs at least 3)");
+      }
       s.particles.push_back(std::move(q));
     }
     for (const nlohmann::json& f : j.at("interfaces")) {
       PreparedSample::Interface g;
-      g.a = f.at("a").get<std::uint32_t>();
-      g.b = f.at("b").get<std::uint32_t>();
+      g.a = static_cast<std::uint32_t>(output::json_integer(f.at("a"), "a", 0, UINT32_MAX));
+      g.b = static_cast<std::uint32_t>(output::json_integer(f.at("b"), "b", 0, UINT32_MAX));
       g.start = f.at("start").get<std::array<double, 2>>();
       g.end = f.at("end").get<std::array<double, 2>>();
       g.normal = f.at("normal").get<std::array<double, 2>>();
@@ -120,9 +135,9 @@ PreparedSample read_prepared_sample(const std::filesystem::path& file) {
     if (s.particles.empty()) throw std::runtime_error("no particles");
     return s;
   } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error("prepared sample " + file.string() + " is malformed: " + e.what());
+    throw std::runtime_error("prepared sample " + file + " is malformed: " + e.what());
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error("prepared sample " + file.string() + ": " + e.what());
+    throw std::runtime_error("prepared sample " + file + ": " + e.what());
   }
 }
 

@@ -504,11 +504,7 @@ PreparedSample deposit(const OedometerScene& s, const SceneConfig& config, const
 
 // --- loading --------------------------------------------------------------------------------
 
-struct Checkpoint {
-  std::int64_t steps = 0;
-  std::uint64_t state_hash = 0;
-  std::vector<double> frame_times;
-};
+using Checkpoint = OedometerCheckpoint; // declared in oedometer.hpp (fuzz/checkpoint_fuzz.cpp)
 
 void write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c) {
   nlohmann::json j;
@@ -519,13 +515,15 @@ void write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c) {
   output::write_file_atomically(dir / "checkpoint.json", j.dump(1) + "\n");
 }
 
-Checkpoint read_checkpoint(const std::filesystem::path& dir) {
+} // namespace
+
+OedometerCheckpoint read_oedometer_checkpoint(const std::filesystem::path& dir) {
   std::ifstream in(dir / "checkpoint.json");
   if (!in) throw ConfigError("--resume: " + (dir / "checkpoint.json").string() + " not found");
   try {
     const nlohmann::json j = nlohmann::json::parse(in);
     Checkpoint c;
-    c.steps = j.at("steps").get<std::int64_t>();
+    c.steps = output::json_integer(j.at("steps"), "steps", 0, INT64_MAX); // get<> of 1e20 is UB
     c.state_hash = std::stoull(j.at("state_hash").get<std::string>());
     c.frame_times = j.at("frame_times").get<std::vector<double>>();
     return c;
@@ -533,6 +531,10 @@ Checkpoint read_checkpoint(const std::filesystem::path& dir) {
     throw ConfigError("--resume: " + (dir / "checkpoint.json").string() + " is malformed: " + e.what());
   }
 }
+
+namespace {
+
+Checkpoint read_checkpoint(const std::filesystem::path& dir) { return read_oedometer_checkpoint(dir); }
 
 struct Loading {
   const OedometerScene& scene;

@@ -21,3 +21,4 @@ target_compile_definitions(test_mesh_command PRIVATE FRACTURE_EXE="$<TARGET_FILE
 fracture_add_test(test_run_command SOURCES test_run_command.cpp LIBS fracture_pipeline LABELS pipeline)
 target_compile_definitions(test_run_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
 add_dependencies(test_run_command fracture)
+fracture_add_test(test_oedometer_sample SOURCES test_oedometer_sample.cpp LIBS fracture_pipeline LABELS pipeline)

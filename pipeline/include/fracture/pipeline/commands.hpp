@@ -8,7 +8,8 @@ class App;
 
 namespace fracture::pipeline {
 
-/// `fracture run SCENE.toml [--set KEY=VALUE]... [--out DIR]` (run_command.cpp)
+/// `fracture run SCENE.toml [--set KEY=VALUE]... [--out DIR] [--force]`, `fracture run --resume
+/// DIR` (run_command.cpp)
 void add_run_command(CLI::App& app);
 
 /// `fracture mesh SHAPE.wkt --particle-size L [--seed S] [--thickness E] [--out DIR]`

@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace fracture::pipeline {
@@ -56,6 +57,18 @@ struct PreparedSample {
 /// naming the file for a missing or malformed one.
 void write_prepared_sample(const std::filesystem::path& file, const PreparedSample& sample);
 PreparedSample read_prepared_sample(const std::filesystem::path& file);
+/// The parsing half of read_prepared_sample, from text; `origin` names the file in messages.
+PreparedSample parse_prepared_sample(std::string_view text, const std::string& origin);
+
+/// What checkpoint.json holds (oedometer_scene.cpp writes it at each checkpoint interval).
+struct OedometerCheckpoint {
+  std::int64_t steps = 0;
+  std::uint64_t state_hash = 0;
+  std::vector<double> frame_times;
+};
+
+/// Reads DIR/checkpoint.json; throws ConfigError naming the file when missing or malformed.
+OedometerCheckpoint read_oedometer_checkpoint(const std::filesystem::path& dir);
 
 /// Files of a directory whose name matches `pattern`'s last component ('*' any run of
 /// characters, '?' one character), sorted. The directory part has no wildcards.
