@@ -4,6 +4,7 @@
 #include "fracture/pipeline/scene_config.hpp"
 
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -15,6 +16,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     auto d = std::filesystem::temp_directory_path() /
              ("fracture_checkpoint_fuzz_" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
+    std::atexit([] {
+      std::error_code ec;
+      std::filesystem::remove_all(std::filesystem::temp_directory_path() /
+                                      ("fracture_checkpoint_fuzz_" + std::to_string(::getpid())),
+                                  ec);
+    });
     return d;
   }();
   {

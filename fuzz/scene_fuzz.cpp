@@ -13,8 +13,8 @@ namespace {
 void visit(const fracture::pipeline::SceneConfig& config, const toml::table& table,
            const std::string& prefix) {
   for (const auto& [name, node] : table) {
-    const std::string key = prefix.empty() ? std::string(name.str())
-                                           : prefix + "." + std::string(name.str());
+    const std::string key =
+        prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
     if (const toml::table* sub = node.as_table()) {
       visit(config, *sub, key);
       continue;
@@ -42,9 +42,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::vector<std::string> overrides;
   for (std::size_t start = end; start != std::string_view::npos && start < input.size();) {
     const std::size_t next = input.find('\0', start + 1);
-    overrides.emplace_back(input.substr(start + 1, next == std::string_view::npos
-                                                       ? std::string_view::npos
-                                                       : next - start - 1));
+    overrides.emplace_back(input.substr(
+        start + 1, next == std::string_view::npos ? std::string_view::npos : next - start - 1));
     start = next;
   }
   try {

@@ -53,7 +53,7 @@ for r in "${readers[@]}"; do
     echo "run-fuzzers: ${r}: finding in ${artifacts} (log build-fuzz/${r}_fuzz.log)" >&2
     exit 1
   fi
-  grep -E "stat::number_of_executed_runs|stat::peak_rss_mb" "build-fuzz/${r}_fuzz.log" |
+  grep -E "^Done [0-9]+ runs|stat::peak_rss_mb" "build-fuzz/${r}_fuzz.log" |
     tr '\n' ' ' | sed "s/^/   ${r}: /"
   echo
 done

@@ -45,8 +45,9 @@ TEST(PreparedSampleReader, ReadsAValidSample) {
 
 TEST(PreparedSampleReader, NonIntegerOrOutOfRangeCountsAreErrorsNotUndefinedBehaviour) {
   // get<int>() of 1e20 is undefined behaviour in nlohmann::json.
-  const std::string huge = error_of(
-      [] { parse_prepared_sample(replaced(kSample, "\"grains\":1", "\"grains\":1e20"), "s.json"); });
+  const std::string huge = error_of([] {
+    parse_prepared_sample(replaced(kSample, "\"grains\":1", "\"grains\":1e20"), "s.json");
+  });
   EXPECT_NE(huge.find("prepared sample s.json: key 'grains': expected an integer in [0, "),
             std::string::npos)
       << huge;
@@ -57,9 +58,8 @@ TEST(PreparedSampleReader, NonIntegerOrOutOfRangeCountsAreErrorsNotUndefinedBeha
 }
 
 TEST(PreparedSampleReader, InfiniteCoordinateAndTooFewVerticesAreRefused) {
-  const std::string inf = error_of([] {
-    parse_prepared_sample(replaced(kSample, "[0.02,0.0]", "[1e400,0.0]"), "s.json");
-  });
+  const std::string inf = error_of(
+      [] { parse_prepared_sample(replaced(kSample, "[0.02,0.0]", "[1e400,0.0]"), "s.json"); });
   EXPECT_NE(inf.find("prepared sample s.json is malformed"), std::string::npos) << inf;
   const std::string two = error_of([] {
     parse_prepared_sample(replaced(kSample, "[[0.0,0.0],[0.01,0.0],[0.01,0.01],[0.0,0.01]]",
@@ -75,7 +75,8 @@ TEST(CheckpointReader, StepsOfTenToTheTwentyAreAnErrorNotUndefinedBehaviour) {
                    ("fracture_checkpoint_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   // fuzz/regressions/checkpoint/steps_1e20.json
-  std::ofstream(dir / "checkpoint.json") << R"({"frame_times":[0.0],"state_hash":"-1","steps":1e20})";
+  std::ofstream(dir / "checkpoint.json")
+      << R"({"frame_times":[0.0],"state_hash":"-1","steps":1e20})";
   const std::string message = error_of([&] { read_oedometer_checkpoint(dir); });
   EXPECT_NE(message.find("checkpoint.json is malformed: key 'steps': expected an integer"),
             std::string::npos)
