@@ -158,6 +158,26 @@ TEST_F(MeshCommand, BadInputsFailWithOneMessageAndNoFiles) {
                "--particle-size 0.005", "outline is not convex at vertex 4");
   expect_error(square, "--particle-size 1e-6", "would give about 5.09e+08 particles");
   expect_error(square, "--particle-size 0", "particle size must be a positive length");
+  // 1e300 hung Poisson-disk sampling (its square overflowed) and ignored SIGTERM.
+  expect_error(square, "--particle-size 1e300",
+               "particle size 1e+300 m is out of range: its square overflows");
+  expect_error("POLYGON ((0 0, 1e300 0, 0 1e300, 0 0))", "--particle-size 0.005",
+               "its area overflows");
+}
+
+TEST_F(MeshCommand, ShapesGenerateRefusesCountsAndSizesBeyondItsLimits) {
+  const std::string out = " --out " + (dir_ / "s").string();
+  EXPECT_EQ(run("shapes generate --count 2000000" + out), 1);
+  EXPECT_NE(err_.find("count 2000000 is above the limit of 1000000"), std::string::npos) << err_;
+  EXPECT_EQ(run("shapes generate --count 2 --vertices 5:100000" + out), 1);
+  EXPECT_NE(err_.find("vertices_max 100000 is above the limit of 10000"), std::string::npos)
+      << err_;
+  // Diameter 1e300 gave outlines whose areas were NaN, written as valid grains.
+  EXPECT_EQ(run("shapes generate --count 2 --diameter 1e300:1e300" + out), 1);
+  EXPECT_NE(err_.find("diameter_max 1e+300 m is too large: the outline areas overflow"),
+            std::string::npos)
+      << err_;
+  EXPECT_FALSE(fs::exists(dir_ / "s" / "outlines.wkt"));
 }
 
 TEST_F(MeshCommand, ShapesGenerateWritesReadableDeterministicOutlines) {
