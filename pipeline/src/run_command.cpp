@@ -102,6 +102,8 @@ void run(RunOptions options) {
   context.interactive = ::isatty(STDERR_FILENO) != 0;
   context.resume = resume;
   if (!resume) {
+    // A directory that is no run directory is refused before run.lock is put into it.
+    refuse_foreign_directory(context.out_dir);
     std::filesystem::create_directories(context.out_dir);
     lock = std::make_unique<RunDirectoryLock>(context.out_dir);
   }
@@ -126,8 +128,11 @@ void run(RunOptions options) {
   if (const int signal_number = StopSignal::received(); signal_number != 0) {
     std::string message = "stopped by " + signal_name(signal_number) + "; results so far in " +
                           context.out_dir.string();
-    if (kind == "oedometer") {
+    if (kind == "oedometer" && std::filesystem::exists(context.out_dir / "checkpoint.json")) {
       message += "; continue with: fracture run --resume " + context.out_dir.string();
+    } else if (kind == "oedometer") {
+      message += "; it stopped before its first checkpoint (during the deposit), so it cannot be "
+                 "resumed: run it again with --force";
     }
     throw RunStopped(message);
   }

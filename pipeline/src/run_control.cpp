@@ -95,11 +95,14 @@ RunDirectoryLock::~RunDirectoryLock() {
   if (fd_ >= 0) ::close(fd_); // releases the flock
 }
 
-std::vector<std::filesystem::path> prepare_run_directory(const std::filesystem::path& directory,
-                                                         RunDirectoryMode mode) {
-  if (mode == RunDirectoryMode::resume) return output::remove_orphan_temporaries(directory);
-  std::vector<std::filesystem::path> others; // besides run.lock and run.json
-  bool has_record = false;
+namespace {
+
+// The entries of a run directory other than run.lock and run.json; `has_record` tells whether
+// run.json is there.
+std::vector<std::filesystem::path> run_entries(const std::filesystem::path& directory,
+                                               bool& has_record) {
+  std::vector<std::filesystem::path> others;
+  has_record = false;
   for (const auto& entry : std::filesystem::directory_iterator(directory)) {
     const std::string name = entry.path().filename().string();
     if (name == run_lock_file) continue;
@@ -109,14 +112,35 @@ std::vector<std::filesystem::path> prepare_run_directory(const std::filesystem::
     }
     others.push_back(entry.path());
   }
+  return others;
+}
+
+[[noreturn]] void refuse_foreign(const std::filesystem::path& directory,
+                                 const std::vector<std::filesystem::path>& others) {
+  throw std::runtime_error(
+      "run directory " + directory.string() + " is not empty (" + std::to_string(others.size()) +
+      (others.size() == 1 ? " entry: " : " entries, e.g. ") + others.front().filename().string() +
+      ") and holds no run (no run.json); choose an empty or new --out "
+      "(--force only clears directories of earlier runs)");
+}
+
+} // namespace
+
+void refuse_foreign_directory(const std::filesystem::path& directory) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(directory, ec)) return; // created later, or an error there
+  bool has_record = false;
+  const std::vector<std::filesystem::path> others = run_entries(directory, has_record);
+  if (!has_record && !others.empty()) refuse_foreign(directory, others);
+}
+
+std::vector<std::filesystem::path> prepare_run_directory(const std::filesystem::path& directory,
+                                                         RunDirectoryMode mode) {
+  if (mode == RunDirectoryMode::resume) return output::remove_orphan_temporaries(directory);
+  bool has_record = false;
+  const std::vector<std::filesystem::path> others = run_entries(directory, has_record);
   if (others.empty()) return {};
-  if (!has_record) {
-    throw std::runtime_error(
-        "run directory " + directory.string() + " is not empty (" + std::to_string(others.size()) +
-        (others.size() == 1 ? " entry: " : " entries, e.g. ") + others.front().filename().string() +
-        ") and holds no run (no run.json); choose an empty or new "
-        "--out (--force only clears directories of earlier runs)");
-  }
+  if (!has_record) refuse_foreign(directory, others);
   if (mode == RunDirectoryMode::fresh) {
     throw std::runtime_error("run directory " + directory.string() +
                              " holds another run (run.json and " + std::to_string(others.size()) +

@@ -86,6 +86,19 @@ TEST(RunCommand, RunDirectoryInUseIsRefusedNamingTheHolder) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(RunCommand, DirectoryThatIsNoRunIsLeftUntouched) {
+  const auto dir = fresh_dir("foreign");
+  const auto log = dir / "log.txt";
+  const auto out = dir / "notes";
+  std::filesystem::create_directories(out);
+  std::ofstream(out / "thesis.tex") << "text";
+  EXPECT_EQ(run_cli(interface_run(out) + " --force", log), exit_error);
+  EXPECT_NE(slurp(log).find("holds no run (no run.json)"), std::string::npos) << slurp(log);
+  EXPECT_FALSE(std::filesystem::exists(out / run_lock_file)); // not even a lock file
+  EXPECT_TRUE(std::filesystem::exists(out / "thesis.tex"));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(RunCommand, UsageErrorsExitTwoAndBadInputOne) {
   const auto dir = fresh_dir("usage");
   const auto log = dir / "log.txt";

@@ -73,6 +73,12 @@ enum class RunDirectoryMode { fresh, force, resume };
 std::vector<std::filesystem::path> prepare_run_directory(const std::filesystem::path& directory,
                                                          RunDirectoryMode mode);
 
+/// Throws the "not empty and holds no run" error of prepare_run_directory when `directory`
+/// exists, holds no run.json and holds anything besides run.lock; does nothing otherwise
+/// (missing, empty, or a run directory). Called before the lock is taken, so that a foreign
+/// directory does not even get a run.lock.
+void refuse_foreign_directory(const std::filesystem::path& directory);
+
 /// What run.json holds: the scene file (absolute) and the --set overrides.
 struct RunRecord {
   std::string scene;
