@@ -27,6 +27,7 @@
 #include "fracture/mesher/mesher.hpp"
 #include "fracture/mesher/outline.hpp"
 #include "fracture/mesher/outline_generator.hpp"
+#include "fracture/mesher/input_file.hpp"
 #include "fracture/output/assembly_frames.hpp"
 #include "fracture/output/atomic_file.hpp"
 #include "fracture/output/json_file.hpp"
@@ -518,10 +519,13 @@ void write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c) {
 } // namespace
 
 OedometerCheckpoint read_oedometer_checkpoint(const std::filesystem::path& dir) {
-  std::ifstream in(dir / "checkpoint.json");
-  if (!in) throw ConfigError("--resume: " + (dir / "checkpoint.json").string() + " not found");
+  if (!std::filesystem::exists(dir / "checkpoint.json")) {
+    throw ConfigError("--resume: " + (dir / "checkpoint.json").string() + " not found");
+  }
   try {
-    const nlohmann::json j = nlohmann::json::parse(in);
+    // Size-capped like every input file (mesher/input_file.hpp).
+    const nlohmann::json j =
+        nlohmann::json::parse(mesher::read_input_file(dir / "checkpoint.json", "checkpoint"));
     Checkpoint c;
     c.steps = output::json_integer(j.at("steps"), "steps", 0, INT64_MAX); // get<> of 1e20 is UB
     c.state_hash = std::stoull(j.at("state_hash").get<std::string>());
