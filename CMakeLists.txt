@@ -16,6 +16,7 @@ option(FRACTURE_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(FRACTURE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FRACTURE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FRACTURE_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(FRACTURE_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; tools/run-fuzzers.sh)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FractureWarnings)
@@ -32,11 +33,25 @@ find_package(fclib 3.1 REQUIRED CONFIG)
 # fclib-config.cmake clears CMAKE_CXX_STANDARD: set it again.
 set(CMAKE_CXX_STANDARD 20)
 
+if(FRACTURE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FRACTURE_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Every library is instrumented for libFuzzer's coverage and checked by ASan and UBSan; only
+  # the fuzz targets link libFuzzer's main (fuzz/CMakeLists.txt).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(solver)
 add_subdirectory(mesher)
 add_subdirectory(output)
 add_subdirectory(pipeline)
 
+if(FRACTURE_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 if(FRACTURE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

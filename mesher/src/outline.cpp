@@ -4,13 +4,13 @@
 // that touching edges are caught however close to degenerate they are.
 #include "fracture/mesher/outline.hpp"
 
+#include "fracture/mesher/input_file.hpp"
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
@@ -142,6 +142,10 @@ private:
         fail("expected ',' or ')' after the point " + format_point({x, y}) + ", found " + found() +
              " (only 2D coordinates x y are read)");
       }
+      if (points.size() == max_outline_vertices) {
+        fail("a ring has more than " + std::to_string(max_outline_vertices) +
+             " vertices (the limit per outline: validation is quadratic in the count)");
+      }
       points.push_back({x, y});
     } while (take(','));
     expect(')', "to close the ring");
@@ -194,6 +198,17 @@ Outline clean_outline(std::vector<Point> ring, std::string source) {
     fail("fewer than three vertices (" + std::to_string(ring.size()) + ")");
   }
   const double size = diagonal(ring);
+  // Areas and the tolerances below are products of two lengths: an outline whose size squared
+  // overflows would get an infinite or NaN area that passes every comparison (1e300 m grains
+  // did), and fail later as "zero area". Refused here with the real cause.
+  if (!std::isfinite(size) || !std::isfinite(size * size)) {
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "outline of size %.3g m is too large: its area overflows (coordinates are "
+                  "read as metres; expected grains of millimetres to metres)",
+                  size);
+    fail(text);
+  }
   if (!(size > 0.0)) fail("fewer than three distinct vertices (all vertices coincide)");
   // Points closer than this are the same vertex written twice (rounding, not geometry).
   const double same_point = 1e-12 * size;
@@ -277,6 +292,12 @@ Outline clean_outline(std::vector<Point> ring, std::string source) {
   }
 
   const double area = signed_area(ring);
+  if (!std::isfinite(area)) {
+    char text[160];
+    std::snprintf(text, sizeof text, "area is not finite (%g m^2 for a size of %.3g m)", area,
+                  size);
+    fail(text);
+  }
   if (std::abs(area) <= 1e-9 * size * size) {
     fail("zero or tiny area (" + std::to_string(std::abs(area)) + " m^2 for a size of " +
          std::to_string(size) + " m)");
@@ -310,7 +331,7 @@ bool is_convex(const std::vector<Point>& polygon, std::size_t* reflex_vertex) {
 }
 
 std::vector<Outline> parse_outlines(std::string_view text, std::string_view origin) {
-  const std::vector<RawPolygon> raw = WktParser(text, origin).parse();
+  const std::vector<RawPolygon> raw = WktParser(without_utf8_bom(text), origin).parse();
   if (raw.empty()) throw MesherError(std::string(origin) + ": no POLYGON in the file");
   std::vector<Outline> outlines;
   outlines.reserve(raw.size());
@@ -327,12 +348,13 @@ std::vector<Outline> parse_outlines(std::string_view text, std::string_view orig
 }
 
 std::vector<Outline> read_outlines(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw MesherError(file.string() + ": cannot open the outline file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw MesherError(file.string() + ": cannot read the outline file");
-  return parse_outlines(text.str(), file.string());
+  std::string text;
+  try {
+    text = read_input_file(file, "outline file");
+  } catch (const std::runtime_error& e) {
+    throw MesherError(e.what());
+  }
+  return parse_outlines(text, file.string());
 }
 
 std::string to_wkt(const std::vector<Point>& polygon) {

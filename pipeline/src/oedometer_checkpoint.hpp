@@ -8,17 +8,15 @@
 // Internal to pipeline/src.
 #pragma once
 
+#include "fracture/pipeline/oedometer.hpp"
+
 #include <cstdint>
 #include <filesystem>
 #include <vector>
 
 namespace fracture::pipeline::detail {
 
-struct Checkpoint {
-  std::int64_t steps = 0;          ///< loading steps done
-  std::uint64_t state_hash = 0;    ///< World/FragmentWorld::state_hash() after them
-  std::vector<double> frame_times; ///< s, of the VTK frames written
-};
+using Checkpoint = OedometerCheckpoint; ///< declared in oedometer.hpp (the fuzz target reads it)
 
 void write_checkpoint(const std::filesystem::path& dir, const Checkpoint& checkpoint);
 

@@ -21,6 +21,7 @@
 #include "scene_world.hpp"
 
 #include "fracture/output/atomic_file.hpp"
+#include "fracture/output/json_file.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -80,7 +81,7 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
       summary["completed"] = false;
       summary["stopped_in"] = "deposit";
       summary["stop_signal"] = stop.signal_number();
-      output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
+      output::write_json_atomically(context.out_dir / "summary.json", summary);
       return;
     }
     write_prepared_sample(sample_path, deposited.sample);
@@ -140,7 +141,7 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
                       {"sample_width", "m"},
                       {"wall_time_s", "s"},
                       {"t_F", "s (F0f / |T_dot| = sigma_f S_mean / (stress_rate e W))"}};
-  output::write_file_atomically(context.out_dir / "summary.json", summary.dump(2) + "\n");
+  output::write_json_atomically(context.out_dir / "summary.json", summary);
   if (context.interactive) {
     std::cerr << "oedometer (" << detail::to_string(s.method) << "): " << summary["steps"]
               << " steps, strain " << summary["final"]["strain"] << ", nu "

@@ -25,3 +25,8 @@ target_compile_definitions(test_mesh_command PRIVATE FRACTURE_EXE="$<TARGET_FILE
 fracture_add_test(test_scene_keys SOURCES test_scene_keys.cpp LIBS fracture_pipeline LABELS pipeline)
 fracture_add_test(test_child_process SOURCES test_child_process.cpp LIBS fracture_pipeline LABELS pipeline)
 target_include_directories(test_child_process PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
+# `fracture run` end to end: run directory lock, --force, --resume cleanup, exit statuses.
+fracture_add_test(test_run_command SOURCES test_run_command.cpp LIBS fracture_pipeline LABELS pipeline)
+target_compile_definitions(test_run_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
+add_dependencies(test_run_command fracture)
+fracture_add_test(test_oedometer_sample SOURCES test_oedometer_sample.cpp LIBS fracture_pipeline LABELS pipeline)

@@ -367,20 +367,25 @@ int fracture_cli(std::vector<std::string> args, const std::filesystem::path& log
 }
 
 TEST(OedometerCommand, ResumeDirContinuesTheRunFromTheCommandLine) {
-  const auto dir = fresh_dir("cli");
+  const auto logs = fresh_dir("cli_logs"); // beside the run: a run directory holds one run only
+  const auto dir = logs / "run";
   std::vector<std::string> args = {"run", kScene.string(), "--out", dir.string()};
   for (const std::string& o : with(kTiny, {"output.stop_at_step=300", "loading.duration=0.2"})) {
     args.insert(args.end(), {"--set", o});
   }
-  ASSERT_EQ(fracture_cli(args, dir / "log1.txt"), 0) << read_text(dir / "log1.txt");
+  const int stopped = fracture_cli(args, logs / "log1.txt");
+  // output.stop_at_step is a test hook that stops without a signal: exit 0 with completed =
+  // false (a signal's stop exits 3: tests/pipeline/test_run_command.cpp).
+  EXPECT_EQ(stopped, 0) << read_text(logs / "log1.txt");
+  EXPECT_FALSE(read_json(dir / "summary.json")["completed"].get<bool>());
   EXPECT_EQ(read_json(dir / "summary.json")["steps"].get<int>(), 300);
-  ASSERT_EQ(fracture_cli({"run", "--resume", dir.string()}, dir / "log2.txt"), 0)
-      << read_text(dir / "log2.txt");
+  ASSERT_EQ(fracture_cli({"run", "--resume", dir.string()}, logs / "log2.txt"), 0)
+      << read_text(logs / "log2.txt");
   const nlohmann::json s = read_json(dir / "summary.json");
   EXPECT_EQ(s["steps"].get<int>(), 400);
   EXPECT_EQ(s["resumed_from_step"].get<int>(), 300);
   EXPECT_TRUE(s["completed"].get<bool>());
-  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(logs);
 }
 #endif
 
