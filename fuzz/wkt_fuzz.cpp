@@ -12,9 +12,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     for (const auto& outline : fracture::mesher::parse_outlines(text, "fuzz.wkt")) {
       // What every user of an outline relies on: at least three vertices, counter-clockwise,
-      // a finite positive area.
+      // a finite positive area and inertia.
       const double area = fracture::mesher::signed_area(outline.vertices);
       if (outline.vertices.size() < 3 || !std::isfinite(area) || !(area > 0.0)) std::abort();
+      const double inertia = fracture::mesher::polar_inertia_per_mass(outline.vertices);
+      if (!std::isfinite(inertia) || !(inertia > 0.0)) std::abort();
     }
   } catch (const fracture::mesher::MesherError&) {
   }

@@ -198,14 +198,16 @@ Outline clean_outline(std::vector<Point> ring, std::string source) {
     fail("fewer than three vertices (" + std::to_string(ring.size()) + ")");
   }
   const double size = diagonal(ring);
-  // Areas and the tolerances below are products of two lengths: an outline whose size squared
-  // overflows would get an infinite or NaN area that passes every comparison (1e300 m grains
-  // did), and fail later as "zero area". Refused here with the real cause.
-  if (!std::isfinite(size) || !std::isfinite(size * size)) {
-    char text[200];
+  // Areas are products of two lengths, second moments of area (the particles' inertia) of
+  // four: an outline whose size^4 overflows gets an infinite or NaN area or inertia that passes
+  // every comparison (1e300 m grains did) and fails later, in the solver, as "zero area".
+  // Refused here with the real cause.
+  if (!std::isfinite(size) || !std::isfinite(size * size * size * size)) {
+    char text[240];
     std::snprintf(text, sizeof text,
-                  "outline of size %.3g m is too large: its area overflows (coordinates are "
-                  "read as metres; expected grains of millimetres to metres)",
+                  "outline of size %.3g m is too large: its area or second moment of area "
+                  "overflows (coordinates are read as metres; expected grains of millimetres to "
+                  "metres)",
                   size);
     fail(text);
   }

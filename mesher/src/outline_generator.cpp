@@ -28,11 +28,14 @@ std::vector<GeneratedOutline> generate_outlines(const OutlineGeneratorOptions& o
                       " is above the limit of " + std::to_string(max_outline_vertices) +
                       " per outline");
   }
-  // Areas are diameter squared and the grid layout spans sqrt(count) pitches: both must stay
-  // finite, or the outlines get NaN areas (diameter 1e300 did) that no later check catches.
+  // Areas are diameter squared, second moments of area diameter^4, and the grid layout spans
+  // sqrt(count) pitches: all must stay finite, or the outlines get NaN areas (diameter 1e300
+  // did) that no later check catches.
   const double span =
       1.1 * options.diameter_max * (std::sqrt(static_cast<double>(options.count)) + 1.0);
-  if (!std::isfinite(options.diameter_max * options.diameter_max) || !std::isfinite(span * span)) {
+  if (!std::isfinite(options.diameter_max * options.diameter_max * options.diameter_max *
+                     options.diameter_max) ||
+      !std::isfinite(span * span)) {
     char text[200];
     std::snprintf(text, sizeof text,
                   "outline generator: diameter_max %.3g m is too large: the outline areas "

@@ -192,17 +192,22 @@ TEST(Outline, RingWithTooManyVerticesIsRefused) {
 }
 
 // Coordinates of 1e300 m: the area overflowed to inf or NaN, which passed the zero-area test and
-// reached the solver as "degenerate polygon: zero area".
+// reached the solver as "degenerate polygon: zero area". Far from the origin is fine.
 TEST(Outline, OutlineWhoseAreaOverflowsIsRefusedWithTheRealCause) {
   const std::string huge =
       error_text([] { parse_outlines("POLYGON ((0 0, 1e300 0, 1e300 1e300, 0 0))", "huge.wkt"); });
-  EXPECT_NE(huge.find("huge.wkt:1: grain #1: outline of size 1.41e+300 m is too large: its area "
-                      "overflows"),
+  EXPECT_NE(huge.find("huge.wkt:1: grain #1: outline of size 1.41e+300 m is too large: its area or "
+                      "second moment of area overflows"),
             std::string::npos)
       << huge;
   EXPECT_EQ(huge.find("zero"), std::string::npos) << huge;
-  // Far from the origin but of ordinary size: fine (the shoelace is about the first vertex).
-  EXPECT_EQ(parse_outlines("POLYGON ((1e150 0, 1.0000000001e150 0, 1e150 1e140, 1e150 0))", "far.wkt")
+  // Area finite (1e300 m^2) but second moment of area (size^4) not: the particles' inertia
+  // would be NaN, and the solver said "degenerate polygon: zero area".
+  EXPECT_NE(error_text([] {
+              parse_outlines("POLYGON ((0 0, 1e150 0, 1e150 1e150, 0 1e150, 0 0))", "big.wkt");
+            }).find("too large: its area or second moment of area overflows"),
+            std::string::npos);
+  EXPECT_EQ(parse_outlines("POLYGON ((1e20 0, 1.000001e20 0, 1e20 1e14, 1e20 0))", "far.wkt")
                 .size(),
             1u);
 }

@@ -162,7 +162,7 @@ TEST_F(MeshCommand, BadInputsFailWithOneMessageAndNoFiles) {
   expect_error(square, "--particle-size 1e300",
                "particle size 1e+300 m is out of range: its square overflows");
   expect_error("POLYGON ((0 0, 1e300 0, 0 1e300, 0 0))", "--particle-size 0.005",
-               "its area overflows");
+               "its area or second moment of area overflows");
 }
 
 TEST_F(MeshCommand, ShapesGenerateRefusesCountsAndSizesBeyondItsLimits) {
