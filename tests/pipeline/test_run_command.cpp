@@ -162,10 +162,11 @@ TEST(RunCommand, StoppedRunExitsThreeAndPrintsTheResumeHintWithoutATerminal) {
     ::_exit(127);
   }
   // The first frame is written once the loading has started, well after the signal handlers
-  // are installed. Bounded wait, so a broken run fails the test instead of hanging it.
+  // are installed. Bounded wait (5 min, for sanitizer builds), so a broken run fails the test
+  // instead of hanging it.
   int status = 0;
   bool exited = false;
-  for (int k = 0; k < 6000 && !std::filesystem::exists(out / "vtk" / "series.pvd"); ++k) {
+  for (int k = 0; k < 15000 && !std::filesystem::exists(out / "vtk" / "series.pvd"); ++k) {
     if (::waitpid(child, &status, WNOHANG) == child) {
       exited = true;
       break;
