@@ -234,6 +234,7 @@ Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::C
 
 void run_grain_crush_scene(const SceneConfig& config, const RunContext& context) {
   const CrushScene scene = read_scene(config);
+  context.scene_checked();
   const Column col = build_column(scene, config);
   output::CsvSeries series({{"time", "s"},
                             {"stress", "Pa"},

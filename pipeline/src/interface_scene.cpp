@@ -309,6 +309,7 @@ nlohmann::json fracture_json(bool fractures, double damage, double ratio, double
 
 void run_interface_scene(const SceneConfig& config, const RunContext& context) {
   const InterfaceScene scene = read_scene(config);
+  context.scene_checked();
   for (const std::string& w : scene.warnings) std::cerr << "fracture: warning: " << w << '\n';
 
   output::CsvSeries series({{"time", "s"},

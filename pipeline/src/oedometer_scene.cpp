@@ -155,6 +155,7 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
 
 void run_oedometer_scene(const SceneConfig& config, const RunContext& context) {
   const OedometerScene scene = detail::read_oedometer_scene(config);
+  context.scene_checked();
   detail::with_world_type(
       scene.method, [&]<class W>(std::type_identity<W>) { run_with<W>(scene, config, context); });
 }

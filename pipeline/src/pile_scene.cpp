@@ -69,6 +69,7 @@ PileScene read_scene(const SceneConfig& config) {
 
 void run_pile_scene(const SceneConfig& config, const RunContext& context) {
   const PileScene scene = read_scene(config);
+  context.scene_checked();
   solver::World world(scene.world);
   try {
     for (const solver::BodyDef& b : solver::reference_pile_bodies(scene.pile)) world.add_body(b);

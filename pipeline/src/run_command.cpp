@@ -107,24 +107,35 @@ void run(RunOptions options) {
     std::filesystem::create_directories(context.out_dir);
     lock = std::make_unique<RunDirectoryLock>(context.out_dir);
   }
-  const std::vector<std::filesystem::path> removed =
-      prepare_run_directory(context.out_dir, resume          ? RunDirectoryMode::resume
-                                             : options.force ? RunDirectoryMode::force
-                                                             : RunDirectoryMode::fresh);
-  if (resume && !removed.empty()) {
-    std::cerr << "fracture: --resume: removed " << removed.size()
-              << " unfinished temporary file(s) left by the interrupted run\n";
-  } else if (!removed.empty()) {
-    std::cerr << "fracture: --force: cleared the previous run in " << context.out_dir.string()
-              << " (" << removed.size() << " entries)\n";
-  }
-  if (!resume) {
-    const nlohmann::json j = {{"scene", std::filesystem::absolute(options.scene).string()},
-                              {"overrides", options.overrides}};
-    output::write_json_atomically(context.out_dir / run_record_file, j);
-  }
+  // Only once the scene has checked every key: clear an earlier run (--force), remove an
+  // interrupted run's temporaries (--resume), record run.json. A scene that fails its checks
+  // leaves the directory as it was.
+  const auto prepare = [&] {
+    const std::vector<std::filesystem::path> removed =
+        prepare_run_directory(context.out_dir, resume          ? RunDirectoryMode::resume
+                                               : options.force ? RunDirectoryMode::force
+                                                               : RunDirectoryMode::fresh);
+    if (resume && !removed.empty()) {
+      std::cerr << "fracture: --resume: removed " << removed.size()
+                << " unfinished temporary file(s) left by the interrupted run\n";
+    } else if (!removed.empty()) {
+      std::cerr << "fracture: --force: cleared the previous run in " << context.out_dir.string()
+                << " (" << removed.size() << " entries)\n";
+    }
+    if (!resume) {
+      const nlohmann::json j = {{"scene", std::filesystem::absolute(options.scene).string()},
+                                {"overrides", options.overrides}};
+      output::write_json_atomically(context.out_dir / run_record_file, j);
+    }
+  };
+  bool prepared = false;
+  context.scene_checked = [&] {
+    if (!prepared) prepare();
+    prepared = true;
+  };
   StopSignal::clear();
   runner->second(config, context);
+  context.scene_checked(); // (every kind calls it; a kind that did not still gets its run.json)
   if (const int signal_number = StopSignal::received(); signal_number != 0) {
     std::string message = "stopped by " + signal_name(signal_number) + "; results so far in " +
                           context.out_dir.string();

@@ -29,4 +29,5 @@ target_include_directories(test_child_process PRIVATE ${PROJECT_SOURCE_DIR}/pipe
 fracture_add_test(test_run_command SOURCES test_run_command.cpp LIBS fracture_pipeline LABELS pipeline)
 target_compile_definitions(test_run_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
 add_dependencies(test_run_command fracture)
+target_include_directories(test_run_command PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
 fracture_add_test(test_oedometer_sample SOURCES test_oedometer_sample.cpp LIBS fracture_pipeline LABELS pipeline)

@@ -5,11 +5,12 @@
 #include "fracture/pipeline/exit_status.hpp"
 #include "fracture/pipeline/run_control.hpp"
 
+#include "child_process.hpp"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <csignal>
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -40,15 +41,21 @@ std::string slurp(const std::filesystem::path& p) {
   return ss.str();
 }
 
-// Exit status of `fracture ARGS`, stdout and stderr into `log`.
-int run_cli(const std::string& args, const std::filesystem::path& log) {
-  const std::string cmd = std::string(FRACTURE_EXE) + " " + args + " > " + log.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+using Args = std::vector<std::string>;
+
+// Exit status of `fracture ARGS`, stdout and stderr into `log`: an argument vector, no shell.
+int run_cli(Args args, const std::filesystem::path& log) {
+  args.insert(args.begin(), FRACTURE_EXE);
+  return detail::run_process(args, log).exit_code;
 }
 
-std::string interface_run(const std::filesystem::path& out) {
-  return "run " + kScenes + "interface_tension.toml --out " + out.string();
+Args operator+(Args a, const Args& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+Args interface_run(const std::filesystem::path& out) {
+  return {"run", kScenes + "interface_tension.toml", "--out", out.string()};
 }
 
 TEST(RunCommand, SecondRunIntoARunDirectoryIsRefusedUnlessForced) {
@@ -62,11 +69,31 @@ TEST(RunCommand, SecondRunIntoARunDirectoryIsRefusedUnlessForced) {
             std::string::npos)
       << slurp(log);
   EXPECT_TRUE(std::filesystem::exists(out / "sample.json")); // nothing was touched
-  EXPECT_EQ(run_cli(interface_run(out) + " --force", log), exit_ok) << slurp(log);
+  EXPECT_EQ(run_cli(interface_run(out) + Args{"--force"}, log), exit_ok) << slurp(log);
   EXPECT_NE(slurp(log).find("--force: cleared the previous run in " + out.string()),
             std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(out / "sample.json")); // the old run's file is gone
   EXPECT_TRUE(std::filesystem::exists(out / "summary.json"));
+  std::filesystem::remove_all(dir);
+}
+
+// A scene that fails its checks is refused before the run directory is touched: an earlier
+// run in it (run.json, summary.json) stays as it was, --force or not.
+TEST(RunCommand, BadSceneLeavesAnEarlierRunIntact) {
+  const auto dir = fresh_dir("bad_scene");
+  const auto log = dir / "log.txt";
+  const auto out = dir / "run";
+  ASSERT_EQ(run_cli(interface_run(out), log), exit_ok) << slurp(log);
+  const std::string record = slurp(out / "run.json"), summary = slurp(out / "summary.json");
+  for (const Args& extra : {Args{"--set", "material.r=1.5"},
+                            Args{"--set", "material.r=1.5", "--force"},
+                            Args{"--set", "no_such.key=1", "--force"}}) {
+    EXPECT_EQ(run_cli(interface_run(out) + extra, log), exit_error) << slurp(log);
+    EXPECT_EQ(slurp(log).find("holds another run"), std::string::npos)
+        << "the scene's own error comes first: " << slurp(log);
+    EXPECT_EQ(slurp(out / "run.json"), record);
+    EXPECT_EQ(slurp(out / "summary.json"), summary);
+  }
   std::filesystem::remove_all(dir);
 }
 
@@ -92,7 +119,7 @@ TEST(RunCommand, DirectoryThatIsNoRunIsLeftUntouched) {
   const auto out = dir / "notes";
   std::filesystem::create_directories(out);
   std::ofstream(out / "thesis.tex") << "text";
-  EXPECT_EQ(run_cli(interface_run(out) + " --force", log), exit_error);
+  EXPECT_EQ(run_cli(interface_run(out) + Args{"--force"}, log), exit_error);
   EXPECT_NE(slurp(log).find("holds no run (no run.json)"), std::string::npos) << slurp(log);
   EXPECT_FALSE(std::filesystem::exists(out / run_lock_file)); // not even a lock file
   EXPECT_TRUE(std::filesystem::exists(out / "thesis.tex"));
@@ -102,16 +129,14 @@ TEST(RunCommand, DirectoryThatIsNoRunIsLeftUntouched) {
 TEST(RunCommand, UsageErrorsExitTwoAndBadInputOne) {
   const auto dir = fresh_dir("usage");
   const auto log = dir / "log.txt";
-  EXPECT_EQ(run_cli("run --no-such-option", log), exit_usage);
-  EXPECT_EQ(run_cli("run /no/such/scene.toml", log), exit_usage); // CLI11's file check
-  EXPECT_EQ(run_cli(interface_run(dir / "a") + " --set material.r=1.5", log), exit_error);
-  EXPECT_EQ(
-      run_cli(interface_run(dir / "b") + " --set \"$(printf 'material.r=0.5\\nmaterial.m=2')\"",
-              log),
-      exit_error);
+  EXPECT_EQ(run_cli({"run", "--no-such-option"}, log), exit_usage);
+  EXPECT_EQ(run_cli({"run", "/no/such/scene.toml"}, log), exit_usage); // CLI11's file check
+  EXPECT_EQ(run_cli(interface_run(dir / "a") + Args{"--set", "material.r=1.5"}, log), exit_error);
+  EXPECT_EQ(run_cli(interface_run(dir / "b") + Args{"--set", "material.r=0.5\nmaterial.m=2"}, log),
+            exit_error);
   EXPECT_NE(slurp(log).find("one --set sets exactly one key to one value"), std::string::npos)
       << slurp(log);
-  EXPECT_EQ(run_cli("--help", log), exit_ok);
+  EXPECT_EQ(run_cli({"--help"}, log), exit_ok);
   std::filesystem::remove_all(dir);
 }
 
@@ -192,16 +217,15 @@ TEST(RunCommand, ResumeRemovesTheOrphanTemporariesOfAKilledRun) {
   const auto dir = fresh_dir("orphans");
   const auto out = dir / "run";
   const auto log = dir / "log.txt";
-  std::string command;
-  for (const std::string& a :
-       oedometer_args(out, {"output.stop_at_step=20", "loading.duration=0.02"})) {
-    command += "'" + a + "' ";
-  }
-  ASSERT_EQ(std::system((command + "> " + log.string() + " 2>&1").c_str()), 0) << slurp(log);
+  ASSERT_EQ(detail::run_process(
+                oedometer_args(out, {"output.stop_at_step=20", "loading.duration=0.02"}), log)
+                .exit_code,
+            0)
+      << slurp(log);
   // What a kill between creating and renaming a temporary leaves behind.
   std::ofstream(out / "series.csv.tmp.999999.0") << "time [s]";
   std::ofstream(out / "vtk" / "particles_000009.vtp.tmp.999999.1") << "<VTK";
-  ASSERT_EQ(run_cli("run --resume " + out.string(), log), exit_ok) << slurp(log);
+  ASSERT_EQ(run_cli({"run", "--resume", out.string()}, log), exit_ok) << slurp(log);
   EXPECT_NE(slurp(log).find("removed 2 unfinished temporary file(s)"), std::string::npos)
       << slurp(log);
   EXPECT_FALSE(std::filesystem::exists(out / "series.csv.tmp.999999.0"));
@@ -212,7 +236,7 @@ TEST(RunCommand, ResumeRemovesTheOrphanTemporariesOfAKilledRun) {
 TEST(RunCommand, ResumeWithForceOrAnotherSceneIsRefused) {
   const auto dir = fresh_dir("resume_args");
   const auto log = dir / "log.txt";
-  EXPECT_EQ(run_cli("run --resume " + dir.string() + " --force", log), exit_error);
+  EXPECT_EQ(run_cli({"run", "--resume", dir.string(), "--force"}, log), exit_error);
   EXPECT_NE(slurp(log).find("give no scene, --set, --out or --force with it"), std::string::npos)
       << slurp(log);
   std::filesystem::remove_all(dir);

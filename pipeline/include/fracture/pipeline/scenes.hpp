@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 
 #include "fracture/pipeline/scene_config.hpp"
 
@@ -13,6 +14,10 @@ struct RunContext {
   std::filesystem::path out_dir; ///< created before the scene runs
   bool interactive = false;      ///< stderr is a terminal: progress lines are welcome
   bool resume = false;           ///< continue the interrupted run in out_dir (`--resume DIR`)
+  /// Every scene calls this once all its keys are read and checked, before it writes anything:
+  /// the run command then clears an earlier run (--force) and records run.json, so a scene that
+  /// fails its checks leaves the directory, and an earlier run in it, as they were.
+  std::function<void()> scene_checked = [] {};
 };
 
 /// kind = "interface": one glued interface between two particles (paper §3.1).
