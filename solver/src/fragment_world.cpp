@@ -753,6 +753,8 @@ std::uint64_t FragmentWorld::state_hash() const {
     hash.mix(v.y);
     hash.mix(angular_velocity(b));
   }
+  hash.mix_interfaces(interfaces_);
+  hash.mix_warm_start(problem_);
   return hash.value();
 }
 

@@ -323,6 +323,8 @@ std::uint64_t World::state_hash() const {
     h.mix(velocity_[i].vy);
     h.mix(velocity_[i].w);
   }
+  h.mix_interfaces(interfaces_);
+  h.mix_warm_start(problem_);
   return h.value();
 }
 

@@ -146,18 +146,35 @@ inline double kinetic_energy(double mass, double inertia, const BodyVelocity& v)
   return 0.5 * (mass * (v.vx * v.vx + v.vy * v.vy) + inertia * v.w * v.w);
 }
 
-// FNV-1a hash of the bit patterns of a sequence of doubles (the state_hash of both worlds).
+// FNV-1a hash of the bit patterns of a sequence of doubles and integers (the state_hash of both
+// worlds).
 class StateHash {
 public:
   void mix(double x) {
     std::uint64_t bits;
     std::memcpy(&bits, &x, sizeof bits);
+    mix(bits);
+  }
+  void mix(std::uint64_t bits) {
     for (int k = 0; k < 8; ++k) {
       hash_ ^= (bits >> (8 * k)) & 0xffu;
       hash_ *= 0x100000001b3ULL;
     }
   }
   std::uint64_t value() const { return hash_; }
+  // Everything of the interfaces a step depends on: damage, intact, last impulses (the warm
+  // start of their rows), and the contact warm start.
+  void mix_interfaces(std::span<const GluedInterface> interfaces) {
+    for (const GluedInterface& g : interfaces) {
+      mix(g.damage);
+      mix(static_cast<std::uint64_t>(g.intact ? 1 : 0));
+      mix(g.impulse_n);
+      mix(g.impulse_t);
+    }
+  }
+  void mix_warm_start(const ContactProblem& problem) {
+    problem.visit_warm_start([this](auto x) { mix(x); });
+  }
 
 private:
   std::uint64_t hash_ = 0xcbf29ce484222325ULL;

@@ -359,6 +359,29 @@ TEST(OedometerEventJump, AgreesWithSteppingAndResumesToTheSameBits) {
   for (const auto& d : {base, plain_dir, jump_dir, resume_dir}) std::filesystem::remove_all(d);
 }
 
+// The checkpoint's state hash covers the interfaces' damage: a sample.json edited between the
+// stop and the resume (one interface's damage) is caught by the replay, not resumed silently.
+TEST_F(OedometerRun, ResumeRefusesASampleWhoseDamageWasEdited) {
+  const auto dir = fresh_dir("edited");
+  const auto stop = with(kTiny, {"output.stop_at_step=300"});
+  run(stop, dir);
+  nlohmann::json sample = read_json(dir / "sample.json");
+  // Every unbroken interface gets a damage of 1e-6: invisible in the geometry and the first
+  // steps' motion, not in the law (those still intact at the stop carry it in the state).
+  for (auto& f : sample["interfaces"]) {
+    if (!f["broken"].get<bool>()) f["damage"] = f["damage"].get<double>() + 1e-6;
+  }
+  std::ofstream(dir / "sample.json") << sample.dump(1);
+  try {
+    run(stop, dir, /*resume=*/true);
+    ADD_FAILURE() << "an edited sample was resumed";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("differs from the checkpoint"), std::string::npos)
+        << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
 #ifdef FRACTURE_EXE
 // `fracture ARGS...` without a shell (the arguments are passed as they are), output to `log`.
 int fracture_cli(std::vector<std::string> args, const std::filesystem::path& log) {

@@ -840,7 +840,9 @@ TEST(FragmentWorld, FinalStateHashIsBitIdenticalRunAfterRun) {
 }
 
 // Fixed final states of reference scenes. x86-64, IEEE double, no fast-math. Change a value only
-// with a commit that says why the trajectory changed.
+// with a commit that says why the trajectory changed. (2026-12-16: the hash now covers the
+// interfaces and the contact warm start too; the trajectories are those pinned before by
+// positions, angles and velocities alone, unchanged through the stage-list refactor.)
 // (1) Three brick grains dropped on a floor and stacked: contacts between fragments and walls.
 std::uint64_t dropped_bricks_hash() {
   FragmentWorldOptions o;
@@ -886,10 +888,10 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
   const std::uint64_t resolve_joint = pulled_wall_hash(FracturePolicy::resolve, HingePolicy::joint);
   const std::uint64_t defer_rigid = pulled_wall_hash(FracturePolicy::defer, HingePolicy::rigid);
   RecordProperty("dropped_bricks", std::to_string(bricks));
-  EXPECT_EQ(bricks, 16179301210400986819u) << "reference hash: " << bricks;
-  EXPECT_EQ(defer_joint, 2385072719874235086u) << "reference hash: " << defer_joint;
-  EXPECT_EQ(resolve_joint, 16863727977364857794u) << "reference hash: " << resolve_joint;
-  EXPECT_EQ(defer_rigid, 8284491173364640684u) << "reference hash: " << defer_rigid;
+  EXPECT_EQ(bricks, 11612631890083523592u) << "reference hash: " << bricks;
+  EXPECT_EQ(defer_joint, 13706683411650969866u) << "reference hash: " << defer_joint;
+  EXPECT_EQ(resolve_joint, 15359868199304887444u) << "reference hash: " << resolve_joint;
+  EXPECT_EQ(defer_rigid, 389273543249232242u) << "reference hash: " << defer_rigid;
 }
 
 

@@ -369,9 +369,11 @@ TEST(Nscd, FinalStateHashIsBitIdenticalRunAfterRun) {
   EXPECT_EQ(s, pile_hash(RowOrder::shuffled));
   EXPECT_NE(a, s); // the order matters, so the hash is sensitive to it
   // Fixed value of this reference scene (x86-64, IEEE double, no fast-math). Change it only
-  // with a commit that says why the trajectory changed.
+  // with a commit that says why the trajectory changed. (2026-12-16: the hash now covers the
+  // interfaces and the contact warm start too, issue 11; the trajectory is the one pinned before
+  // as 17046551103534912680 by positions, angles and velocities alone.)
   RecordProperty("hash", std::to_string(a));
-  EXPECT_EQ(a, 17046551103534912680u) << "reference hash: " << a;
+  EXPECT_EQ(a, 317334936399687842u) << "reference hash: " << a;
 }
 
 // The partitioned order is one fixed Gauss–Seidel order whatever the number of threads: the

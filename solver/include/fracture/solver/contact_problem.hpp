@@ -97,6 +97,17 @@ public:
   /// Sum of the forces (N) that the rows apply to a particle (impulse / dt).
   Vec2 force_on(std::uint32_t particle, double dt) const;
 
+  /// Calls mix(pair key), mix(feature), mix(r_n), mix(r_t) for every stored warm-start point, in
+  /// order: the part of the state the next step depends on that the bodies do not hold.
+  template <class Mix> void visit_warm_start(Mix&& mix) const {
+    for (const ContactKey& k : previous_) {
+      mix(k.pair);
+      mix(static_cast<std::uint64_t>(k.feature));
+      mix(k.impulse_n);
+      mix(k.impulse_t);
+    }
+  }
+
 private:
   struct ContactKey {
     std::uint64_t pair = 0;

@@ -195,7 +195,9 @@ public:
   /// Sum of the forces (N) the last step's rows (contacts, joints) applied to a body.
   Vec2 constraint_force_on(std::uint32_t body) const;
   double kinetic_energy() const;
-  /// FNV-1a hash of per-body positions, angles and velocities, as World::state_hash().
+  /// FNV-1a hash of the whole state the next step depends on, as World::state_hash(): per-body
+/// positions, angles and velocities, every interface's damage, intact flag and last impulse,
+/// and the contact warm start.
   std::uint64_t state_hash() const;
   const Profile& total_profile() const { return total_profile_; }
 

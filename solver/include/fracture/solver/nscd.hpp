@@ -181,7 +181,9 @@ public:
 
   double kinetic_energy() const;   ///< joules (per thickness e as given)
   double potential_energy() const; ///< -sum m g.x, joules
-  /// FNV-1a hash of positions, angles and velocities (bit patterns): the determinism check.
+  /// FNV-1a hash of the whole state the next step depends on (bit patterns): positions, angles,
+/// velocities, every interface's damage, intact flag and last impulse, and the contact warm
+/// start. The determinism check, and what --resume compares.
   std::uint64_t state_hash() const;
   const Profile& total_profile() const { return total_profile_; }
 
