@@ -93,7 +93,17 @@ PlacedGrains place_grains(const std::vector<mesher::Outline>& outlines,
   }
 
   out.pitch = (1.0 + options.gap_fraction) * out.max_diameter;
-  out.columns = static_cast<int>(std::floor(options.box_width / out.pitch));
+  // More columns than grains is only empty space; a box wider than that by orders of magnitude
+  // (1e300 m) would overflow the column count, so it is refused for what it is.
+  const double columns = std::floor(options.box_width / out.pitch);
+  if (!(columns <= 1e6)) {
+    std::ostringstream os;
+    os << "box.width = " << options.box_width << " m holds " << columns
+       << " grid columns of pitch " << out.pitch << " m: at most 1e6 columns (a box of "
+       << 1e6 * out.pitch << " m)";
+    throw std::invalid_argument(os.str());
+  }
+  out.columns = static_cast<int>(columns);
   if (out.columns < 1) {
     std::ostringstream os;
     os << "box.width = " << options.box_width << " m is narrower than the grid pitch "

@@ -63,6 +63,22 @@ TEST(SamplePreparation, RefusesABoxNarrowerThanTheLargestGrain) {
   EXPECT_THROW(place_grains({}, PlacementOptions{}), std::invalid_argument);
 }
 
+// A box of 1e300 m overflowed the column count and was reported as "narrower than the grid
+// pitch" (issue 11): it is refused for what it is, naming the width.
+TEST(SamplePreparation, AnAbsurdlyWideBoxIsRefusedAsTooWideNotTooNarrow) {
+  PlacementOptions options;
+  options.box_width = 1e300;
+  try {
+    place_grains(paper_like_outlines(3), options);
+    FAIL() << "accepted a 1e300 m box";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.find("narrower"), std::string::npos) << m;
+    EXPECT_NE(m.find("box.width = 1e+300 m holds"), std::string::npos) << m;
+    EXPECT_NE(m.find("at most 1e6 columns"), std::string::npos) << m;
+  }
+}
+
 TEST(SamplePreparation, AsGivenPlacementRefusesOverlapsAndGrainsOutsideTheBox) {
   mesher::Outline a{{{0.01, 0.01}, {0.05, 0.01}, {0.05, 0.05}, {0.01, 0.05}}, "a.wkt:1", {}};
   mesher::Outline b{{{0.04, 0.04}, {0.08, 0.04}, {0.08, 0.08}, {0.04, 0.08}}, "b.wkt:1", {}};
