@@ -44,6 +44,7 @@ if(FRACTURE_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+add_subdirectory(geometry)
 add_subdirectory(solver)
 add_subdirectory(mesher)
 add_subdirectory(output)

@@ -79,15 +79,15 @@ const Sample& deposited_sample() {
     for (const BodyDef& w : walls(placed.top + 0.5)) world.add_body(w);
     for (const mesher::Particle& p : a.particles) {
       BodyDef d;
-      for (const mesher::Point& q : p.polygon) d.vertices.push_back({q.x, q.y});
+      d.vertices = p.polygon;
       world.add_body(d);
     }
     for (const mesher::Interface& f : a.interfaces) {
       InterfaceDef d;
       d.body_a = 3 + static_cast<std::uint32_t>(f.a);
       d.body_b = 3 + static_cast<std::uint32_t>(f.b);
-      d.point = {f.midpoint.x, f.midpoint.y};
-      d.normal = {f.normal.x, f.normal.y};
+      d.point = f.midpoint;
+      d.normal = f.normal;
       d.length = f.length;
       d.material = unbreakable;
       world.add_interface(d);

@@ -10,5 +10,5 @@ add_library(fracture_mesher
 )
 target_include_directories(fracture_mesher PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # CGAL is PRIVATE: no public header includes it, so users of the mesher never see it.
-target_link_libraries(fracture_mesher PRIVATE CGAL::CGAL)
+target_link_libraries(fracture_mesher PUBLIC fracture_geometry PRIVATE CGAL::CGAL)
 fracture_set_warnings(fracture_mesher)

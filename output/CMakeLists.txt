@@ -9,7 +9,7 @@ add_library(fracture_output
   src/fclib_file.cpp
 )
 target_include_directories(fracture_output PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(fracture_output PUBLIC nlohmann_json::nlohmann_json)
+target_link_libraries(fracture_output PUBLIC fracture_geometry nlohmann_json::nlohmann_json)
 # VTK stays PRIVATE: the vtk_*.hpp headers trade plain types only.
 target_link_libraries(fracture_output PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
 # FCLib (HDF5) for exported contact problems, private as well.

@@ -20,7 +20,7 @@ add_library(fracture_solver
   src/step_common.cpp
 )
 target_include_directories(fracture_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(fracture_solver PUBLIC Eigen3::Eigen PRIVATE box2d::box2d)
+target_link_libraries(fracture_solver PUBLIC fracture_geometry Eigen3::Eigen PRIVATE box2d::box2d)
 fracture_set_warnings(fracture_solver)
 # The partitioned NLGS order and the fragment force stage run on OpenMP threads; without OpenMP
 # they run serially (same results).

@@ -25,27 +25,27 @@ template <class T> void check_size(const std::vector<T>& v, std::size_t n, const
   }
 }
 
-VtkPolyData polygons(const std::vector<std::vector<Xy>>& polys) {
+VtkPolyData polygons(const std::vector<std::vector<Vec2>>& polys) {
   VtkPolyData data;
   data.kind = VtkCellKind::polygons;
   for (const auto& poly : polys) {
     std::vector<std::int64_t> cell;
-    for (const Xy& p : poly) {
+    for (const Vec2& p : poly) {
       cell.push_back(static_cast<std::int64_t>(data.points.size()));
-      data.points.push_back({p[0], p[1], 0.0});
+      data.points.push_back({p.x, p.y, 0.0});
     }
     data.cells.push_back(std::move(cell));
   }
   return data;
 }
 
-VtkPolyData lines(const std::vector<std::array<Xy, 2>>& segments, const std::vector<std::size_t>& pick) {
+VtkPolyData lines(const std::vector<std::array<Vec2, 2>>& segments, const std::vector<std::size_t>& pick) {
   VtkPolyData data;
   data.kind = VtkCellKind::lines;
   for (std::size_t i : pick) {
     const auto n = static_cast<std::int64_t>(data.points.size());
-    data.points.push_back({segments[i][0][0], segments[i][0][1], 0.0});
-    data.points.push_back({segments[i][1][0], segments[i][1][1], 0.0});
+    data.points.push_back({segments[i][0].x, segments[i][0].y, 0.0});
+    data.points.push_back({segments[i][1].x, segments[i][1].y, 0.0});
     data.cells.push_back({n, n + 1});
   }
   return data;
@@ -107,8 +107,8 @@ void AssemblyFrameWriter::write(const AssemblyFrame& f) {
   std::vector<double> velocity(3 * np, 0.0);
   for (std::size_t p = 0; p < np; ++p) {
     ids[p] = static_cast<std::int64_t>(p);
-    velocity[3 * p] = f.particle_velocity[p][0];
-    velocity[3 * p + 1] = f.particle_velocity[p][1];
+    velocity[3 * p] = f.particle_velocity[p].x;
+    velocity[3 * p + 1] = f.particle_velocity[p].y;
   }
   particles.cell_data = {{"particle_id", 1, ids}, {"grain_id", 1, f.grain_id},
                          {"fragment_id", 1, f.fragment_id}, {"velocity", 3, velocity}};

@@ -15,16 +15,16 @@ PreparedSample sample_of(const mesher::Assembly& assembly) {
   for (const mesher::Particle& p : assembly.particles) {
     PreparedSample::Particle q;
     q.grain = p.grain;
-    for (const mesher::Point& v : p.polygon) q.vertices.push_back({v.x, v.y});
+    q.vertices = p.polygon;
     sample.particles.push_back(std::move(q));
   }
   for (const mesher::Interface& f : assembly.interfaces) {
     PreparedSample::Interface g;
     g.a = static_cast<std::uint32_t>(f.a);
     g.b = static_cast<std::uint32_t>(f.b);
-    g.start = {f.start.x, f.start.y};
-    g.end = {f.end.x, f.end.y};
-    g.normal = {f.normal.x, f.normal.y};
+    g.start = f.start;
+    g.end = f.end;
+    g.normal = f.normal;
     g.length = f.length;
     sample.interfaces.push_back(g);
   }

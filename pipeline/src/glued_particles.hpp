@@ -60,7 +60,7 @@ GluedBodies add_glued_particles(W& world, const PreparedSample& sample, const Gl
   out.count = sample.particles.size();
   for (const PreparedSample::Particle& p : sample.particles) {
     solver::BodyDef d;
-    for (const auto& v : p.vertices) d.vertices.push_back({v[0], v[1]});
+    d.vertices = p.vertices;
     d.density = m.density;
     world.add_body(d);
   }
@@ -69,14 +69,13 @@ GluedBodies add_glued_particles(W& world, const PreparedSample& sample, const Gl
   for (std::size_t k = 0; k < sample.interfaces.size(); ++k) {
     const PreparedSample::Interface& f = sample.interfaces[k];
     const std::uint32_t a = out.first + f.a;
-    const solver::Vec2 start{f.start[0], f.start[1]}, end{f.end[0], f.end[1]};
-    out.edge_local.push_back({start - world.position(a), end - world.position(a)});
+    out.edge_local.push_back({f.start - world.position(a), f.end - world.position(a)});
     if (f.broken) continue;
     solver::InterfaceDef d;
     d.body_a = a;
     d.body_b = out.first + f.b;
-    d.point = 0.5 * (start + end);
-    d.normal = {f.normal[0], f.normal[1]};
+    d.point = 0.5 * (f.start + f.end);
+    d.normal = f.normal;
     d.length = f.length;
     d.material = m.law;
     d.damage = f.damage;

@@ -116,9 +116,8 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
   settled.settled_height = 0.0;
   for (std::uint32_t p = 0; p < n; ++p) {
     const std::uint32_t b = kFirstParticle + p;
-    settled.particles[p].vertices.clear();
-    for (const solver::Vec2& v : world_vertices(world.polygon(b), world.transform(b))) {
-      settled.particles[p].vertices.push_back({v.x, v.y});
+    settled.particles[p].vertices = world_vertices(world.polygon(b), world.transform(b));
+    for (const solver::Vec2& v : settled.particles[p].vertices) {
       settled.settled_height = std::max(settled.settled_height, v.y);
     }
   }
@@ -128,12 +127,9 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
     const solver::GluedInterface& g =
         interfaces[static_cast<std::size_t>(glued.interface_index[k])];
     const solver::Transform ta = world.transform(kFirstParticle + f.a);
-    const solver::Vec2 start = solver::apply(ta, glued.edge_local[k][0]);
-    const solver::Vec2 end = solver::apply(ta, glued.edge_local[k][1]);
-    const solver::Vec2 normal = solver::rotate(ta.q, g.normal_a);
-    f.start = {start.x, start.y};
-    f.end = {end.x, end.y};
-    f.normal = {normal.x, normal.y};
+    f.start = solver::apply(ta, glued.edge_local[k][0]);
+    f.end = solver::apply(ta, glued.edge_local[k][1]);
+    f.normal = solver::rotate(ta.q, g.normal_a);
     f.damage = g.intact ? g.damage : 0.0;
     f.broken = !g.intact;
   }

@@ -1,5 +1,6 @@
 #include "oedometer_frames.hpp"
 
+#include "fracture/output/vec2_json.hpp"
 #include "fracture/solver/fragment_world.hpp"
 #include "fracture/solver/nscd.hpp"
 
@@ -21,23 +22,17 @@ output::AssemblyFrame frame_of(const W& world, const PreparedSample& sample,
       fragment_ids(n, world.interfaces(), glued.first, &fragments);
   for (std::uint32_t p = 0; p < n; ++p) {
     const std::uint32_t b = glued.first + p;
-    std::vector<output::Xy> poly;
-    for (const solver::Vec2& v : world_vertices(world.polygon(b), world.transform(b))) {
-      poly.push_back({v.x, v.y});
-    }
-    f.particle_polygons.push_back(std::move(poly));
+    f.particle_polygons.push_back(world_vertices(world.polygon(b), world.transform(b)));
     f.grain_id.push_back(sample.particles[p].grain);
     f.fragment_id.push_back(frag[p]);
-    const solver::Vec2 v = world.velocity(b);
-    f.particle_velocity.push_back({v.x, v.y});
+    f.particle_velocity.push_back(world.velocity(b));
   }
   const std::span<const solver::GluedInterface> glue = world.interfaces();
   for (std::size_t k = 0; k < sample.interfaces.size(); ++k) {
     const PreparedSample::Interface& si = sample.interfaces[k];
     const solver::Transform ta = world.transform(glued.first + si.a);
-    const solver::Vec2 a = solver::apply(ta, glued.edge_local[k][0]);
-    const solver::Vec2 b = solver::apply(ta, glued.edge_local[k][1]);
-    f.interface_segments.push_back({output::Xy{a.x, a.y}, output::Xy{b.x, b.y}});
+    f.interface_segments.push_back(
+        {solver::apply(ta, glued.edge_local[k][0]), solver::apply(ta, glued.edge_local[k][1])});
     f.area.push_back(si.length * e);
     const std::int64_t index = glued.interface_index[k];
     if (index < 0) { // broken during the deposit
@@ -60,17 +55,12 @@ output::AssemblyFrame frame_of(const W& world, const PreparedSample& sample,
   }
   // The contact force network, body centroid to body centroid (a wall's centroid is its own).
   for (const solver::ContactPoint& c : world.contacts()) {
-    const solver::Vec2 a = world.position(c.body_a), b = world.position(c.body_b);
-    f.contact_segments.push_back({output::Xy{a.x, a.y}, output::Xy{b.x, b.y}});
+    f.contact_segments.push_back({world.position(c.body_a), world.position(c.body_b)});
     f.contact_normal_force.push_back(c.normal_force);
     f.contact_tangential_force.push_back(c.tangential_force);
   }
   for (std::uint32_t b : {kFloor, kLeftWall, kRightWall, platen}) {
-    std::vector<output::Xy> poly;
-    for (const solver::Vec2& v : world_vertices(world.polygon(b), world.transform(b))) {
-      poly.push_back({v.x, v.y});
-    }
-    f.wall_polygons.push_back(std::move(poly));
+    f.wall_polygons.push_back(world_vertices(world.polygon(b), world.transform(b)));
   }
   return f;
 }

@@ -69,7 +69,7 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
     for (std::size_t i = 0; i < p.vertices.size(); ++i) {
       const auto& u = p.vertices[i];
       const auto& v = p.vertices[(i + 1) % p.vertices.size()];
-      a2 += u[0] * v[1] - v[0] * u[1];
+      a2 += u.x * v.y - v.x * u.y;
     }
     mass_initial_ += 0.5 * std::abs(a2) * e * s_.density;
   }

@@ -4,6 +4,7 @@
 
 #include "fracture/mesher/input_file.hpp"
 #include "fracture/output/json_file.hpp"
+#include "fracture/output/vec2_json.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -109,7 +110,7 @@ PreparedSample parse_prepared_sample(std::string_view text, const std::string& o
     for (const nlohmann::json& p : j.at("particles")) {
       PreparedSample::Particle q;
       q.grain = static_cast<int>(output::json_integer(p.at("grain"), "grain", 0, 1 << 30));
-      q.vertices = p.at("vertices").get<std::vector<std::array<double, 2>>>();
+      q.vertices = p.at("vertices").get<std::vector<Vec2>>();
       if (q.vertices.size() < 3) {
         throw std::runtime_error("particle " + std::to_string(s.particles.size()) + " has " +
                                  std::to_string(q.vertices.size()) +
@@ -121,9 +122,9 @@ PreparedSample parse_prepared_sample(std::string_view text, const std::string& o
       PreparedSample::Interface g;
       g.a = static_cast<std::uint32_t>(output::json_integer(f.at("a"), "a", 0, UINT32_MAX));
       g.b = static_cast<std::uint32_t>(output::json_integer(f.at("b"), "b", 0, UINT32_MAX));
-      g.start = f.at("start").get<std::array<double, 2>>();
-      g.end = f.at("end").get<std::array<double, 2>>();
-      g.normal = f.at("normal").get<std::array<double, 2>>();
+      g.start = f.at("start").get<Vec2>();
+      g.end = f.at("end").get<Vec2>();
+      g.normal = f.at("normal").get<Vec2>();
       g.length = f.at("length").get<double>();
       g.damage = f.at("damage").get<double>();
       g.broken = f.at("broken").get<bool>();

@@ -1,18 +1,19 @@
-// Plain 2D geometry shared by the mesher's public types: a point and the integral properties
-// of a simple polygon (area, centroid, polar moment). One function per property, used both by
-// the mesher and by the tests that check it, so the two never disagree on a formula.
+// Plain 2D geometry shared by the mesher's public types: the point (fracture::Vec2) and the
+// integral properties of a simple polygon (area, centroid, polar moment). One function per
+// property, used both by the mesher and by the tests that check it, so the two never disagree
+// on a formula.
 //
 // All lengths are metres. Polygons are vertex lists without a repeated closing vertex.
 #pragma once
 
 #include <vector>
 
+#include "fracture/geometry/vec2.hpp"
+
 namespace fracture::mesher {
 
-struct Point {
-  double x = 0.0; ///< metres
-  double y = 0.0; ///< metres
-};
+/// A point, metres: the project's one point type (geometry/), shared with solver and output.
+using Point = fracture::Vec2;
 
 /// Signed area by the shoelace formula, m^2: positive for counter-clockwise vertices.
 double signed_area(const std::vector<Point>& polygon);

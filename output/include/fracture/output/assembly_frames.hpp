@@ -14,7 +14,7 @@
 // what output/paraview/open_run.py opens: one reader per part is simpler to style than blocks.
 // Every file is written atomically and the .pvd is rewritten after each frame, so an
 // interrupted run leaves a series that ParaView opens up to its last complete frame.
-// The types are plain (the solvers fill them without VTK).
+// The types are plain (the solvers fill them without VTK); points are fracture::Vec2, metres.
 #pragma once
 
 #include <array>
@@ -22,27 +22,26 @@
 #include <filesystem>
 #include <vector>
 
+#include "fracture/geometry/vec2.hpp"
 #include "fracture/output/vtk_collection.hpp"
 
 namespace fracture::output {
 
-using Xy = std::array<double, 2>; ///< metres
-
 struct AssemblyFrame {
   double time = 0.0; ///< s
   // particles
-  std::vector<std::vector<Xy>> particle_polygons; ///< world frame, counter-clockwise
+  std::vector<std::vector<Vec2>> particle_polygons; ///< world frame, counter-clockwise
   std::vector<std::int64_t> grain_id, fragment_id;
-  std::vector<Xy> particle_velocity;               ///< m/s
+  std::vector<Vec2> particle_velocity;             ///< m/s
   // interfaces (all, intact and broken)
-  std::vector<std::array<Xy, 2>> interface_segments; ///< end points of the shared edge, world
+  std::vector<std::array<Vec2, 2>> interface_segments; ///< end points of the shared edge, world
   std::vector<double> damage, normal_force, tangential_force, area, break_time;
   std::vector<std::int64_t> broken;
   // contacts
-  std::vector<std::array<Xy, 2>> contact_segments;   ///< centroid to centroid
+  std::vector<std::array<Vec2, 2>> contact_segments;   ///< centroid to centroid
   std::vector<double> contact_normal_force, contact_tangential_force;
   // walls and platens
-  std::vector<std::vector<Xy>> wall_polygons;
+  std::vector<std::vector<Vec2>> wall_polygons;
 };
 
 class AssemblyFrameWriter {

@@ -20,12 +20,13 @@
 // (fragments, warm-start impulses, factorisations), would skip the replay's cost; it is not done.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "fracture/geometry/vec2.hpp"
 
 namespace fracture::pipeline {
 
@@ -34,15 +35,15 @@ namespace fracture::pipeline {
 struct PreparedSample {
   struct Particle {
     int grain = 0;
-    std::vector<std::array<double, 2>> vertices; ///< world, counter-clockwise, metres
+    std::vector<Vec2> vertices; ///< world, counter-clockwise, metres
   };
   struct Interface {
-    std::uint32_t a = 0, b = 0;          ///< particle indices
-    std::array<double, 2> start{}, end{}; ///< shared edge end points, world, metres
-    std::array<double, 2> normal{};       ///< unit, from a to b
-    double length = 0.0;                  ///< m
-    double damage = 0.0;                  ///< d after the deposit
-    bool broken = false;                  ///< broke during the deposit (not glued when loading)
+    std::uint32_t a = 0, b = 0; ///< particle indices
+    Vec2 start, end;            ///< shared edge end points, world, metres
+    Vec2 normal;                ///< unit, from a to b
+    double length = 0.0;        ///< m
+    double damage = 0.0;        ///< d after the deposit
+    bool broken = false;        ///< broke during the deposit (not glued when loading)
   };
   double box_width = 0.0;      ///< m
   double thickness = 1.0;      ///< m

@@ -1,31 +1,21 @@
-// Plain 2D vector and rigid transform used by every solver file. Kept tiny and header-only so
-// the inner loops inline; no expression templates, no Eigen in the hot path.
+// The 2D vector (fracture::Vec2, from geometry/) and the rigid transform used by every solver
+// file. Kept tiny and header-only so the inner loops inline; no Eigen in the hot path.
 #pragma once
 
 #include <cmath>
 
+#include "fracture/geometry/vec2.hpp"
+
 namespace fracture::solver {
 
-struct Vec2 {
-  double x = 0.0;
-  double y = 0.0;
-};
-
-constexpr Vec2 operator+(Vec2 a, Vec2 b) { return {a.x + b.x, a.y + b.y}; }
-constexpr Vec2 operator-(Vec2 a, Vec2 b) { return {a.x - b.x, a.y - b.y}; }
-constexpr Vec2 operator-(Vec2 a) { return {-a.x, -a.y}; }
-constexpr Vec2 operator*(double s, Vec2 a) { return {s * a.x, s * a.y}; }
-constexpr Vec2 operator*(Vec2 a, double s) { return {s * a.x, s * a.y}; }
-constexpr double dot(Vec2 a, Vec2 b) { return a.x * b.x + a.y * b.y; }
-/// z-component of the 3D cross product (a, 0) x (b, 0).
-constexpr double cross(Vec2 a, Vec2 b) { return a.x * b.y - a.y * b.x; }
-/// Left normal: a rotated by +90 degrees.
-constexpr Vec2 perp(Vec2 a) { return {-a.y, a.x}; }
-inline double length(Vec2 a) { return std::sqrt(dot(a, a)); }
-inline Vec2 normalized(Vec2 a) {
-  const double l = length(a);
-  return {a.x / l, a.y / l};
-}
+// The shared point type (geometry/); its operators live in namespace fracture and are found by
+// argument-dependent lookup. The using-declarations keep qualified calls (solver::dot) working.
+using Vec2 = fracture::Vec2;
+using fracture::cross;
+using fracture::dot;
+using fracture::length;
+using fracture::normalized;
+using fracture::perp;
 
 /// Rotation by an angle, stored as (cos, sin).
 struct Rotation {
