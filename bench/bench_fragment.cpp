@@ -4,19 +4,19 @@
 // the grains rest on each other (glue unbreakable during the deposit), then loaded by a top
 // platen at sigma = 0.3 MPa (the early ramp: at the full 0.9 MPa applied at once the sample
 // shatters within 200 steps and the fragment solver degenerates into a particle solver with
-// 5000 single-particle fragments) with the paper's material (sigma0 = 0.9 MPa, r = 0.25, m = 1, eta =
-// 1 s, mu = 1), dt = 5e-4 s. Both solvers then start from the same deposited doubles. Reported per
-// run: steps/s, mean NLGS sweeps, and the seconds per step of every stage. Never part of ctest.
+// 5000 single-particle fragments) with the paper's material (sigma0 = 0.9 MPa, r = 0.25, m = 1, eta
+// = 1 s, mu = 1), dt = 5e-4 s. Both solvers then start from the same deposited doubles. Reported
+// per run: steps/s, mean NLGS sweeps, and the seconds per step of every stage. Never part of ctest.
 //
 //   build/bench/bench_fragment --benchmark_filter=Fragment
 //   build/bench/bench_fragment --benchmark_filter=Particle
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
-#include <type_traits>
-#include <algorithm>
 #include <memory>
+#include <type_traits>
 
 #include "fracture/mesher/mesher.hpp"
 #include "fracture/mesher/outline.hpp"
@@ -29,7 +29,7 @@ namespace {
 using namespace fracture;
 using namespace fracture::solver;
 
-constexpr double kBox = 0.48;    // m
+constexpr double kBox = 0.48;     // m
 constexpr double kStress = 0.3e6; // Pa on the platen: a third of sigma0, the early ramp
 
 struct Sample {
@@ -132,7 +132,8 @@ template <class W> std::uint32_t build(W& world, const Sample& s) {
   for (const BodyDef& d : s.bodies) world.add_body(d);
   for (const InterfaceDef& d : s.interfaces) world.add_interface(d);
   BodyDef platen;
-  platen.vertices = {{0.0, s.top + 1e-4}, {kBox, s.top + 1e-4}, {kBox, s.top + 0.02}, {0.0, s.top + 0.02}};
+  platen.vertices = {
+      {0.0, s.top + 1e-4}, {kBox, s.top + 1e-4}, {kBox, s.top + 0.02}, {0.0, s.top + 0.02}};
   const std::uint32_t p = world.add_body(platen);
   world.set_applied_force(p, {0.0, -kStress * kBox + world.mass(p) * 9.81}, 0.0);
   return p;

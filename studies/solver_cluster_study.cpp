@@ -41,8 +41,8 @@ Result run(int cap, bool warm, int steps, double beta) {
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
       BodyDef b;
-      b.vertices = {{i * s, j * s}, {(i + 1) * s, j * s}, {(i + 1) * s, (j + 1) * s},
-                    {i * s, (j + 1) * s}};
+      b.vertices = {
+          {i * s, j * s}, {(i + 1) * s, j * s}, {(i + 1) * s, (j + 1) * s}, {i * s, (j + 1) * s}};
       id[i * n + j] = w.add_body(b);
     }
   }
@@ -86,12 +86,13 @@ Result run(int cap, bool warm, int steps, double beta) {
 int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::atoi(argv[1]) : 200;
   const double beta = argc > 2 ? std::atof(argv[2]) : 1.0;
-  std::printf("beta,cap,warm_start,residual_rms_first,residual_max_first,residual_rms_last,settlement\n");
+  std::printf(
+      "beta,cap,warm_start,residual_rms_first,residual_max_first,residual_rms_last,settlement\n");
   for (int cap : {1, 2, 3, 5, 10, 20, 30, 50, 100, 200, 300, 500, 1000, 2000}) {
     for (bool warm : {false, true}) {
       const Result r = run(cap, warm, steps, beta);
-      std::printf("%g,%d,%d,%.6e,%.6e,%.6e,%.6e\n", beta, cap, warm ? 1 : 0, r.rms_first, r.max_first,
-                  r.rms_last, r.settlement);
+      std::printf("%g,%d,%d,%.6e,%.6e,%.6e,%.6e\n", beta, cap, warm ? 1 : 0, r.rms_first,
+                  r.max_first, r.rms_last, r.settlement);
       std::fflush(stdout);
     }
   }

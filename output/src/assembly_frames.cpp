@@ -39,7 +39,8 @@ VtkPolyData polygons(const std::vector<std::vector<Vec2>>& polys) {
   return data;
 }
 
-VtkPolyData lines(const std::vector<std::array<Vec2, 2>>& segments, const std::vector<std::size_t>& pick) {
+VtkPolyData lines(const std::vector<std::array<Vec2, 2>>& segments,
+                  const std::vector<std::size_t>& pick) {
   VtkPolyData data;
   data.kind = VtkCellKind::lines;
   for (std::size_t i : pick) {
@@ -51,7 +52,8 @@ VtkPolyData lines(const std::vector<std::array<Vec2, 2>>& segments, const std::v
   return data;
 }
 
-template <class T> std::vector<T> subset(const std::vector<T>& v, const std::vector<std::size_t>& pick) {
+template <class T>
+std::vector<T> subset(const std::vector<T>& v, const std::vector<std::size_t>& pick) {
   std::vector<T> out;
   out.reserve(pick.size());
   for (std::size_t i : pick) out.push_back(v[i]);
@@ -70,7 +72,8 @@ AssemblyFrameWriter::AssemblyFrameWriter(std::filesystem::path directory,
                                          const std::vector<double>& previous_times)
     : directory_(std::move(directory)), collection_(directory_ / "series.pvd") {
   std::filesystem::create_directories(directory_);
-  for (const char* part : kParts) part_collections_.emplace_back(directory_ / (std::string(part) + ".pvd"));
+  for (const char* part : kParts)
+    part_collections_.emplace_back(directory_ / (std::string(part) + ".pvd"));
   for (std::size_t i = 0; i < previous_times.size(); ++i) {
     for (int part = 0; part < 5; ++part) {
       if (!std::filesystem::exists(directory_ / frame_name(part, i))) {
@@ -110,13 +113,17 @@ void AssemblyFrameWriter::write(const AssemblyFrame& f) {
     velocity[3 * p] = f.particle_velocity[p].x;
     velocity[3 * p + 1] = f.particle_velocity[p].y;
   }
-  particles.cell_data = {{"particle_id", 1, ids}, {"grain_id", 1, f.grain_id},
-                         {"fragment_id", 1, f.fragment_id}, {"velocity", 3, velocity}};
+  particles.cell_data = {{"particle_id", 1, ids},
+                         {"grain_id", 1, f.grain_id},
+                         {"fragment_id", 1, f.fragment_id},
+                         {"velocity", 3, velocity}};
   // interfaces and cracks
   VtkPolyData interfaces = lines(f.interface_segments, all(ni));
-  interfaces.cell_data = {{"damage", 1, f.damage}, {"broken", 1, f.broken},
+  interfaces.cell_data = {{"damage", 1, f.damage},
+                          {"broken", 1, f.broken},
                           {"normal_force", 1, f.normal_force},
-                          {"tangential_force", 1, f.tangential_force}, {"area", 1, f.area},
+                          {"tangential_force", 1, f.tangential_force},
+                          {"area", 1, f.area},
                           {"break_time", 1, f.break_time}};
   std::vector<std::size_t> cracked;
   for (std::size_t i = 0; i < ni; ++i) {
@@ -131,7 +138,8 @@ void AssemblyFrameWriter::write(const AssemblyFrame& f) {
   VtkPolyData walls = polygons(f.wall_polygons);
 
   const VtkPolyData* parts[] = {&particles, &interfaces, &cracks, &contacts, &walls};
-  for (int part = 0; part < 5; ++part) write_vtp(directory_ / frame_name(part, index), *parts[part]);
+  for (int part = 0; part < 5; ++part)
+    write_vtp(directory_ / frame_name(part, index), *parts[part]);
   for (int part = 0; part < 5; ++part) {
     collection_.add(f.time, frame_name(part, index), part);
     part_collections_[static_cast<std::size_t>(part)].add(f.time, frame_name(part, index));

@@ -4,8 +4,8 @@
 
 #include <charconv>
 #include <cmath>
-#include <string>
 #include <stdexcept>
+#include <string>
 
 namespace fracture::output {
 
@@ -26,12 +26,13 @@ void CsvSeries::add_row(const std::vector<double>& values) {
     if (c != 0 && std::isfinite(values[0])) {
       char first[32];
       const auto end = std::to_chars(first, first + sizeof first, values[0]).ptr;
-      row += " (" + columns_[0].name + " = " + std::string(first, end) + " " + columns_[0].unit +
-             ")";
+      row +=
+          " (" + columns_[0].name + " = " + std::string(first, end) + " " + columns_[0].unit + ")";
     }
     throw std::runtime_error("series: column '" + columns_[c].name + " [" + columns_[c].unit +
                              "]' is " + (std::isnan(values[c]) ? "nan" : "infinite") + " at " +
-                             row + ": expected a finite number (the run diverged or the "
+                             row +
+                             ": expected a finite number (the run diverged or the "
                              "quantity is undefined)");
   }
   values_.insert(values_.end(), values.begin(), values.end());

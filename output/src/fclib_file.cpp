@@ -21,8 +21,7 @@ namespace {
 void check(const FclibLocal& p, const std::filesystem::path& path) {
   const auto m = static_cast<std::size_t>(2 * p.contacts);
   if (p.contacts < 0 || p.column_start.size() != m + 1 || p.q.size() != m ||
-      p.mu.size() != static_cast<std::size_t>(p.contacts) ||
-      p.row_index.size() != p.value.size() ||
+      p.mu.size() != static_cast<std::size_t>(p.contacts) || p.row_index.size() != p.value.size() ||
       static_cast<std::size_t>(p.column_start.back()) != p.value.size()) {
     fail(path, "inconsistent problem sizes (" + std::to_string(p.contacts) + " contacts)");
   }
@@ -33,8 +32,12 @@ void check(const FclibLocal& p, const std::filesystem::path& path) {
 }
 
 // FCLib takes non-const pointers; it only reads through them when writing.
-template <class T> T* data(const std::vector<T>& v) { return const_cast<T*>(v.data()); }
-char* text(const std::string& s) { return const_cast<char*>(s.c_str()); }
+template <class T> T* data(const std::vector<T>& v) {
+  return const_cast<T*>(v.data());
+}
+char* text(const std::string& s) {
+  return const_cast<char*>(s.c_str());
+}
 
 // Which top-level groups an HDF5 file has. FCLib's readers end the process (exit) when a group
 // they look for is missing or the file is not HDF5, so every read is guarded by this first.
@@ -102,9 +105,11 @@ FclibLocal read_fclib_local(const std::filesystem::path& path) {
   std::unique_ptr<fclib_local, void (*)(fclib_local*)> local(fclib_read_local(path.c_str()),
                                                              fclib_delete_local);
   if (!local || !local->W) fail(path, "no /fclib_local problem in it");
-  if (local->spacedim != 2) fail(path, "spacedim is " + std::to_string(local->spacedim) + ", expected 2");
+  if (local->spacedim != 2)
+    fail(path, "spacedim is " + std::to_string(local->spacedim) + ", expected 2");
   const fclib_matrix& W = *local->W;
-  if (W.nz != -1 || W.m != W.n || W.m % 2 != 0) fail(path, "W is not a square matrix in compressed columns");
+  if (W.nz != -1 || W.m != W.n || W.m % 2 != 0)
+    fail(path, "W is not a square matrix in compressed columns");
   FclibLocal p;
   p.contacts = W.m / 2;
   p.column_start.assign(W.p, W.p + W.n + 1);
@@ -124,8 +129,7 @@ FclibLocal read_fclib_local(const std::filesystem::path& path) {
     fclib_delete_solutions(s, 1);
   }
   int guesses = 0;
-  if (fclib_solution* g =
-          groups.guesses ? fclib_read_guesses(path.c_str(), &guesses) : nullptr) {
+  if (fclib_solution* g = groups.guesses ? fclib_read_guesses(path.c_str(), &guesses) : nullptr) {
     if (guesses > 0 && g[0].r) p.guess_r.assign(g[0].r, g[0].r + W.m);
     fclib_delete_solutions(g, guesses);
   }

@@ -51,8 +51,7 @@ void check_finite_json(const nlohmann::json& document, std::string_view what) {
     when = " after step " + std::to_string(document["steps"].get<long long>());
   }
   throw std::runtime_error(std::string(what) + ": key '" + (path.empty() ? "(root)" : path) +
-                           "' is " + non_finite_name(value) + when +
-                           ": expected a finite number");
+                           "' is " + non_finite_name(value) + when + ": expected a finite number");
 }
 
 std::int64_t json_integer(const nlohmann::json& node, std::string_view name, std::int64_t min,
@@ -71,8 +70,7 @@ std::int64_t json_integer(const nlohmann::json& node, std::string_view name, std
   std::string found = node.dump();
   if (found.size() > 40) found = found.substr(0, 40) + "...";
   throw std::runtime_error("key '" + std::string(name) + "': expected an integer in [" +
-                           std::to_string(min) + ", " + std::to_string(max) + "], found " +
-                           found);
+                           std::to_string(min) + ", " + std::to_string(max) + "], found " + found);
 }
 
 void write_json_atomically(const std::filesystem::path& path, const nlohmann::json& document,

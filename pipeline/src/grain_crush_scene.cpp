@@ -28,8 +28,8 @@
 #include "fracture/mesher/mesher.hpp"
 #include "fracture/mesher/outline.hpp"
 #include "fracture/output/atomic_file.hpp"
-#include "fracture/output/json_file.hpp"
 #include "fracture/output/csv_series.hpp"
+#include "fracture/output/json_file.hpp"
 #include "fracture/solver/fragment_world.hpp"
 #include "fracture/solver/nscd.hpp"
 

@@ -16,8 +16,8 @@
 #include "scene_world.hpp"
 
 #include "fracture/output/atomic_file.hpp"
-#include "fracture/output/json_file.hpp"
 #include "fracture/output/csv_series.hpp"
+#include "fracture/output/json_file.hpp"
 #include "fracture/solver/fragment_world.hpp"
 #include "fracture/solver/interface_law.hpp"
 #include "fracture/solver/nscd.hpp"

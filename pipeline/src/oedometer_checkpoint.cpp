@@ -1,7 +1,7 @@
 #include "oedometer_checkpoint.hpp"
 
-#include "fracture/output/atomic_file.hpp"
 #include "fracture/mesher/input_file.hpp"
+#include "fracture/output/atomic_file.hpp"
 #include "fracture/output/json_file.hpp"
 #include "fracture/pipeline/scene_config.hpp"
 
@@ -25,9 +25,9 @@ void write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c) {
 Checkpoint read_checkpoint(const std::filesystem::path& dir, std::int64_t total_steps) {
   Checkpoint c = read_oedometer_checkpoint(dir);
   if (c.steps > total_steps) {
-    throw ConfigError("--resume: " + (dir / "checkpoint.json").string() + ": steps = " +
-                      std::to_string(c.steps) + " is beyond the scene's last step (" +
-                      std::to_string(total_steps) + " loading steps)");
+    throw ConfigError(
+        "--resume: " + (dir / "checkpoint.json").string() + ": steps = " + std::to_string(c.steps) +
+        " is beyond the scene's last step (" + std::to_string(total_steps) + " loading steps)");
   }
   return c;
 }
@@ -38,7 +38,8 @@ namespace fracture::pipeline {
 
 OedometerCheckpoint read_oedometer_checkpoint(const std::filesystem::path& dir) {
   const std::filesystem::path file = dir / "checkpoint.json";
-  if (!std::filesystem::exists(file)) throw ConfigError("--resume: " + file.string() + " not found");
+  if (!std::filesystem::exists(file))
+    throw ConfigError("--resume: " + file.string() + " not found");
   OedometerCheckpoint c;
   std::int64_t steps = 0;
   try {

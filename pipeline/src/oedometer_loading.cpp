@@ -11,8 +11,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <cstdio>
+#include <limits>
 
 namespace fracture::pipeline::detail {
 namespace {
@@ -117,8 +117,7 @@ template <SceneWorld W> void OedometerLoading<W>::record() {
                    broken_fraction(), u, static_cast<double>(fragments_),
                    static_cast<double>(last_contacts_), static_cast<double>(last_iterations_),
                    last_residual_, last_contact_residual_, world_.kinetic_energy(),
-                   world_.velocity(platen_).y,
-                   overlap_now()});
+                   world_.velocity(platen_).y, overlap_now()});
   check_inside();
   output_time_ += seconds_since(t0);
 }
@@ -262,14 +261,15 @@ std::int64_t OedometerLoading<W>::jump(std::int64_t done, std::int64_t total,
                                        std::int64_t series_every, std::int64_t frame_every,
                                        std::int64_t checkpoint_every) {
   const double dt = s_.options.world.dt;
-  std::int64_t k = std::min({total - done, steps_to_boundary(done, series_every),
-                             steps_to_boundary(done, frame_every),
-                             steps_to_boundary(done, checkpoint_every)});
+  std::int64_t k =
+      std::min({total - done, steps_to_boundary(done, series_every),
+                steps_to_boundary(done, frame_every), steps_to_boundary(done, checkpoint_every)});
   const double wait = world_.next_fracture_in();
   if (std::isfinite(wait)) {
     // The jump ends on the step grid at or after the next fracture; the fracture itself is
     // placed at its own instant inside the jump (broken_at_time).
-    k = std::min<std::int64_t>(k, std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(wait / dt))));
+    k = std::min<std::int64_t>(
+        k, std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(wait / dt))));
   }
   if (k < 2) {
     quiet_ready_ = false; // a single step is stepped
@@ -306,10 +306,10 @@ void OedometerLoading<W>::export_contact_problem(std::int64_t step,
   f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
                   "r: impulses (N s), U: formal local velocities (m/s), normal component first";
   f.math_info = "W = H^T M^-1 H positive semi-definite (hyperstatic packings: rank-deficient); "
-                "solution from " + std::string(contact.fell_back ? "nlgs (newton fell back)"
-                                                : contact.solver == solver::ContactSolverKind::nlgs
-                                                    ? "nlgs"
-                                                    : "newton") +
+                "solution from " +
+                std::string(contact.fell_back ? "nlgs (newton fell back)"
+                            : contact.solver == solver::ContactSolverKind::nlgs ? "nlgs"
+                                                                                : "newton") +
                 ", natural-map residual " + std::to_string(contact.residual) +
                 (p.joint_rows > 0 ? "; " + std::to_string(p.joint_rows) +
                                         " joint rows left out, their impulses frozen in q"
@@ -363,8 +363,8 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
       {"mean", steps > 0 ? contact_residual_sum_ / static_cast<double>(steps) : 0.0},
       {"max", contact_residual_max_}};
   j["contact_solver"] = {
-      {"solver", s_.options.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs"
-                                                                                  : "newton"},
+      {"solver",
+       s_.options.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs" : "newton"},
       {"newton_fallback_steps", newton_fallbacks_}};
   j["contact_problems_written"] = contact_problems_written_;
   j["event_jump"] = {{"enabled", s_.event_jump},

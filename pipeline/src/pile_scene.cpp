@@ -9,8 +9,8 @@
 #include "scene_keys.hpp"
 
 #include "fracture/output/atomic_file.hpp"
-#include "fracture/output/json_file.hpp"
 #include "fracture/output/csv_series.hpp"
+#include "fracture/output/json_file.hpp"
 #include "fracture/solver/nscd.hpp"
 #include "fracture/solver/reference_pile.hpp"
 
@@ -134,8 +134,8 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
   summary["stage_groups"] = {{"broad_phase_s", p[S::broad_phase]},
                              {"narrow_phase_s", p[S::narrow_phase]},
                              {"solve_s", p[S::prepare] + p[S::warm_start] + p[S::iterate]},
-                             {"update_s", p[S::free_velocity] + p[S::integrate] + p[S::update_damage] +
-                                              p[S::store_impulses]}};
+                             {"update_s", p[S::free_velocity] + p[S::integrate] +
+                                              p[S::update_damage] + p[S::store_impulses]}};
   summary["final_state_hash"] = std::to_string(world.state_hash());
   output::write_file_atomically(context.out_dir / "series.csv", series.to_string());
   output::write_json_atomically(context.out_dir / "summary.json", summary);

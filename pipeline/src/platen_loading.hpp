@@ -74,7 +74,8 @@ public:
     for (const solver::GluedInterface& g : world.interfaces()) {
       // broken_at_time: the step's start plus the law's instant within it (the world's own
       // clock, right after event jumps too, where step index x dt is not the time).
-      if (!g.intact && g.broken_at_step == report.step) t_first = std::min(t_first, g.broken_at_time);
+      if (!g.intact && g.broken_at_step == report.step)
+        t_first = std::min(t_first, g.broken_at_time);
     }
     time_ = t_first;
   }

@@ -40,7 +40,8 @@ bool separated_by_edges_of(const std::vector<Point>& a, const std::vector<Point>
     const double len = std::hypot(nx, ny);
     const auto [alo, ahi] = project(a, nx / len, ny / len);
     const auto [blo, bhi] = project(b, nx / len, ny / len);
-    const double scale = std::max({std::abs(alo), std::abs(ahi), std::abs(blo), std::abs(bhi), 1e-300});
+    const double scale =
+        std::max({std::abs(alo), std::abs(ahi), std::abs(blo), std::abs(bhi), 1e-300});
     if (bhi <= alo + 1e-12 * scale || ahi <= blo + 1e-12 * scale) return true;
   }
   return false;
@@ -98,17 +99,16 @@ PlacedGrains place_grains(const std::vector<mesher::Outline>& outlines,
   const double columns = std::floor(options.box_width / out.pitch);
   if (!(columns <= 1e6)) {
     std::ostringstream os;
-    os << "box.width = " << options.box_width << " m holds " << columns
-       << " grid columns of pitch " << out.pitch << " m: at most 1e6 columns (a box of "
-       << 1e6 * out.pitch << " m)";
+    os << "box.width = " << options.box_width << " m holds " << columns << " grid columns of pitch "
+       << out.pitch << " m: at most 1e6 columns (a box of " << 1e6 * out.pitch << " m)";
     throw std::invalid_argument(os.str());
   }
   out.columns = static_cast<int>(columns);
   if (out.columns < 1) {
     std::ostringstream os;
-    os << "box.width = " << options.box_width << " m is narrower than the grid pitch "
-       << out.pitch << " m that the largest grain needs (" << outlines[widest].source
-       << ", enclosing diameter " << out.max_diameter << " m)";
+    os << "box.width = " << options.box_width << " m is narrower than the grid pitch " << out.pitch
+       << " m that the largest grain needs (" << outlines[widest].source << ", enclosing diameter "
+       << out.max_diameter << " m)";
     throw std::invalid_argument(os.str());
   }
   // A square grid centred in the box, filled row by row from the bottom.

@@ -24,13 +24,20 @@ std::vector<std::string> split_key(std::string_view key) {
 
 std::string type_name(const toml::node& node) {
   switch (node.type()) {
-  case toml::node_type::table: return "a table";
-  case toml::node_type::array: return "an array";
-  case toml::node_type::string: return "a string";
-  case toml::node_type::integer: return "an integer";
-  case toml::node_type::floating_point: return "a number";
-  case toml::node_type::boolean: return "a boolean";
-  default: return "a date or time";
+  case toml::node_type::table:
+    return "a table";
+  case toml::node_type::array:
+    return "an array";
+  case toml::node_type::string:
+    return "a string";
+  case toml::node_type::integer:
+    return "an integer";
+  case toml::node_type::floating_point:
+    return "a number";
+  case toml::node_type::boolean:
+    return "a boolean";
+  default:
+    return "a date or time";
   }
 }
 
@@ -98,7 +105,8 @@ void apply_override(toml::table& root, const std::string& assignment,
   }
   const std::size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw ConfigError("--set " + assignment + ": expected KEY=VALUE (for example "
+    throw ConfigError("--set " + assignment +
+                      ": expected KEY=VALUE (for example "
                       "material.r=0.5)");
   }
   const std::string key = assignment.substr(0, eq);
@@ -134,8 +142,8 @@ void apply_override(toml::table& root, const std::string& assignment,
 void collect_leaves(const toml::table& table, const std::string& prefix,
                     std::vector<std::pair<std::string, const toml::node*>>& out) {
   for (const auto& [name, node] : table) {
-    const std::string key = prefix.empty() ? std::string(name.str())
-                                           : prefix + "." + std::string(name.str());
+    const std::string key =
+        prefix.empty() ? std::string(name.str()) : prefix + "." + std::string(name.str());
     if (const toml::table* sub = node.as_table()) {
       collect_leaves(*sub, key, out);
     } else {
@@ -188,7 +196,9 @@ const toml::node* SceneConfig::find(std::string_view key) const {
   return table_.at_path(key).node();
 }
 
-bool SceneConfig::has(std::string_view key) const { return table_.at_path(key).node() != nullptr; }
+bool SceneConfig::has(std::string_view key) const {
+  return table_.at_path(key).node() != nullptr;
+}
 
 std::string SceneConfig::where(std::string_view key) const {
   if (overridden_.count(key)) return "--set " + std::string(key);
@@ -224,8 +234,7 @@ double SceneConfig::number(std::string_view key, std::string_view unit) const {
   return *value;
 }
 
-double SceneConfig::number_or(std::string_view key, double fallback,
-                              std::string_view unit) const {
+double SceneConfig::number_or(std::string_view key, double fallback, std::string_view unit) const {
   return optional_number(key, unit).value_or(fallback);
 }
 
@@ -386,8 +395,7 @@ void SceneConfig::check_all_used() const {
     unknown += where(key) + ": '" + key + "'";
   }
   if (!unknown.empty()) {
-    throw ConfigError("unknown scene key(s), not used by this scene kind (misspelt?): " +
-                      unknown);
+    throw ConfigError("unknown scene key(s), not used by this scene kind (misspelt?): " + unknown);
   }
 }
 

@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 
 namespace fracture::solver {
@@ -73,8 +73,7 @@ CentredPolygon make_convex_polygon(std::span<const Vec2> input) {
     const double turn = cross(cur - prev, next - cur);
     const double scale = length(cur - prev) * length(next - cur);
     if (turn < -1e-9 * scale) {
-      throw std::invalid_argument("non-convex polygon: reflex turn at vertex " +
-                                  std::to_string(i));
+      throw std::invalid_argument("non-convex polygon: reflex turn at vertex " + std::to_string(i));
     }
     if (std::abs(turn) <= 1e-12 * scale) continue; // collinear: not a corner
     kept.push_back(cur);

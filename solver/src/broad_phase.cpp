@@ -13,8 +13,8 @@ namespace fracture::solver {
 
 struct BroadPhase::Tree {
   b2DynamicTree tree;
-  std::vector<int32> proxy;   // body index -> proxy id
-  std::vector<bool> fresh;    // created since the last update: must be queried
+  std::vector<int32> proxy; // body index -> proxy id
+  std::vector<bool> fresh;  // created since the last update: must be queried
   std::vector<std::uint32_t> moved;
   std::vector<BodyPair> found;
 };
@@ -53,7 +53,9 @@ BroadPhase::~BroadPhase() = default;
 BroadPhase::BroadPhase(BroadPhase&&) noexcept = default;
 BroadPhase& BroadPhase::operator=(BroadPhase&&) noexcept = default;
 
-std::size_t BroadPhase::size() const { return tree_->proxy.size(); }
+std::size_t BroadPhase::size() const {
+  return tree_->proxy.size();
+}
 
 void BroadPhase::add(const Aabb& box) {
   if (!is_finite(box)) throw std::invalid_argument("broad phase: box is not finite");
@@ -104,8 +106,8 @@ void BroadPhase::update(std::span<const Aabb> boxes, std::span<const Vec2> displ
     Tree* tree;
     std::uint32_t self;
     bool QueryCallback(int32 proxy_id) {
-      const auto other =
-          static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(tree->tree.GetUserData(proxy_id)));
+      const auto other = static_cast<std::uint32_t>(
+          reinterpret_cast<std::uintptr_t>(tree->tree.GetUserData(proxy_id)));
       if (other != self) tree->found.push_back({std::min(self, other), std::max(self, other)});
       return true;
     }

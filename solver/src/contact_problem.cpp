@@ -78,9 +78,9 @@ void ContactProblem::find_contacts(const BroadPhase& broad_phase, const Particle
     if (!overlaps(boxes_[p.first], boxes_[p.second])) continue;
     const std::int64_t g = glued.find(p.first, p.second);
     if (g >= 0 && interfaces[static_cast<std::size_t>(g)].intact) continue;
-    const Manifold m = collide_polygons(particles.polygon[p.first], particles.predicted[p.first],
-                                        particles.polygon[p.second],
-                                        particles.predicted[p.second], mo);
+    const Manifold m =
+        collide_polygons(particles.polygon[p.first], particles.predicted[p.first],
+                         particles.polygon[p.second], particles.predicted[p.second], mo);
     if (m.count == 0) continue;
     manifolds_.push_back(m);
     pairs_.push_back(p);

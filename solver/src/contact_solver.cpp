@@ -9,8 +9,9 @@
 namespace fracture::solver {
 namespace {
 
-// Body a loses, body b gains the impulse increment dr_n n + dr_t t (N s). Immobile bodies (zero inverse mass and
-// inertia) are not written at all, so rows of two parts that share a wall can run in parallel.
+// Body a loses, body b gains the impulse increment dr_n n + dr_t t (N s). Immobile bodies (zero
+// inverse mass and inertia) are not written at all, so rows of two parts that share a wall can run
+// in parallel.
 inline void apply_delta(const ConstraintRow& row, double dr_n, double dr_t, BodyVelocity* v,
                         const InverseMass* inv) {
   const Vec2 t = perp(row.normal);
@@ -148,8 +149,8 @@ struct SweepNorms {
 // One row of a Gauss–Seidel sweep. Record: store the row's velocity on leaving it (the sweep
 // before a check needs it); Check: accumulate the norms against the stored value.
 template <bool Record, bool Check>
-inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel,
-                  const InverseMass* im, double omega, Vec2* last_u, SweepNorms& norms) {
+inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel, const InverseMass* im,
+                  double omega, Vec2* last_u, SweepNorms& norms) {
   // 1. Local velocity, and with this row's impulse removed plus the bias: U0.
   const Vec2 u = relative_velocity(row, vel);
   const double u0n = u.x - row.w_nn * row.impulse_n - row.w_nt * row.impulse_t + row.bias_n;
@@ -184,17 +185,18 @@ inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel,
     norms.sum_wr2 += wrn * wrn + wrt * wrt;
   }
   if constexpr (Record) {
-    last_u[index] = {u.x + row.w_nn * dr_n + row.w_nt * dr_t, u.y + row.w_nt * dr_n + row.w_tt * dr_t};
+    last_u[index] = {u.x + row.w_nn * dr_n + row.w_nt * dr_t,
+                     u.y + row.w_nt * dr_n + row.w_tt * dr_t};
   }
 }
 
 template <bool Record, bool Check>
-SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n,
-                 BodyVelocity* vel, const InverseMass* im, double omega, Vec2* last_u,
-                 bool backward) {
+SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n, BodyVelocity* vel,
+                 const InverseMass* im, double omega, Vec2* last_u, bool backward) {
   SweepNorms norms;
   if (backward) {
-    for (std::size_t k = n; k-- > 0;) visit<Record, Check>(rows[k], k, vel, im, omega, last_u, norms);
+    for (std::size_t k = n; k-- > 0;)
+      visit<Record, Check>(rows[k], k, vel, im, omega, last_u, norms);
     return norms;
   }
   for (std::size_t k = 0; k < n; ++k) {
@@ -244,8 +246,8 @@ void partition_rows(std::span<const ConstraintRow> rows, std::span<const Inverse
   std::vector<std::size_t> load(body_count + 1, 0);
   for (const ConstraintRow& r : rows) {
     const std::uint32_t key = mobile(r.body_a) && mobile(r.body_b) ? std::min(r.body_a, r.body_b)
-                              : mobile(r.body_a)                  ? r.body_a
-                                                                  : r.body_b;
+                              : mobile(r.body_a)                   ? r.body_a
+                                                                   : r.body_b;
     ++load[key];
   }
   std::vector<int> part_of(body_count, 0);
@@ -274,7 +276,8 @@ template <bool Record, bool Check>
 SweepNorms sweep_list(ConstraintRow* rows, const std::vector<std::uint32_t>& list,
                       BodyVelocity* vel, const InverseMass* im, double omega, Vec2* last_u) {
   SweepNorms norms;
-  for (const std::uint32_t i : list) visit<Record, Check>(rows[i], i, vel, im, omega, last_u, norms);
+  for (const std::uint32_t i : list)
+    visit<Record, Check>(rows[i], i, vel, im, omega, last_u, norms);
   return norms;
 }
 
@@ -308,7 +311,7 @@ void solve_partitioned(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
   bool stop = false;
   int done = 0;
 #if defined(_OPENMP)
-#pragma omp parallel num_threads(std::min(options.threads, parts)) default(none) \
+#pragma omp parallel num_threads(std::min(options.threads, parts)) default(none)                   \
     shared(row_data, vel, im, last, omega, options, report, stop, done, n, parts, pt, pn)
 #endif
   for (int iter = 1; iter <= options.max_iterations; ++iter) {
@@ -319,9 +322,8 @@ void solve_partitioned(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
 #pragma omp for schedule(static, 1)
 #endif
     for (int p = 0; p < parts; ++p) {
-      pn[static_cast<std::size_t>(p)] = sweep_list(record, check, row_data,
-                                                   pt.part[static_cast<std::size_t>(p)], vel, im,
-                                                   omega, last);
+      pn[static_cast<std::size_t>(p)] = sweep_list(
+          record, check, row_data, pt.part[static_cast<std::size_t>(p)], vel, im, omega, last);
     }
     // 2. The boundary rows, then the convergence test, on one thread; norms summed in part
     // order so the decision does not depend on the thread count.

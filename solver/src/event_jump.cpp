@@ -10,8 +10,8 @@ namespace fracture::solver {
 void validate(const QuietOptions& o) {
   const auto positive = [](double x, const char* name, const char* unit) {
     if (!(x > 0.0 && std::isfinite(x))) {
-      throw std::invalid_argument(std::string("quiet detection: ") + name + " must be > 0 " +
-                                  unit + ", got " + std::to_string(x));
+      throw std::invalid_argument(std::string("quiet detection: ") + name + " must be > 0 " + unit +
+                                  ", got " + std::to_string(x));
     }
   };
   positive(o.speed, "speed", "m/s");

@@ -274,9 +274,11 @@ FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> r
     Eigen::VectorXd x = s.factor.solve(rhs);
     if (m > 0) {
       Eigen::VectorXd y(m);
-      for (Eigen::Index i = 0; i < m; ++i) y[i] = s.extra_u.col(on[static_cast<std::size_t>(i)]).dot(x);
+      for (Eigen::Index i = 0; i < m; ++i)
+        y[i] = s.extra_u.col(on[static_cast<std::size_t>(i)]).dot(x);
       const Eigen::VectorXd z = capacitance.solve(y);
-      for (Eigen::Index i = 0; i < m; ++i) x -= z[i] * s.extra_z.col(on[static_cast<std::size_t>(i)]);
+      for (Eigen::Index i = 0; i < m; ++i)
+        x -= z[i] * s.extra_z.col(on[static_cast<std::size_t>(i)]);
     }
     return x;
   };

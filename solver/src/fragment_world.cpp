@@ -79,8 +79,8 @@ std::uint32_t FragmentWorld::add_body(const BodyDef& def) {
 std::uint32_t FragmentWorld::add_interface(const InterfaceDef& def) {
   const std::string who = "interface " + std::to_string(interfaces_.size());
   const double area = detail::checked_interface_area(
-      def, body_count(), [this](std::uint32_t b) { return kind_[b]; },
-      options_.world.thickness, interface_by_pair_, who);
+      def, body_count(), [this](std::uint32_t b) { return kind_[b]; }, options_.world.thickness,
+      interface_by_pair_, who);
   // The compliance is kept for the record; a fragment is rigid by construction.
   interfaces_.push_back(
       detail::make_glued_interface(def, transform(def.body_a), transform(def.body_b), area));
@@ -102,8 +102,8 @@ void FragmentWorld::set_imposed_velocity(std::uint32_t body, Vec2 v, double w) {
 }
 
 void FragmentWorld::set_applied_force(std::uint32_t body, Vec2 f, double torque) {
-  detail::check_applied_force(
-      body, body < body_count() && kind_[body] == BodyKind::dynamic, f, torque);
+  detail::check_applied_force(body, body < body_count() && kind_[body] == BodyKind::dynamic, f,
+                              torque);
   particles_[body].force = f;
   particles_[body].torque = torque;
 }
@@ -145,13 +145,17 @@ double FragmentWorld::angular_velocity(std::uint32_t b) const {
   return velocity_[fragment_of_[b]].w;
 }
 
-std::uint32_t FragmentWorld::fragment_of(std::uint32_t b) const { return fragment_of_[b]; }
+std::uint32_t FragmentWorld::fragment_of(std::uint32_t b) const {
+  return fragment_of_[b];
+}
 
 std::span<const std::uint32_t> FragmentWorld::fragment_bodies(std::uint32_t f) const {
   return fragments_[f].bodies;
 }
 
-law::Force FragmentWorld::interface_force_of(std::uint32_t k) const { return forces_[k]; }
+law::Force FragmentWorld::interface_force_of(std::uint32_t k) const {
+  return forces_[k];
+}
 
 // Mass, centroid, inertia and frame of a fragment from the world state of its bodies; the
 // velocity is the rigid motion with the bodies' momentum and angular momentum (for bodies cut
@@ -173,8 +177,8 @@ void FragmentWorld::form_fragment(Fragment& f, const std::vector<Vec2>& world_po
     p.local_angle = 0.0;
     fragment_of_[first] = index;
     velocity_[index] = world_vel[first];
-    inv_mass_[index] = f.kind == BodyKind::dynamic ? InverseMass{1.0 / p.mass, 1.0 / p.inertia}
-                                                   : InverseMass{};
+    inv_mass_[index] =
+        f.kind == BodyKind::dynamic ? InverseMass{1.0 / p.mass, 1.0 / p.inertia} : InverseMass{};
     return;
   }
   double mass = 0.0;
@@ -209,10 +213,9 @@ void FragmentWorld::form_fragment(Fragment& f, const std::vector<Vec2>& world_po
 
 // Force system of a set of bodies and interfaces, in the world frame at the current state
 // (the frame of a newly formed fragment, whose frame angle is then 0).
-std::shared_ptr<const FragmentForceSolver>
-FragmentWorld::make_force_solver(const std::vector<std::uint32_t>& bodies,
-                                 const std::vector<std::uint32_t>& glue,
-                                 const std::vector<Vec2>& pos, const std::vector<double>& ang) const {
+std::shared_ptr<const FragmentForceSolver> FragmentWorld::make_force_solver(
+    const std::vector<std::uint32_t>& bodies, const std::vector<std::uint32_t>& glue,
+    const std::vector<Vec2>& pos, const std::vector<double>& ang) const {
   std::vector<Vec2> centroids;
   centroids.reserve(bodies.size());
   for (std::uint32_t b : bodies) centroids.push_back(pos[b]);
@@ -280,10 +283,10 @@ void FragmentWorld::rebuild_fragments() {
   std::vector<char> rigid(interfaces_.size(), 0);
   for (std::size_t k = 0; k < interfaces_.size(); ++k) {
     const GluedInterface& g = interfaces_[k];
-    rigid[k] = g.intact && kind_[g.body_a] == BodyKind::dynamic &&
-                       kind_[g.body_b] == BodyKind::dynamic
-                   ? 1
-                   : 0;
+    rigid[k] =
+        g.intact && kind_[g.body_a] == BodyKind::dynamic && kind_[g.body_b] == BodyKind::dynamic
+            ? 1
+            : 0;
   }
   const bool joint = options_.hinges == HingePolicy::joint;
   if (joint) {
@@ -379,10 +382,10 @@ void FragmentWorld::rebuild_fragments() {
 }
 
 struct FragmentWorld::Snapshot {
-  std::vector<Vec2> position;  ///< per fragment
-  std::vector<double> angle;   ///< per fragment
+  std::vector<Vec2> position; ///< per fragment
+  std::vector<double> angle;  ///< per fragment
   std::vector<BodyVelocity> velocity;
-  std::vector<double> damage;  ///< per interface
+  std::vector<double> damage; ///< per interface
 };
 
 ParticleState FragmentWorld::particle_state() const {
@@ -463,7 +466,8 @@ FragmentStepReport FragmentWorld::step() {
     lap(clock, prof[Stage::interface_forces]);
 
     // Stage 9 — damage update with this pass's interface forces (shared with World).
-    const std::size_t broken = update_interface_damage(interfaces_, h, o.damage_update, step_, broken_);
+    const std::size_t broken =
+        update_interface_damage(interfaces_, h, o.damage_update, step_, broken_);
     for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) {
       forces_[broken_[i]] = {};
       interfaces_[broken_[i]].broken_at_time = time_ + interfaces_[broken_[i]].fracture_time;
@@ -644,8 +648,7 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
 }
 
 void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& required,
-                                    double& residual, double& imbalance,
-                                    std::size_t& new_factors) {
+                                    double& residual, double& imbalance, std::size_t& new_factors) {
   const double h = options_.world.dt;
   thread_local std::vector<Wrench> local;
   {

@@ -32,9 +32,12 @@ DamageUpdate parse_damage_update(std::string_view name) {
 
 std::string_view to_string(DamageUpdate update) {
   switch (update) {
-  case DamageUpdate::exact: return "exact";
-  case DamageUpdate::explicit_euler: return "explicit";
-  case DamageUpdate::implicit_euler: return "implicit";
+  case DamageUpdate::exact:
+    return "exact";
+  case DamageUpdate::explicit_euler:
+    return "explicit";
+  case DamageUpdate::implicit_euler:
+    return "implicit";
   }
   return "?";
 }
@@ -57,7 +60,9 @@ double effective_force(const Material& mat, Force force) {
   return force.normal + shear / mat.mu;
 }
 
-double damage_yield_force(const Material& mat, double area) { return mat.sigma0 * area; }
+double damage_yield_force(const Material& mat, double area) {
+  return mat.sigma0 * area;
+}
 
 double fracture_yield_force(const Material& mat, double area) {
   return damage_yield_force(mat, area) / mat.r;
@@ -85,8 +90,8 @@ double time_to_fracture(const Material& mat, double area, Force force, double da
   return (mat.eta / mat.m) * std::log(rate_frac / rate0);
 }
 
-DamageStep update_damage(const Material& mat, double area, Force force, double damage,
-                         double dt, DamageUpdate update) {
+DamageStep update_damage(const Material& mat, double area, Force force, double damage, double dt,
+                         DamageUpdate update) {
   DamageStep step;
   step.damage = damage;
   const double d_max = 1.0 / mat.m;
@@ -124,7 +129,9 @@ DamageStep update_damage(const Material& mat, double area, Force force, double d
     d_end = (rate0 * std::exp(k) - offset) / mat.m;
     break;
   }
-  case DamageUpdate::explicit_euler: d_end = damage + rate0 * dt / mat.eta; break;
+  case DamageUpdate::explicit_euler:
+    d_end = damage + rate0 * dt / mat.eta;
+    break;
   case DamageUpdate::implicit_euler: {
     // d1 = d0 + (dt/eta)(a + m d1)  =>  d1 = (d0 + a dt/eta) / (1 - m dt/eta).
     if (k >= 1.0) {

@@ -153,7 +153,8 @@ StepReport World::step() {
       v = imposed_[i];
       v_begin_[i] = imposed_[i];
       break;
-    case BodyKind::fixed: break;
+    case BodyKind::fixed:
+      break;
     }
     predicted_[i] = detail::predicted_transform(position_[i], angle_[i], v_begin_[i], h, theta);
   }
@@ -240,8 +241,7 @@ void World::integrate_stage() {
       throw std::runtime_error("NSCD: non-finite state at step " + std::to_string(step_) +
                                " (t = " + num(time_) + " s) in body " + std::to_string(i) +
                                ": x = (" + num(position_[i].x) + ", " + num(position_[i].y) +
-                               "), v = (" + num(b.vx) + ", " + num(b.vy) + ", " + num(b.w) +
-                               ")");
+                               "), v = (" + num(b.vx) + ", " + num(b.vy) + ", " + num(b.w) + ")");
     }
   }
 }
@@ -260,7 +260,9 @@ std::size_t World::advance_at_rest(double duration) {
   return broken;
 }
 
-double World::next_fracture_in() const { return solver::next_fracture_in(interfaces_, options_.dt); }
+double World::next_fracture_in() const {
+  return solver::next_fracture_in(interfaces_, options_.dt);
+}
 
 LocalProblem World::last_local_problem() const {
   LocalProblem p = local_problem(problem_.rows(), problem_.interface_rows(), velocity_, inv_mass_);
@@ -272,7 +274,9 @@ LocalProblem World::last_local_problem() const {
   return p;
 }
 
-std::vector<ContactPoint> World::contacts() const { return problem_.contact_points(options_.dt); }
+std::vector<ContactPoint> World::contacts() const {
+  return problem_.contact_points(options_.dt);
+}
 
 Vec2 World::constraint_force_on(std::uint32_t body) const {
   return problem_.force_on(body, options_.dt);

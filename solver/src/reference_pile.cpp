@@ -52,9 +52,8 @@ std::vector<BodyDef> reference_pile_bodies(const PileSpec& s) {
     const int column = k % s.columns;
     const int row = k / s.columns;
     const int sides =
-        s.vertices_min +
-        static_cast<int>(rng.uniform() * (s.vertices_max - s.vertices_min + 1)) %
-            (s.vertices_max - s.vertices_min + 1);
+        s.vertices_min + static_cast<int>(rng.uniform() * (s.vertices_max - s.vertices_min + 1)) %
+                             (s.vertices_max - s.vertices_min + 1);
     const double d = s.diameter_min + (s.diameter_max - s.diameter_min) * rng.uniform();
     // circumradius of the regular n-gon of area pi d^2 / 4: (n/2) R^2 sin(2 pi / n)
     const double radius = std::sqrt(std::numbers::pi * d * d / 4.0 /

@@ -169,7 +169,8 @@ std::string error_text(const std::function<void()>& f) {
 }
 
 TEST(Outline, Utf8ByteOrderMarkIsAccepted) {
-  const auto outlines = parse_outlines("\xEF\xBB\xBFPOLYGON ((0 0, 1 0, 1 1, 0 1, 0 0))", "bom.wkt");
+  const auto outlines =
+      parse_outlines("\xEF\xBB\xBFPOLYGON ((0 0, 1 0, 1 1, 0 1, 0 0))", "bom.wkt");
   ASSERT_EQ(outlines.size(), 1u);
   EXPECT_EQ(outlines[0].vertices.size(), 4u);
   EXPECT_EQ(outlines[0].source, "bom.wkt:1: grain #1");
@@ -207,9 +208,8 @@ TEST(Outline, OutlineWhoseAreaOverflowsIsRefusedWithTheRealCause) {
               parse_outlines("POLYGON ((0 0, 1e150 0, 1e150 1e150, 0 1e150, 0 0))", "big.wkt");
             }).find("too large: its area or second moment of area overflows"),
             std::string::npos);
-  EXPECT_EQ(parse_outlines("POLYGON ((1e20 0, 1.000001e20 0, 1e20 1e14, 1e20 0))", "far.wkt")
-                .size(),
-            1u);
+  EXPECT_EQ(
+      parse_outlines("POLYGON ((1e20 0, 1.000001e20 0, 1e20 1e14, 1e20 0))", "far.wkt").size(), 1u);
 }
 
 } // namespace

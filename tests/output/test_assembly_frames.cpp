@@ -47,7 +47,8 @@ AssemblyFrame two_particles(double time, bool broken) {
 }
 
 TEST(AssemblyFrames, WritesFivePartsPerFrameThatVtkReadsBack) {
-  const auto dir = std::filesystem::temp_directory_path() / ("fracture_frames_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("fracture_frames_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   {
     AssemblyFrameWriter writer(dir);
@@ -71,13 +72,17 @@ TEST(AssemblyFrames, WritesFivePartsPerFrameThatVtkReadsBack) {
   auto cracks = read(dir / "cracks_000001.vtp");
   ASSERT_EQ(cracks->GetNumberOfCells(), 1);
   EXPECT_DOUBLE_EQ(cracks->GetCellData()->GetArray("break_time")->GetTuple1(0), 0.25);
-  EXPECT_DOUBLE_EQ(read(dir / "contacts_000001.vtp")->GetCellData()->GetArray("normal_force")->GetTuple1(0), 35.0);
+  EXPECT_DOUBLE_EQ(
+      read(dir / "contacts_000001.vtp")->GetCellData()->GetArray("normal_force")->GetTuple1(0),
+      35.0);
   EXPECT_EQ(read(dir / "walls_000001.vtp")->GetNumberOfCells(), 1);
 
   std::ifstream pvd(dir / "series.pvd");
   std::stringstream text;
   text << pvd.rdbuf();
-  EXPECT_NE(text.str().find("timestep=\"0.5\" group=\"\" part=\"2\" file=\"cracks_000001.vtp\""), std::string::npos) << text.str();
+  EXPECT_NE(text.str().find("timestep=\"0.5\" group=\"\" part=\"2\" file=\"cracks_000001.vtp\""),
+            std::string::npos)
+      << text.str();
 
   for (const char* part : {"particles", "interfaces", "cracks", "contacts", "walls"}) {
     std::ifstream one(dir / (std::string(part) + ".pvd"));
@@ -94,8 +99,11 @@ TEST(AssemblyFrames, WritesFivePartsPerFrameThatVtkReadsBack) {
   std::stringstream text2;
   text2 << pvd2.rdbuf();
   EXPECT_NE(text2.str().find("particles_000000.vtp"), std::string::npos);
-  EXPECT_NE(text2.str().find("timestep=\"1\" group=\"\" part=\"0\" file=\"particles_000002.vtp\""), std::string::npos) << text2.str();
-  EXPECT_THROW(AssemblyFrameWriter(dir, {0.0, 0.5, 1.0, 2.0}), std::runtime_error); // frame 3 missing
+  EXPECT_NE(text2.str().find("timestep=\"1\" group=\"\" part=\"0\" file=\"particles_000002.vtp\""),
+            std::string::npos)
+      << text2.str();
+  EXPECT_THROW(AssemblyFrameWriter(dir, {0.0, 0.5, 1.0, 2.0}),
+               std::runtime_error); // frame 3 missing
 
   AssemblyFrame bad = two_particles(2.0, false);
   bad.damage.clear();

@@ -16,7 +16,8 @@ namespace fracture::output {
 namespace {
 
 std::filesystem::path fresh_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("fracture_test_" + name + "_" + std::to_string(::getpid()));
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("fracture_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
@@ -50,10 +51,11 @@ TEST(AtomicFile, FailedWriteLeavesThePreviousFileIntact) {
   const auto dir = fresh_dir("atomic");
   const auto path = dir / "summary.json";
   write_file_atomically(path, "old");
-  EXPECT_THROW(write_stream_atomically(path, [](std::ostream& out) {
-                 out << "half written";
-                 throw std::runtime_error("interrupted");
-               }),
+  EXPECT_THROW(write_stream_atomically(path,
+                                       [](std::ostream& out) {
+                                         out << "half written";
+                                         throw std::runtime_error("interrupted");
+                                       }),
                std::runtime_error);
   EXPECT_EQ(slurp(path), "old");
   // No temporary left behind.

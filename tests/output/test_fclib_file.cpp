@@ -20,8 +20,8 @@ std::filesystem::path scratch(const std::string& name) {
 FclibLocal two_contacts() {
   FclibLocal p;
   p.contacts = 2;
-  const double w[4][4] = {{2.0, 0.1, 0.5, 0.0}, {0.1, 3.0, 0.0, -0.2}, {0.5, 0.0, 2.5, 0.3},
-                          {0.0, -0.2, 0.3, 1.5}};
+  const double w[4][4] = {
+      {2.0, 0.1, 0.5, 0.0}, {0.1, 3.0, 0.0, -0.2}, {0.5, 0.0, 2.5, 0.3}, {0.0, -0.2, 0.3, 1.5}};
   p.column_start.push_back(0);
   for (int j = 0; j < 4; ++j) {
     for (int i = 0; i < 4; ++i) {

@@ -6,9 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <cmath>
 #include <sstream>
 
 #include <vtkCellArray.h>

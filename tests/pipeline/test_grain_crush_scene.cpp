@@ -109,8 +109,8 @@ TEST(GrainCrushScene, FragmentAndCompliantParticleMethodsBreakTheSameFractionOfA
   EXPECT_NEAR(nf, np, 0.1) << "fragment " << nf << ", particle " << np;
   // Point contacts between stacked grains: the fragment method's first break does not move
   // with the NLGS row order (to within a step).
-  const nlohmann::json shuffled =
-      run_scene("grain_crush_column", {"solver.order=shuffled", "solver.shuffle_seed=3"}, "column_s");
+  const nlohmann::json shuffled = run_scene(
+      "grain_crush_column", {"solver.order=shuffled", "solver.shuffle_seed=3"}, "column_s");
   EXPECT_NEAR(f["first_fracture_time"].get<double>(), shuffled["first_fracture_time"].get<double>(),
               1.01 * 5e-4);
 }

@@ -47,15 +47,18 @@ struct Curve {
 
 TEST(InterfaceScene, TwelveFigureOneCurvesMatchTheCorrectedEquationSix) {
   const double sigma0 = 0.9e6, dt = 1e-5;
-  const std::vector<Curve> curves = {
-      {"a1", {}, 2.3e6, 0.25, 1}, {"a2", {"loading.stress_rate=4.6e6"}, 4.6e6, 0.25, 1},
-      {"a4", {"loading.stress_rate=9.2e6"}, 9.2e6, 0.25, 1},
-      {"b0", {"interface.d0=0"}, 2.3e6, 0.25, 1}, {"b2", {"interface.d0=0.2"}, 2.3e6, 0.25, 1},
-      {"b4", {"interface.d0=0.4"}, 2.3e6, 0.25, 1},
-      {"c1", {"material.m=1"}, 2.3e6, 0.25, 1}, {"c2", {"material.m=2"}, 2.3e6, 0.25, 2},
-      {"c4", {"material.m=4"}, 2.3e6, 0.25, 4},
-      {"d1", {"material.r=0.25"}, 2.3e6, 0.25, 1}, {"d01", {"material.r=0.025"}, 2.3e6, 0.025, 1},
-      {"d0001", {"material.r=0.00025"}, 2.3e6, 0.00025, 1}};
+  const std::vector<Curve> curves = {{"a1", {}, 2.3e6, 0.25, 1},
+                                     {"a2", {"loading.stress_rate=4.6e6"}, 4.6e6, 0.25, 1},
+                                     {"a4", {"loading.stress_rate=9.2e6"}, 9.2e6, 0.25, 1},
+                                     {"b0", {"interface.d0=0"}, 2.3e6, 0.25, 1},
+                                     {"b2", {"interface.d0=0.2"}, 2.3e6, 0.25, 1},
+                                     {"b4", {"interface.d0=0.4"}, 2.3e6, 0.25, 1},
+                                     {"c1", {"material.m=1"}, 2.3e6, 0.25, 1},
+                                     {"c2", {"material.m=2"}, 2.3e6, 0.25, 2},
+                                     {"c4", {"material.m=4"}, 2.3e6, 0.25, 4},
+                                     {"d1", {"material.r=0.25"}, 2.3e6, 0.25, 1},
+                                     {"d01", {"material.r=0.025"}, 2.3e6, 0.025, 1},
+                                     {"d0001", {"material.r=0.00025"}, 2.3e6, 0.00025, 1}};
   for (const Curve& c : curves) {
     const nlohmann::json s = run_scene(c.overrides, c.panel);
     ASSERT_TRUE(s["simulated"]["fractured"].get<bool>()) << c.panel;
@@ -64,8 +67,10 @@ TEST(InterfaceScene, TwelveFigureOneCurvesMatchTheCorrectedEquationSix) {
     // by at most half a step of load, dx = rate dt / sigma0, and d_c = (1 - r x)/m moves by
     // r dx / (2m). The bound below is twice that.
     const double dx = c.stress_rate * dt / sigma0;
-    const double sim_d = s["simulated"]["critical_damage"], ana_d = s["analytic"]["critical_damage"];
-    const double sim_x = s["simulated"]["critical_stress_ratio"], ana_x = s["analytic"]["critical_stress_ratio"];
+    const double sim_d = s["simulated"]["critical_damage"],
+                 ana_d = s["analytic"]["critical_damage"];
+    const double sim_x = s["simulated"]["critical_stress_ratio"],
+                 ana_x = s["analytic"]["critical_stress_ratio"];
     const double sim_t = s["simulated"]["rupture_time"], ana_t = s["analytic"]["rupture_time"];
     EXPECT_NEAR(sim_d, ana_d, c.r * dx / c.m) << c.panel;
     EXPECT_NEAR(sim_x, ana_x, dx) << c.panel;
@@ -105,10 +110,12 @@ TEST(InterfaceScene, HeldLoadCreepsToTheClosedFormRuptureTime) {
   ASSERT_TRUE(s["simulated"]["fractured"].get<bool>());
   const double t_hold = 1.1e6 / 2.3e6;
   EXPECT_GT(s["simulated"]["rupture_time"].get<double>(), t_hold + 0.05); // delayed fracture
-  EXPECT_NEAR(s["simulated"]["rupture_time"].get<double>(), s["analytic"]["rupture_time"].get<double>(), 1e-4);
+  EXPECT_NEAR(s["simulated"]["rupture_time"].get<double>(),
+              s["analytic"]["rupture_time"].get<double>(), 1e-4);
   EXPECT_NEAR(s["simulated"]["critical_damage"].get<double>(), (1 - 0.25 * 1.1 / 0.9), 1e-9);
   // Below the damage threshold nothing breaks within the duration.
-  const nlohmann::json below = run_scene({"loading.hold_stress=0.8e6", "loading.duration=2"}, "below");
+  const nlohmann::json below =
+      run_scene({"loading.hold_stress=0.8e6", "loading.duration=2"}, "below");
   EXPECT_FALSE(below["simulated"]["fractured"].get<bool>());
   EXPECT_FALSE(below["analytic"]["fractured"].get<bool>());
   EXPECT_FALSE(below["simulated"].contains("rupture_time"));
@@ -190,29 +197,43 @@ TEST(InterfaceScene, CommandLineRefusesBadInputWithAClearMessage) {
   EXPECT_EQ(run_cli("run " + scene + " --out " + (dir / "ok").string(), log), 0) << slurp(log);
   EXPECT_TRUE(std::filesystem::exists(dir / "ok" / "summary.json"));
 
-  EXPECT_EQ(run_cli("run " + scene + " --set material.sigma=1 --out " + (dir / "a").string(), log), 1);
+  EXPECT_EQ(run_cli("run " + scene + " --set material.sigma=1 --out " + (dir / "a").string(), log),
+            1);
   EXPECT_NE(slurp(log).find("--set material.sigma"), std::string::npos) << slurp(log);
   EXPECT_FALSE(std::filesystem::exists(dir / "a" / "summary.json"));
 
-  EXPECT_EQ(run_cli("run " + scene + " --set material.r=1.5 --out " + (dir / "b").string(), log), 1);
+  EXPECT_EQ(run_cli("run " + scene + " --set material.r=1.5 --out " + (dir / "b").string(), log),
+            1);
   EXPECT_NE(slurp(log).find("parameter r = 1.5"), std::string::npos) << slurp(log);
 
   // Backward Euler at m dt / eta = 2 is refused, naming the key and the reason.
-  EXPECT_EQ(run_cli("run " + scene + " --set solver.damage_update=implicit --set solver.dt=0.2 --out " +
-                        (dir / "c").string(), log), 1);
+  EXPECT_EQ(run_cli("run " + scene +
+                        " --set solver.damage_update=implicit --set solver.dt=0.2 --out " +
+                        (dir / "c").string(),
+                    log),
+            1);
   EXPECT_NE(slurp(log).find("solver.dt"), std::string::npos) << slurp(log);
   EXPECT_NE(slurp(log).find("pole"), std::string::npos) << slurp(log);
 
   // Explicit Euler at a large step runs but warns, in the summary too.
-  EXPECT_EQ(run_cli("run " + scene + " --set solver.damage_update=explicit --set solver.dt=0.05 --out " +
-                        (dir / "d").string(), log), 0);
+  EXPECT_EQ(run_cli("run " + scene +
+                        " --set solver.damage_update=explicit --set solver.dt=0.05 --out " +
+                        (dir / "d").string(),
+                    log),
+            0);
   EXPECT_NE(slurp(log).find("warning"), std::string::npos) << slurp(log);
-  EXPECT_NE(slurp(dir / "d" / "summary.json").find("forward Euler underestimates"), std::string::npos);
+  EXPECT_NE(slurp(dir / "d" / "summary.json").find("forward Euler underestimates"),
+            std::string::npos);
 
-  EXPECT_EQ(run_cli("run " + scene + " --set solver.method=magic --out " + (dir / "f").string(), log), 1);
-  EXPECT_NE(slurp(log).find("expected 'fragment', 'particle' or 'law', found 'magic'"), std::string::npos) << slurp(log);
-  EXPECT_EQ(run_cli("run " + scene + " --set loading.mode=twist --out " + (dir / "e").string(), log), 1);
-  EXPECT_NE(slurp(log).find("expected 'tension' or 'shear', found 'twist'"), std::string::npos) << slurp(log);
+  EXPECT_EQ(
+      run_cli("run " + scene + " --set solver.method=magic --out " + (dir / "f").string(), log), 1);
+  EXPECT_NE(slurp(log).find("expected 'fragment', 'particle' or 'law', found 'magic'"),
+            std::string::npos)
+      << slurp(log);
+  EXPECT_EQ(
+      run_cli("run " + scene + " --set loading.mode=twist --out " + (dir / "e").string(), log), 1);
+  EXPECT_NE(slurp(log).find("expected 'tension' or 'shear', found 'twist'"), std::string::npos)
+      << slurp(log);
   EXPECT_NE(run_cli("run /nonexistent.toml", log), 0);
   std::filesystem::remove_all(dir);
 }

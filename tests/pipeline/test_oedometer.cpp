@@ -34,10 +34,10 @@ const std::filesystem::path kScene =
 // the ramp and goes on in the hold. Hinges as joints (the solver's default): with the scene's
 // "rigid" a sample this small stays wedged (nu creeps, the strain does not move in 0.5 s).
 const std::vector<std::string> kTiny = {
-    "grains.count=3",           "box.width=0.13",          "grains.particle_size=0.012",
-    "material.sigma0=0.2e6",    "material.eta=0.2",        "loading.hold_stress=150e3",
-    "loading.duration=0.5",     "solver.hinges=\"joint\"", "output.interval=0.01",
-    "output.frame_interval=0.1", "output.checkpoint_interval=0.2", "output.pictures=false",
+    "grains.count=3", "box.width=0.13", "grains.particle_size=0.012", "material.sigma0=0.2e6",
+    "material.eta=0.2", "loading.hold_stress=150e3", "loading.duration=0.5",
+    "solver.hinges=\"joint\"", "output.interval=0.01", "output.frame_interval=0.1",
+    "output.checkpoint_interval=0.2", "output.pictures=false",
     // The NLGS settings these tests were measured with (the shipped scenes converge to 1e-7;
     // with that this tiny sample's platen tilts by 0.015 rad, beyond the 0.01 bound below:
     // noted in docs/oedometer.md, not yet explained).
@@ -132,8 +132,9 @@ nlohmann::json* OedometerRun::summary_ = nullptr;
 
 TEST_F(OedometerRun, SummaryHasTheIssueFields) {
   const nlohmann::json& s = *summary_;
-  for (const char* key : {"grains", "particles", "interfaces_initial", "sample_height", "sample_width",
-                          "steps", "wall_time_s", "first_fracture_time", "timing", "t_F"}) {
+  for (const char* key :
+       {"grains", "particles", "interfaces_initial", "sample_height", "sample_width", "steps",
+        "wall_time_s", "first_fracture_time", "timing", "t_F"}) {
     EXPECT_TRUE(s.contains(key)) << key;
   }
   EXPECT_EQ(s["grains"].get<int>(), 3);
@@ -157,13 +158,20 @@ TEST_F(OedometerRun, SummaryHasTheIssueFields) {
 
 TEST_F(OedometerRun, SeriesHasUnitsAndThePhysicsOfRampAndHold) {
   const Series s = read_series(*dir_ / "series.csv");
-  const std::vector<std::string> expected = {
-      "time [s]",         "stress [Pa]",    "strain [1]",     "broken_fraction [1]",
-      "platen_displacement [m]", "fragments [1]", "contacts [1]", "iterations [1]", "residual [1]"};
+  const std::vector<std::string> expected = {"time [s]",
+                                             "stress [Pa]",
+                                             "strain [1]",
+                                             "broken_fraction [1]",
+                                             "platen_displacement [m]",
+                                             "fragments [1]",
+                                             "contacts [1]",
+                                             "iterations [1]",
+                                             "residual [1]"};
   ASSERT_GE(s.header.size(), expected.size());
   for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(s.header[i], expected[i]);
   ASSERT_EQ(s.rows.size(), 51u); // t = 0 and every 0.01 s
-  const std::size_t t = s.column("time"), sigma = s.column("stress"), nu = s.column("broken_fraction");
+  const std::size_t t = s.column("time"), sigma = s.column("stress"),
+                    nu = s.column("broken_fraction");
   const std::size_t frag = s.column("fragments");
   double hold_start_nu = -1.0, hold_start_strain = -1.0;
   const std::size_t eps = s.column("strain");
@@ -214,7 +222,8 @@ TEST_F(OedometerRun, VtkFramesReadBackWithTheExpectedArrays) {
   }
   EXPECT_EQ(max_fragment + 1.0, (*summary_)["final"]["fragments"].get<double>());
   auto f = read_vtp(vtk / "interfaces_000005.vtp");
-  for (const char* name : {"damage", "broken", "normal_force", "tangential_force", "area", "break_time"}) {
+  for (const char* name :
+       {"damage", "broken", "normal_force", "tangential_force", "area", "break_time"}) {
     EXPECT_NE(f->GetCellData()->GetArray(name), nullptr) << name;
   }
   // Cracks: the broken interfaces, each with a break time inside the run.
@@ -343,7 +352,8 @@ TEST(OedometerEventJump, AgreesWithSteppingAndResumesToTheSameBits) {
   EXPECT_NEAR(t_jump, t_plain, dt);
   EXPECT_NEAR(jumped["final"]["broken_fraction"].get<double>(),
               plain["final"]["broken_fraction"].get<double>(), 0.005);
-  EXPECT_NEAR(jumped["final"]["strain"].get<double>(), plain["final"]["strain"].get<double>(), 1e-5);
+  EXPECT_NEAR(jumped["final"]["strain"].get<double>(), plain["final"]["strain"].get<double>(),
+              1e-5);
   EXPECT_GT(jumped["event_jump"]["jumps"].get<int>(), 0);
   EXPECT_GT(jumped["event_jump"]["steps_saved"].get<int>(), 700) << "of 1400 steps";
   EXPECT_EQ(plain["event_jump"]["jumps"].get<int>(), 0);
@@ -451,8 +461,9 @@ TEST(OedometerErrors, MissingShapeFileIsNamed) {
 
 TEST(OedometerErrors, OverlappingShapesAsGivenAreRefused) {
   const auto dir = fresh_dir("overlap");
-  std::ofstream(dir / "two.wkt") << "POLYGON ((0.01 0.01, 0.05 0.01, 0.05 0.05, 0.01 0.05, 0.01 0.01))\n"
-                                    "POLYGON ((0.03 0.03, 0.07 0.03, 0.07 0.07, 0.03 0.07, 0.03 0.03))\n";
+  std::ofstream(dir / "two.wkt")
+      << "POLYGON ((0.01 0.01, 0.05 0.01, 0.05 0.05, 0.01 0.05, 0.01 0.01))\n"
+         "POLYGON ((0.03 0.03, 0.07 0.03, 0.07 0.07, 0.03 0.07, 0.03 0.03))\n";
   const std::string e =
       error_of(with(kTiny, {"grains.files=[\"" + (dir / "two.wkt").string() + "\"]",
                             "grains.count=2", "box.placement=\"as_given\""}));
@@ -545,7 +556,8 @@ TEST(OedometerErrors, ResumeRefusesACheckpointBeyondTheScenesLastStep) {
 
 TEST(OedometerGlob, MatchesWildcardsInTheFileName) {
   const auto dir = fresh_dir("glob");
-  for (const char* name : {"a1.wkt", "a2.wkt", "b1.wkt", "a1.txt"}) std::ofstream(dir / name) << "x";
+  for (const char* name : {"a1.wkt", "a2.wkt", "b1.wkt", "a1.txt"})
+    std::ofstream(dir / name) << "x";
   const auto files = glob_files(dir / "a?.wkt");
   ASSERT_EQ(files.size(), 2u);
   EXPECT_EQ(files[0].filename(), "a1.wkt");

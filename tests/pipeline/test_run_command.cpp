@@ -85,9 +85,9 @@ TEST(RunCommand, BadSceneLeavesAnEarlierRunIntact) {
   const auto out = dir / "run";
   ASSERT_EQ(run_cli(interface_run(out), log), exit_ok) << slurp(log);
   const std::string record = slurp(out / "run.json"), summary = slurp(out / "summary.json");
-  for (const Args& extra : {Args{"--set", "material.r=1.5"},
-                            Args{"--set", "material.r=1.5", "--force"},
-                            Args{"--set", "no_such.key=1", "--force"}}) {
+  for (const Args& extra :
+       {Args{"--set", "material.r=1.5"}, Args{"--set", "material.r=1.5", "--force"},
+        Args{"--set", "no_such.key=1", "--force"}}) {
     EXPECT_EQ(run_cli(interface_run(out) + extra, log), exit_error) << slurp(log);
     EXPECT_EQ(slurp(log).find("holds another run"), std::string::npos)
         << "the scene's own error comes first: " << slurp(log);

@@ -30,7 +30,8 @@ TEST(SamplePreparation, GridPlacementKeepsGrainsInsideTheBoxWithoutOverlap) {
   EXPECT_EQ(placed.rows, (75 + placed.columns - 1) / placed.columns);
   for (std::size_t g = 0; g < outlines.size(); ++g) {
     // A rigid motion: same area, same vertex count.
-    EXPECT_NEAR(mesher::signed_area(placed.outlines[g].vertices), mesher::signed_area(outlines[g].vertices), 1e-15);
+    EXPECT_NEAR(mesher::signed_area(placed.outlines[g].vertices),
+                mesher::signed_area(outlines[g].vertices), 1e-15);
     for (const auto& p : placed.outlines[g].vertices) {
       EXPECT_GE(p.x, 0.0);
       EXPECT_LE(p.x, 0.48);
@@ -40,7 +41,9 @@ TEST(SamplePreparation, GridPlacementKeepsGrainsInsideTheBoxWithoutOverlap) {
   }
   for (std::size_t i = 0; i < placed.outlines.size(); ++i) {
     for (std::size_t j = i + 1; j < placed.outlines.size(); ++j) {
-      ASSERT_FALSE(convex_polygons_overlap(placed.outlines[i].vertices, placed.outlines[j].vertices)) << i << " " << j;
+      ASSERT_FALSE(
+          convex_polygons_overlap(placed.outlines[i].vertices, placed.outlines[j].vertices))
+          << i << " " << j;
     }
   }
   // Deterministic for a seed, different for another.
@@ -58,7 +61,8 @@ TEST(SamplePreparation, RefusesABoxNarrowerThanTheLargestGrain) {
     place_grains(paper_like_outlines(3), options);
     FAIL() << "accepted a 4 cm box";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("box.width = 0.04 m is narrower"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("box.width = 0.04 m is narrower"), std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(place_grains({}, PlacementOptions{}), std::invalid_argument);
 }
@@ -90,7 +94,8 @@ TEST(SamplePreparation, AsGivenPlacementRefusesOverlapsAndGrainsOutsideTheBox) {
     place_grains({a, b}, options);
     FAIL() << "accepted overlapping grains";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("a.wkt:1 and b.wkt:1 overlap"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("a.wkt:1 and b.wkt:1 overlap"), std::string::npos)
+        << e.what();
   }
   EXPECT_NO_THROW(place_grains({a, c}, options));
   options.box_width = 0.07;
@@ -111,7 +116,8 @@ TEST(SamplePreparation, SeparatingAxisTestAgreesWithSampledContainment) {
       // Shift j onto i so that some pairs overlap and some do not.
       auto moved = outlines[j].vertices;
       const auto ci = mesher::centroid(outlines[i].vertices), cj = mesher::centroid(moved);
-      const double dx = ci.x - cj.x + 0.01 * static_cast<double>(j % 7), dy = ci.y - cj.y + 0.01 * static_cast<double>(i % 5);
+      const double dx = ci.x - cj.x + 0.01 * static_cast<double>(j % 7),
+                   dy = ci.y - cj.y + 0.01 * static_cast<double>(i % 5);
       for (auto& p : moved) p = {p.x + dx, p.y + dy};
       bool sampled = false;
       for (int u = 0; u < 200 && !sampled; ++u) {

@@ -35,10 +35,10 @@ TEST(SceneConfig, ReadsNumbersIntegersAndStrings) {
 }
 
 TEST(SceneConfig, OverridesAreTomlValuesAndBareWordsAreStrings) {
-  const SceneConfig c = SceneConfig::parse(
-      kScene, "scene.toml",
-      {"material.r=0.5", "loading.mode=shear", "loading.hold_stress=1.2e6", "solver.dt=1e-4",
-       "output.name=\"quoted\"", "solver.flag=true"});
+  const SceneConfig c =
+      SceneConfig::parse(kScene, "scene.toml",
+                         {"material.r=0.5", "loading.mode=shear", "loading.hold_stress=1.2e6",
+                          "solver.dt=1e-4", "output.name=\"quoted\"", "solver.flag=true"});
   EXPECT_DOUBLE_EQ(c.number("material.r", "1"), 0.5);
   EXPECT_EQ(c.string("loading.mode"), "shear");
   EXPECT_DOUBLE_EQ(c.number("loading.hold_stress", "Pa"), 1.2e6);
@@ -81,7 +81,6 @@ TEST(SceneConfig, UnknownKeysInTheFileOrFromSetAreErrors) {
   c.number_or("materail.r", 0.0, "1");
   EXPECT_NO_THROW(c.check_all_used());
 }
-
 
 // The one set of checked getters every scene kind uses (issue 9: three variants disagreed on
 // infinity, on messages and on whether 0 meant "all").
@@ -135,14 +134,16 @@ TEST(SceneConfig, OneSetIsExactlyOneKeyAndOneValue) {
   EXPECT_NE(newline.find("--set material.r=0.5\\nmaterial.m=2: holds a line break"),
             std::string::npos)
       << newline;
-  EXPECT_NE(error_of([] { SceneConfig::parse(kScene, "s.toml", {"material.r=0.5\r"}); })
-                .find("line break"),
+  EXPECT_NE(error_of([] {
+              SceneConfig::parse(kScene, "s.toml", {"material.r=0.5\r"});
+            }).find("line break"),
             std::string::npos);
   const std::string segment =
       error_of([] { SceneConfig::parse(kScene, "s.toml", {"material..r=0.5"}); });
   EXPECT_NE(segment.find("key segment '' is not a bare TOML key"), std::string::npos) << segment;
-  EXPECT_NE(error_of([] { SceneConfig::parse(kScene, "s.toml", {"material.r x=1"}); })
-                .find("not a bare TOML key"),
+  EXPECT_NE(error_of([] {
+              SceneConfig::parse(kScene, "s.toml", {"material.r x=1"});
+            }).find("not a bare TOML key"),
             std::string::npos);
   // A value followed by a comment is still one value.
   const SceneConfig c = SceneConfig::parse(kScene, "s.toml", {"material.r=0.5 # half"});

@@ -55,9 +55,8 @@ inline std::uint32_t add_small_pile(World& world, int count, int columns, double
     const int sides = 6 + static_cast<int>(unit(rng) * 3.0) % 3;
     const double d = 0.005 + 0.001 * unit(rng);
     // circumradius from the area-equivalent diameter: area n/2 R^2 sin(2 pi/n) = pi d^2/4
-    const double radius =
-        std::sqrt(std::numbers::pi * d * d / 4.0 /
-                  (0.5 * sides * std::sin(2.0 * std::numbers::pi / sides)));
+    const double radius = std::sqrt(std::numbers::pi * d * d / 4.0 /
+                                    (0.5 * sides * std::sin(2.0 * std::numbers::pi / sides)));
     const Vec2 c{pitch * (0.5 + k % columns) + 0.0002 * (2.0 * unit(rng) - 1.0),
                  0.004 + pitch * (k / columns) + 0.0002 * (2.0 * unit(rng) - 1.0)};
     world.add_body(dynamic_polygon(regular_polygon(sides, radius, c, unit(rng) * 6.283)));

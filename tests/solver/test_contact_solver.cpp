@@ -126,8 +126,10 @@ TEST(Nlgs, ShuffledOrderAndRelaxationReachTheSameSolution) {
     }
     return rows;
   };
-  for (auto [order, omega] : {std::pair{RowOrder::shuffled, 1.0}, {RowOrder::fixed, 0.7},
-                              {RowOrder::fixed, 1.3}, {RowOrder::partitioned, 1.0}}) {
+  for (auto [order, omega] : {std::pair{RowOrder::shuffled, 1.0},
+                              {RowOrder::fixed, 0.7},
+                              {RowOrder::fixed, 1.3},
+                              {RowOrder::partitioned, 1.0}}) {
     std::vector<BodyVelocity> v{{}, {0.2 * g * h, -g * h, 0.0}};
     auto rows = make_rows();
     NlgsOptions o;

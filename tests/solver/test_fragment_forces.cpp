@@ -180,7 +180,8 @@ TEST(FragmentForces, CutThroughAColumnCarriesTheWeightAbove) {
       const bool a_below = c.centroids[f.a].y < y_cut, b_below = c.centroids[f.b].y < y_cut;
       if (a_below == b_below) continue;
       // Force on a is N n + T t; the upper particle receives +-(that).
-      const Vec2 on_a = result.forces[k].normal * f.normal + result.forces[k].tangential * perp(f.normal);
+      const Vec2 on_a =
+          result.forces[k].normal * f.normal + result.forces[k].tangential * perp(f.normal);
       carried += a_below ? -on_a.y : on_a.y;
     }
     EXPECT_NEAR(carried, weight * static_cast<double>(above), 1e-9) << "cut " << cut;
@@ -253,7 +254,8 @@ TEST(FragmentForces, SwitchedCracksMatchASystemFactoredWithThem) {
     if (hinged) {
       const auto extra = static_cast<std::uint32_t>(base.centroids.size());
       base.centroids.push_back(base.centroids[0] + Vec2{0.0, -0.005});
-      base.interfaces.push_back({0, extra, base.centroids[0] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
+      base.interfaces.push_back(
+          {0, extra, base.centroids[0] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
     }
     const FragmentForceSolver switched(base.centroids, base.interfaces, cracks);
     EXPECT_EQ(switched.mechanism_modes() > 0, hinged);
@@ -271,11 +273,13 @@ TEST(FragmentForces, SwitchedCracksMatchASystemFactoredWithThem) {
       const auto a = switched.solve(load, on);
       const auto b = direct.solve(load);
       double scale = 0.0;
-      for (const law::Force& f : b.forces) scale = std::max(scale, std::hypot(f.normal, f.tangential));
+      for (const law::Force& f : b.forces)
+        scale = std::max(scale, std::hypot(f.normal, f.tangential));
       const double tol = (hinged ? 1e-7 : 1e-9) * scale;
       for (std::size_t k = 0; k < base.interfaces.size(); ++k) {
         EXPECT_NEAR(a.forces[k].normal, b.forces[k].normal, tol) << hinged << trial << " " << k;
-        EXPECT_NEAR(a.forces[k].tangential, b.forces[k].tangential, tol) << hinged << trial << " " << k;
+        EXPECT_NEAR(a.forces[k].tangential, b.forces[k].tangential, tol)
+            << hinged << trial << " " << k;
       }
       std::size_t closed = 0;
       for (std::size_t j = 0; j < cracks.size(); ++j) {
@@ -298,11 +302,20 @@ TEST(FragmentForces, SwitchedCracksMatchASystemFactoredWithThem) {
 
 TEST(FragmentForces, RejectsBadGeometry) {
   const std::vector<Vec2> centroids = {{0, 0}, {1, 0}};
-  EXPECT_THROW(FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 2, {}, {1, 0}, 1}}), std::invalid_argument);
-  EXPECT_THROW(FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 0, {}, {1, 0}, 1}}), std::invalid_argument);
-  EXPECT_THROW(FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 1, {}, {1, 0}, 0}}), std::invalid_argument);
-  EXPECT_THROW(FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 1, {}, {2, 0}, 1}}), std::invalid_argument);
-  const FragmentForceSolver ok(centroids, std::vector<FragmentInterface>{{0, 1, {0.5, 0}, {1, 0}, 1}});
+  EXPECT_THROW(
+      FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 2, {}, {1, 0}, 1}}),
+      std::invalid_argument);
+  EXPECT_THROW(
+      FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 0, {}, {1, 0}, 1}}),
+      std::invalid_argument);
+  EXPECT_THROW(
+      FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 1, {}, {1, 0}, 0}}),
+      std::invalid_argument);
+  EXPECT_THROW(
+      FragmentForceSolver(centroids, std::vector<FragmentInterface>{{0, 1, {}, {2, 0}, 1}}),
+      std::invalid_argument);
+  const FragmentForceSolver ok(centroids,
+                               std::vector<FragmentInterface>{{0, 1, {0.5, 0}, {1, 0}, 1}});
   EXPECT_THROW(ok.solve(std::vector<Wrench>(3)), std::invalid_argument);
 }
 

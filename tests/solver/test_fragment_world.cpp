@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <numeric>
 #include <random>
@@ -13,7 +14,6 @@
 #include <sstream>
 #include <string>
 #include <tuple>
-#include <cstdio>
 #include <vector>
 
 #include "fracture/solver/event_jump.hpp"
@@ -97,7 +97,8 @@ template <class W> void add_grain(W& world, const GridGrain& g, std::uint32_t fi
 }
 
 // Force on body b from interface g (World's convention: impulse on b), newtons, world frame.
-template <class W> Vec2 interface_force_on(const W& world, const GluedInterface& g, std::uint32_t b) {
+template <class W>
+Vec2 interface_force_on(const W& world, const GluedInterface& g, std::uint32_t b) {
   const double h = world.options().dt;
   const Vec2 n = rotate(Rotation::from_angle(world.angle(g.body_a)), g.normal_a);
   const Vec2 on_b = (1.0 / h) * (g.impulse_n * n + g.impulse_t * perp(n));
@@ -123,7 +124,8 @@ TEST(FragmentWorld, GluedParticlesFormOneFragmentWithTheirMassCentroidAndInertia
   FragmentWorld world(o);
   const GridGrain g = grid_grain({0.004, 0.006, 0.005}, {0.005, 0.003}, {0.0, 0.0}, strong());
   add_grain(world, g, 0);
-  const std::uint32_t loose = world.add_body(testing::dynamic_polygon(rectangle(0.1, 0, 0.11, 0.01)));
+  const std::uint32_t loose =
+      world.add_body(testing::dynamic_polygon(rectangle(0.1, 0, 0.11, 0.01)));
   world.step();
   ASSERT_EQ(world.fragment_count(), 2u);
   EXPECT_EQ(world.fragment_bodies(world.fragment_of(0)).size(), 6u);
@@ -134,7 +136,8 @@ TEST(FragmentWorld, GluedParticlesFormOneFragmentWithTheirMassCentroidAndInertia
   // after one step of free fall: x unchanged, inertia of a rectangle m (a^2 + b^2) / 12.
   EXPECT_NEAR(world.fragment_centroid(f).x, 0.0075, 1e-12);
   const double m = g.total_mass;
-  EXPECT_NEAR(world.fragment_inertia(f), m * (0.015 * 0.015 + 0.008 * 0.008) / 12.0, 1e-12 * m * 1e-4);
+  EXPECT_NEAR(world.fragment_inertia(f), m * (0.015 * 0.015 + 0.008 * 0.008) / 12.0,
+              1e-12 * m * 1e-4);
   EXPECT_EQ(world.factorizations(), 1u);
   // Free fall is the rigid motion of the whole: every particle has the same velocity.
   for (std::uint32_t b = 0; b < 6; ++b) {
@@ -149,14 +152,18 @@ TEST(FragmentWorld, GluedParticlesFormOneFragmentWithTheirMassCentroidAndInertia
 GridGrain brick_grain(int per_row, double w, const std::vector<double>& heights, Vec2 origin,
                       law::Material material, double density = 2600.0) {
   GridGrain g;
-  struct Brick { double x0, x1, y0, y1; int row; };
+  struct Brick {
+    double x0, x1, y0, y1;
+    int row;
+  };
   std::vector<Brick> bricks;
   double y = origin.y;
   for (int j = 0; j < static_cast<int>(heights.size()); ++j) {
     const double shift = (j % 2) * 0.5 * w;
     const int count = per_row - (j % 2);
     for (int i = 0; i < count; ++i) {
-      bricks.push_back({origin.x + shift + i * w, origin.x + shift + (i + 1) * w, y, y + heights[j], j});
+      bricks.push_back(
+          {origin.x + shift + i * w, origin.x + shift + (i + 1) * w, y, y + heights[j], j});
     }
     y += heights[j];
   }
@@ -214,8 +221,8 @@ TEST(FragmentWorld, GrainAtRestOnAWallCarriesTheWeightAboveEveryCut) {
   }
   ASSERT_EQ(world.fragment_count(), 2u);
   EXPECT_LT(std::abs(world.velocity(1).y), 1e-6); // at rest
-  EXPECT_LT(report.force_residual, 1e-9);          // no mechanism in the brick grain
-  EXPECT_LT(report.force_imbalance, 1e-9);         // the wrenches are self-balanced
+  EXPECT_LT(report.force_residual, 1e-9);         // no mechanism in the brick grain
+  EXPECT_LT(report.force_imbalance, 1e-9);        // the wrenches are self-balanced
   const double h = o.world.dt;
   const double weight = g.total_mass * 9.81;
   auto inertia_force = [&](std::uint32_t b) {
@@ -262,7 +269,8 @@ TEST(FragmentWorld, GrainAtRestOnAWallCarriesTheWeightAboveEveryCut) {
 // forces can balance); joint finds its null modes and solves it at particle level (every
 // particle its own fragment, every interface a joint row), where the residual is zero.
 TEST(FragmentWorld, PinnedRectangleGridIsAMechanismRigidReportsItJointDissolvesIt) {
-  const GridGrain g = grid_grain({0.004, 0.006, 0.005, 0.0055}, {0.005, 0.004, 0.006}, {0, 0}, strong());
+  const GridGrain g =
+      grid_grain({0.004, 0.006, 0.005, 0.0055}, {0.005, 0.004, 0.006}, {0, 0}, strong());
   for (HingePolicy policy : {HingePolicy::rigid, HingePolicy::joint}) {
     FragmentWorldOptions o;
     o.hinges = policy;
@@ -334,10 +342,12 @@ PulledWall pulled_wall(int per_row, int rows, double stress, law::Material mater
       x0 = std::min(x0, p.x);
       x1 = std::max(x1, p.x);
     }
-    const bool left = std::none_of(w.grain.interfaces.begin(), w.grain.interfaces.end(),
-                                   [&](const InterfaceDef& f) { return f.body_b == b && f.normal.x > 0.5; });
-    const bool right = std::none_of(w.grain.interfaces.begin(), w.grain.interfaces.end(),
-                                    [&](const InterfaceDef& f) { return f.body_a == b && f.normal.x > 0.5; });
+    const bool left =
+        std::none_of(w.grain.interfaces.begin(), w.grain.interfaces.end(),
+                     [&](const InterfaceDef& f) { return f.body_b == b && f.normal.x > 0.5; });
+    const bool right =
+        std::none_of(w.grain.interfaces.begin(), w.grain.interfaces.end(),
+                     [&](const InterfaceDef& f) { return f.body_a == b && f.normal.x > 0.5; });
     const double force = stress * 0.005; // traction x brick height x 1 m thickness
     if (left) w.loads.push_back({static_cast<std::uint32_t>(b), {-force, 0.0}});
     if (right) w.loads.push_back({static_cast<std::uint32_t>(b), {right_factor * force, 0.0}});
@@ -362,7 +372,8 @@ std::vector<law::Force> fragment_forces_of(const PulledWall& w,
   for (const auto& [b, f] : w.loads) world.set_applied_force(b, f, 0.0);
   world.step();
   std::vector<law::Force> out;
-  for (std::uint32_t k = 0; k < world.interfaces().size(); ++k) out.push_back(world.interface_force_of(k));
+  for (std::uint32_t k = 0; k < world.interfaces().size(); ++k)
+    out.push_back(world.interface_force_of(k));
   return out;
 }
 
@@ -384,7 +395,8 @@ TEST(FragmentWorld, HyperstaticWallUnderSymmetricLoadHasSymmetricLeastEnergyForc
     return -1;
   };
   double scale = 0.0;
-  for (const law::Force& x : f) scale = std::max(scale, std::abs(x.normal) + std::abs(x.tangential));
+  for (const law::Force& x : f)
+    scale = std::max(scale, std::abs(x.normal) + std::abs(x.tangential));
   ASSERT_GT(scale, 0.0);
   int checked = 0;
   for (std::size_t k = 0; k < w.grain.interfaces.size(); ++k) {
@@ -451,7 +463,8 @@ TEST(FragmentWorld, ParticleWorldWithVanishingComplianceConvergesToFragmentForce
     for (std::size_t k = 0; k < reference.size(); ++k) {
       const GluedInterface& g = compliant.interfaces()[k];
       const law::Force f = interface_force(g.impulse_n, g.impulse_t, o.dt);
-      err += std::pow(f.normal - reference[k].normal, 2) + std::pow(f.tangential - reference[k].tangential, 2);
+      err += std::pow(f.normal - reference[k].normal, 2) +
+             std::pow(f.tangential - reference[k].tangential, 2);
     }
     errors.push_back(std::sqrt(err) / norm);
   }
@@ -587,12 +600,13 @@ TEST(FragmentWorld, FractureSequenceDoesNotDependOnParticleInterfaceOrContactOrd
   fo.world.nlgs.tolerance = 1e-10;
   fo.world.nlgs.max_iterations = 5000;
   const Ordering identity = ordering(nb, ni, 0);
-  const FractureRun reference =
-      pulled_wall_fractures<FragmentWorld>(fo, identity.perm, identity.order, identity.swap, steps, rate);
+  const FractureRun reference = pulled_wall_fractures<FragmentWorld>(
+      fo, identity.perm, identity.order, identity.swap, steps, rate);
   ASSERT_GE(reference.before_contact().size(), 2u) << "several fractures before pieces touch";
   ASSERT_GT(reference.first_contact_step, 0);
   std::printf("fragment solver, original order: %s (first contact at step %lld)\n",
-              describe(reference.events).c_str(), static_cast<long long>(reference.first_contact_step));
+              describe(reference.events).c_str(),
+              static_cast<long long>(reference.first_contact_step));
   for (std::uint64_t seed : {1u, 2u, 3u}) {
     const Ordering o = ordering(nb, ni, seed);
     FragmentWorldOptions shuffled = fo;
@@ -636,7 +650,7 @@ TEST(FragmentWorld, PiecesOfASplitInheritTheRigidVelocityField) {
   o.hinges = HingePolicy::rigid; // a bar of collinear pins is carried rigidly
   FragmentWorld world(o);
   law::Material m = weak();
-  m.sigma0 = 50.0; // Pa: the centripetal tension breaks the bar in its first step
+  m.sigma0 = 50.0;           // Pa: the centripetal tension breaks the bar in its first step
   const double omega = 20.0; // rad/s
   const GridGrain bar = grid_grain({0.01, 0.01, 0.01, 0.01}, {0.01}, {-0.02, -0.005}, m);
   for (BodyDef d : bar.bodies) {
@@ -681,7 +695,8 @@ TEST(FragmentWorld, HingePoliciesTurnOrCarryAParticleHeldByOneInterface) {
     // the bottom row's right brick (body 1, [0.01, 0.02] x [0, 0.01]) by a single interface.
     const GridGrain block = brick_grain(2, 0.01, {0.01, 0.01, 0.01}, {0.0, 0.0}, strong());
     add_grain(world, block, 0);
-    const std::uint32_t hanging = world.add_body(testing::dynamic_polygon(rectangle(0.02, 0.0, 0.03, 0.01)));
+    const std::uint32_t hanging =
+        world.add_body(testing::dynamic_polygon(rectangle(0.02, 0.0, 0.03, 0.01)));
     InterfaceDef pin;
     pin.body_a = 1;
     pin.body_b = hanging;
@@ -720,7 +735,8 @@ TEST(FragmentWorld, InterfaceSceneBreaksAtTheSameStepAsTheParticleWorldAndTheClo
   const double rate = 2e6; // Pa/s on S = 0.01 m^2
   auto setup = [&](auto& world) {
     world.add_body(fixed_box(-0.01, 0.0, 0.0, 0.01));
-    const std::uint32_t b = world.add_body(testing::dynamic_polygon(rectangle(0.0, 0.0, 0.01, 0.01)));
+    const std::uint32_t b =
+        world.add_body(testing::dynamic_polygon(rectangle(0.0, 0.0, 0.01, 0.01)));
     InterfaceDef f;
     f.body_a = 0;
     f.body_b = b;
@@ -805,8 +821,8 @@ TEST(FragmentWorld, OneAndTwoForceThreadsGiveTheSameFracturesAndBits) {
                                                         identity.swap, 700, 4e5));
   }
   ASSERT_GE(runs[0].events.size(), 4u) << "the wall must split into several fragments";
-  EXPECT_EQ(runs[0].events, runs[1].events) << describe(runs[0].events) << " vs "
-                                            << describe(runs[1].events);
+  EXPECT_EQ(runs[0].events, runs[1].events)
+      << describe(runs[0].events) << " vs " << describe(runs[1].events);
   auto hash = [](int threads) {
     FragmentWorldOptions o;
     o.force_threads = threads;
@@ -894,7 +910,6 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
   EXPECT_EQ(defer_rigid, 389273543249232242u) << "reference hash: " << defer_rigid;
 }
 
-
 // --- Event jump (event_jump.hpp) --------------------------------------------------------------
 
 // The pulled wall without gravity and with a balanced pull held at `stress`: at rest, it creeps
@@ -908,7 +923,8 @@ struct HeldPull {
   }
   double max_speed() const {
     double v = 0.0;
-    for (std::uint32_t b = 0; b < world.body_count(); ++b) v = std::max(v, length(world.velocity(b)));
+    for (std::uint32_t b = 0; b < world.body_count(); ++b)
+      v = std::max(v, length(world.velocity(b)));
     return v;
   }
   // The first fracture: its time and the interfaces that broke at it.
@@ -949,7 +965,8 @@ TEST(FragmentWorld, JumpToTheFirstFractureOfAHeldPullAgreesWithStepping) {
   int steps = 0;
   for (; steps < 1000; ++steps) {
     jumped.world.step();
-    if (quiet.observe(jumped.world.time(), jumped.max_speed(), jumped.world.interfaces(), true)) break;
+    if (quiet.observe(jumped.world.time(), jumped.max_speed(), jumped.world.interfaces(), true))
+      break;
   }
   ASSERT_LT(steps, 1000) << "the balanced pull never came to rest";
   const double wait = jumped.world.next_fracture_in();

@@ -108,8 +108,7 @@ TEST(Interface, RefusesBadDefinitions) {
 // force ramp sigma_dot S t (no gravity). The solver's interface force is the applied force
 // (b is rigidly held), the damage update integrates Eq. (4) with it, and the fracture damage
 // must match the closed form d_c of the corrected Eq. (6) for the twelve curves of Fig. 1.
-double simulated_critical_damage(const law::Material& m, double stress_rate, double d0,
-                                 double dt) {
+double simulated_critical_damage(const law::Material& m, double stress_rate, double d0, double dt) {
   WorldOptions o;
   o.gravity = {0.0, 0.0};
   o.dt = dt;
@@ -135,10 +134,10 @@ TEST(Interface, TwoParticleRampReproducesTheTwelveFig1CriticalDamages) {
     double rate_factor, d0, m, r_factor;
   };
   const std::vector<Curve> curves{
-      {1, 0, 1, 1},   {2, 0, 1, 1},   {4, 0, 1, 1},     // (a) sigma_dot x1, x2, x4
-      {1, 0, 1, 1},   {1, 0.2, 1, 1}, {1, 0.4, 1, 1},   // (b) d0 = 0, 0.2, 0.4
-      {1, 0, 1, 1},   {1, 0, 2, 1},   {1, 0, 4, 1},     // (c) m x1, x2, x4
-      {1, 0, 1, 1},   {1, 0, 1, 0.1}, {1, 0, 1, 0.001}, // (d) r x1, x0.1, x0.001
+      {1, 0, 1, 1}, {2, 0, 1, 1},   {4, 0, 1, 1},     // (a) sigma_dot x1, x2, x4
+      {1, 0, 1, 1}, {1, 0.2, 1, 1}, {1, 0.4, 1, 1},   // (b) d0 = 0, 0.2, 0.4
+      {1, 0, 1, 1}, {1, 0, 2, 1},   {1, 0, 4, 1},     // (c) m x1, x2, x4
+      {1, 0, 1, 1}, {1, 0, 1, 0.1}, {1, 0, 1, 0.001}, // (d) r x1, x0.1, x0.001
   };
   for (const Curve& c : curves) {
     law::Material m;
@@ -225,7 +224,7 @@ TEST(Interface, ShedLoadBreaksTheNeighbourOnTheNextStep) {
   const double load = 10e3;    // newtons
   // Each foot carries load/2 while both hold; afterwards the right one carries the pivoting
   // bar's reaction, ~0.91 load for this geometry (I_c / (I_c + m d^2)).
-  weak.sigma0 = 0.4 * load * weak.r / area;   // F0f = 0.4 load < load / 2
+  weak.sigma0 = 0.4 * load * weak.r / area;     // F0f = 0.4 load < load / 2
   strong.sigma0 = 0.7 * load * strong.r / area; // load / 2 < F0f = 0.7 load < 0.91 load
   InterfaceDef l = glue(left, bar, {-0.002, 0}, {0, 1}, length, weak);
   InterfaceDef r = glue(right, bar, {0.002, 0}, {0, 1}, length, strong);
@@ -261,18 +260,19 @@ ClusterRun glued_cluster(int cap, int steps, bool warm_start) {
   std::vector<std::uint32_t> id(n * n);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
-      id[i * n + j] = w.add_body(dynamic_polygon(rectangle(i * s, j * s, (i + 1) * s, (j + 1) * s)));
+      id[i * n + j] =
+          w.add_body(dynamic_polygon(rectangle(i * s, j * s, (i + 1) * s, (j + 1) * s)));
     }
   }
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
       if (i + 1 < n) {
-        w.add_interface(glue(id[i * n + j], id[(i + 1) * n + j], {(i + 1) * s, (j + 0.5) * s},
-                             {1, 0}, s, m));
+        w.add_interface(
+            glue(id[i * n + j], id[(i + 1) * n + j], {(i + 1) * s, (j + 0.5) * s}, {1, 0}, s, m));
       }
       if (j + 1 < n) {
-        w.add_interface(glue(id[i * n + j], id[i * n + j + 1], {(i + 0.5) * s, (j + 1) * s},
-                             {0, 1}, s, m));
+        w.add_interface(
+            glue(id[i * n + j], id[i * n + j + 1], {(i + 0.5) * s, (j + 1) * s}, {0, 1}, s, m));
       }
     }
   }
@@ -287,7 +287,9 @@ ClusterRun glued_cluster(int cap, int steps, bool warm_start) {
   return r;
 }
 
-double cluster_violation(int cap) { return glued_cluster(cap, 1, true).residual_first; }
+double cluster_violation(int cap) {
+  return glued_cluster(cap, 1, true).residual_first;
+}
 
 TEST(Interface, GluedClusterRigidityViolationFallsWithTheIterationCap) {
   const double v5 = cluster_violation(5);

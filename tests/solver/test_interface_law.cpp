@@ -11,7 +11,9 @@
 namespace fracture::law {
 namespace {
 
-Material reference() { return Material{0.9e6, 0.25, 1.0, 0.1, 1.0}; }
+Material reference() {
+  return Material{0.9e6, 0.25, 1.0, 0.1, 1.0};
+}
 constexpr double kArea = 5.5e-3; // m^2
 
 TEST(InterfaceLaw, YieldFunctionsOnHandComputedPoints) {
@@ -22,7 +24,7 @@ TEST(InterfaceLaw, YieldFunctionsOnHandComputedPoints) {
   // F_N = 1000, F_t = -300, d = 0.1: Feff = 1000 + 300/0.5 = 1600; 1 - m d = 0.8.
   const Force f{1000.0, -300.0};
   EXPECT_DOUBLE_EQ(effective_force(mat, f), 1600.0);
-  EXPECT_DOUBLE_EQ(damage_yield(mat, area, f, 0.1), 1600.0 - 2000.0 * 0.8);  // 0
+  EXPECT_DOUBLE_EQ(damage_yield(mat, area, f, 0.1), 1600.0 - 2000.0 * 0.8);   // 0
   EXPECT_DOUBLE_EQ(fracture_yield(mat, area, f, 0.1), 1600.0 - 4000.0 * 0.8); // -1600
   // At d = 1/m both surfaces reduce to Coulomb: F_N + |F_t|/mu.
   EXPECT_DOUBLE_EQ(damage_yield(mat, area, f, 0.5), 1600.0);
@@ -46,14 +48,24 @@ TEST(InterfaceLaw, RejectsInvalidParametersNamingThem) {
   Material m = reference();
   EXPECT_EQ(message(m, kArea, 0.0), "accepted");
   EXPECT_EQ(message(m, kArea, 0.999), "accepted");
-  auto with = [&](auto setter) { Material c = m; setter(c); return c; };
-  EXPECT_NE(message(with([](Material& c) { c.r = 0.0; }), kArea, 0.0).find("parameter r = 0"), std::string::npos);
-  EXPECT_NE(message(with([](Material& c) { c.r = 1.5; }), kArea, 0.0).find("parameter r = 1.5"), std::string::npos);
+  auto with = [&](auto setter) {
+    Material c = m;
+    setter(c);
+    return c;
+  };
+  EXPECT_NE(message(with([](Material& c) { c.r = 0.0; }), kArea, 0.0).find("parameter r = 0"),
+            std::string::npos);
+  EXPECT_NE(message(with([](Material& c) { c.r = 1.5; }), kArea, 0.0).find("parameter r = 1.5"),
+            std::string::npos);
   EXPECT_EQ(message(with([](Material& c) { c.r = 1.0; }), kArea, 0.0), "accepted");
-  EXPECT_NE(message(with([](Material& c) { c.m = 0.0; }), kArea, 0.0).find("parameter m = 0"), std::string::npos);
-  EXPECT_NE(message(with([](Material& c) { c.eta = -1.0; }), kArea, 0.0).find("parameter eta = -1"), std::string::npos);
-  EXPECT_NE(message(with([](Material& c) { c.mu = -0.1; }), kArea, 0.0).find("parameter mu"), std::string::npos);
-  EXPECT_NE(message(with([](Material& c) { c.sigma0 = std::nan(""); }), kArea, 0.0).find("sigma0"), std::string::npos);
+  EXPECT_NE(message(with([](Material& c) { c.m = 0.0; }), kArea, 0.0).find("parameter m = 0"),
+            std::string::npos);
+  EXPECT_NE(message(with([](Material& c) { c.eta = -1.0; }), kArea, 0.0).find("parameter eta = -1"),
+            std::string::npos);
+  EXPECT_NE(message(with([](Material& c) { c.mu = -0.1; }), kArea, 0.0).find("parameter mu"),
+            std::string::npos);
+  EXPECT_NE(message(with([](Material& c) { c.sigma0 = std::nan(""); }), kArea, 0.0).find("sigma0"),
+            std::string::npos);
   EXPECT_NE(message(m, 0.0, 0.0).find("parameter area = 0"), std::string::npos);
   EXPECT_NE(message(m, kArea, 1.0).find("parameter d0 = 1"), std::string::npos);
   EXPECT_NE(message(m, kArea, -0.1).find("parameter d0 = -0.1"), std::string::npos);
@@ -61,7 +73,8 @@ TEST(InterfaceLaw, RejectsInvalidParametersNamingThem) {
 
 TEST(InterfaceLaw, CompressionAndSubThresholdLoadsLeaveDamageUnchanged) {
   const Material mat = reference();
-  for (DamageUpdate u : {DamageUpdate::exact, DamageUpdate::explicit_euler, DamageUpdate::implicit_euler}) {
+  for (DamageUpdate u :
+       {DamageUpdate::exact, DamageUpdate::explicit_euler, DamageUpdate::implicit_euler}) {
     const DamageStep compression = update_damage(mat, kArea, Force{-1e9, 0.0}, 0.3, 1e-3, u);
     EXPECT_FALSE(compression.fractured);
     EXPECT_EQ(compression.damage, 0.3);
@@ -78,7 +91,8 @@ TEST(InterfaceLaw, PureShearDamagesLikeTensionOfTheEffectiveForce) {
   const double tension = 1.3 * damage_yield_force(mat, kArea);
   for (double sign : {1.0, -1.0}) {
     const Force shear{0.0, sign * tension * mat.mu};
-    for (DamageUpdate u : {DamageUpdate::exact, DamageUpdate::explicit_euler, DamageUpdate::implicit_euler}) {
+    for (DamageUpdate u :
+         {DamageUpdate::exact, DamageUpdate::explicit_euler, DamageUpdate::implicit_euler}) {
       const DamageStep a = update_damage(mat, kArea, shear, 0.05, 1e-3, u);
       const DamageStep b = update_damage(mat, kArea, Force{tension, 0.0}, 0.05, 1e-3, u);
       EXPECT_GT(a.damage, 0.05);
@@ -88,15 +102,18 @@ TEST(InterfaceLaw, PureShearDamagesLikeTensionOfTheEffectiveForce) {
   // Shear with mu = 0 is infinitely strong effective load: immediate fracture.
   Material frictionless = mat;
   frictionless.mu = 0.0;
-  EXPECT_TRUE(update_damage(frictionless, kArea, Force{0.0, 1.0}, 0.0, 1e-3, DamageUpdate::exact).fractured);
-  EXPECT_FALSE(update_damage(frictionless, kArea, Force{0.0, 0.0}, 0.0, 1e-3, DamageUpdate::exact).fractured);
+  EXPECT_TRUE(update_damage(frictionless, kArea, Force{0.0, 1.0}, 0.0, 1e-3, DamageUpdate::exact)
+                  .fractured);
+  EXPECT_FALSE(update_damage(frictionless, kArea, Force{0.0, 0.0}, 0.0, 1e-3, DamageUpdate::exact)
+                   .fractured);
 }
 
 TEST(InterfaceLaw, DamageIsMonotonicAndBoundedAndJumpsToOneOverM) {
   for (double m : {0.5, 1.0, 4.0}) {
     Material mat = reference();
     mat.m = m;
-    for (DamageUpdate u : {DamageUpdate::exact, DamageUpdate::explicit_euler, DamageUpdate::implicit_euler}) {
+    for (DamageUpdate u :
+         {DamageUpdate::exact, DamageUpdate::explicit_euler, DamageUpdate::implicit_euler}) {
       double d = 0.0;
       bool broken = false;
       // A rising tensile force sampled every step, then a drop to compression.
@@ -126,7 +143,8 @@ TEST(InterfaceLaw, FractureExactlyWhenFractureYieldReachesZero) {
   const double f0f = fracture_yield_force(mat, kArea);
   // At d = 0.2 the fracture surface is at F = F0f (1 - 0.2).
   const double on_surface = f0f * 0.8;
-  for (DamageUpdate u : {DamageUpdate::exact, DamageUpdate::explicit_euler, DamageUpdate::implicit_euler}) {
+  for (DamageUpdate u :
+       {DamageUpdate::exact, DamageUpdate::explicit_euler, DamageUpdate::implicit_euler}) {
     const DamageStep at = update_damage(mat, kArea, Force{on_surface, 0.0}, 0.2, 1e-4, u);
     EXPECT_TRUE(at.fractured);
     EXPECT_EQ(at.fracture_fraction, 0.0);
@@ -156,7 +174,8 @@ TEST(InterfaceLaw, ExactUpdateMatchesFineExplicitIntegration) {
   ASSERT_FALSE(exact.fractured);
   const int n = 200000;
   double d = 0.01;
-  for (int i = 0; i < n; ++i) d = update_damage(mat, kArea, f, d, dt / n, DamageUpdate::explicit_euler).damage;
+  for (int i = 0; i < n; ++i)
+    d = update_damage(mat, kArea, f, d, dt / n, DamageUpdate::explicit_euler).damage;
   EXPECT_NEAR(d, exact.damage, 5e-6 * exact.damage);
   // Over two half steps the exact update composes to the full step (semigroup property).
   const DamageStep half = update_damage(mat, kArea, f, 0.01, dt / 2, DamageUpdate::exact);
@@ -188,7 +207,10 @@ TEST(InterfaceLaw, UpdatesConvergeToTheClosedFormAtTheirOrders) {
   const double t_end = 0.5; // x = 1.25, before fracture (x_c ~ 1.4)
   const double exact = ramp_damage(mat, kGridRate, 0.0, kGridRate * t_end / mat.sigma0);
   ASSERT_GT(exact, 0.05);
-  struct Case { DamageUpdate u; double order; };
+  struct Case {
+    DamageUpdate u;
+    double order;
+  };
   for (Case c : {Case{DamageUpdate::explicit_euler, 1.0}, Case{DamageUpdate::implicit_euler, 1.0},
                  Case{DamageUpdate::exact, 2.0}}) {
     const double e1 = std::abs(ramp_damage_numeric(c.u, 1e-3, t_end) - exact);
@@ -216,7 +238,8 @@ TEST(InterfaceLaw, CorrectedEquationSixSolvesEquationFive) {
       EXPECT_DOUBLE_EQ(ramp_damage(mat, rate, d0, 0.5 * x0), d0);
       for (double x : {x0 + 0.01, x0 + 0.1, x0 + 0.2}) {
         const double h = 1e-5;
-        const double slope = (ramp_damage(mat, rate, d0, x + h) - ramp_damage(mat, rate, d0, x - h)) / (2 * h);
+        const double slope =
+            (ramp_damage(mat, rate, d0, x + h) - ramp_damage(mat, rate, d0, x - h)) / (2 * h);
         EXPECT_NEAR(tau * slope, x - 1.0 + m * ramp_damage(mat, rate, d0, x), 1e-7);
         EXPECT_GT(ramp_damage(mat, rate, d0, x), d0); // the printed sign would make this fail
       }
@@ -241,8 +264,10 @@ TEST(InterfaceLaw, RampFractureLiesOnTheFractureSurface) {
   EXPECT_NEAR(ramp_fracture(brittle, 2.3e6, 0.0).critical_damage, 0.0, 1e-12);
   // The paper's trends (§3.1): faster loading -> smaller d_c; larger d0 -> larger d_c.
   const Material mat = reference();
-  EXPECT_LT(ramp_fracture(mat, 4.6e6, 0.0).critical_damage, ramp_fracture(mat, 2.3e6, 0.0).critical_damage);
-  EXPECT_GT(ramp_fracture(mat, 2.3e6, 0.2).critical_damage, ramp_fracture(mat, 2.3e6, 0.0).critical_damage);
+  EXPECT_LT(ramp_fracture(mat, 4.6e6, 0.0).critical_damage,
+            ramp_fracture(mat, 2.3e6, 0.0).critical_damage);
+  EXPECT_GT(ramp_fracture(mat, 2.3e6, 0.2).critical_damage,
+            ramp_fracture(mat, 2.3e6, 0.0).critical_damage);
 }
 
 TEST(InterfaceLaw, HeldLoadBreaksAtTheClosedFormCreepTime) {
@@ -260,7 +285,8 @@ TEST(InterfaceLaw, HeldLoadBreaksAtTheClosedFormCreepTime) {
   while (!broken && t < 10.0) {
     const double t_mid = t + 0.5 * dt;
     const double s = std::min(rate * t_mid, hold);
-    const DamageStep step = update_damage(mat, kArea, Force{s * kArea, 0.0}, d, dt, DamageUpdate::exact);
+    const DamageStep step =
+        update_damage(mat, kArea, Force{s * kArea, 0.0}, d, dt, DamageUpdate::exact);
     if (step.fractured) {
       broken = true;
       t += step.fracture_fraction * dt;
@@ -284,32 +310,49 @@ TEST(InterfaceLaw, LargeStepsBackwardEulerIsRefusedAndEulerSchemesAreFlagged) {
   const Force f{1.2 * damage_yield_force(mat, kArea), 0.0};
   const double eta_over_m = mat.eta / mat.m;
   // Backward Euler: pole at m dt / eta = 1, refused at and beyond it.
-  EXPECT_THROW(update_damage(mat, kArea, f, 0.0, eta_over_m, DamageUpdate::implicit_euler), std::domain_error);
-  EXPECT_THROW(update_damage(mat, kArea, f, 0.0, 3.0 * eta_over_m, DamageUpdate::implicit_euler), std::domain_error);
-  EXPECT_EQ(stability_check(mat, eta_over_m, DamageUpdate::implicit_euler).level, StabilityCheck::Level::error);
-  EXPECT_EQ(stability_check(mat, 0.5 * eta_over_m, DamageUpdate::implicit_euler).level, StabilityCheck::Level::warning);
-  EXPECT_EQ(stability_check(mat, 0.05 * eta_over_m, DamageUpdate::implicit_euler).level, StabilityCheck::Level::ok);
+  EXPECT_THROW(update_damage(mat, kArea, f, 0.0, eta_over_m, DamageUpdate::implicit_euler),
+               std::domain_error);
+  EXPECT_THROW(update_damage(mat, kArea, f, 0.0, 3.0 * eta_over_m, DamageUpdate::implicit_euler),
+               std::domain_error);
+  EXPECT_EQ(stability_check(mat, eta_over_m, DamageUpdate::implicit_euler).level,
+            StabilityCheck::Level::error);
+  EXPECT_EQ(stability_check(mat, 0.5 * eta_over_m, DamageUpdate::implicit_euler).level,
+            StabilityCheck::Level::warning);
+  EXPECT_EQ(stability_check(mat, 0.05 * eta_over_m, DamageUpdate::implicit_euler).level,
+            StabilityCheck::Level::ok);
   // Near the pole it still returns a value, but one that overshoots the exact growth by
   // k / ((1 - k)(e^k - 1)): twelve-fold at k = 0.95, which is why it warns beyond k = 0.1.
   const Force weak{1.01 * damage_yield_force(mat, kArea), 0.0}; // a = 0.01: grows, no fracture
   const double k = 0.95;
-  const DamageStep implicit_near_pole = update_damage(mat, kArea, weak, 0.0, k * eta_over_m, DamageUpdate::implicit_euler);
-  const DamageStep exact_near_pole = update_damage(mat, kArea, weak, 0.0, k * eta_over_m, DamageUpdate::exact);
+  const DamageStep implicit_near_pole =
+      update_damage(mat, kArea, weak, 0.0, k * eta_over_m, DamageUpdate::implicit_euler);
+  const DamageStep exact_near_pole =
+      update_damage(mat, kArea, weak, 0.0, k * eta_over_m, DamageUpdate::exact);
   ASSERT_FALSE(implicit_near_pole.fractured);
-  EXPECT_NEAR(implicit_near_pole.damage / exact_near_pole.damage, k / ((1 - k) * std::expm1(k)), 1e-9);
+  EXPECT_NEAR(implicit_near_pole.damage / exact_near_pole.damage, k / ((1 - k) * std::expm1(k)),
+              1e-9);
   EXPECT_GT(implicit_near_pole.damage / exact_near_pole.damage, 10.0);
   // Explicit Euler: never refused, but flagged beyond 0.1 and lagging badly at k = 1.
-  EXPECT_EQ(stability_check(mat, 0.5 * eta_over_m, DamageUpdate::explicit_euler).level, StabilityCheck::Level::warning);
-  EXPECT_EQ(stability_check(mat, 0.05 * eta_over_m, DamageUpdate::explicit_euler).level, StabilityCheck::Level::ok);
-  const double k1_explicit = update_damage(mat, kArea, weak, 0.0, eta_over_m, DamageUpdate::explicit_euler).damage;
-  const double k1_exact = update_damage(mat, kArea, weak, 0.0, eta_over_m, DamageUpdate::exact).damage;
-  EXPECT_NEAR(k1_explicit / k1_exact, 1.0 / (std::exp(1.0) - 1.0), 1e-9); // a = 0.01: ratio k/(e^k - 1)
+  EXPECT_EQ(stability_check(mat, 0.5 * eta_over_m, DamageUpdate::explicit_euler).level,
+            StabilityCheck::Level::warning);
+  EXPECT_EQ(stability_check(mat, 0.05 * eta_over_m, DamageUpdate::explicit_euler).level,
+            StabilityCheck::Level::ok);
+  const double k1_explicit =
+      update_damage(mat, kArea, weak, 0.0, eta_over_m, DamageUpdate::explicit_euler).damage;
+  const double k1_exact =
+      update_damage(mat, kArea, weak, 0.0, eta_over_m, DamageUpdate::exact).damage;
+  EXPECT_NEAR(k1_explicit / k1_exact, 1.0 / (std::exp(1.0) - 1.0),
+              1e-9); // a = 0.01: ratio k/(e^k - 1)
   // The exact update stays exact for a constant force at any step, flagged beyond k = 1.
-  EXPECT_EQ(stability_check(mat, 0.5 * eta_over_m, DamageUpdate::exact).level, StabilityCheck::Level::ok);
-  EXPECT_EQ(stability_check(mat, 5.0 * eta_over_m, DamageUpdate::exact).level, StabilityCheck::Level::warning);
-  const DamageStep big = update_damage(mat, kArea, weak, 0.0, 5.0 * eta_over_m, DamageUpdate::exact);
+  EXPECT_EQ(stability_check(mat, 0.5 * eta_over_m, DamageUpdate::exact).level,
+            StabilityCheck::Level::ok);
+  EXPECT_EQ(stability_check(mat, 5.0 * eta_over_m, DamageUpdate::exact).level,
+            StabilityCheck::Level::warning);
+  const DamageStep big =
+      update_damage(mat, kArea, weak, 0.0, 5.0 * eta_over_m, DamageUpdate::exact);
   double fine = 0.0;
-  for (int i = 0; i < 100; ++i) fine = update_damage(mat, kArea, weak, fine, 0.05 * eta_over_m, DamageUpdate::exact).damage;
+  for (int i = 0; i < 100; ++i)
+    fine = update_damage(mat, kArea, weak, fine, 0.05 * eta_over_m, DamageUpdate::exact).damage;
   EXPECT_NEAR(big.damage, fine, 1e-12);
 }
 
@@ -331,7 +374,8 @@ TEST(InterfaceLaw, TimeToFractureIsWhereTheExactUpdateBreaks) {
     ASSERT_TRUE(std::isfinite(t));
     ASSERT_GT(t, 0.0);
     EXPECT_TRUE(update_damage(mat, kArea, held, d0, t * (1 + 1e-9), DamageUpdate::exact).fractured);
-    EXPECT_FALSE(update_damage(mat, kArea, held, d0, t * (1 - 1e-9), DamageUpdate::exact).fractured);
+    EXPECT_FALSE(
+        update_damage(mat, kArea, held, d0, t * (1 - 1e-9), DamageUpdate::exact).fractured);
     const DamageStep at = update_damage(mat, kArea, held, d0, t, DamageUpdate::exact);
     EXPECT_TRUE(at.fractured) << "the jump to exactly t must break it (same expression)";
     // 1000 small exact steps break it in the step that contains t.

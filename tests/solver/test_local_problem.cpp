@@ -22,7 +22,8 @@ struct RandomProblem {
     const int bodies = 5;
     for (int b = 0; b < bodies; ++b) {
       v.push_back({unit(rng), unit(rng), unit(rng)});
-      inv.push_back(b == 0 ? InverseMass{} : InverseMass{1.0 / (1.5 + unit(rng)), 1.0 / (0.2 + 0.1 * unit(rng))});
+      inv.push_back(b == 0 ? InverseMass{}
+                           : InverseMass{1.0 / (1.5 + unit(rng)), 1.0 / (0.2 + 0.1 * unit(rng))});
     }
     for (int k = 0; k < 9; ++k) {
       ConstraintRow row;
@@ -43,7 +44,8 @@ struct RandomProblem {
 };
 
 double w_entry(const LocalProblem& p, int i, int j) {
-  for (int s = p.column_start[static_cast<std::size_t>(j)]; s < p.column_start[static_cast<std::size_t>(j) + 1]; ++s) {
+  for (int s = p.column_start[static_cast<std::size_t>(j)];
+       s < p.column_start[static_cast<std::size_t>(j) + 1]; ++s) {
     if (p.row_index[static_cast<std::size_t>(s)] == i) return p.value[static_cast<std::size_t>(s)];
   }
   return 0.0;

@@ -133,11 +133,11 @@ TEST(Manifold, RandomPairsAreSymmetricAndMissNothing) {
   const double anticipation = 5e-4;
   int with_points = 0, without = 0;
   for (int trial = 0; trial < 4000; ++trial) {
-    const Polygon a = make_convex_polygon(testing::regular_polygon(
-                                              3 + static_cast<int>(u(rng) * 6), 0.003, {0, 0}))
+    const Polygon a = make_convex_polygon(
+                          testing::regular_polygon(3 + static_cast<int>(u(rng) * 6), 0.003, {0, 0}))
                           .polygon;
-    const Polygon b = make_convex_polygon(testing::regular_polygon(
-                                              3 + static_cast<int>(u(rng) * 6), 0.0025, {0, 0}))
+    const Polygon b = make_convex_polygon(testing::regular_polygon(3 + static_cast<int>(u(rng) * 6),
+                                                                   0.0025, {0, 0}))
                           .polygon;
     const Transform xa = at(0.0, 0.0, u(rng) * 6.3);
     const double dir = u(rng) * 6.3;

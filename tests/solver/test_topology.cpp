@@ -27,7 +27,8 @@ std::vector<GluedInterface> random_graph(std::size_t n, std::size_t edges, std::
 }
 
 // Brute force: component labels by repeated relaxation (smallest body index of the component).
-std::vector<std::uint32_t> smallest_reachable(std::size_t n, const std::vector<GluedInterface>& glue,
+std::vector<std::uint32_t> smallest_reachable(std::size_t n,
+                                              const std::vector<GluedInterface>& glue,
                                               const std::vector<char>& use) {
   std::vector<std::uint32_t> label(n);
   for (std::uint32_t b = 0; b < n; ++b) label[b] = b;

@@ -32,13 +32,13 @@ struct AssemblyFrame {
   // particles
   std::vector<std::vector<Vec2>> particle_polygons; ///< world frame, counter-clockwise
   std::vector<std::int64_t> grain_id, fragment_id;
-  std::vector<Vec2> particle_velocity;             ///< m/s
+  std::vector<Vec2> particle_velocity; ///< m/s
   // interfaces (all, intact and broken)
   std::vector<std::array<Vec2, 2>> interface_segments; ///< end points of the shared edge, world
   std::vector<double> damage, normal_force, tangential_force, area, break_time;
   std::vector<std::int64_t> broken;
   // contacts
-  std::vector<std::array<Vec2, 2>> contact_segments;   ///< centroid to centroid
+  std::vector<std::array<Vec2, 2>> contact_segments; ///< centroid to centroid
   std::vector<double> contact_normal_force, contact_tangential_force;
   // walls and platens
   std::vector<std::vector<Vec2>> wall_polygons;

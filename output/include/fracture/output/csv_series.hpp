@@ -27,7 +27,8 @@ public:
   const std::vector<Column>& columns() const { return columns_; }
   double at(std::size_t row, std::size_t column) const;
 
-  /// Header "time [s],stress [Pa],..." then rows, each value in the shortest form that reads back exactly.
+  /// Header "time [s],stress [Pa],..." then rows, each value in the shortest form that reads back
+  /// exactly.
   std::string to_string() const;
   void write(const std::filesystem::path& path) const;
 

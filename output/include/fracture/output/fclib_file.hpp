@@ -18,15 +18,15 @@
 namespace fracture::output {
 
 struct FclibLocal {
-  int contacts = 0;                ///< n_c; W is 2 n_c x 2 n_c
-  std::vector<int> column_start;   ///< CSC pointers, size 2 n_c + 1
-  std::vector<int> row_index;      ///< size nnz
-  std::vector<double> value;       ///< W entries, 1/kg
-  std::vector<double> q;           ///< m/s, size 2 n_c
-  std::vector<double> mu;          ///< size n_c
-  std::vector<double> guess_r;     ///< warm start, N s (empty: none written)
-  std::vector<double> solution_r;  ///< solver's impulses, N s (empty: none written)
-  std::vector<double> solution_u;  ///< formal local velocities, m/s
+  int contacts = 0;                          ///< n_c; W is 2 n_c x 2 n_c
+  std::vector<int> column_start;             ///< CSC pointers, size 2 n_c + 1
+  std::vector<int> row_index;                ///< size nnz
+  std::vector<double> value;                 ///< W entries, 1/kg
+  std::vector<double> q;                     ///< m/s, size 2 n_c
+  std::vector<double> mu;                    ///< size n_c
+  std::vector<double> guess_r;               ///< warm start, N s (empty: none written)
+  std::vector<double> solution_r;            ///< solver's impulses, N s (empty: none written)
+  std::vector<double> solution_u;            ///< formal local velocities, m/s
   std::string title, description, math_info; ///< the file's info strings
 };
 

@@ -49,7 +49,7 @@ struct PreparedSample {
   double thickness = 1.0;      ///< m
   double settled_height = 0.0; ///< highest particle vertex after the deposit, m
   int grains = 0;
-  double deposit_time = 0.0;   ///< simulated s
+  double deposit_time = 0.0; ///< simulated s
   std::int64_t deposit_steps = 0;
   std::vector<Particle> particles;
   std::vector<Interface> interfaces;

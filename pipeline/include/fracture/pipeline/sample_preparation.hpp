@@ -22,10 +22,10 @@ namespace fracture::pipeline {
 enum class Placement { grid, as_given };
 
 struct PlacementOptions {
-  double box_width = 0.48;    ///< W, metres, inner width
-  double gap_fraction = 0.05; ///< grid pitch = (1 + gap) x largest enclosing diameter
+  double box_width = 0.48;      ///< W, metres, inner width
+  double gap_fraction = 0.05;   ///< grid pitch = (1 + gap) x largest enclosing diameter
   double floor_clearance = 0.0; ///< extra height of the lowest row above the floor, metres
-  std::uint64_t seed = 1;     ///< rotations (grid placement)
+  std::uint64_t seed = 1;       ///< rotations (grid placement)
   Placement placement = Placement::grid;
 };
 

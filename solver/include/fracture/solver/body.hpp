@@ -27,8 +27,8 @@ struct Polygon {
 };
 
 struct MassProperties {
-  double area = 0.0;     ///< m^2
-  Vec2 centroid;         ///< metres, in the frame the vertices were given in
+  double area = 0.0;              ///< m^2
+  Vec2 centroid;                  ///< metres, in the frame the vertices were given in
   double polar_area_moment = 0.0; ///< integral of |x - centroid|^2 dA, m^4
 };
 
@@ -54,8 +54,8 @@ enum class BodyKind { dynamic, fixed, imposed_velocity };
 struct BodyDef {
   std::vector<Vec2> vertices; ///< metres, world frame at t = 0, any orientation, convex
   BodyKind kind = BodyKind::dynamic;
-  double density = 2600.0;      ///< kg/m^3, > 0 for dynamic bodies (ignored otherwise)
-  Vec2 velocity;                ///< initial (or imposed) centroid velocity, m/s
+  double density = 2600.0;       ///< kg/m^3, > 0 for dynamic bodies (ignored otherwise)
+  Vec2 velocity;                 ///< initial (or imposed) centroid velocity, m/s
   double angular_velocity = 0.0; ///< initial (or imposed) rad/s
   double angle = 0.0;            ///< initial rotation applied about the centroid, rad
 };

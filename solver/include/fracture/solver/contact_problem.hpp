@@ -79,8 +79,7 @@ public:
                   double rigid_beta, const WorldOptions& options,
                   std::span<const InverseMass> inv_mass);
   /// Stage 5 — impulses from the previous step (or zero when `on` is false), applied to v.
-  void warm_start(bool on, std::span<BodyVelocity> velocity,
-                  std::span<const InverseMass> inv_mass);
+  void warm_start(bool on, std::span<BodyVelocity> velocity, std::span<const InverseMass> inv_mass);
   /// Stage 11 — keeps the contact impulses for the next step's warm start.
   void store_impulses();
 
@@ -114,11 +113,11 @@ private:
     std::uint32_t feature = 0;
     double impulse_n = 0, impulse_t = 0;
   };
-  std::vector<Aabb> boxes_;        ///< tight boxes at q_m widened by the margin, per particle
+  std::vector<Aabb> boxes_; ///< tight boxes at q_m widened by the margin, per particle
   std::vector<Manifold> manifolds_;
-  std::vector<BodyPair> pairs_;    ///< particle pair of each manifold
+  std::vector<BodyPair> pairs_; ///< particle pair of each manifold
   std::vector<ConstraintRow> rows_;
-  std::vector<RowSite> sites_;     ///< parallel to rows_
+  std::vector<RowSite> sites_; ///< parallel to rows_
   std::size_t interface_rows_ = 0;
   std::vector<ContactKey> keys_, previous_; ///< parallel to the contact rows; last step's
   std::vector<Vec2> warm_impulses_;         ///< parallel to rows_

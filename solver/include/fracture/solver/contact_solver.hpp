@@ -61,15 +61,15 @@ enum class RowKind : std::uint8_t { contact, interface };
 struct ConstraintRow {
   std::uint32_t body_a = 0, body_b = 0;
   RowKind kind = RowKind::contact;
-  Vec2 normal;                  ///< unit, from a to b
-  double ra_n = 0, ra_t = 0;    ///< cross(point - centroid_a, n), cross(., t), metres
-  double rb_n = 0, rb_t = 0;    ///< same for b, metres
-  double w_nn = 0, w_nt = 0, w_tt = 0; ///< local Delassus W_kk, 1/kg
+  Vec2 normal;                               ///< unit, from a to b
+  double ra_n = 0, ra_t = 0;                 ///< cross(point - centroid_a, n), cross(., t), metres
+  double rb_n = 0, rb_t = 0;                 ///< same for b, metres
+  double w_nn = 0, w_nt = 0, w_tt = 0;       ///< local Delassus W_kk, 1/kg
   double inv_nn = 0, inv_nt = 0, inv_tt = 0; ///< (W_kk + C)^-1, kg
-  double bias_n = 0, bias_t = 0; ///< b_k, m/s
-  double friction = 0;           ///< mu (contacts), dimensionless
-  double compliance = 0;         ///< C = c/(S h^2 theta), 1/kg (interfaces; 0 = rigid)
-  double impulse_n = 0, impulse_t = 0; ///< r_k, N s: warm start in, solution out
+  double bias_n = 0, bias_t = 0;             ///< b_k, m/s
+  double friction = 0;                       ///< mu (contacts), dimensionless
+  double compliance = 0;                     ///< C = c/(S h^2 theta), 1/kg (interfaces; 0 = rigid)
+  double impulse_n = 0, impulse_t = 0;       ///< r_k, N s: warm start in, solution out
 };
 
 /// Fills arms, W_kk and (W_kk + C)^-1 of a row whose bodies, normal, kind, compliance are set.
@@ -99,24 +99,24 @@ enum class ConvergenceNorm { quad, maxm, both };
 enum class RowOrder { fixed, symmetric, shuffled, partitioned };
 
 struct NlgsOptions {
-  int max_iterations = 500;     ///< iteration cap (sweeps), >= 1
-  double tolerance = 1e-4;      ///< on the chosen norm, dimensionless
+  int max_iterations = 500;                     ///< iteration cap (sweeps), >= 1
+  double tolerance = 1e-4;                      ///< on the chosen norm, dimensionless
   ConvergenceNorm norm = ConvergenceNorm::quad; ///< both: Quad and Maxm below tolerance
-  int check_every = 1;          ///< test convergence every N sweeps, >= 1
-  double relaxation = 1.0;      ///< omega in (0, 2), dimensionless; 1 = plain Gauss–Seidel
+  int check_every = 1;                          ///< test convergence every N sweeps, >= 1
+  double relaxation = 1.0;          ///< omega in (0, 2), dimensionless; 1 = plain Gauss–Seidel
   RowOrder order = RowOrder::fixed; ///< shuffled: a new permutation every sweep
   std::uint64_t shuffle_seed = 1;   ///< seed of the (portable) shuffle
-  int partitions = 2;           ///< body ranges of the partitioned order, [1, 256]
-  int threads = 1;              ///< OpenMP threads for the partitioned order, [1, 256]
-  bool record_history = false;  ///< keep Quad after every checked sweep
+  int partitions = 2;               ///< body ranges of the partitioned order, [1, 256]
+  int threads = 1;                  ///< OpenMP threads for the partitioned order, [1, 256]
+  bool record_history = false;      ///< keep Quad after every checked sweep
 };
 
 /// What one solve did.
 struct NlgsReport {
-  int iterations = 0;      ///< sweeps done
-  double quad = 0.0;       ///< Quad norm at the last check
-  double maxm = 0.0;       ///< Maxm norm at the last check
-  bool converged = false;  ///< tolerance met before the cap
+  int iterations = 0;               ///< sweeps done
+  double quad = 0.0;                ///< Quad norm at the last check
+  double maxm = 0.0;                ///< Maxm norm at the last check
+  bool converged = false;           ///< tolerance met before the cap
   std::vector<double> quad_history; ///< Quad at each check (record_history only)
 };
 

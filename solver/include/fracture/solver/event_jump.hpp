@@ -48,7 +48,7 @@ public:
 
 private:
   QuietOptions options_;
-  double quiet_since_ = -1.0; ///< s; -1 while not quiet
+  double quiet_since_ = -1.0;    ///< s; -1 while not quiet
   std::vector<double> previous_; ///< (r_n, r_t) per intact interface at the last step
   double last_change_ = 0.0;
 };

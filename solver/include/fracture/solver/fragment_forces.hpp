@@ -81,8 +81,8 @@ public:
 
   struct Result {
     std::vector<law::Force> forces; ///< per interface: N (tension positive), T, newtons
-    double imbalance = 0.0; ///< |net wrench of w| / |w| (should be round-off)
-    double residual = 0.0;  ///< |B F - w_balanced| / |w| (0 unless a mechanism is loaded)
+    double imbalance = 0.0;         ///< |net wrench of w| / |w| (should be round-off)
+    double residual = 0.0;          ///< |B F - w_balanced| / |w| (0 unless a mechanism is loaded)
   };
   /// `required[p]`: the wrench particle p must receive from its interfaces, fragment frame.
   /// The extras are all open (carry nothing).

@@ -44,8 +44,9 @@
 // start closed (carrying N and T like an interface); those that come out in tension open, and
 // the problem is solved again until none changes (at most once per crack, since a crack never
 // re-closes within the step). Every set is solved from one factorisation per fragment and crack
-// list, the cracks switched on by Woodbury (FragmentForceSolver extras). A closed crack whose |T| exceeds mu |N| is kept closed: sliding would be a relative
-// motion, which the rigid fragment excludes as it excludes mechanisms (documented approximation).
+// list, the cracks switched on by Woodbury (FragmentForceSolver extras). A closed crack whose |T|
+// exceeds mu |N| is kept closed: sliding would be a relative motion, which the rigid fragment
+// excludes as it excludes mechanisms (documented approximation).
 //
 // Hinges and mechanisms (HingePolicy). The paper's interface carries no moment (docs/model.md):
 // it is a pin. A particle held by a single intact interface, or two parts of a grain held
@@ -95,10 +96,10 @@ enum class HingePolicy { joint, rigid };
 /// Options: WorldOptions (dt, theta, gravity, friction, NLGS, damage update...) plus the two
 /// fragment-level choices.
 struct FragmentWorldOptions {
-  WorldOptions world;                           ///< same meaning as for the particle World
+  WorldOptions world;                              ///< same meaning as for the particle World
   FracturePolicy fracture = FracturePolicy::defer; ///< several breaks in one step
-  HingePolicy hinges = HingePolicy::joint;      ///< particles held by one interface
-  int max_resolves = 100;                       ///< cap of restarts per step (resolve), >= 1
+  HingePolicy hinges = HingePolicy::joint;         ///< particles held by one interface
+  int max_resolves = 100;                          ///< cap of restarts per step (resolve), >= 1
   /// OpenMP threads for the per-fragment interface force solves, in [1, 256]; the results are
   /// bit-identical for any count (each fragment is solved alone).
   int force_threads = 1;
@@ -196,19 +197,19 @@ public:
   Vec2 constraint_force_on(std::uint32_t body) const;
   double kinetic_energy() const;
   /// FNV-1a hash of the whole state the next step depends on, as World::state_hash(): per-body
-/// positions, angles and velocities, every interface's damage, intact flag and last impulse,
-/// and the contact warm start.
+  /// positions, angles and velocities, every interface's damage, intact flag and last impulse,
+  /// and the contact warm start.
   std::uint64_t state_hash() const;
   const Profile& total_profile() const { return total_profile_; }
 
 private:
   struct Particle {
     double mass = 0.0, inertia = 0.0; ///< kg, kg m^2 (0 for immobile bodies)
-    Vec2 force;                        ///< applied, N
-    double torque = 0.0;               ///< applied, N m
-    BodyVelocity imposed;              ///< for imposed_velocity bodies
-    Vec2 local_position;               ///< centroid in the fragment frame, m
-    double local_angle = 0.0;          ///< rad
+    Vec2 force;                       ///< applied, N
+    double torque = 0.0;              ///< applied, N m
+    BodyVelocity imposed;             ///< for imposed_velocity bodies
+    Vec2 local_position;              ///< centroid in the fragment frame, m
+    double local_angle = 0.0;         ///< rad
   };
   struct Fragment {
     std::vector<std::uint32_t> bodies;     ///< sorted
@@ -218,7 +219,7 @@ private:
     double mass = 0.0, inertia = 0.0;      ///< kg, kg m^2 (about X_f)
     BodyKind kind = BodyKind::dynamic;
     std::shared_ptr<const FragmentForceSolver> forces; ///< built at formation (>= 1 interface)
-    std::vector<std::uint32_t> cracks;     ///< broken interfaces with both bodies inside, sorted
+    std::vector<std::uint32_t> cracks; ///< broken interfaces with both bodies inside, sorted
     /// The force system with every crack switchable (Woodbury), built for `cracked_for`.
     std::shared_ptr<const FragmentForceSolver> cracked;
     std::vector<std::uint32_t> cracked_for;
@@ -227,11 +228,12 @@ private:
 
   void rebuild_fragments();
   void form_fragment(Fragment& f, const std::vector<Vec2>& world_pos,
-                     const std::vector<double>& world_angle, const std::vector<BodyVelocity>& world_vel,
-                     double frame_angle);
+                     const std::vector<double>& world_angle,
+                     const std::vector<BodyVelocity>& world_vel, double frame_angle);
   std::shared_ptr<const FragmentForceSolver>
-  make_force_solver(const std::vector<std::uint32_t>& bodies, const std::vector<std::uint32_t>& glue,
-                    const std::vector<Vec2>& pos, const std::vector<double>& ang) const;
+  make_force_solver(const std::vector<std::uint32_t>& bodies,
+                    const std::vector<std::uint32_t>& glue, const std::vector<Vec2>& pos,
+                    const std::vector<double>& ang) const;
   std::shared_ptr<const FragmentForceSolver>
   local_force_solver(const Fragment& f, const std::vector<std::uint32_t>& glue,
                      const std::vector<std::uint32_t>& extra) const;
@@ -259,8 +261,8 @@ private:
   std::vector<std::uint32_t> joint_interfaces_; ///< intact interfaces between fragments
   // fragments (bodies of the contact problem): cold and hot parts
   std::vector<Fragment> fragments_;
-  std::vector<BodyVelocity> velocity_;  ///< per fragment (hot)
-  std::vector<InverseMass> inv_mass_;   ///< per fragment (hot)
+  std::vector<BodyVelocity> velocity_; ///< per fragment (hot)
+  std::vector<InverseMass> inv_mass_;  ///< per fragment (hot)
   bool topology_dirty_ = true;
   // the step's contact problem (joint rows first, then contact points) and its work arrays
   BroadPhase broad_phase_;

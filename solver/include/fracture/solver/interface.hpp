@@ -29,19 +29,19 @@ namespace fracture::solver {
 
 struct GluedInterface {
   std::uint32_t body_a = 0, body_b = 0;
-  Vec2 anchor_a;          ///< centre of the shared edge in a's frame, metres
-  Vec2 anchor_b;          ///< same point in b's frame, metres
-  Vec2 normal_a;          ///< unit normal from a to b, in a's frame
-  double area = 0.0;      ///< S = edge length x thickness, m^2
+  Vec2 anchor_a;           ///< centre of the shared edge in a's frame, metres
+  Vec2 anchor_b;           ///< same point in b's frame, metres
+  Vec2 normal_a;           ///< unit normal from a to b, in a's frame
+  double area = 0.0;       ///< S = edge length x thickness, m^2
   double compliance = 0.0; ///< c: the jump is (c/S) F, m^3/N; 0 = rigid (default)
-  law::Material material; ///< sigma0, r, m, eta, mu (friction after fracture)
-  double damage = 0.0;    ///< d in [0, 1/m]
+  law::Material material;  ///< sigma0, r, m, eta, mu (friction after fracture)
+  double damage = 0.0;     ///< d in [0, 1/m]
   bool intact = true;
   double impulse_n = 0.0, impulse_t = 0.0; ///< last step's impulse on b, N s (warm start)
   std::int64_t broken_at_step = -1;        ///< step index at whose end it broke, -1 if intact
-  double critical_damage = 0.0;  ///< d just before the jump to 1/m (valid once broken)
-  double fracture_time = 0.0;    ///< seconds into the breaking step when g_f reached 0
-  double broken_at_time = -1.0;  ///< simulated time of the fracture, s (-1 if intact)
+  double critical_damage = 0.0;            ///< d just before the jump to 1/m (valid once broken)
+  double fracture_time = 0.0;              ///< seconds into the breaking step when g_f reached 0
+  double broken_at_time = -1.0;            ///< simulated time of the fracture, s (-1 if intact)
 };
 
 /// Key of an unordered body pair: the smaller index in the high 32 bits.

@@ -39,7 +39,7 @@ struct Force {
 
 /// Update scheme for d over one step at a force constant over the step.
 enum class DamageUpdate {
-  exact,    ///< exact exponential solution of Eq. (4) (default)
+  exact,          ///< exact exponential solution of Eq. (4) (default)
   explicit_euler, ///< forward Euler, first order
   implicit_euler, ///< backward Euler, first order, pole at m dt / eta = 1
 };
@@ -72,9 +72,9 @@ double fracture_damage(const Material& material, double area, Force force);
 
 /// What happened to one interface over one step.
 struct DamageStep {
-  double damage = 0.0;          ///< d at the end of the step (1/m if fractured)
-  bool fractured = false;       ///< g_f reached 0 within the step
-  double critical_damage = 0.0; ///< d just before the jump (valid if fractured)
+  double damage = 0.0;            ///< d at the end of the step (1/m if fractured)
+  bool fractured = false;         ///< g_f reached 0 within the step
+  double critical_damage = 0.0;   ///< d just before the jump (valid if fractured)
   double fracture_fraction = 1.0; ///< fraction of the step elapsed at fracture, in [0, 1]
 };
 
@@ -110,15 +110,14 @@ double ramp_damage(const Material& material, double stress_rate, double initial_
 
 /// Fracture point of a ramp (or of a ramp followed by a hold).
 struct AnalyticFracture {
-  bool fractures = false;      ///< false when the load stays below the damage threshold
+  bool fractures = false;             ///< false when the load stays below the damage threshold
   double critical_damage = 0.0;       ///< d_c
   double critical_stress_ratio = 0.0; ///< x_c = effective stress / sigma0 at fracture
-  double rupture_time = 0.0;   ///< seconds from the start of the ramp
+  double rupture_time = 0.0;          ///< seconds from the start of the ramp
 };
 
 /// Ramp x(t) = stress_rate t / sigma0 until fracture: solves r x = 1 - m d(x).
-AnalyticFracture ramp_fracture(const Material& material, double stress_rate,
-                               double initial_damage);
+AnalyticFracture ramp_fracture(const Material& material, double stress_rate, double initial_damage);
 
 /// Ramp at stress_rate up to hold_stress (pascals), then held: creep to delayed fracture.
 /// During the hold u = x_h - 1 + m d grows as exp(m t / eta) and fracture is reached when

@@ -33,20 +33,22 @@
 namespace fracture::solver {
 
 struct ManifoldPoint {
-  Vec2 point;               ///< world position, midway between surfaces, metres
-  double gap = 0.0;         ///< signed normal gap, metres (< 0: overlap)
-  std::uint32_t feature = 0; ///< identifies (reference face, incident edge, clip end) for warm start
+  Vec2 point;       ///< world position, midway between surfaces, metres
+  double gap = 0.0; ///< signed normal gap, metres (< 0: overlap)
+  std::uint32_t feature =
+      0; ///< identifies (reference face, incident edge, clip end) for warm start
 };
 
 struct Manifold {
-  Vec2 normal;          ///< unit, from A to B
-  int count = 0;        ///< 0, 1 or 2
+  Vec2 normal;   ///< unit, from A to B
+  int count = 0; ///< 0, 1 or 2
   ManifoldPoint points[2];
 };
 
 struct ManifoldOptions {
-  double anticipation_distance = 5e-4;    ///< keep points with gap below this, metres
-  double reference_face_tolerance = 1e-7; ///< B's face wins only if its separation is larger by this, metres
+  double anticipation_distance = 5e-4; ///< keep points with gap below this, metres
+  double reference_face_tolerance =
+      1e-7; ///< B's face wins only if its separation is larger by this, metres
 };
 
 /// Contact manifold of polygon A placed by xa and polygon B placed by xb.

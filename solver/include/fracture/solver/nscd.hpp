@@ -51,26 +51,26 @@ ContactSolverKind parse_contact_solver(std::string_view name);
 /// What stage 6 did, whichever solver ran (StepReport, FragmentStepReport).
 struct ContactSolveReport {
   ContactSolverKind solver = ContactSolverKind::nlgs; ///< the one asked for
-  bool fell_back = false;  ///< newton asked, did not converge: the answer is NLGS's
-  std::string failure;     ///< why Newton failed (empty otherwise)
+  bool fell_back = false; ///< newton asked, did not converge: the answer is NLGS's
+  std::string failure;    ///< why Newton failed (empty otherwise)
   int newton_iterations = 0;
-  int factorizations = 0;  ///< sparse factorisations (newton)
-  bool selected = false;   ///< newton: the least-energy impulses were selected (unique answer)
+  int factorizations = 0; ///< sparse factorisations (newton)
+  bool selected = false;  ///< newton: the least-energy impulses were selected (unique answer)
   /// Natural-map residual (De Saxcé) of the returned impulses, relative (contact_residual.hpp),
   /// computed from the rows and velocities alone, for either solver. Dimensionless.
   double residual = 0.0;
 };
 
 struct WorldOptions {
-  Vec2 gravity{0.0, -9.81};     ///< m/s^2
-  double dt = 5e-4;             ///< time step h, seconds, > 0
-  double theta = 0.5;           ///< Moreau–Jean theta, [0.5, 1]
+  Vec2 gravity{0.0, -9.81};          ///< m/s^2
+  double dt = 5e-4;                  ///< time step h, seconds, > 0
+  double theta = 0.5;                ///< Moreau–Jean theta, [0.5, 1]
   bool allow_unstable_theta = false; ///< accept theta in (0, 0.5) (energy grows; tests only)
-  double thickness = 1.0;       ///< out-of-plane thickness e, metres (masses, interface areas)
-  double friction = 0.5;        ///< Coulomb mu of ordinary contacts, dimensionless, >= 0
-  double anticipation_distance = 5e-4; ///< contact points kept while gap < this, metres
+  double thickness = 1.0;            ///< out-of-plane thickness e, metres (masses, interface areas)
+  double friction = 0.5;             ///< Coulomb mu of ordinary contacts, dimensionless, >= 0
+  double anticipation_distance = 5e-4;    ///< contact points kept while gap < this, metres
   double reference_face_tolerance = 1e-7; ///< narrow phase tie-break, metres (manifold.hpp)
-  bool warm_start = true;       ///< start NLGS from the previous step's impulses
+  bool warm_start = true;                 ///< start NLGS from the previous step's impulses
   /// Fraction beta of a rigid interface's jump at the predicted configuration that the step
   /// closes (bias = beta delta_m / (h theta)), in [0, 1]. 1 closes it fully each step when
   /// NLGS converges; 0 is the pure velocity-level constraint, whose drift is never recovered.
@@ -83,31 +83,31 @@ struct WorldOptions {
   /// recovered, and under a long held load it accumulates (docs/oedometer.md measures it).
   double overlap_correction = 0.0;
   double overlap_slop = 1e-5; ///< overlap left alone, metres, >= 0
-  NlgsOptions nlgs;             ///< iteration cap, tolerance, norm, order, relaxation
+  NlgsOptions nlgs;           ///< iteration cap, tolerance, norm, order, relaxation
   ContactSolverKind contact_solver = ContactSolverKind::nlgs; ///< stage 6's solver
   /// Settings of the newton solver; its `fallback` is replaced by `nlgs` at every solve.
   NewtonContactOptions newton;
   law::DamageUpdate damage_update = law::DamageUpdate::exact; ///< scheme for d over a step
-  BroadPhaseOptions broad_phase; ///< tree scaling (broad_phase.hpp)
+  BroadPhaseOptions broad_phase;                              ///< tree scaling (broad_phase.hpp)
 };
 
 /// A glued interface to add: the shared edge's centre and normal at t = 0.
 struct InterfaceDef {
   std::uint32_t body_a = 0, body_b = 0;
-  Vec2 point;                 ///< centre of the shared edge, world, metres
-  Vec2 normal;                ///< unit, from a to b, world
-  double length = 0.0;        ///< shared edge length, metres (S = length x thickness)
-  law::Material material;     ///< interface law parameters
-  double damage = 0.0;        ///< initial d, [0, 1/m)
-  double compliance = 0.0;    ///< c, m^3/N (jump = c/S F); 0 = rigid
+  Vec2 point;              ///< centre of the shared edge, world, metres
+  Vec2 normal;             ///< unit, from a to b, world
+  double length = 0.0;     ///< shared edge length, metres (S = length x thickness)
+  law::Material material;  ///< interface law parameters
+  double damage = 0.0;     ///< initial d, [0, 1/m)
+  double compliance = 0.0; ///< c, m^3/N (jump = c/S F); 0 = rigid
 };
 
 struct StepReport {
-  std::int64_t step = 0;           ///< index of the step just done (0-based)
-  NlgsReport solve;                ///< iterations, Quad, Maxm, converged
-  ContactSolveReport contact;      ///< which solver, fallback, natural-map residual
-  std::size_t contact_points = 0;  ///< contact rows in the problem
-  std::size_t interface_rows = 0;  ///< intact interfaces in the problem
+  std::int64_t step = 0;            ///< index of the step just done (0-based)
+  NlgsReport solve;                 ///< iterations, Quad, Maxm, converged
+  ContactSolveReport contact;       ///< which solver, fallback, natural-map residual
+  std::size_t contact_points = 0;   ///< contact rows in the problem
+  std::size_t interface_rows = 0;   ///< intact interfaces in the problem
   std::size_t broken_this_step = 0; ///< interfaces that fractured at the end of the step
   Profile profile;
 };
@@ -182,8 +182,8 @@ public:
   double kinetic_energy() const;   ///< joules (per thickness e as given)
   double potential_energy() const; ///< -sum m g.x, joules
   /// FNV-1a hash of the whole state the next step depends on (bit patterns): positions, angles,
-/// velocities, every interface's damage, intact flag and last impulse, and the contact warm
-/// start. The determinism check, and what --resume compares.
+  /// velocities, every interface's damage, intact flag and last impulse, and the contact warm
+  /// start. The determinism check, and what --resume compares.
   std::uint64_t state_hash() const;
   const Profile& total_profile() const { return total_profile_; }
 

@@ -15,13 +15,13 @@
 namespace fracture::solver {
 
 struct PileSpec {
-  int count = 2000;              ///< dynamic polygons
-  int columns = 68;              ///< grid columns
-  double pitch = 7e-3;           ///< grid pitch, metres
-  double jitter = 2e-4;          ///< uniform +- jitter of each grid position, metres
-  double diameter_min = 5e-3;    ///< area-equivalent diameter range, metres
+  int count = 2000;           ///< dynamic polygons
+  int columns = 68;           ///< grid columns
+  double pitch = 7e-3;        ///< grid pitch, metres
+  double jitter = 2e-4;       ///< uniform +- jitter of each grid position, metres
+  double diameter_min = 5e-3; ///< area-equivalent diameter range, metres
   double diameter_max = 6e-3;
-  int vertices_min = 6;          ///< regular polygons with 6..8 vertices
+  int vertices_min = 6; ///< regular polygons with 6..8 vertices
   int vertices_max = 8;
   double density = 2600.0;       ///< kg/m^3
   double box_width = 0.48;       ///< inner width of the box, metres

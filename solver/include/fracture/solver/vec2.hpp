@@ -23,7 +23,9 @@ struct Rotation {
   double s = 0.0;
   static Rotation from_angle(double angle) { return {std::cos(angle), std::sin(angle)}; }
 };
-constexpr Vec2 rotate(Rotation q, Vec2 v) { return {q.c * v.x - q.s * v.y, q.s * v.x + q.c * v.y}; }
+constexpr Vec2 rotate(Rotation q, Vec2 v) {
+  return {q.c * v.x - q.s * v.y, q.s * v.x + q.c * v.y};
+}
 constexpr Vec2 inverse_rotate(Rotation q, Vec2 v) {
   return {q.c * v.x + q.s * v.y, -q.s * v.x + q.c * v.y};
 }
@@ -33,7 +35,9 @@ struct Transform {
   Vec2 p;
   Rotation q;
 };
-constexpr Vec2 apply(const Transform& t, Vec2 local) { return rotate(t.q, local) + t.p; }
+constexpr Vec2 apply(const Transform& t, Vec2 local) {
+  return rotate(t.q, local) + t.p;
+}
 constexpr Vec2 apply_inverse(const Transform& t, Vec2 world) {
   return inverse_rotate(t.q, world - t.p);
 }
