@@ -169,6 +169,16 @@ void ContactProblem::store_impulses() {
   previous_.swap(keys_);
 }
 
+LocalProblem ContactProblem::local_problem(std::span<const BodyVelocity> v,
+                                           std::span<const InverseMass> inv_mass) const {
+  LocalProblem p = solver::local_problem(rows_, interface_rows_, v, inv_mass);
+  for (std::size_t k = interface_rows_; k < warm_impulses_.size(); ++k) {
+    p.guess.push_back(warm_impulses_[k].x);
+    p.guess.push_back(warm_impulses_[k].y);
+  }
+  return p;
+}
+
 std::vector<ContactPoint> ContactProblem::contact_points(double dt) const {
   std::vector<ContactPoint> out;
   out.reserve(contact_rows());

@@ -467,10 +467,9 @@ FragmentStepReport FragmentWorld::step() {
 
     // Stage 9 — damage update with this pass's interface forces (shared with World).
     const std::size_t broken =
-        update_interface_damage(interfaces_, h, o.damage_update, step_, broken_);
+        update_interface_damage(interfaces_, h, o.damage_update, step_, time_, broken_);
     for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) {
       forces_[broken_[i]] = {};
-      interfaces_[broken_[i]].broken_at_time = time_ + interfaces_[broken_[i]].fracture_time;
     }
     report.broken_this_step += broken;
     if (broken > 0) topology_dirty_ = true;
@@ -703,11 +702,8 @@ std::size_t FragmentWorld::advance_at_rest(double duration) {
     bad("advance_at_rest: duration must be > 0 s, got " + num(duration));
   }
   const std::size_t broken =
-      advance_interface_damage(interfaces_, options_.world.dt, duration, step_ - 1, broken_);
-  for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) {
-    forces_[broken_[i]] = {};
-    interfaces_[broken_[i]].broken_at_time = time_ + interfaces_[broken_[i]].fracture_time;
-  }
+      advance_interface_damage(interfaces_, options_.world.dt, duration, step_ - 1, time_, broken_);
+  for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) forces_[broken_[i]] = {};
   if (broken > 0) topology_dirty_ = true; // the next step regroups the fragments
   time_ += duration;
   return broken;
@@ -718,13 +714,7 @@ double FragmentWorld::next_fracture_in() const {
 }
 
 LocalProblem FragmentWorld::last_local_problem() const {
-  LocalProblem p = local_problem(problem_.rows(), problem_.interface_rows(), velocity_, inv_mass_);
-  const std::span<const Vec2> warm = problem_.warm_start_impulses();
-  for (std::size_t k = problem_.interface_rows(); k < warm.size(); ++k) {
-    p.guess.push_back(warm[k].x);
-    p.guess.push_back(warm[k].y);
-  }
-  return p;
+  return problem_.local_problem(velocity_, inv_mass_);
 }
 
 std::vector<ContactPoint> FragmentWorld::contacts() const {

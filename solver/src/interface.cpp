@@ -10,7 +10,7 @@ namespace {
 // Damage of every intact interface over `duration` with the force of its impulse taken over
 // `impulse_dt`, then all that fractured break together.
 std::size_t advance(std::span<GluedInterface> interfaces, double impulse_dt, double duration,
-                    law::DamageUpdate method, std::int64_t step,
+                    law::DamageUpdate method, std::int64_t step, double start_time,
                     std::vector<std::uint32_t>& broken) {
   const double dt = duration;
   const std::size_t before = broken.size();
@@ -34,6 +34,7 @@ std::size_t advance(std::span<GluedInterface> interfaces, double impulse_dt, dou
     g.intact = false;
     g.damage = 1.0 / g.material.m;
     g.broken_at_step = step;
+    g.broken_at_time = start_time + g.fracture_time;
     g.impulse_n = g.impulse_t = 0.0;
   }
   return broken.size() - before;
@@ -42,15 +43,15 @@ std::size_t advance(std::span<GluedInterface> interfaces, double impulse_dt, dou
 } // namespace
 
 std::size_t update_interface_damage(std::span<GluedInterface> interfaces, double dt,
-                                    law::DamageUpdate method, std::int64_t step,
+                                    law::DamageUpdate method, std::int64_t step, double start_time,
                                     std::vector<std::uint32_t>& broken) {
-  return advance(interfaces, dt, dt, method, step, broken);
+  return advance(interfaces, dt, dt, method, step, start_time, broken);
 }
 
 std::size_t advance_interface_damage(std::span<GluedInterface> interfaces, double step_dt,
-                                     double duration, std::int64_t step,
+                                     double duration, std::int64_t step, double start_time,
                                      std::vector<std::uint32_t>& broken) {
-  return advance(interfaces, step_dt, duration, law::DamageUpdate::exact, step, broken);
+  return advance(interfaces, step_dt, duration, law::DamageUpdate::exact, step, start_time, broken);
 }
 
 double next_fracture_in(std::span<const GluedInterface> interfaces, double step_dt) {

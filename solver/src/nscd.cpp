@@ -207,11 +207,7 @@ StepReport World::step() {
 
   // Stage 9 — update damage with this step's interface forces; fractures at the step's end.
   report.broken_this_step =
-      update_interface_damage(interfaces_, h, options_.damage_update, step_, broken_);
-  for (std::size_t i = broken_.size() - report.broken_this_step; i < broken_.size(); ++i) {
-    GluedInterface& g = interfaces_[broken_[i]];
-    g.broken_at_time = time_ + g.fracture_time;
-  }
+      update_interface_damage(interfaces_, h, options_.damage_update, step_, time_, broken_);
   lap(clock, prof[Stage::update_damage]);
 
   // Stage 10 — split: nothing to do; a broken interface's pair is an ordinary contact pair
@@ -251,11 +247,7 @@ std::size_t World::advance_at_rest(double duration) {
     bad("advance_at_rest: duration must be > 0 s, got " + num(duration));
   }
   const std::size_t broken =
-      advance_interface_damage(interfaces_, options_.dt, duration, step_ - 1, broken_);
-  for (std::size_t i = broken_.size() - broken; i < broken_.size(); ++i) {
-    GluedInterface& g = interfaces_[broken_[i]];
-    g.broken_at_time = time_ + g.fracture_time;
-  }
+      advance_interface_damage(interfaces_, options_.dt, duration, step_ - 1, time_, broken_);
   time_ += duration;
   return broken;
 }
@@ -265,13 +257,7 @@ double World::next_fracture_in() const {
 }
 
 LocalProblem World::last_local_problem() const {
-  LocalProblem p = local_problem(problem_.rows(), problem_.interface_rows(), velocity_, inv_mass_);
-  const std::span<const Vec2> warm = problem_.warm_start_impulses();
-  for (std::size_t k = problem_.interface_rows(); k < warm.size(); ++k) {
-    p.guess.push_back(warm[k].x);
-    p.guess.push_back(warm[k].y);
-  }
-  return p;
+  return problem_.local_problem(velocity_, inv_mass_);
 }
 
 std::vector<ContactPoint> World::contacts() const {

@@ -22,6 +22,7 @@
 #include "fracture/solver/broad_phase.hpp"
 #include "fracture/solver/contact_solver.hpp"
 #include "fracture/solver/interface.hpp"
+#include "fracture/solver/local_problem.hpp"
 #include "fracture/solver/manifold.hpp"
 
 namespace fracture::solver {
@@ -95,6 +96,11 @@ public:
   std::vector<ContactPoint> contact_points(double dt) const;
   /// Sum of the forces (N) that the rows apply to a particle (impulse / dt).
   Vec2 force_on(std::uint32_t particle, double dt) const;
+
+  /// The local problem U = W r + q of the contact rows at velocities v (local_problem.hpp),
+  /// with the warm start as the guess.
+  LocalProblem local_problem(std::span<const BodyVelocity> v,
+                             std::span<const InverseMass> inv_mass) const;
 
   /// Calls mix(pair key), mix(feature), mix(r_n), mix(r_t) for every stored warm-start point, in
   /// order: the part of the state the next step depends on that the bodies do not hold.

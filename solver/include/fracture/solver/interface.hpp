@@ -80,9 +80,9 @@ inline law::Force interface_force(double impulse_n, double impulse_t, double dt)
 /// Advances the damage of every intact interface over dt with the force of its stored impulse,
 /// then breaks, all at once, those that reached fracture. Appends the indices of the newly
 /// broken ones to `broken` and returns how many there were. `step` is recorded in
-/// broken_at_step.
+/// broken_at_step, `start_time` (s, the step's start) + fracture_time in broken_at_time.
 std::size_t update_interface_damage(std::span<GluedInterface> interfaces, double dt,
-                                    law::DamageUpdate method, std::int64_t step,
+                                    law::DamageUpdate method, std::int64_t step, double start_time,
                                     std::vector<std::uint32_t>& broken);
 
 /// The same over `duration` seconds in which nothing moves (an event jump, event_jump.hpp):
@@ -90,7 +90,7 @@ std::size_t update_interface_damage(std::span<GluedInterface> interfaces, double
 /// `step_dt`) and its damage follows the exact solution of Eq. (4); those that reach fracture
 /// within `duration` break at its end, with fracture_time their instant within it.
 std::size_t advance_interface_damage(std::span<GluedInterface> interfaces, double step_dt,
-                                     double duration, std::int64_t step,
+                                     double duration, std::int64_t step, double start_time,
                                      std::vector<std::uint32_t>& broken);
 
 /// Time (s) until the first intact interface reaches its fracture surface if every force
