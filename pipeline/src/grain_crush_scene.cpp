@@ -213,7 +213,7 @@ Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::C
     iterations += report.solve.iterations;
     last_iterations = report.solve.iterations;
     last_quad = report.solve.quad;
-    first_fracture.observe(world, report, w.dt);
+    first_fracture.observe(world, report);
     broken += report.broken_this_step;
     out.steps = n + 1;
     if (world.time() >= next_output - 1e-9 * w.dt || n + 1 == total_steps) record(world.time());

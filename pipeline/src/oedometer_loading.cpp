@@ -193,7 +193,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
       quiet_ready_ = quiet_->observe(world_.time(), max_speed(), world_.interfaces(), held) &&
                      report.broken_this_step == 0;
     }
-    first_fracture_.observe(world_, report, dt);
+    first_fracture_.observe(world_, report);
     const std::int64_t done = n_step + 1;
     if (done % series_every == 0 || done == total_steps) record();
     if (replaying) {

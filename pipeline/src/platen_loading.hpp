@@ -66,10 +66,8 @@ private:
 // The earliest fracture of a run, s.
 class FirstFracture {
 public:
-  template <SceneWorld W, SceneStepReport R>
-  void observe(const W& world, const R& report, double dt) {
+  template <SceneWorld W, SceneStepReport R> void observe(const W& world, const R& report) {
     if (report.broken_this_step == 0 || time_) return;
-    (void)dt;
     double t_first = world.time();
     for (const solver::GluedInterface& g : world.interfaces()) {
       // broken_at_time: the step's start plus the law's instant within it (the world's own

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <fstream>
 #include <stdexcept>
 #include <string>
@@ -12,14 +14,7 @@
 namespace fracture::mesher {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test_support::error_of;
 
 TEST(InputFile, EndlessDeviceIsCutAtTheCap) {
   const std::string message =

@@ -6,6 +6,8 @@
 #include "child_process.hpp"
 
 #include <gtest/gtest.h>
+
+#include "test_support.hpp"
 #include <nlohmann/json.hpp>
 
 #include <fstream>
@@ -183,12 +185,7 @@ int run_cli(const std::string& args, const std::filesystem::path& log) {
   return r.started && r.signal == 0 ? r.exit_code : -1;
 }
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test_support::slurp;
 
 TEST(InterfaceScene, CommandLineRefusesBadInputWithAClearMessage) {
   const auto dir = fresh_dir("cli");

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <fstream>
 #include <functional>
 #include <string>
@@ -15,14 +17,7 @@
 namespace fracture::pipeline {
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using test_support::error_of;
 
 const std::string kSample =
     R"({"box_width":0.13,"deposit_steps":10,"deposit_time":0.5,"format":"fracture oedometer sample 1",)"

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "test_support.hpp"
+
 #include <chrono>
 #include <csignal>
 #include <fstream>
@@ -34,12 +36,7 @@ std::filesystem::path fresh_dir(const std::string& name) {
   return dir;
 }
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test_support::slurp;
 
 using Args = std::vector<std::string>;
 
