@@ -488,6 +488,25 @@ TEST(OedometerErrors, UnknownKeyIsRefused) {
   EXPECT_NE(e.find("loading.hold_strss"), std::string::npos) << e;
 }
 
+// The keys of the contact solver, the event jump and the contact-problem export refuse bad
+// values naming the key: an unknown solver, NaN, negative, zero and huge values.
+TEST(OedometerErrors, ContactSolverEventJumpAndExportKeysRefuseBadValues) {
+  for (const auto& [override, key] : std::vector<std::pair<std::string, std::string>>{
+           {"solver.contact_solver=\"cg\"", "solver.contact_solver"},
+           {"solver.newton_tolerance=nan", "solver.newton_tolerance"},
+           {"solver.newton_tolerance=0", "solver.newton_tolerance"},
+           {"solver.event_jump=3", "solver.event_jump"},
+           {"solver.quiet_speed=-1e-5", "solver.quiet_speed"},
+           {"solver.quiet_window=inf", "solver.quiet_window"},
+           {"solver.quiet_force_tolerance=0", "solver.quiet_force_tolerance"},
+           {"output.contact_problems_every=-1", "output.contact_problems_every"},
+           {"output.contact_problems_every=1e300", "output.contact_problems_every"},
+           {"output.contact_problems_max=0", "output.contact_problems_max"}}) {
+    const std::string e = error_of(with(kTiny, {override}));
+    EXPECT_NE(e.find(key), std::string::npos) << override << ": " << e;
+  }
+}
+
 TEST(OedometerErrors, BothSigma0AndSigmaFAreRefused) {
   const std::string e = error_of(with(kTiny, {"material.sigma_f=1e6"}));
   EXPECT_NE(e.find("sigma_f"), std::string::npos) << e;
