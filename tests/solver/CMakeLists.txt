@@ -11,3 +11,4 @@ fracture_add_test(test_topology SOURCES test_topology.cpp LIBS fracture_solver L
 fracture_add_test(test_local_problem SOURCES test_local_problem.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_contact_residual SOURCES test_contact_residual.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_newton_contact SOURCES test_newton_contact.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_contact_uniqueness SOURCES test_contact_uniqueness.cpp LIBS fracture_solver LABELS solver)

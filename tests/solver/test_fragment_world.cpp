@@ -860,8 +860,9 @@ TEST(FragmentWorld, FinalStateHashIsBitIdenticalRunAfterRun) {
 // interfaces and the contact warm start too; the trajectories are those pinned before by
 // positions, angles and velocities alone, unchanged through the stage-list refactor.)
 // (1) Three brick grains dropped on a floor and stacked: contacts between fragments and walls.
-std::uint64_t dropped_bricks_hash() {
+std::uint64_t dropped_bricks_hash(ContactSolverKind solver = ContactSolverKind::nlgs) {
   FragmentWorldOptions o;
+  o.world.contact_solver = solver;
   FragmentWorld world(o);
   world.add_body(fixed_box(-0.01, -0.01, 0.04, 0.0));
   for (int k = 0; k < 3; ++k) {
@@ -877,9 +878,11 @@ std::uint64_t dropped_bricks_hash() {
 
 // (2) The pulled wall under a ramped pull, with each fracture and hinge policy: cascades
 // (resolve restarts), hinges between pieces (joint rows) or pinned pieces carried rigidly.
-std::uint64_t pulled_wall_hash(FracturePolicy fracture, HingePolicy hinges) {
+std::uint64_t pulled_wall_hash(FracturePolicy fracture, HingePolicy hinges,
+                               ContactSolverKind solver = ContactSolverKind::nlgs) {
   const PulledWall w = pulled_wall(4, 3, 1.0, weak(), 1.15);
   FragmentWorldOptions o;
+  o.world.contact_solver = solver;
   o.fracture = fracture;
   o.hinges = hinges;
   FragmentWorld world(o);
@@ -908,6 +911,29 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
   EXPECT_EQ(defer_joint, 13706683411650969866u) << "reference hash: " << defer_joint;
   EXPECT_EQ(resolve_joint, 15359868199304887444u) << "reference hash: " << resolve_joint;
   EXPECT_EQ(defer_rigid, 389273543249232242u) << "reference hash: " << defer_rigid;
+}
+
+// The same reference scenes with the newton contact solver (newton_contact.hpp, default
+// NewtonContactOptions; its NLGS fallback is the scene's default NLGS). Obtained by running this
+// test once on x86-64 (g++ 12, Release, no fast-math, 2026-12-16) and pinning what it printed.
+// They change with anything that changes the trajectory: the Newton solver's iterations,
+// selection or stopping rule (solver/src/newton_contact.cpp), its default options, the row
+// build order or warm start, and everything that changes the NLGS hashes above. Change a value
+// only with a commit that says why.
+TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
+  const ContactSolverKind n = ContactSolverKind::newton;
+  const std::uint64_t bricks = dropped_bricks_hash(n);
+  const std::uint64_t defer_joint = pulled_wall_hash(FracturePolicy::defer, HingePolicy::joint, n);
+  const std::uint64_t resolve_joint =
+      pulled_wall_hash(FracturePolicy::resolve, HingePolicy::joint, n);
+  const std::uint64_t defer_rigid = pulled_wall_hash(FracturePolicy::defer, HingePolicy::rigid, n);
+  EXPECT_EQ(bricks, dropped_bricks_hash(n)) << "not deterministic";
+  EXPECT_NE(bricks, dropped_bricks_hash()) << "the solver choice must show in the hash";
+  RecordProperty("dropped_bricks_newton", std::to_string(bricks));
+  EXPECT_EQ(bricks, 14632771907796232238u) << "reference hash: " << bricks;
+  EXPECT_EQ(defer_joint, 15583832151751266509u) << "reference hash: " << defer_joint;
+  EXPECT_EQ(resolve_joint, 8241169439280796620u) << "reference hash: " << resolve_joint;
+  EXPECT_EQ(defer_rigid, 13530237728820127995u) << "reference hash: " << defer_rigid;
 }
 
 // --- Event jump (event_jump.hpp) --------------------------------------------------------------

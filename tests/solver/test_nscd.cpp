@@ -350,8 +350,10 @@ TEST(Nscd, ImposedVelocityPlatenPushesABlock) {
 
 // --- determinism --------------------------------------------------------------------------
 
-std::uint64_t pile_hash(RowOrder order, int threads = 1, int steps = 300) {
+std::uint64_t pile_hash(RowOrder order, int threads = 1, int steps = 300,
+                        ContactSolverKind solver = ContactSolverKind::nlgs) {
   WorldOptions o = defaults();
+  o.contact_solver = solver;
   o.nlgs.tolerance = 1e-5;
   o.nlgs.max_iterations = 100;
   o.nlgs.order = order;
@@ -374,6 +376,20 @@ TEST(Nscd, FinalStateHashIsBitIdenticalRunAfterRun) {
   // as 17046551103534912680 by positions, angles and velocities alone.)
   RecordProperty("hash", std::to_string(a));
   EXPECT_EQ(a, 317334936399687842u) << "reference hash: " << a;
+}
+
+// The same reference pile with the newton contact solver (default NewtonContactOptions, its
+// NLGS fallback the options above). Obtained by running this test once on x86-64 (g++ 12,
+// Release, no fast-math, 2026-12-16) and pinning what it printed. It changes with anything that
+// changes the trajectory: solver/src/newton_contact.cpp (iterations, selection, stopping rule,
+// fallback), its default options, the rows' build order or warm start, and whatever changes the
+// NLGS hash above. Change it only with a commit that says why.
+TEST(Nscd, FinalStateHashWithNewtonIsBitIdenticalAndFixed) {
+  const std::uint64_t a = pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton);
+  EXPECT_EQ(a, pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton));
+  EXPECT_NE(a, pile_hash(RowOrder::fixed));
+  RecordProperty("hash", std::to_string(a));
+  EXPECT_EQ(a, 17765733659637006899u) << "reference hash: " << a;
 }
 
 // The partitioned order is one fixed Gauss–Seidel order whatever the number of threads: the
