@@ -13,6 +13,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace fracture::pipeline::detail {
 namespace {
@@ -109,6 +111,28 @@ template <SceneWorld W> void OedometerLoading<W>::check_inside() {
   }
 }
 
+// A particle (or the platen) whose centre is more than one box width outside the box, or whose
+// velocity is not finite, means the step went wrong (measured: a newton run threw a particle
+// 1 km away and went on to exit 0). Stop there, naming it, with the series so far written.
+template <SceneWorld W> void OedometerLoading<W>::check_escape(std::int64_t step) {
+  const double width = sample_.box_width;
+  const BoxBounds box{0.0, width, 0.0, platen_y0_ + 0.5 * s_.platen_thickness};
+  std::optional<Escape> e = escaped_body(world_, glued_.first, glued_.count, box, width);
+  std::string what;
+  if (e) {
+    what = "particle " + std::to_string(e->body - glued_.first) + " (body " +
+           std::to_string(e->body) + ")";
+  } else if ((e = escaped_body(world_, platen_, 1, box, width))) {
+    what = "the platen (body " + std::to_string(platen_) + ")";
+  } else {
+    return;
+  }
+  series_.write(context_.out_dir / "series.csv");
+  throw std::runtime_error(escape_message(*e, what, step, world_.time(), box, width) +
+                           "; the series so far is in " +
+                           (context_.out_dir / "series.csv").string());
+}
+
 template <SceneWorld W> void OedometerLoading<W>::record() {
   const auto t0 = Clock::now();
   fragment_ids(glued_.count, world_.interfaces(), glued_.first, &fragments_);
@@ -178,7 +202,17 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
       break;
     }
     load_->apply(world_, platen_);
-    const auto report = world_.step();
+    // A failed step (World/FragmentWorld throw on a non-finite state) or a body thrown out of
+    // the box stops the run with status 1; the series so far is written first (atomically).
+    const auto report = [&] {
+      try {
+        return world_.step();
+      } catch (const std::runtime_error&) {
+        series_.write(dir / "series.csv");
+        throw;
+      }
+    }();
+    check_escape(n_step + 1);
     last_iterations_ = report.solve.iterations;
     last_residual_ = report.solve.quad;
     last_contacts_ = report.contact_points;

@@ -58,7 +58,10 @@ private:
   double platen_displacement() const; ///< m, downwards positive
   double overlap_now();               ///< deepest contact overlap of the last step, m
   void check_inside();                ///< updates outside_max_
-  void record();                      ///< one series row
+  /// Throws std::runtime_error (after writing series.csv) naming a particle or the platen that
+  /// left the box by more than its width, or whose velocity is not finite, after `step` steps.
+  void check_escape(std::int64_t step);
+  void record(); ///< one series row
   void write_frame();
   nlohmann::json summary(std::int64_t steps, bool stopped, double loop_time, double replay_time,
                          double final_output_time) const;

@@ -9,12 +9,18 @@
 //
 // FirstFracture records when the first interface breaks: the law's fracture instant inside the
 // breaking step (GluedInterface::fracture_time) added to the step's start, as the VTK break_time.
+// escaped_body: the escape check of a crushing run (a body thrown out of its box, or a
+// non-finite velocity), which stops the run with a message naming the body, its position, the step
+// and the time (docs/reliability.md).
 // Internal to pipeline/src.
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <optional>
+#include <sstream>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -94,5 +100,51 @@ public:
 private:
   std::optional<double> time_;
 };
+
+// A body that has left its box: its centre more than `margin` outside the box, or a velocity
+// that is not finite.
+struct Escape {
+  std::uint32_t body = 0;
+  solver::Vec2 position;         ///< centre, m
+  solver::Vec2 velocity;         ///< m/s
+  double angular_velocity = 0.0; ///< rad/s
+};
+// The box [x0, x1] x [y0, y1], m.
+struct BoxBounds {
+  double x0 = 0.0, x1 = 0.0, y0 = 0.0, y1 = 0.0;
+};
+
+// The first body of [first, first + count) whose centre lies more than `margin` (m) outside
+// `box` (a non-finite centre counts as outside) or whose velocity is not finite; nullopt if none.
+template <SceneWorld W>
+std::optional<Escape> escaped_body(const W& world, std::uint32_t first, std::size_t count,
+                                   const BoxBounds& box, double margin) {
+  for (std::uint32_t b = first; b < first + count; ++b) {
+    const solver::Vec2 p = world.position(b), v = world.velocity(b);
+    const double w = world.angular_velocity(b);
+    const bool inside = p.x >= box.x0 - margin && p.x <= box.x1 + margin &&
+                        p.y >= box.y0 - margin && p.y <= box.y1 + margin; // false for NaN
+    const bool finite = std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(w);
+    if (!inside || !finite) return Escape{b, p, v, w};
+  }
+  return std::nullopt;
+}
+
+// "particle 7 (body 10) left the box at step 1234 (t = 0.617 s): centre (1000, 3) m, velocity
+// (...) m/s, ...": `what` names the body ("particle 7 (body 10)", "the platen (body 40)").
+inline std::string escape_message(const Escape& e, const std::string& what, std::int64_t step,
+                                  double time, const BoxBounds& box, double margin) {
+  const bool finite = std::isfinite(e.velocity.x) && std::isfinite(e.velocity.y) &&
+                      std::isfinite(e.angular_velocity);
+  std::ostringstream s;
+  s.precision(6);
+  s << what << (finite ? " left the box" : " has a non-finite velocity") << " at step " << step
+    << " (t = " << time << " s): centre (" << e.position.x << ", " << e.position.y
+    << ") m, velocity (" << e.velocity.x << ", " << e.velocity.y << ") m/s, angular velocity "
+    << e.angular_velocity << " rad/s; the box is [" << box.x0 << ", " << box.x1 << "] x [" << box.y0
+    << ", " << box.y1 << "] m and a centre may be at most " << margin
+    << " m outside it (the solver failed: a contact problem solved wrongly throws bodies out)";
+  return s.str();
+}
 
 } // namespace fracture::pipeline::detail

@@ -31,3 +31,11 @@ target_compile_definitions(test_run_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:
 add_dependencies(test_run_command fracture)
 target_include_directories(test_run_command PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
 fracture_add_test(test_oedometer_sample SOURCES test_oedometer_sample.cpp LIBS fracture_pipeline LABELS pipeline)
+# The oedometer loading's escape check (pipeline/src/platen_loading.hpp) on crafted states.
+fracture_add_test(test_box_escape SOURCES test_box_escape.cpp LIBS fracture_pipeline LABELS pipeline)
+target_include_directories(test_box_escape PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
+# Newton's unique contact impulses at scene level: the coarse grain crush over 5 orderings.
+fracture_add_test(test_uniqueness_scene SOURCES test_uniqueness_scene.cpp LIBS fracture_pipeline fracture_mesher LABELS pipeline)
+target_include_directories(test_uniqueness_scene PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
+target_compile_definitions(test_box_escape PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
+add_dependencies(test_box_escape fracture)
