@@ -39,3 +39,5 @@ fracture_add_test(test_uniqueness_scene SOURCES test_uniqueness_scene.cpp LIBS f
 target_include_directories(test_uniqueness_scene PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
 target_compile_definitions(test_box_escape PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
 add_dependencies(test_box_escape fracture)
+# Twins: the small oedometer scene, stress rates 1e-9 apart, newton, 4 s (two runs of ~30 s).
+fracture_add_test(test_twins_scene SOURCES test_twins_scene.cpp LIBS fracture_pipeline LABELS "pipeline;slow")
