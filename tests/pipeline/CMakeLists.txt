@@ -40,4 +40,6 @@ target_include_directories(test_uniqueness_scene PRIVATE ${PROJECT_SOURCE_DIR}/p
 target_compile_definitions(test_box_escape PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
 add_dependencies(test_box_escape fracture)
 # Twins: the small oedometer scene, stress rates 1e-9 apart, newton, 4 s (two runs of ~30 s).
-fracture_add_test(test_twins_scene SOURCES test_twins_scene.cpp LIBS fracture_pipeline LABELS "pipeline;slow")
+# (ONE_PROCESS: add_test keeps both labels; gtest_discover_tests drops all but the first, so the
+# "slow" of test_grain_crush_scene above does not reach ctest -L slow.)
+fracture_add_test(test_twins_scene SOURCES test_twins_scene.cpp LIBS fracture_pipeline LABELS "pipeline;slow" ONE_PROCESS)
