@@ -919,7 +919,10 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
 // They change with anything that changes the trajectory: the Newton solver's iterations,
 // selection or stopping rule (solver/src/newton_contact.cpp), its default options, the row
 // build order or warm start, and everything that changes the NLGS hashes above. Change a value
-// only with a commit that says why.
+// only with a commit that says why. Measured when pinned: the dropped bricks select the
+// least-energy impulses on 298 of 300 steps and fall back to NLGS on 1; the pulled wall has rows
+// on ~165 of 700 steps and falls back on 15 (defer, joint), 23 (resolve, joint) and 0 (defer,
+// rigid: rows on 6 steps only), so NLGS changes reach these hashes too.
 TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   const ContactSolverKind n = ContactSolverKind::newton;
   const std::uint64_t bricks = dropped_bricks_hash(n);
