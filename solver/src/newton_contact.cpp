@@ -37,6 +37,7 @@ void validate(const NewtonContactOptions& o) {
   }
   if (!(o.min_step > 0.0 && o.min_step <= 1.0)) fail("min_step", o.min_step, "in (0, 1]");
   if (o.stall_iterations < 1) fail("stall_iterations", o.stall_iterations, ">= 1");
+  if (!(o.impulse_growth_limit > 1.0)) fail("impulse_growth_limit", o.impulse_growth_limit, "> 1");
   if (o.refinement_steps < 0 || o.refinement_steps > 10) {
     fail("refinement_steps", o.refinement_steps, "in [0, 10]");
   }
@@ -733,6 +734,26 @@ private:
   Eigen::VectorXd rhs_, x_;
 };
 
+// Root-sum-square of the rows' impulses, N s.
+double impulse_norm(std::span<const ConstraintRow> rows) {
+  double sum = 0.0;
+  for (const ConstraintRow& r : rows) sum += r.impulse_n * r.impulse_n + r.impulse_t * r.impulse_t;
+  return std::sqrt(sum);
+}
+
+// max(|r|, |rho U|) at the start, N s: the impulses the step began with and the impulses that
+// would stop every row alone at the start's velocities.
+double impulse_scale(std::span<const ConstraintRow> rows, std::span<const BodyVelocity> v) {
+  double stop = 0.0;
+  for (const ConstraintRow& r : rows) {
+    const double rho = 2.0 / (r.w_nn + r.w_tt);
+    const Vec2 u = local_velocity(r, v);
+    const double un = u.x + r.bias_n, ut = u.y + r.bias_t;
+    stop += rho * rho * (un * un + ut * ut);
+  }
+  return std::max({impulse_norm(rows), std::sqrt(stop), 1e-300});
+}
+
 } // namespace
 
 NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
@@ -763,6 +784,7 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
   std::vector<Vec2> start_r(rows.size());
   for (std::size_t k = 0; k < rows.size(); ++k) start_r[k] = {rows[k].impulse_n, rows[k].impulse_t};
   const std::vector<BodyVelocity> start_v(v.begin(), v.end());
+  const double start_scale = impulse_scale(rows, v);
 
   // Optional NLGS sweeps shape the start (they depend on the row order; the selection below
   // removes that dependence from the answer).
@@ -804,6 +826,15 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
     }
   }
   if (failure.empty()) {
+    const double grown = impulse_norm(rows);
+    if (grown > options.impulse_growth_limit * start_scale) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "impulses grew to %.3e N s from a start scale of %.3e N s",
+                    grown, start_scale);
+      failure = buf;
+    }
+  }
+  if (failure.empty()) {
     const ContactResidual res = contact_residual(rows, v);
     report.converged = true;
     report.residual = res.relative;
@@ -812,6 +843,7 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
   }
   report.failure = failure;
   report.fell_back = true;
+  report.selected = false;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     rows[k].impulse_n = start_r[k].x;
     rows[k].impulse_t = start_r[k].y;

@@ -262,15 +262,15 @@ TEST_F(OedometerRun, ASavedSampleReusedSkipsTheDepositAndGivesTheSameRun) {
 // The newton contact solver runs the scene (reported in the summary, the natural-map residual
 // in the series), and the exported contact problems read back as FCLib files whose solution
 // satisfies their own U = W r + q.
-// 0.045 s: before the first fracture. Run to 0.1 s (as this test did until the box-escape check),
-// the sample collapses at 0.049 s, newton falls back to NLGS at its 200-sweep cap on most steps,
-// and particle 0 leaves the box at step 123 at 5.4 km/s: the run now stops there with an error
-// (test_box_escape); the collapse itself is a newton/fallback failure, reported, not fixed here.
+// 0.1 s: through the collapse at 0.049 s, where newton falls back on most steps. Before the
+// impulse-growth guard (NewtonContactOptions::impulse_growth_limit) a converged-looking Newton
+// answer with 6.7e6 N s of self-equilibrated impulses became the next warm start and particle 0
+// left the box at step 123 at 5.4 km/s; the run now goes through (the box check would stop it).
 TEST_F(OedometerRun, NewtonSolverRunsAndExportedContactProblemsReadBack) {
   const auto dir = fresh_dir("newton");
   const nlohmann::json s =
       run(with(kTiny, {"sample.load=\"" + (*dir_ / "sample.json").string() + "\"",
-                       "loading.duration=0.045", "solver.contact_solver=\"newton\"",
+                       "loading.duration=0.1", "solver.contact_solver=\"newton\"",
                        "output.contact_problems_every=20", "output.contact_problems_max=3"}),
           dir);
   EXPECT_EQ(s["contact_solver"]["solver"], "newton");

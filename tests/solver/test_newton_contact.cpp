@@ -268,6 +268,22 @@ TEST(NewtonContactFailure, NonFiniteStartFallsBackAndSaysSo) {
   expect_fallback_is_nlgs(p, o, "non-finite");
 }
 
+// The impulse-growth guard: an answer whose impulses outgrow the start's scale by more than
+// impulse_growth_limit counts as a failure (a self-equilibrated loop of impulses along a null
+// direction of W looks converged to the relative residual). Here a cold block on a floor, whose
+// answer is ~1.5 times the stop impulse of its rows at the start: a limit of 1.01 trips the
+// guard, the default (100) does not.
+TEST(NewtonContactFailure, ImpulsesOutgrowingTheStartFallBackToNlgs) {
+  const ContactProblem start = block_on_floor(2); // zero impulses: a cold start
+  ContactProblem p = start;
+  const NewtonContactReport ok = solve_newton_contact(p.rows, p.v, p.inv, {});
+  ASSERT_TRUE(ok.converged) << ok.failure;
+  ASSERT_FALSE(ok.fell_back);
+  NewtonContactOptions tight;
+  tight.impulse_growth_limit = 1.01;
+  expect_fallback_is_nlgs(start, tight, "impulses grew");
+}
+
 TEST(NewtonContactFailure, WithoutFallbackTheStartIsReturnedUntouched) {
   const World world = testing::settled_pile(60, 10, 1.0, 300);
   const ContactProblem start = testing::cold(testing::problem_of(world));
@@ -313,6 +329,9 @@ TEST(NewtonContact, EmptyProblemAndOptionValidation) {
   o = {};
   o.compliance = 0.0;
   expect_invalid(o, "compliance");
+  o = {};
+  o.impulse_growth_limit = 1.0;
+  expect_invalid(o, "impulse_growth_limit");
   o = {};
   o.initial_compliance = 1e-9; // below the target
   expect_invalid(o, "initial_compliance");

@@ -139,6 +139,13 @@ struct NewtonContactOptions {
   /// w_k of each row in the selection metric (see above), dimensionless, > 0; empty = all 1.
   /// Its size must equal the number of rows when given.
   std::vector<double> row_weights;
+  /// Newton fails (and falls back) when its answer's impulses exceed this factor times the
+  /// start's impulse scale max(|r_start|, |rho U_start|) (both root-sum-square over rows), > 1.
+  /// The residual is relative to |r|, so impulses grown along a null direction of W (a
+  /// self-equilibrated loop of contact forces) can look converged; measured: a Newton answer
+  /// with |r| 6.7e6 N s after 2.7 N s the step before, relative residual 6.7e-9, whose warm
+  /// start threw a particle out of the box at 5 km/s two steps later (3-grain oedometer).
+  double impulse_growth_limit = 100.0;
   /// Run NLGS (with `fallback`) from the start when Newton fails; false: return the start.
   bool fall_back_to_nlgs = true;
   /// NLGS settings of the fallback (contact_solver.hpp defaults: 500 sweeps, 1e-4 on Quad).
