@@ -38,6 +38,16 @@ output::CsvSeries loading_series() {
                             {"max_overlap", "m"}});
 }
 
+output::CsvSeries fracture_series() {
+  return output::CsvSeries({{"time", "s"},
+                            {"step", "1"},
+                            {"interface", "1"},
+                            {"particle_a", "1"},
+                            {"particle_b", "1"},
+                            {"jumped", "1"},
+                            {"broken_fraction", "1"}});
+}
+
 std::vector<double> previous_frames(const std::optional<Checkpoint>& c) {
   return c ? c->frame_times : std::vector<double>{};
 }
@@ -50,7 +60,8 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
                                       std::optional<Checkpoint> resume_from)
     : s_(scene), sample_(sample), context_(context), stop_(stop),
       resume_from_(std::move(resume_from)), world_(make_world<W>(scene.options)),
-      series_(loading_series()), frames_(context.out_dir / "vtk", previous_frames(resume_from_)) {
+      series_(loading_series()), fractures_(fracture_series()),
+      frames_(context.out_dir / "vtk", previous_frames(resume_from_)) {
   const auto t_build = Clock::now();
   const solver::WorldOptions& wo = s_.options.world;
   const double e = wo.thickness, width = sample_.box_width, H = sample_.settled_height;
@@ -64,6 +75,9 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
   platen_y0_ = world_.position(platen_).y;
   load_.emplace(s_.loading, e, width, world_.mass(platen_) * -wo.gravity.y);
   initial_intact_ = glued_.intact();
+  for (const solver::GluedInterface& g : world_.interfaces()) {
+    fracture_noted_.push_back(g.intact ? 0 : 1);
+  }
   for (const PreparedSample::Particle& p : sample_.particles) {
     double a2 = 0.0; // twice the area (shoelace)
     for (std::size_t i = 0; i < p.vertices.size(); ++i) {
@@ -122,6 +136,27 @@ template <SceneWorld W> void OedometerLoading<W>::record() {
   output_time_ += seconds_since(t0);
 }
 
+template <SceneWorld W> void OedometerLoading<W>::note_fractures(std::int64_t done, bool jumped) {
+  const auto interfaces = world_.interfaces();
+  std::vector<std::size_t> fresh;
+  for (std::size_t k = 0; k < interfaces.size(); ++k) {
+    if (!interfaces[k].intact && !fracture_noted_[k]) fresh.push_back(k);
+  }
+  std::stable_sort(fresh.begin(), fresh.end(), [&](std::size_t a, std::size_t b) {
+    return interfaces[a].broken_at_time < interfaces[b].broken_at_time;
+  });
+  std::size_t broken = broken_count() - fresh.size();
+  for (const std::size_t k : fresh) {
+    fracture_noted_[k] = 1;
+    ++broken;
+    const solver::GluedInterface& g = interfaces[k];
+    fractures_.add_row({g.broken_at_time, static_cast<double>(done), static_cast<double>(k),
+                        static_cast<double>(g.body_a - glued_.first),
+                        static_cast<double>(g.body_b - glued_.first), jumped ? 1.0 : 0.0,
+                        static_cast<double>(broken) / static_cast<double>(initial_intact_)});
+  }
+}
+
 template <SceneWorld W> void OedometerLoading<W>::write_frame() {
   const auto t0 = Clock::now();
   frames_.write(frame_of(world_, sample_, glued_, platen_, s_.material.m, fragments_));
@@ -161,11 +196,13 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
       const std::int64_t k = jump(n_step, total_steps, series_every, frame_every, checkpoint_every);
       if (k == 0) break;
       n_step += k;
+      note_fractures(n_step, /*jumped=*/true);
       if (n_step % series_every == 0 || n_step == total_steps) record();
       if (n_step > replay_until) {
         if ((frame_every > 0 && n_step % frame_every == 0) || n_step == total_steps) write_frame();
         if (checkpoint_every > 0 && n_step % checkpoint_every == 0 && n_step < total_steps) {
           series_.write(dir / "series.csv");
+          fractures_.write(dir / "fractures.csv");
           write_checkpoint(dir, {n_step, world_.state_hash(), frames_.times()});
         }
       }
@@ -195,6 +232,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
     }
     first_fracture_.observe(world_, report);
     const std::int64_t done = n_step + 1;
+    if (report.broken_this_step > 0) note_fractures(done, /*jumped=*/false);
     if (done % series_every == 0 || done == total_steps) record();
     if (replaying) {
       if (done == replay_until) {
@@ -214,6 +252,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
     }
     if (checkpoint_every > 0 && done % checkpoint_every == 0 && done < total_steps) {
       series_.write(dir / "series.csv");
+      fractures_.write(dir / "fractures.csv");
       write_checkpoint(dir, {done, world_.state_hash(), frames_.times()});
     }
     if (context_.interactive) {
@@ -229,6 +268,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
 
   const auto t_out = Clock::now();
   series_.write(dir / "series.csv");
+  fractures_.write(dir / "fractures.csv");
   const output::AssemblyFrame last =
       frame_of(world_, sample_, glued_, platen_, s_.material.m, fragments_);
   output::write_file_atomically(dir / "pictures" / "end.json",
@@ -275,6 +315,16 @@ std::int64_t OedometerLoading<W>::jump(std::int64_t done, std::int64_t total,
     quiet_ready_ = false; // a single step is stepped
     return 0;
   }
+  // The guard of the quiet test at the jump instant itself: never freeze a body faster than
+  // quiet_speed (the detector saw the last step; chained jumps keep the velocities).
+  const double speed = max_speed();
+  if (!(speed < s_.quiet.speed)) {
+    quiet_ready_ = false;
+    quiet_->reset();
+    return 0;
+  }
+  max_speed_at_jump_ = std::max(max_speed_at_jump_, speed);
+  frozen_displacement_ += speed * static_cast<double>(k) * dt;
   const std::size_t broken = world_.advance_at_rest(static_cast<double>(k) * dt);
   ++jumps_;
   steps_jumped_ += k;
@@ -370,7 +420,14 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
   j["event_jump"] = {{"enabled", s_.event_jump},
                      {"jumps", jumps_},
                      {"steps_saved", steps_jumped_},
-                     {"time_jumped_s", static_cast<double>(steps_jumped_) * s_.options.world.dt}};
+                     {"time_jumped_s", static_cast<double>(steps_jumped_) * s_.options.world.dt},
+                     {"max_speed_at_jump", max_speed_at_jump_},
+                     {"frozen_displacement_bound_m", frozen_displacement_}};
+  nlohmann::json first = nlohmann::json::array();
+  for (std::size_t i = 0; i < std::min<std::size_t>(10, fractures_.rows()); ++i) {
+    first.push_back(fractures_.at(i, 0));
+  }
+  j["fractures"] = {{"count", fractures_.rows()}, {"first_times", first}};
   if (const auto factorizations = force_factorizations(world_)) {
     j["force_factorizations"] = *factorizations; // fragments formed + closed-crack sets
   }

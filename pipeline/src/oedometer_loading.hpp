@@ -13,9 +13,10 @@
 // Recorded: a series row every output.interval (strain eps = |U| / H with U the platen's
 // displacement and H the settled height; nu = interfaces broken since the start of loading /
 // interfaces intact at its start), a VTK frame every output.frame_interval, a checkpoint every
-// output.checkpoint_interval and on a stop. Resuming replays the checkpoint's steps silently
-// (no output but the series rows, which are rebuilt) and checks the state hash there.
-// Internal to pipeline/src.
+// output.checkpoint_interval and on a stop; fractures.csv, one row per interface broken in the
+// loading (its time, the loop step, the two particles, nu after it). Resuming replays the
+// checkpoint's steps silently (no output but the series rows, which are rebuilt) and checks the
+// state hash there. Internal to pipeline/src.
 #pragma once
 
 #include <cstdint>
@@ -59,6 +60,10 @@ private:
   double overlap_now();               ///< deepest contact overlap of the last step, m
   void check_inside();                ///< updates outside_max_
   void record();                      ///< one series row
+  /// Rows of fractures.csv for the interfaces broken since the last call, in time order;
+  /// `done`: the loop's steps (stepped and jumped) at the end of the step or jump, `jumped`
+  /// whether they broke inside an event jump.
+  void note_fractures(std::int64_t done, bool jumped);
   void write_frame();
   nlohmann::json summary(std::int64_t steps, bool stopped, double loop_time, double replay_time,
                          double final_output_time) const;
@@ -79,6 +84,8 @@ private:
   double build_time_ = 0.0;   ///< s
 
   output::CsvSeries series_;
+  output::CsvSeries fractures_;      ///< fractures.csv: one row per interface broken in loading
+  std::vector<char> fracture_noted_; ///< per interface: broken before loading or already a row
   output::AssemblyFrameWriter frames_;
   FirstFracture first_fracture_;
   std::size_t fragments_ = 0;
@@ -98,7 +105,11 @@ private:
                     std::int64_t frame_every, std::int64_t checkpoint_every);
   std::optional<solver::QuietDetector> quiet_;
   std::int64_t jumps_ = 0, steps_jumped_ = 0;
-  bool quiet_ready_ = false; ///< the last step ended a quiet window: the next may jump
+  /// Largest speed at a jump's start x the jump's length, summed over the jumps: a bound on how
+  /// far the frozen bodies would have moved at their speed then (m).
+  double frozen_displacement_ = 0.0;
+  double max_speed_at_jump_ = 0.0; ///< m/s, the fastest body at any jump's start
+  bool quiet_ready_ = false;       ///< the last step ended a quiet window: the next may jump
   std::size_t last_contacts_ = 0;
   double output_time_ = 0.0; ///< s spent on output inside the loop
 };
