@@ -64,6 +64,7 @@ OedometerScene read_oedometer_scene(const SceneConfig& config) {
   s.quiet.window = config.positive_or("solver.quiet_window", s.quiet.window, "s");
   s.quiet.force_tolerance =
       config.positive_or("solver.quiet_force_tolerance", s.quiet.force_tolerance, "1");
+  s.quiet.max_slip = config.positive_or("solver.quiet_max_slip", s.quiet.max_slip, "m");
   s.contact_problems_every =
       config.integer_in_or("output.contact_problems_every", 0, 0, 2'000'000'000);
   s.contact_problems_max = config.integer_in_or("output.contact_problems_max", 20, 1, 100'000);

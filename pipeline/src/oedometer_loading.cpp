@@ -224,6 +224,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
     contact_residual_sum_ += report.contact.residual;
     contact_residual_max_ = std::max(contact_residual_max_, report.contact.residual);
     if (report.contact.fell_back) ++newton_fallbacks_;
+    chain_frozen_ = 0.0;
     if (quiet_) {
       // Quiet only with the whole step in the hold (the load constant) and nothing broken.
       const bool held = world_.time() - dt >= s_.loading.ramp_end_time();
@@ -323,8 +324,19 @@ std::int64_t OedometerLoading<W>::jump(std::int64_t done, std::int64_t total,
     quiet_->reset();
     return 0;
   }
+  // And the slip bound: the chain of jumps since the last step freezes the fastest body by at
+  // most quiet_max_slip, however loose quiet_speed is (a moving sample is then stepped).
+  if (speed > 0.0) {
+    const double room = std::max(0.0, s_.quiet.max_slip - chain_frozen_) / (speed * dt);
+    if (room < static_cast<double>(k)) k = static_cast<std::int64_t>(std::floor(room));
+  }
+  if (k < 2) {
+    quiet_ready_ = false;
+    return 0;
+  }
   max_speed_at_jump_ = std::max(max_speed_at_jump_, speed);
   frozen_displacement_ += speed * static_cast<double>(k) * dt;
+  chain_frozen_ += speed * static_cast<double>(k) * dt;
   const std::size_t broken = world_.advance_at_rest(static_cast<double>(k) * dt);
   ++jumps_;
   steps_jumped_ += k;

@@ -109,6 +109,7 @@ private:
   /// far the frozen bodies would have moved at their speed then (m).
   double frozen_displacement_ = 0.0;
   double max_speed_at_jump_ = 0.0; ///< m/s, the fastest body at any jump's start
+  double chain_frozen_ = 0.0;      ///< m, the frozen-displacement bound since the last step
   bool quiet_ready_ = false;       ///< the last step ended a quiet window: the next may jump
   std::size_t last_contacts_ = 0;
   double output_time_ = 0.0; ///< s spent on output inside the loop

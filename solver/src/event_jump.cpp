@@ -17,6 +17,7 @@ void validate(const QuietOptions& o) {
   positive(o.speed, "speed", "m/s");
   positive(o.window, "window", "s");
   positive(o.force_tolerance, "force_tolerance", "(relative)");
+  positive(o.max_slip, "max_slip", "m");
 }
 
 QuietDetector::QuietDetector(const QuietOptions& options) : options_(options) {

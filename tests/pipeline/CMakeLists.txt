@@ -31,3 +31,5 @@ target_compile_definitions(test_run_command PRIVATE FRACTURE_EXE="$<TARGET_FILE:
 add_dependencies(test_run_command fracture)
 target_include_directories(test_run_command PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
 fracture_add_test(test_oedometer_sample SOURCES test_oedometer_sample.cpp LIBS fracture_pipeline LABELS pipeline)
+# The event-driven hold where it must not help (tiny samples, seconds each).
+fracture_add_test(test_event_jump_scene SOURCES test_event_jump_scene.cpp LIBS fracture_pipeline VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS pipeline)

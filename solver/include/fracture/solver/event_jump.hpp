@@ -26,6 +26,10 @@ struct QuietOptions {
   double speed = 1e-5;           ///< m/s: every particle slower than this, > 0
   double window = 0.01;          ///< s: for this long before a jump, > 0
   double force_tolerance = 1e-3; ///< max |F_k(t) - F_k(t - h)| / max |F_k| per step, > 0
+  /// m: the jumps between two steps freeze the bodies by at most this (the fastest body's speed
+  /// at the jump x the jumps' length), > 0. The caller shortens a jump to keep it; a bound that
+  /// holds whatever `speed` lets through (a loose `speed` cannot freeze a body by more).
+  double max_slip = 1e-6;
 };
 
 /// Throws std::invalid_argument naming the first option out of range.
