@@ -33,3 +33,5 @@ target_include_directories(test_run_command PRIVATE ${PROJECT_SOURCE_DIR}/pipeli
 fracture_add_test(test_oedometer_sample SOURCES test_oedometer_sample.cpp LIBS fracture_pipeline LABELS pipeline)
 # The event-driven hold where it must not help (tiny samples, seconds each).
 fracture_add_test(test_event_jump_scene SOURCES test_event_jump_scene.cpp LIBS fracture_pipeline VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS pipeline)
+# The event-driven hold against stepping on the 12-grain scene (about 30 s).
+fracture_add_test(test_event_jump_hold SOURCES test_event_jump_hold.cpp LIBS fracture_pipeline LABELS "pipeline;slow")
