@@ -1,0 +1,182 @@
+#!/usr/bin/python3
+"""Event-driven hold: wall time against the error of nu(t) (docs/event-jump.md).
+
+Runs pipeline/scenes/oedometer_small.toml (12 grains) from ONE deposited sample, newton contact
+solver, hold 500 kPa (23 fractures in 20 s), for --duration seconds:
+  - plain stepping at dt = 2.5e-4 s (the reference), 5e-4 (the scene's), 1e-3, 2e-3 s;
+  - event jumps at dt = 5e-4 s for quiet_speed 1e-7 .. 1e-3 m/s and quiet_window 5 ms, 50 ms.
+The error of a run is max_t |nu(t) - nu_ref(t)| over the series rows (every 0.01 s, on every dt's
+grid), also against plain stepping at the same dt, and the first hold fracture's time error.
+Wall time is summary.timing.loading_s (the deposit is shared and not counted).
+Draws docs/figures/event_jump.png and writes docs/figures/event_jump.md.
+Usage: /usr/bin/python3 studies/event_jump.py [--duration 4] [--jobs 2]
+       [--exe build/pipeline/fracture] [--runs runs/event_jump/study]
+"""
+import argparse
+import csv
+import json
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENE = ROOT / "pipeline" / "scenes" / "oedometer_small.toml"
+HOLD = 0.5e6  # Pa
+RATE = 2.3e6  # Pa/s (the scene's)
+REF_DT = 2.5e-4
+PLAIN_DTS = [5e-4, 1e-3, 2e-3]
+JUMP_DT = 5e-4
+SPEEDS = [1e-7, 1e-6, 1e-5, 1e-4, 1e-3]
+WINDOWS = [0.005, 0.05]
+
+
+def run(exe, out, overrides):
+    args = [exe, "run", str(SCENE), "--out", str(out), "--force"]
+    for o in overrides:
+        args += ["--set", o]
+    with open(str(out) + ".log", "w") as log:
+        subprocess.run(args, check=True, stdout=log, stderr=subprocess.STDOUT)
+    with open(out / "summary.json") as f:
+        summary = json.load(f)
+    with open(out / "series.csv") as f:
+        rows = list(csv.reader(f))
+    header = [h.split(" [")[0] for h in rows[0]]
+    series = {h: [float(r[i]) for r in rows[1:]] for i, h in enumerate(header)}
+    with open(out / "fractures.csv") as f:
+        frows = list(csv.reader(f))[1:]
+    fractures = [float(r[0]) for r in frows]
+    return {"summary": summary, "series": series, "fractures": fractures}
+
+
+def nu_error(a, b):
+    ta, tb = a["series"]["time"], b["series"]["time"]
+    na, nb = a["series"]["broken_fraction"], b["series"]["broken_fraction"]
+    by_time = {round(t, 6): n for t, n in zip(tb, nb)}
+    errs = [abs(n - by_time[round(t, 6)]) for t, n in zip(ta, na) if round(t, 6) in by_time]
+    return max(errs) if errs else float("nan")
+
+
+def first_hold_fracture(r):
+    ramp_end = HOLD / RATE
+    hold = [t for t in r["fractures"] if t >= ramp_end]
+    return hold[0] if hold else float("nan")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--duration", type=float, default=4.0, help="loading duration, s")
+    p.add_argument("--jobs", type=int, default=2)
+    p.add_argument("--exe", default=str(ROOT / "build" / "pipeline" / "fracture"))
+    p.add_argument("--runs", default=str(ROOT / "runs" / "event_jump" / "study"))
+    p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
+    a = p.parse_args()
+    runs = Path(a.runs).resolve()
+    runs.mkdir(parents=True, exist_ok=True)
+    figures = Path(a.figures)
+    common = ["output.pictures=false", "output.frame_interval=0", "output.checkpoint_interval=0",
+              "output.interval=0.01", "solver.contact_solver=newton", f"loading.hold_stress={HOLD!r}"]
+    sample = runs / "sample" / "sample.json"
+    if not sample.exists():
+        print("depositing the sample ...", flush=True)
+        run(a.exe, runs / "sample", common + ["loading.duration=0.001"])
+    loaded = common + [f'sample.load="{sample}"', f"loading.duration={a.duration!r}"]
+
+    jobs = {("plain", REF_DT, None, None): loaded + [f"solver.dt={REF_DT!r}"]}
+    for dt in PLAIN_DTS:
+        jobs[("plain", dt, None, None)] = loaded + [f"solver.dt={dt!r}"]
+    for v in SPEEDS:
+        for w in WINDOWS:
+            jobs[("jump", JUMP_DT, v, w)] = loaded + [f"solver.dt={JUMP_DT!r}", "solver.event_jump=true",
+                                                      f"solver.quiet_speed={v!r}", f"solver.quiet_window={w!r}"]
+
+    def name(key):
+        kind, dt, v, w = key
+        return f"plain_dt{dt:g}" if kind == "plain" else f"jump_v{v:g}_w{w:g}"
+
+    def one(key):
+        print("running", name(key), flush=True)
+        return key, run(a.exe, runs / name(key), jobs[key])
+
+    order = sorted(jobs, key=lambda k: k[1])  # the finest (slowest) first
+    with ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        results = dict(pool.map(one, order))
+
+    ref = results[("plain", REF_DT, None, None)]
+    same_dt = results[("plain", JUMP_DT, None, None)]
+    t_ref = first_hold_fracture(ref)
+    rows = []
+    for key in sorted(results, key=lambda k: (k[0], k[1], k[2] or 0, k[3] or 0)):
+        r = results[key]
+        s = r["summary"]
+        rows.append({
+            "key": key,
+            "wall": s["timing"]["loading_s"],
+            "steps": s["steps"] - s["event_jump"]["steps_saved"],
+            "err_ref": nu_error(r, ref),
+            "err_same": nu_error(r, same_dt) if key[1] == JUMP_DT else float("nan"),
+            "t_first_err": first_hold_fracture(r) - t_ref,
+            "nu": s["final"]["broken_fraction"],
+            "fractures": s["fractures"]["count"],
+            "jumps": s["event_jump"]["jumps"],
+            "frozen": s["event_jump"]["frozen_displacement_bound_m"],
+        })
+
+    figures.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    floor = 1e-5  # an error of 0 drawn here (log axis)
+    plain = [r for r in rows if r["key"][0] == "plain" and r["key"][1] != REF_DT]
+    ax[0].plot([r["wall"] for r in plain], [max(r["err_ref"], floor) for r in plain], "o-", color="k",
+               label="plain stepping (dt labelled)")
+    for r in plain:
+        ax[0].annotate(f"dt={r['key'][1]:g}", (r["wall"], max(r["err_ref"], floor)), fontsize=7)
+    for w, marker in zip(WINDOWS, ["s", "^"]):
+        js = [r for r in rows if r["key"][0] == "jump" and r["key"][3] == w]
+        ax[0].plot([r["wall"] for r in js], [max(r["err_ref"], floor) for r in js], marker + "--",
+                   label=f"event jump, dt=5e-4, window {w:g} s")
+        for r in js:
+            ax[0].annotate(f"{r['key'][2]:g}", (r["wall"], max(r["err_ref"], floor)), fontsize=7)
+    ax[0].set_xscale("log")
+    ax[0].set_yscale("log")
+    ax[0].set_xlabel("loading wall time (s), 2 shared cores")
+    ax[0].set_ylabel(f"max |nu(t) - nu_ref(t)| (ref: plain dt={REF_DT:g}; 1e-5 = 0)")
+    ax[0].set_title("error against cost (jump labels: quiet_speed m/s)")
+    ax[0].legend(fontsize=7)
+    for key, style in [(("plain", REF_DT, None, None), "k-"), (("plain", JUMP_DT, None, None), "b--")]:
+        r = results[key]
+        ax[1].step(r["series"]["time"], r["series"]["broken_fraction"], style, where="post", label=name(key))
+    for key in [("jump", JUMP_DT, 1e-5, 0.005), ("jump", JUMP_DT, 1e-3, 0.005)]:
+        r = results[key]
+        ax[1].step(r["series"]["time"], r["series"]["broken_fraction"], where="post", label=name(key), alpha=0.8)
+    ax[1].set_xlabel("t (s)")
+    ax[1].set_ylabel("nu")
+    ax[1].set_title(f"small scene, newton, hold {HOLD / 1e3:g} kPa")
+    ax[1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(figures / "event_jump.png", dpi=130)
+
+    lines = [f"Small scene (12 grains), newton, hold {HOLD / 1e3:g} kPa, {a.duration:g} s of loading, one sample; "
+             f"reference: plain stepping at dt = {REF_DT:g} s (first hold fracture {t_ref:.6f} s). "
+             "Written by studies/event_jump.py.", "",
+             "| run | dt (s) | quiet_speed (m/s) | quiet_window (s) | steps stepped | jumps | loading wall (s) "
+             "| max nu error vs ref | vs plain same dt | first hold fracture - ref (s) | final nu | fractures "
+             "| frozen bound (m) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        kind, dt, v, w = r["key"]
+        same = "" if r["err_same"] != r["err_same"] else f"{r['err_same']:.4f}"
+        lines.append(
+            f"| {kind} | {dt:g} | {'' if v is None else f'{v:g}'} | {'' if w is None else f'{w:g}'} | {r['steps']} "
+            f"| {r['jumps']} | {r['wall']:.2f} | {r['err_ref']:.4f} | "
+            f"{same} | {r['t_first_err']:+.2e} "
+            f"| {r['nu']:.5f} | {r['fractures']} | {r['frozen']:.2e} |")
+    (figures / "event_jump.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,124 @@
+#!/usr/bin/python3
+"""The long creep hold (pipeline/scenes/oedometer_creep.toml, t / eta = 1000): strain and nu
+against log t, and the fitted creep slopes d strain / d log10 t and d nu / d log10 t over the
+hold from --fit-from seconds to the end.
+
+Runs the scene into --runs unless a completed run is there (`fracture run` with an argument
+list), then draws docs/figures/oedometer_creep.png and writes docs/figures/oedometer_creep.md.
+nu is drawn from fractures.csv (every fracture at its own time), the strain from series.csv.
+Usage: /usr/bin/python3 studies/oedometer_creep.py [--exe build/pipeline/fracture]
+       [--runs runs/oedometer_creep] [--fit-from 1]
+"""
+import argparse
+import csv
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENE = ROOT / "pipeline" / "scenes" / "oedometer_creep.toml"
+
+
+def columns(path):
+    with open(path) as f:
+        rows = list(csv.reader(f))
+    header = [h.split(" [")[0] for h in rows[0]]
+    return {h: np.array([float(r[i]) for r in rows[1:]]) for i, h in enumerate(header)}
+
+
+def completed(run):
+    s = run / "summary.json"
+    if not s.exists():
+        return False
+    with open(s) as f:
+        return bool(json.load(f).get("completed"))
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--exe", default=str(ROOT / "build" / "pipeline" / "fracture"))
+    p.add_argument("--runs", default=str(ROOT / "runs" / "oedometer_creep"))
+    p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
+    p.add_argument("--fit-from", type=float, default=1.0, help="s: the fit's first time")
+    a = p.parse_args()
+    run = Path(a.runs)
+    if not completed(run):
+        subprocess.run([a.exe, "run", str(SCENE), "--out", str(run), "--force", "--set",
+                        "output.pictures=false"], check=True)
+    with open(run / "summary.json") as f:
+        s = json.load(f)
+    series = columns(run / "series.csv")
+    fr = columns(run / "fractures.csv")
+    t, eps = series["time"], series["strain"]
+    ramp_end = s["loading"]["ramp_end_time"]
+    nu0 = float(series["broken_fraction"][0])
+
+    # Fits over the hold from fit_from: strain on the series rows, nu on the fracture instants
+    # (the staircase's steps: nu just after each fracture).
+    fit = t >= a.fit_from
+    slope_eps, icpt_eps = np.polyfit(np.log10(t[fit]), eps[fit], 1)
+    tf, nuf = fr.get("time", np.array([])), fr.get("broken_fraction", np.array([]))
+    in_fit = tf >= a.fit_from
+    if in_fit.sum() >= 2:
+        slope_nu, icpt_nu = np.polyfit(np.log10(tf[in_fit]), nuf[in_fit], 1)
+    else:
+        slope_nu, icpt_nu = float("nan"), float("nan")
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    hold = t > 0
+    ax[0].plot(t[hold], eps[hold], "k-", lw=1, label="strain (series.csv)")
+    xs = np.logspace(math.log10(a.fit_from), math.log10(t[-1]), 50)
+    ax[0].plot(xs, icpt_eps + slope_eps * np.log10(xs), "r--",
+               label=f"fit from {a.fit_from:g} s: {slope_eps:.3g} per decade")
+    ax[0].axvline(ramp_end, color="0.6", lw=0.8, ls=":", label="end of ramp")
+    ax[0].set_xscale("log")
+    ax[0].set_xlabel("t (s)  (eta = 1 s: t / eta)")
+    ax[0].set_ylabel("strain")
+    ax[0].legend(fontsize=7)
+    ts = np.concatenate([[t[1]], tf, [t[-1]]])
+    ns = np.concatenate([[nu0], nuf, [nuf[-1] if len(nuf) else nu0]])
+    ax[1].step(ts, ns, "b-", where="post", lw=1, label="nu (fractures.csv)")
+    if slope_nu == slope_nu:
+        ax[1].plot(xs, icpt_nu + slope_nu * np.log10(xs), "r--",
+                   label=f"fit from {a.fit_from:g} s: {slope_nu:.3g} per decade")
+    ax[1].axvline(ramp_end, color="0.6", lw=0.8, ls=":")
+    ax[1].set_xscale("log")
+    ax[1].set_xlabel("t (s)")
+    ax[1].set_ylabel("nu (broken fraction)")
+    ax[1].legend(fontsize=7)
+    ej = s["event_jump"]
+    fig.suptitle(f"creep hold {s['loading']['hold_stress'] / 1e3:g} kPa, {s['particles']} particles: "
+                 f"{s['steps'] - ej['steps_saved']} of {s['steps']} steps stepped, "
+                 f"{s['timing']['loading_s']:.0f} s of wall time", fontsize=9)
+    fig.tight_layout()
+    figures = Path(a.figures)
+    figures.mkdir(parents=True, exist_ok=True)
+    fig.savefig(figures / "oedometer_creep.png", dpi=130)
+    text = [
+        f"Creep hold (pipeline/scenes/oedometer_creep.toml), {s['loading']['duration']:g} s at "
+        f"{s['loading']['hold_stress'] / 1e3:g} kPa, {s['particles']} particles; written by "
+        "studies/oedometer_creep.py.", "",
+        "| quantity | value |", "|---|---|",
+        f"| d strain / d log10 t (fit from {a.fit_from:g} s) | {slope_eps:.4g} |",
+        f"| d nu / d log10 t (fit over the fractures from {a.fit_from:g} s) | {slope_nu:.4g} |",
+        f"| strain at the end of the ramp / at the end | {np.interp(ramp_end, t, eps):.6g} / {eps[-1]:.6g} |",
+        f"| nu at the start / at the end | {nu0:.5f} / {s['final']['broken_fraction']:.5f} |",
+        f"| fractures in the loading | {s['fractures']['count']} (last at {tf[-1] if len(tf) else float('nan'):.4g} s) |",
+        f"| steps stepped / total | {s['steps'] - ej['steps_saved']} / {s['steps']} ({ej['jumps']} jumps) |",
+        f"| frozen-displacement bound | {ej['frozen_displacement_bound_m']:.3g} m |",
+        f"| newton fallback steps | {s['contact_solver']['newton_fallback_steps']} |",
+        f"| loading wall time | {s['timing']['loading_s']:.1f} s (run: {s['wall_time_s']:.1f} s) |",
+    ]
+    (figures / "oedometer_creep.md").write_text("\n".join(text) + "\n")
+    print("\n".join(text))
+
+
+if __name__ == "__main__":
+    main()
