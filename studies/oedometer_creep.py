@@ -60,16 +60,22 @@ def main():
     ramp_end = s["loading"]["ramp_end_time"]
     nu0 = float(series["broken_fraction"][0])
 
-    # Fits over the hold from fit_from: strain on the series rows, nu on the fracture instants
-    # (the staircase's steps: nu just after each fracture).
-    fit = t >= a.fit_from
-    slope_eps, icpt_eps = np.polyfit(np.log10(t[fit]), eps[fit], 1)
+    # Fits over the hold from fit_from to the end, on 200 log-spaced instants (each decade
+    # weighs the same): the strain interpolated in series.csv, nu the staircase of fractures.csv.
     tf, nuf = fr.get("time", np.array([])), fr.get("broken_fraction", np.array([]))
-    in_fit = tf >= a.fit_from
-    if in_fit.sum() >= 2:
-        slope_nu, icpt_nu = np.polyfit(np.log10(tf[in_fit]), nuf[in_fit], 1)
-    else:
-        slope_nu, icpt_nu = float("nan"), float("nan")
+    grid = np.logspace(math.log10(a.fit_from), math.log10(t[-1]), 200)
+    eps_grid = np.interp(grid, t, eps)
+    idx = np.searchsorted(tf, grid, side="right")
+    nu_grid = np.where(idx > 0, nuf[np.maximum(idx - 1, 0)] if len(nuf) else nu0, nu0)
+    slope_eps, icpt_eps = np.polyfit(np.log10(grid), eps_grid, 1)
+    slope_nu, icpt_nu = np.polyfit(np.log10(grid), nu_grid, 1)
+    decades = {}
+    for lo in range(int(math.floor(math.log10(a.fit_from))), int(math.ceil(math.log10(t[-1])))):
+        sel = (grid >= 10.0**lo) & (grid <= 10.0 ** (lo + 1))
+        if sel.sum() >= 2:
+            decades[f"{10.0**lo:g}-{10.0**(lo + 1):g} s"] = (
+                float(np.interp(10.0 ** (lo + 1), t, eps) - np.interp(10.0**lo, t, eps)),
+                int(((tf >= 10.0**lo) & (tf < 10.0 ** (lo + 1))).sum()))
 
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     hold = t > 0
@@ -81,11 +87,12 @@ def main():
     ax[0].set_xscale("log")
     ax[0].set_xlabel("t (s)  (eta = 1 s: t / eta)")
     ax[0].set_ylabel("strain")
+    ax[0].ticklabel_format(axis="y", useOffset=False)
     ax[0].legend(fontsize=7)
     ts = np.concatenate([[t[1]], tf, [t[-1]]])
     ns = np.concatenate([[nu0], nuf, [nuf[-1] if len(nuf) else nu0]])
     ax[1].step(ts, ns, "b-", where="post", lw=1, label="nu (fractures.csv)")
-    if slope_nu == slope_nu:
+    if True:
         ax[1].plot(xs, icpt_nu + slope_nu * np.log10(xs), "r--",
                    label=f"fit from {a.fit_from:g} s: {slope_nu:.3g} per decade")
     ax[1].axvline(ramp_end, color="0.6", lw=0.8, ls=":")
@@ -107,7 +114,8 @@ def main():
         "studies/oedometer_creep.py.", "",
         "| quantity | value |", "|---|---|",
         f"| d strain / d log10 t (fit from {a.fit_from:g} s) | {slope_eps:.4g} |",
-        f"| d nu / d log10 t (fit over the fractures from {a.fit_from:g} s) | {slope_nu:.4g} |",
+        f"| d nu / d log10 t (fit from {a.fit_from:g} s) | {slope_nu:.4g} |",
+    ] + [f"| decade {k}: strain change, fractures | {v[0]:.3g}, {v[1]} |" for k, v in decades.items()] + [
         f"| strain at the end of the ramp / at the end | {np.interp(ramp_end, t, eps):.6g} / {eps[-1]:.6g} |",
         f"| nu at the start / at the end | {nu0:.5f} / {s['final']['broken_fraction']:.5f} |",
         f"| fractures in the loading | {s['fractures']['count']} (last at {tf[-1] if len(tf) else float('nan'):.4g} s) |",
