@@ -4,12 +4,15 @@
 Runs pipeline/scenes/oedometer_small.toml (12 grains) from ONE deposited sample, newton contact
 solver, hold 500 kPa (23 fractures in 20 s), for --duration seconds:
   - plain stepping at dt = 2.5e-4 s (the reference), 5e-4 (the scene's), 1e-3, 2e-3 s;
-  - event jumps at dt = 5e-4 s for quiet_speed 1e-7 .. 1e-3 m/s and quiet_window 5 ms, 50 ms.
-The error of a run is max_t |nu(t) - nu_ref(t)| over the series rows (every 0.01 s, on every dt's
-grid), also against plain stepping at the same dt, and the first hold fracture's time error.
+  - event jumps at dt = 5e-4 s for quiet_speed 1e-7 .. 1e-1 m/s and quiet_window 2, 10, 50 ms,
+    and two loose runs (quiet_speed 0.1 m/s, force tolerance 1) with and without the slip bound;
+  - event jumps with the default thresholds at dt = 2.5e-4 s and 1e-3 s.
+The errors of a run against the reference: the time mean and the max of |nu(t) - nu_ref(t)| over
+the series rows (every 0.01 s, on every dt's grid), and the largest fracture-time gap (the i-th
+fracture against the reference's i-th); the same against plain stepping at the same dt.
 Wall time is summary.timing.loading_s (the deposit is shared and not counted).
 Draws docs/figures/event_jump.png and writes docs/figures/event_jump.md.
-Usage: /usr/bin/python3 studies/event_jump.py [--duration 4] [--jobs 2]
+Usage: /usr/bin/python3 studies/event_jump.py [--duration 4] [--jobs 2] [--reuse]
        [--exe build/pipeline/fracture] [--runs runs/event_jump/study]
 """
 import argparse
@@ -31,8 +34,11 @@ RATE = 2.3e6  # Pa/s (the scene's)
 REF_DT = 2.5e-4
 PLAIN_DTS = [5e-4, 1e-3, 2e-3]
 JUMP_DT = 5e-4
-SPEEDS = [1e-7, 1e-6, 1e-5, 1e-4, 1e-3]
-WINDOWS = [0.005, 0.05]
+SPEEDS = [1e-7, 1e-5, 1e-3, 1e-1]
+WINDOWS = [0.002, 0.01, 0.05]
+# Loose: quiet_speed 0.1 m/s, force tolerance 100 %, window 2 ms, with the slip bound
+# (solver.quiet_max_slip, default 1e-6 m) and without it (1 m).
+LOOSE = {"loose_bounded": ["solver.quiet_max_slip=1e-6"], "loose_unbounded": ["solver.quiet_max_slip=1.0"]}
 
 
 def run(exe, out, overrides):
@@ -41,6 +47,10 @@ def run(exe, out, overrides):
         args += ["--set", o]
     with open(str(out) + ".log", "w") as log:
         subprocess.run(args, check=True, stdout=log, stderr=subprocess.STDOUT)
+    return load(out)
+
+
+def load(out):
     with open(out / "summary.json") as f:
         summary = json.load(f)
     with open(out / "series.csv") as f:
@@ -61,6 +71,22 @@ def nu_error(a, b):
     return max(errs) if errs else float("nan")
 
 
+def nu_mean_error(a, b):
+    ta, tb = a["series"]["time"], b["series"]["time"]
+    na, nb = a["series"]["broken_fraction"], b["series"]["broken_fraction"]
+    by_time = {round(t, 6): n for t, n in zip(tb, nb)}
+    errs = [abs(n - by_time[round(t, 6)]) for t, n in zip(ta, na) if round(t, 6) in by_time]
+    return sum(errs) / len(errs) if errs else float("nan")
+
+
+def fracture_gap(a, b):
+    """Largest |t_i - t_ref,i| over the fractures both have, s (inf if the counts differ)."""
+    fa, fb = a["fractures"], b["fractures"]
+    if len(fa) != len(fb):
+        return float("inf")
+    return max((abs(x - y) for x, y in zip(fa, fb)), default=0.0)
+
+
 def first_hold_fracture(r):
     ramp_end = HOLD / RATE
     hold = [t for t in r["fractures"] if t >= ramp_end]
@@ -73,6 +99,7 @@ def main():
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--exe", default=str(ROOT / "build" / "pipeline" / "fracture"))
     p.add_argument("--runs", default=str(ROOT / "runs" / "event_jump" / "study"))
+    p.add_argument("--reuse", action="store_true", help="keep completed runs of the same overrides")
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     a = p.parse_args()
     runs = Path(a.runs).resolve()
@@ -89,6 +116,12 @@ def main():
     jobs = {("plain", REF_DT, None, None): loaded + [f"solver.dt={REF_DT!r}"]}
     for dt in PLAIN_DTS:
         jobs[("plain", dt, None, None)] = loaded + [f"solver.dt={dt!r}"]
+    for label, extra in LOOSE.items():
+        jobs[(label, JUMP_DT, 0.1, 0.002)] = loaded + [
+            f"solver.dt={JUMP_DT!r}", "solver.event_jump=true", "solver.quiet_speed=0.1",
+            "solver.quiet_window=0.002", "solver.quiet_force_tolerance=1"] + extra
+    for dt in [REF_DT, 1e-3]:  # the jump at other steps, default thresholds
+        jobs[("jump_dt", dt, 1e-5, 0.01)] = loaded + [f"solver.dt={dt!r}", "solver.event_jump=true"]
     for v in SPEEDS:
         for w in WINDOWS:
             jobs[("jump", JUMP_DT, v, w)] = loaded + [f"solver.dt={JUMP_DT!r}", "solver.event_jump=true",
@@ -96,9 +129,19 @@ def main():
 
     def name(key):
         kind, dt, v, w = key
-        return f"plain_dt{dt:g}" if kind == "plain" else f"jump_v{v:g}_w{w:g}"
+        if kind == "plain":
+            return f"plain_dt{dt:g}"
+        if kind == "jump_dt":
+            return f"jump_dt{dt:g}"
+        return f"jump_v{v:g}_w{w:g}" if kind == "jump" else kind
 
     def one(key):
+        out = runs / name(key)
+        if a.reuse and (out / "summary.json").exists() and (out / "fractures.csv").exists():
+            with open(out / "run.json") as f:
+                if json.load(f).get("overrides") == jobs[key]:
+                    print("reusing", name(key), flush=True)
+                    return key, load(out)
         print("running", name(key), flush=True)
         return key, run(a.exe, runs / name(key), jobs[key])
 
@@ -119,6 +162,9 @@ def main():
             "steps": s["steps"] - s["event_jump"]["steps_saved"],
             "err_ref": nu_error(r, ref),
             "err_same": nu_error(r, same_dt) if key[1] == JUMP_DT else float("nan"),
+            "mean_ref": nu_mean_error(r, ref),
+            "gap_ref": fracture_gap(r, ref),
+            "gap_same": fracture_gap(r, same_dt) if key[1] == JUMP_DT else float("nan"),
             "t_first_err": first_hold_fracture(r) - t_ref,
             "nu": s["final"]["broken_fraction"],
             "fractures": s["fractures"]["count"],
@@ -127,52 +173,69 @@ def main():
         })
 
     figures.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
-    floor = 1e-5  # an error of 0 drawn here (log axis)
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.4))
+    floors = {"mean_ref": 1e-8, "gap_ref": 1e-7}  # an error of 0 drawn there (log axes)
+    titles = {"mean_ref": "time mean of |nu(t) - nu_ref(t)|", "gap_ref": "largest fracture-time gap to ref (s)"}
     plain = [r for r in rows if r["key"][0] == "plain" and r["key"][1] != REF_DT]
-    ax[0].plot([r["wall"] for r in plain], [max(r["err_ref"], floor) for r in plain], "o-", color="k",
-               label="plain stepping (dt labelled)")
-    for r in plain:
-        ax[0].annotate(f"dt={r['key'][1]:g}", (r["wall"], max(r["err_ref"], floor)), fontsize=7)
-    for w, marker in zip(WINDOWS, ["s", "^"]):
-        js = [r for r in rows if r["key"][0] == "jump" and r["key"][3] == w]
-        ax[0].plot([r["wall"] for r in js], [max(r["err_ref"], floor) for r in js], marker + "--",
-                   label=f"event jump, dt=5e-4, window {w:g} s")
-        for r in js:
-            ax[0].annotate(f"{r['key'][2]:g}", (r["wall"], max(r["err_ref"], floor)), fontsize=7)
-    ax[0].set_xscale("log")
-    ax[0].set_yscale("log")
-    ax[0].set_xlabel("loading wall time (s), 2 shared cores")
-    ax[0].set_ylabel(f"max |nu(t) - nu_ref(t)| (ref: plain dt={REF_DT:g}; 1e-5 = 0)")
-    ax[0].set_title("error against cost (jump labels: quiet_speed m/s)")
-    ax[0].legend(fontsize=7)
+    for panel, metric in enumerate(["mean_ref", "gap_ref"]):
+        f = floors[metric]
+
+        def y(r):
+            v = r[metric]
+            return f if v == 0 else (1.0 if v == float("inf") else max(v, f))
+
+        ax[panel].plot([r["wall"] for r in plain], [y(r) for r in plain], "o-", color="k", label="plain stepping")
+        for r in plain:
+            ax[panel].annotate(f"dt={r['key'][1]:g}", (r["wall"], y(r)), fontsize=7)
+        for w, marker in zip(WINDOWS, ["s", "^", "v"]):
+            js = [r for r in rows if r["key"][0] == "jump" and r["key"][3] == w]
+            ax[panel].plot([r["wall"] for r in js], [y(r) for r in js], marker + "--",
+                           label=f"event jump, dt=5e-4, window {w:g} s")
+        jd = [r for r in rows if r["key"][0] == "jump_dt"]
+        ax[panel].plot([r["wall"] for r in jd], [y(r) for r in jd], "D", color="m",
+                       label="event jump at dt = 2.5e-4, 1e-3 (defaults)")
+        for r in jd:
+            ax[panel].annotate(f"jump dt={r['key'][1]:g}", (r["wall"], y(r)), fontsize=7, color="m")
+        for r in rows:
+            if r["key"][0].startswith("loose"):
+                ax[panel].plot([r["wall"]], [y(r)], "rx" if "unbounded" in r["key"][0] else "r+", ms=9,
+                               label=r["key"][0].replace("_", " ") + " (v 0.1, tol 1)")
+        ax[panel].set_xscale("log")
+        ax[panel].set_yscale("log")
+        ax[panel].set_xlabel("loading wall time (s), 2 shared cores")
+        ax[panel].set_ylabel(titles[metric] + f"; {f:g} = 0")
+        ax[panel].set_title(f"vs plain dt={REF_DT:g} (quiet_speed 1e-7 .. 0.1 m/s: the same points)", fontsize=9)
+    ax[0].legend(fontsize=6, loc="upper left")
     for key, style in [(("plain", REF_DT, None, None), "k-"), (("plain", JUMP_DT, None, None), "b--")]:
         r = results[key]
-        ax[1].step(r["series"]["time"], r["series"]["broken_fraction"], style, where="post", label=name(key))
-    for key in [("jump", JUMP_DT, 1e-5, 0.005), ("jump", JUMP_DT, 1e-3, 0.005)]:
+        ax[2].step(r["series"]["time"], r["series"]["broken_fraction"], style, where="post", label=name(key))
+    for key in [("jump", JUMP_DT, 1e-5, 0.01), ("loose_unbounded", JUMP_DT, 0.1, 0.002)]:
         r = results[key]
-        ax[1].step(r["series"]["time"], r["series"]["broken_fraction"], where="post", label=name(key), alpha=0.8)
-    ax[1].set_xlabel("t (s)")
-    ax[1].set_ylabel("nu")
-    ax[1].set_title(f"small scene, newton, hold {HOLD / 1e3:g} kPa")
-    ax[1].legend(fontsize=7)
+        ax[2].step(r["series"]["time"], r["series"]["broken_fraction"], where="post", label=name(key), alpha=0.8)
+    ax[2].set_xlabel("t (s)")
+    ax[2].set_ylabel("nu")
+    ax[2].set_title(f"small scene, newton, hold {HOLD / 1e3:g} kPa", fontsize=9)
+    ax[2].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(figures / "event_jump.png", dpi=130)
 
+    def g(v, fmt):
+        return "" if v != v else ("differs" if v == float("inf") else format(v, fmt))
+
     lines = [f"Small scene (12 grains), newton, hold {HOLD / 1e3:g} kPa, {a.duration:g} s of loading, one sample; "
              f"reference: plain stepping at dt = {REF_DT:g} s (first hold fracture {t_ref:.6f} s). "
+             "Fracture-time gap: largest |t_i - t_ref,i| over the i-th fractures ('differs': another count). "
              "Written by studies/event_jump.py.", "",
              "| run | dt (s) | quiet_speed (m/s) | quiet_window (s) | steps stepped | jumps | loading wall (s) "
-             "| max nu error vs ref | vs plain same dt | first hold fracture - ref (s) | final nu | fractures "
-             "| frozen bound (m) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| mean nu error vs ref | max nu error vs ref | fracture gap vs ref (s) | fracture gap vs plain same dt (s) "
+             "| final nu | fractures | frozen bound (m) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         kind, dt, v, w = r["key"]
-        same = "" if r["err_same"] != r["err_same"] else f"{r['err_same']:.4f}"
         lines.append(
             f"| {kind} | {dt:g} | {'' if v is None else f'{v:g}'} | {'' if w is None else f'{w:g}'} | {r['steps']} "
-            f"| {r['jumps']} | {r['wall']:.2f} | {r['err_ref']:.4f} | "
-            f"{same} | {r['t_first_err']:+.2e} "
+            f"| {r['jumps']} | {r['wall']:.2f} | {g(r['mean_ref'], '.2e')} | {g(r['err_ref'], '.5f')} "
+            f"| {g(r['gap_ref'], '.2e')} | {g(r['gap_same'], '.2e')} "
             f"| {r['nu']:.5f} | {r['fractures']} | {r['frozen']:.2e} |")
     (figures / "event_jump.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -499,6 +499,8 @@ TEST(OedometerErrors, ContactSolverEventJumpAndExportKeysRefuseBadValues) {
            {"solver.quiet_speed=-1e-5", "solver.quiet_speed"},
            {"solver.quiet_window=inf", "solver.quiet_window"},
            {"solver.quiet_force_tolerance=0", "solver.quiet_force_tolerance"},
+           {"solver.quiet_max_slip=0", "solver.quiet_max_slip"},
+           {"solver.quiet_max_slip=nan", "solver.quiet_max_slip"},
            {"output.contact_problems_every=-1", "output.contact_problems_every"},
            {"output.contact_problems_every=1e300", "output.contact_problems_every"},
            {"output.contact_problems_max=0", "output.contact_problems_max"}}) {
