@@ -133,7 +133,7 @@ TEST_F(EventJumpScene, ASampleThatNeverComesToRestNeverJumpsAndIsTheSteppedRun) 
 
 // (b) quiet_speed = 1 m/s and a force tolerance of 100 %: a collapsing sample passes the quiet
 // test while it moves. With the slip bound removed (quiet_max_slip = 1 m) the jumps freeze
-// bodies moving at up to ~0.5 m/s; with the default bound (1e-6 m) every chain of jumps between
+// bodies moving at up to ~0.8 m/s; with the default bound (1e-6 m) every chain of jumps between
 // two steps freezes the fastest body by at most 1 um, and the fastest body at any jump is still
 // below quiet_speed (the guard at the jump instant).
 TEST_F(EventJumpScene, ALooseThresholdFreezesMovingBodiesOnlyUpToTheSlipBound) {
