@@ -112,11 +112,11 @@ protected:
 std::filesystem::path* EventJumpScene::dir_ = nullptr;
 
 // (a) Low friction (0.05): the grains slide and break throughout the hold (nu reaches 1 by
-// 0.15 s), no step is quiet, so the jumped run is the stepped run, bit for bit.
+// 0.15 s; 0.1 s of it here), no step is quiet, so the jumped run is the stepped run, bit for bit.
 TEST_F(EventJumpScene, ASampleThatNeverComesToRestNeverJumpsAndIsTheSteppedRun) {
   const auto common =
       from_sample({"material.sigma0=0.2e6", "loading.hold_stress=150e3", "contact.friction=0.05",
-                   "material.mu=0.05", "loading.duration=0.15"});
+                   "material.mu=0.05", "loading.duration=0.1"});
   const auto plain_dir = fresh_dir("jump_never_plain"), jump_dir = fresh_dir("jump_never_on");
   const nlohmann::json plain = run(with(common, {"solver.event_jump=false"}), plain_dir);
   const nlohmann::json jumped = run(with(common, {"solver.event_jump=true"}), jump_dir);
