@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include <unistd.h>
@@ -194,6 +195,32 @@ TEST_F(OedometerRun, SeriesHasUnitsAndThePhysicsOfRampAndHold) {
   EXPECT_EQ(s.rows.back()[nu], (*summary_)["final"]["broken_fraction"].get<double>());
 }
 
+// fractures.csv: one row per interface broken in the loading, in time order, each nu the
+// series' nu at the end; as many as the summary counts, the first ten times in the summary.
+TEST_F(OedometerRun, FracturesFileListsEveryFractureInTimeOrder) {
+  const Series f = read_series(*dir_ / "fractures.csv");
+  const std::vector<std::string> expected = {
+      "time [s]",       "step [1]",   "interface [1]",      "particle_a [1]",
+      "particle_b [1]", "jumped [1]", "broken_fraction [1]"};
+  EXPECT_EQ(f.header, expected);
+  const nlohmann::json& s = *summary_;
+  ASSERT_EQ(f.rows.size(), s["fractures"]["count"].get<std::size_t>());
+  ASSERT_GT(f.rows.size(), 10u);
+  const int initial = s["interfaces_initial"].get<int>();
+  std::set<int> seen;
+  for (std::size_t r = 0; r < f.rows.size(); ++r) {
+    if (r > 0) EXPECT_GE(f.rows[r][0], f.rows[r - 1][0]) << "row " << r;
+    EXPECT_GT(f.rows[r][0], 0.0);
+    EXPECT_LE(f.rows[r][0], 0.5 + 1e-9);
+    EXPECT_EQ(f.rows[r][5], 0.0) << "no event jump in this run";
+    EXPECT_NEAR(f.rows[r][6], static_cast<double>(r + 1) / initial, 1e-12);
+    EXPECT_TRUE(seen.insert(static_cast<int>(f.rows[r][2])).second) << "an interface twice";
+    if (r < 10) EXPECT_EQ(f.rows[r][0], s["fractures"]["first_times"][r].get<double>());
+  }
+  EXPECT_EQ(f.rows.front()[0], s["first_fracture_time"].get<double>());
+  EXPECT_DOUBLE_EQ(f.rows.back()[6], s["final"]["broken_fraction"].get<double>());
+}
+
 TEST_F(OedometerRun, MassIsConservedAndNoParticleLeavesTheBox) {
   const nlohmann::json& s = *summary_;
   EXPECT_NEAR(s["mass_final_kg"].get<double>(), s["mass_initial_kg"].get<double>(),
@@ -324,6 +351,7 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
   EXPECT_EQ(resumed["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
   EXPECT_EQ(resumed["final"]["broken_fraction"], (*summary_)["final"]["broken_fraction"]);
   EXPECT_EQ(read_text(dir / "series.csv"), read_text(*dir_ / "series.csv"));
+  EXPECT_EQ(read_text(dir / "fractures.csv"), read_text(*dir_ / "fractures.csv"));
   EXPECT_EQ(resumed["vtk_frames"], (*summary_)["vtk_frames"]);
   std::filesystem::remove_all(dir);
 }
@@ -366,6 +394,7 @@ TEST(OedometerEventJump, AgreesWithSteppingAndResumesToTheSameBits) {
   EXPECT_TRUE(resumed["completed"].get<bool>());
   EXPECT_EQ(resumed["final"]["state_hash"], jumped["final"]["state_hash"]);
   EXPECT_EQ(read_text(resume_dir / "series.csv"), read_text(jump_dir / "series.csv"));
+  EXPECT_EQ(read_text(resume_dir / "fractures.csv"), read_text(jump_dir / "fractures.csv"));
   for (const auto& d : {base, plain_dir, jump_dir, resume_dir}) std::filesystem::remove_all(d);
 }
 
