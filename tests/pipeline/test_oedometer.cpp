@@ -209,13 +209,17 @@ TEST_F(OedometerRun, FracturesFileListsEveryFractureInTimeOrder) {
   const int initial = s["interfaces_initial"].get<int>();
   std::set<int> seen;
   for (std::size_t r = 0; r < f.rows.size(); ++r) {
-    if (r > 0) EXPECT_GE(f.rows[r][0], f.rows[r - 1][0]) << "row " << r;
+    if (r > 0) {
+      EXPECT_GE(f.rows[r][0], f.rows[r - 1][0]) << "row " << r;
+    }
     EXPECT_GT(f.rows[r][0], 0.0);
     EXPECT_LE(f.rows[r][0], 0.5 + 1e-9);
     EXPECT_EQ(f.rows[r][5], 0.0) << "no event jump in this run";
     EXPECT_NEAR(f.rows[r][6], static_cast<double>(r + 1) / initial, 1e-12);
     EXPECT_TRUE(seen.insert(static_cast<int>(f.rows[r][2])).second) << "an interface twice";
-    if (r < 10) EXPECT_EQ(f.rows[r][0], s["fractures"]["first_times"][r].get<double>());
+    if (r < 10) {
+      EXPECT_EQ(f.rows[r][0], s["fractures"]["first_times"][r].get<double>());
+    }
   }
   EXPECT_EQ(f.rows.front()[0], s["first_fracture_time"].get<double>());
   EXPECT_DOUBLE_EQ(f.rows.back()[6], s["final"]["broken_fraction"].get<double>());
