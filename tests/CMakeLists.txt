@@ -14,7 +14,10 @@ function(fracture_add_test name)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
   else()
-    gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+    # A list-valued property must reach the discovery script with its ';' escaped, or every
+    # label after the first is dropped (test_grain_crush_scene's "slow" was, until 2026-12-16).
+    string(REPLACE ";" "\\;" labels "${ARG_LABELS}")
+    gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
   endif()
 endfunction()
 

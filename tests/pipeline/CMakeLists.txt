@@ -43,3 +43,7 @@ add_dependencies(test_box_escape fracture)
 # (ONE_PROCESS: add_test keeps both labels; gtest_discover_tests drops all but the first, so the
 # "slow" of test_grain_crush_scene above does not reach ctest -L slow.)
 fracture_add_test(test_twins_scene SOURCES test_twins_scene.cpp LIBS fracture_pipeline LABELS "pipeline;slow" ONE_PROCESS)
+# The event-driven hold where it must not help (tiny samples, seconds each).
+fracture_add_test(test_event_jump_scene SOURCES test_event_jump_scene.cpp LIBS fracture_pipeline VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS pipeline)
+# The event-driven hold against stepping on the 12-grain scene (about 30 s).
+fracture_add_test(test_event_jump_hold SOURCES test_event_jump_hold.cpp LIBS fracture_pipeline LABELS "pipeline;slow")
