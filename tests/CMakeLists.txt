@@ -14,10 +14,13 @@ function(fracture_add_test name)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
   else()
-    # A list-valued property must reach the discovery script with its ';' escaped, or every
-    # label after the first is dropped (test_grain_crush_scene's "slow" was, until 2026-12-16).
-    string(REPLACE ";" "\\;" labels "${ARG_LABELS}")
-    gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+    # gtest_discover_tests passes PROPERTIES through a POST_BUILD command line, where a list
+    # loses its separators (LABELS "pipeline;slow" became LABELS pipeline, slow a stray word:
+    # test_grain_crush_scene's "slow" never reached ctest until 2026-12-16). So the labels are
+    # joined into one, "pipeline-slow": ctest -L / -LE take regular expressions, and both
+    # -L pipeline and -LE slow select it.
+    list(JOIN ARG_LABELS "-" label)
+    gtest_discover_tests(${name} PROPERTIES LABELS "${label}" DISCOVERY_TIMEOUT 60)
   endif()
 endfunction()
 

@@ -59,18 +59,14 @@ private:
   double platen_displacement() const; ///< m, downwards positive
   double overlap_now();               ///< deepest contact overlap of the last step, m
   void check_inside();                ///< updates outside_max_
-<<<<<<< HEAD
   /// Throws std::runtime_error (after writing series.csv) naming a particle or the platen that
   /// left the box by more than its width, or whose velocity is not finite, after `step` steps.
   void check_escape(std::int64_t step);
   void record(); ///< one series row
-=======
-  void record();                      ///< one series row
   /// Rows of fractures.csv for the interfaces broken since the last call, in time order;
   /// `done`: the loop's steps (stepped and jumped) at the end of the step or jump, `jumped`
   /// whether they broke inside an event jump.
   void note_fractures(std::int64_t done, bool jumped);
->>>>>>> jump
   void write_frame();
   nlohmann::json summary(std::int64_t steps, bool stopped, double loop_time, double replay_time,
                          double final_output_time) const;
