@@ -119,6 +119,10 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
       config.choice_or("solver.contact_solver", "nlgs", {"nlgs", "newton"}));
   options.world.newton.tolerance =
       config.positive_or("solver.newton_tolerance", options.world.newton.tolerance, "1");
+  // Above 1 (an answer may outgrow its start); 1e300 switches the guard off (tests only).
+  options.world.newton.impulse_growth_limit =
+      config.number_in_or("solver.newton_impulse_growth_limit",
+                          options.world.newton.impulse_growth_limit, 1.0 + 1e-9, 1e300, "1");
 }
 
 double read_compliance(const SceneConfig& config, SolverMethod method) {
@@ -175,7 +179,8 @@ nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
       {"solver.hinges", o.hinges == solver::HingePolicy::joint ? "joint" : "rigid"},
       {"solver.contact_solver",
        o.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs" : "newton"},
-      {"solver.newton_tolerance", o.world.newton.tolerance}};
+      {"solver.newton_tolerance", o.world.newton.tolerance},
+      {"solver.newton_impulse_growth_limit", o.world.newton.impulse_growth_limit}};
 }
 
 nlohmann::json merged(std::initializer_list<nlohmann::json> parts) {

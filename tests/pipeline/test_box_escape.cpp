@@ -10,6 +10,7 @@
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <limits>
 #include <string>
@@ -73,8 +74,10 @@ TEST(BoxEscape, ANonFiniteVelocityIsNamedAsSuch) {
 // at the step where the particle leaves, naming it, and keeps the series up to there. If a
 // change of the Newton solver or the event jump makes this run sound, the test fails on the exit
 // status and needs another provoking scene (or only the crafted states above).
-TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
-  const auto dir = test_support::fresh_dir("box_escape");
+// The run that threw a particle out before the Newton solver's impulse-growth guard existed:
+// with the guard switched off (solver.newton_impulse_growth_limit = 1e300) it still does, and
+// the escape check stops it; with the default guard the same run stays in the box.
+ProcessResult run_three_grain_newton(const std::filesystem::path& dir, const char* growth_limit) {
   const std::string scene =
       std::string(FRACTURE_SOURCE_DIR) + "/pipeline/scenes/oedometer_small.toml";
   std::vector<std::string> args = {FRACTURE_EXE, "run", scene, "--out", (dir / "run").string()};
@@ -87,7 +90,14 @@ TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
     args.push_back("--set");
     args.push_back(kv);
   }
-  const ProcessResult r = run_process(args, dir / "log.txt");
+  args.push_back("--set");
+  args.push_back(std::string("solver.newton_impulse_growth_limit=") + growth_limit);
+  return run_process(args, dir / "log.txt");
+}
+
+TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
+  const auto dir = test_support::fresh_dir("box_escape");
+  const ProcessResult r = run_three_grain_newton(dir, "1e300");
   const std::string log = test_support::slurp(dir / "log.txt");
   EXPECT_EQ(r.exit_code, 1) << log;
   for (const char* part : {"fracture: error: particle 0 (body 3) left the box at step 1340",
@@ -100,6 +110,17 @@ TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
   const std::size_t last = series.rfind('\n', series.size() - 2) + 1;
   EXPECT_NEAR(std::stod(series.substr(last)), 0.66, 1e-6) << series.substr(last);
   EXPECT_FALSE(std::filesystem::exists(dir / "run" / "summary.json"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(BoxEscape, TheImpulseGrowthGuardKeepsTheSameRunInTheBox) {
+  const auto dir = test_support::fresh_dir("box_guard");
+  const ProcessResult r = run_three_grain_newton(dir, "100");
+  const std::string log = test_support::slurp(dir / "log.txt");
+  ASSERT_EQ(r.exit_code, 0) << log;
+  const nlohmann::json s = nlohmann::json::parse(test_support::slurp(dir / "run" / "summary.json"));
+  EXPECT_LT(s["max_outside_box_m"].get<double>(), 0.01); // the box is 0.13 m wide
+  EXPECT_GT(s["contact_solver"]["newton_fallback_steps"].get<int>(), 0);
   std::filesystem::remove_all(dir);
 }
 
