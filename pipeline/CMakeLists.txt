@@ -23,6 +23,8 @@ add_library(fracture_pipeline
   src/glued_particles.cpp
   src/platen_loading.cpp
   src/child_process.cpp
+  src/contact_problem_file.cpp
+  src/contact_solve_command.cpp
 )
 target_include_directories(fracture_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fracture_pipeline

@@ -18,6 +18,109 @@ namespace {
   throw std::runtime_error("FCLib file " + path.string() + ": " + what);
 }
 
+void check_rows(const FclibRows& r, int contacts, const std::filesystem::path& path) {
+  const std::size_t n = r.rows(), nb = r.bodies();
+  if (r.body_b.size() != n || r.kind.size() != n) fail(path, "/fracture_rows: ragged row fields");
+  for (std::size_t f = 0; f < r.row.size(); ++f) {
+    if (r.row[f].size() != n) {
+      fail(path, std::string("/fracture_rows/") + kFclibRowFields[f] + " has " +
+                     std::to_string(r.row[f].size()) + " entries, expected " + std::to_string(n));
+    }
+  }
+  for (std::size_t f = 0; f < r.body.size(); ++f) {
+    if (r.body[f].size() != nb) {
+      fail(path, std::string("/fracture_rows/") + kFclibBodyFields[f] + " has " +
+                     std::to_string(r.body[f].size()) + " entries, expected " + std::to_string(nb));
+    }
+  }
+  std::size_t contact_rows = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (r.body_a[k] < 0 || r.body_b[k] < 0 || static_cast<std::size_t>(r.body_a[k]) >= nb ||
+        static_cast<std::size_t>(r.body_b[k]) >= nb) {
+      fail(path, "/fracture_rows: row " + std::to_string(k) + " names a body outside [0, " +
+                     std::to_string(nb) + ")");
+    }
+    if (r.kind[k] != 0 && r.kind[k] != 1) {
+      fail(path, "/fracture_rows: row " + std::to_string(k) + " has kind " +
+                     std::to_string(r.kind[k]) + " (0 contact, 1 interface)");
+    }
+    contact_rows += r.kind[k] == 0 ? 1 : 0;
+  }
+  if (contact_rows != static_cast<std::size_t>(contacts)) {
+    fail(path, "/fracture_rows has " + std::to_string(contact_rows) +
+                   " contact rows, /fclib_local " + std::to_string(contacts) + " contacts");
+  }
+}
+
+// Closes an HDF5 handle on scope exit.
+struct Handle {
+  hid_t id;
+  herr_t (*close)(hid_t);
+  ~Handle() {
+    if (id >= 0) close(id);
+  }
+};
+
+template <class T>
+void write_dataset(hid_t group, const char* name, const std::vector<T>& values, hid_t type,
+                   const std::filesystem::path& path) {
+  const hsize_t dims[1] = {values.size()};
+  const Handle space{H5Screate_simple(1, dims, nullptr), H5Sclose};
+  const Handle set{H5Dcreate2(group, name, type, space.id, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                   H5Dclose};
+  if (space.id < 0 || set.id < 0) fail(path, std::string("creating /fracture_rows/") + name);
+  if (!values.empty() && H5Dwrite(set.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+    fail(path, std::string("writing /fracture_rows/") + name);
+}
+
+template <class T>
+std::vector<T> read_dataset(hid_t group, const char* name, hid_t type,
+                            const std::filesystem::path& path) {
+  if (H5Lexists(group, name, H5P_DEFAULT) <= 0)
+    fail(path, std::string("no /fracture_rows/") + name);
+  const Handle set{H5Dopen2(group, name, H5P_DEFAULT), H5Dclose};
+  const Handle space{set.id >= 0 ? H5Dget_space(set.id) : -1, H5Sclose};
+  if (set.id < 0 || space.id < 0 || H5Sget_simple_extent_ndims(space.id) != 1)
+    fail(path, std::string("/fracture_rows/") + name + " is not a 1D dataset");
+  const hssize_t n = H5Sget_simple_extent_npoints(space.id);
+  if (n < 0) fail(path, std::string("/fracture_rows/") + name + " is unreadable");
+  std::vector<T> out(static_cast<std::size_t>(n));
+  if (n > 0 && H5Dread(set.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+    fail(path, std::string("reading /fracture_rows/") + name);
+  return out;
+}
+
+void write_rows(const std::filesystem::path& file, const FclibRows& r,
+                const std::filesystem::path& path) {
+  const Handle f{H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose};
+  if (f.id < 0) fail(path, "reopening to write /fracture_rows");
+  const Handle g{H5Gcreate2(f.id, "/fracture_rows", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                 H5Gclose};
+  if (g.id < 0) fail(path, "creating /fracture_rows");
+  write_dataset(g.id, "body_a", r.body_a, H5T_NATIVE_INT64, path);
+  write_dataset(g.id, "body_b", r.body_b, H5T_NATIVE_INT64, path);
+  write_dataset(g.id, "kind", r.kind, H5T_NATIVE_INT64, path);
+  for (std::size_t k = 0; k < r.row.size(); ++k)
+    write_dataset(g.id, kFclibRowFields[k], r.row[k], H5T_NATIVE_DOUBLE, path);
+  for (std::size_t k = 0; k < r.body.size(); ++k)
+    write_dataset(g.id, kFclibBodyFields[k], r.body[k], H5T_NATIVE_DOUBLE, path);
+}
+
+FclibRows read_rows(const std::filesystem::path& path) {
+  const Handle f{H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
+  const Handle g{f.id >= 0 ? H5Gopen2(f.id, "/fracture_rows", H5P_DEFAULT) : -1, H5Gclose};
+  if (g.id < 0) fail(path, "cannot open /fracture_rows");
+  FclibRows r;
+  r.body_a = read_dataset<std::int64_t>(g.id, "body_a", H5T_NATIVE_INT64, path);
+  r.body_b = read_dataset<std::int64_t>(g.id, "body_b", H5T_NATIVE_INT64, path);
+  r.kind = read_dataset<std::int64_t>(g.id, "kind", H5T_NATIVE_INT64, path);
+  for (std::size_t k = 0; k < r.row.size(); ++k)
+    r.row[k] = read_dataset<double>(g.id, kFclibRowFields[k], H5T_NATIVE_DOUBLE, path);
+  for (std::size_t k = 0; k < r.body.size(); ++k)
+    r.body[k] = read_dataset<double>(g.id, kFclibBodyFields[k], H5T_NATIVE_DOUBLE, path);
+  return r;
+}
+
 void check(const FclibLocal& p, const std::filesystem::path& path) {
   const auto m = static_cast<std::size_t>(2 * p.contacts);
   if (p.contacts < 0 || p.column_start.size() != m + 1 || p.q.size() != m ||
@@ -29,6 +132,7 @@ void check(const FclibLocal& p, const std::filesystem::path& path) {
       (!p.solution_r.empty() && (p.solution_r.size() != m || p.solution_u.size() != m))) {
     fail(path, "guess or solution of the wrong size");
   }
+  if (p.rows) check_rows(*p.rows, p.contacts, path);
 }
 
 // FCLib takes non-const pointers; it only reads through them when writing.
@@ -42,7 +146,7 @@ char* text(const std::string& s) {
 // Which top-level groups an HDF5 file has. FCLib's readers end the process (exit) when a group
 // they look for is missing or the file is not HDF5, so every read is guarded by this first.
 struct Groups {
-  bool hdf5 = false, local = false, solution = false, guesses = false;
+  bool hdf5 = false, local = false, solution = false, guesses = false, rows = false;
 };
 
 Groups groups_of(const std::filesystem::path& path) {
@@ -57,6 +161,7 @@ Groups groups_of(const std::filesystem::path& path) {
             H5Lexists(file, "/fclib_local/vectors", H5P_DEFAULT) > 0;
   g.solution = H5Lexists(file, "/solution", H5P_DEFAULT) > 0;
   g.guesses = H5Lexists(file, "/guesses", H5P_DEFAULT) > 0;
+  g.rows = H5Lexists(file, "/fracture_rows", H5P_DEFAULT) > 0;
   H5Fclose(file);
   return g;
 }
@@ -94,6 +199,7 @@ void write_fclib_local(const std::filesystem::path& path, const FclibLocal& p) {
       fclib_solution g{nullptr, u.data(), data(p.guess_r), nullptr};
       if (fclib_write_guesses(1, &g, tmp.c_str()) != 1) fail(path, "writing /guesses failed");
     }
+    if (p.rows) write_rows(tmp, *p.rows, path);
   });
 }
 
@@ -132,6 +238,10 @@ FclibLocal read_fclib_local(const std::filesystem::path& path) {
   if (fclib_solution* g = groups.guesses ? fclib_read_guesses(path.c_str(), &guesses) : nullptr) {
     if (guesses > 0 && g[0].r) p.guess_r.assign(g[0].r, g[0].r + W.m);
     fclib_delete_solutions(g, guesses);
+  }
+  if (groups.rows) {
+    p.rows = read_rows(path);
+    check_rows(*p.rows, p.contacts, path);
   }
   return p;
 }

@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   add_run_command(app);
   add_mesh_command(app);
   add_shapes_command(app);
+  add_contact_solve_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -39,6 +39,8 @@ OedometerScene read_oedometer_scene(const SceneConfig& config) {
   s.deposit_tolerance = config.positive_or("deposit.tolerance", s.deposit_tolerance, "1");
   s.deposit_max_iterations = static_cast<int>(
       config.integer_in_or("deposit.max_iterations", s.deposit_max_iterations, 1, 100'000'000));
+  s.deposit_contact_problems_every =
+      config.integer_in_or("deposit.contact_problems_every", 0, 0, 2'000'000'000);
   if (config.has("sample.load")) s.sample_file = resolve_path(config, config.string("sample.load"));
 
   // --- solver --------------------------------------------------------------------------------

@@ -41,12 +41,15 @@ struct OedometerScene {
   double compliance = 0.0;          ///< m^3/N, particle method only
   RampHold loading;
   // deposit
-  double rest_speed = 1e-3;          ///< m/s
-  double rest_duration = 0.05;       ///< s
-  double max_deposit = 5.0;          ///< s
-  bool deposit_breakable = false;    ///< interfaces may break during the deposit
-  double deposit_tolerance = 1e-4;   ///< NLGS tolerance of the deposit (it only prepares a packing)
-  int deposit_max_iterations = 200;  ///< NLGS cap of the deposit
+  double rest_speed = 1e-3;         ///< m/s
+  double rest_duration = 0.05;      ///< s
+  double max_deposit = 5.0;         ///< s
+  bool deposit_breakable = false;   ///< interfaces may break during the deposit
+  double deposit_tolerance = 1e-4;  ///< NLGS tolerance of the deposit (it only prepares a packing)
+  int deposit_max_iterations = 200; ///< NLGS cap of the deposit
+  /// Export every N-th deposit step's contact problem (0: off) as
+  /// contact_problems/deposit_step_<n>.hdf5, at most contact_problems_max files, steps.
+  std::int64_t deposit_contact_problems_every = 0;
   std::filesystem::path sample_file; ///< load this sample instead of depositing (empty: deposit)
   // solver
   SolverMethod method = SolverMethod::fragment;

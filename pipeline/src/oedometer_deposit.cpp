@@ -5,6 +5,11 @@
 #include "glued_particles.hpp"
 #include "oedometer_box.hpp"
 
+#include "fracture/output/fclib_file.hpp"
+#include "fracture/pipeline/contact_problem_file.hpp"
+
+#include <filesystem>
+
 #include <chrono>
 #include <cmath>
 
@@ -49,7 +54,8 @@ PlacedGrains place(const OedometerScene& s, const SceneConfig& config,
 
 template <SceneWorld W>
 DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config,
-                              const StopSignal& stop, bool interactive, nlohmann::json& timing) {
+                              const StopSignal& stop, bool interactive, nlohmann::json& timing,
+                              const std::filesystem::path& out_dir) {
   const auto t0 = Clock::now();
   const PlacedGrains placed = place(s, config, read_grain_outlines(s.grains, config));
   PreparedSample raw =
@@ -79,6 +85,7 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
   ProgressLine progress(interactive, s.max_deposit);
   double speed = 0.0;
   std::int64_t steps = 0;
+  std::int64_t exported = 0;
   DepositOutcome out;
   // Free fall from rest reaches g dt = 4.9 mm/s after one step of 5e-4 s, above the default
   // rest speed of 1 mm/s, so the grains cannot be taken as at rest before they have fallen.
@@ -100,8 +107,22 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
       out.stopped = true;
       break;
     }
-    world.step();
+    const auto step_report = world.step();
     ++steps;
+    if (s.deposit_contact_problems_every > 0 && steps % s.deposit_contact_problems_every == 0 &&
+        exported < s.contact_problems_max) {
+      output::FclibLocal f = fclib_of(world.last_local_problem());
+      f.title = "fracture oedometer, deposit step " + std::to_string(steps);
+      f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
+                      "r: impulses (N s), U: formal local velocities (m/s), normal first";
+      f.math_info = "W = H^T M^-1 H positive semi-definite; solution from nlgs (deposit "
+                    "settings), quad " +
+                    std::to_string(step_report.solve.quad);
+      const std::filesystem::path dir = out_dir / "contact_problems";
+      std::filesystem::create_directories(dir);
+      output::write_fclib_local(dir / ("deposit_step_" + std::to_string(steps) + ".hdf5"), f);
+      ++exported;
+    }
     speed = max_particle_speed(world, n);
     quiet = speed < s.rest_speed ? quiet + 1 : 0;
     progress.update(world.time(), steps, "deposit, max speed " + std::to_string(speed) + " m/s");
@@ -138,9 +159,11 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
 }
 
 template DepositOutcome deposit_sample<solver::World>(const OedometerScene&, const SceneConfig&,
-                                                      const StopSignal&, bool, nlohmann::json&);
+                                                      const StopSignal&, bool, nlohmann::json&,
+                                                      const std::filesystem::path&);
 template DepositOutcome deposit_sample<solver::FragmentWorld>(const OedometerScene&,
                                                               const SceneConfig&, const StopSignal&,
-                                                              bool, nlohmann::json&);
+                                                              bool, nlohmann::json&,
+                                                              const std::filesystem::path&);
 
 } // namespace fracture::pipeline::detail

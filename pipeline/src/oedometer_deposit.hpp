@@ -8,7 +8,10 @@
 // sample at NLGS tolerance 1e-7). The side walls reach 1.5 times above the placed grains; there
 // is no platen. Rest: every particle's |v| + |w| R (R: its largest vertex distance) below
 // deposit.rest_speed (m/s) for deposit.rest_duration (s) in a row; not at rest within
-// deposit.max_duration (s) is an error naming the fastest particle.
+// deposit.max_duration (s) is an error naming the fastest particle. With
+// deposit.contact_problems_every = N > 0, every N-th deposit step's contact problem goes to
+// OUT/contact_problems/deposit_step_<n>.hdf5 (FCLib with /fracture_rows), at most
+// output.contact_problems_max files.
 // Internal to pipeline/src.
 #pragma once
 
@@ -33,6 +36,7 @@ struct DepositOutcome {
 // come to rest.
 template <SceneWorld W>
 DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config,
-                              const StopSignal& stop, bool interactive, nlohmann::json& timing);
+                              const StopSignal& stop, bool interactive, nlohmann::json& timing,
+                              const std::filesystem::path& out_dir);
 
 } // namespace fracture::pipeline::detail

@@ -1,5 +1,7 @@
 #include "oedometer_loading.hpp"
 
+#include "fracture/pipeline/contact_problem_file.hpp"
+
 #include "fracture/output/fclib_file.hpp"
 
 #include "fracture/output/atomic_file.hpp"
@@ -292,16 +294,7 @@ void OedometerLoading<W>::export_contact_problem(std::int64_t step,
                                                  const solver::ContactSolveReport& contact) {
   const auto t0 = Clock::now();
   const solver::LocalProblem p = world_.last_local_problem();
-  output::FclibLocal f;
-  f.contacts = static_cast<int>(p.contacts);
-  f.column_start = p.column_start;
-  f.row_index = p.row_index;
-  f.value = p.value;
-  f.q = p.q;
-  f.mu = p.mu;
-  f.guess_r = p.guess;
-  f.solution_r = p.r;
-  f.solution_u = p.u;
+  output::FclibLocal f = fclib_of(p);
   f.title = "fracture oedometer, loading step " + std::to_string(step);
   f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
                   "r: impulses (N s), U: formal local velocities (m/s), normal component first";

@@ -76,7 +76,7 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
     sample_source = s.sample_file.string();
   } else {
     const detail::DepositOutcome deposited =
-        detail::deposit_sample<W>(s, config, stop, context.interactive, timing);
+        detail::deposit_sample<W>(s, config, stop, context.interactive, timing, context.out_dir);
     if (deposited.stopped) {
       summary["completed"] = false;
       summary["stopped_in"] = "deposit";

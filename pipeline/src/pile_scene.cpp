@@ -1,6 +1,9 @@
 // Scene kind `pile` (issue 3): the reference polygon pile run through the particle-level NSCD
 // solver, for performance figures that compare with LMGC90 on the same work. Nothing is
-// written during the time loop; at the end summary.json holds wall_time_s, steps,
+// written during the time loop but, with output.contact_problems_every = N > 0 (as in the
+// oedometer), every N-th step's contact problem as contact_problems/step_<n>.hdf5 (FCLib with
+// /fracture_rows, output/fclib_file.hpp; at most output.contact_problems_max files), outside the
+// timed loop's wall_time_s; at the end summary.json holds wall_time_s, steps,
 // contacts_final, iterations_mean, ns_per_contact_iteration and the time per stage, and
 // series.csv one row per step (contacts, iterations, residual, kinetic energy).
 #include "fracture/pipeline/scenes.hpp"
@@ -10,13 +13,16 @@
 
 #include "fracture/output/atomic_file.hpp"
 #include "fracture/output/csv_series.hpp"
+#include "fracture/output/fclib_file.hpp"
 #include "fracture/output/json_file.hpp"
+#include "fracture/pipeline/contact_problem_file.hpp"
 #include "fracture/solver/nscd.hpp"
 #include "fracture/solver/reference_pile.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
@@ -27,6 +33,8 @@ struct PileScene {
   solver::PileSpec pile;
   solver::WorldOptions world;
   std::int64_t steps = 400;
+  std::int64_t contact_problems_every = 0; ///< steps between exported problems, 0 = none
+  std::int64_t contact_problems_max = 20;
 };
 
 PileScene read_scene(const SceneConfig& config) {
@@ -56,6 +64,9 @@ PileScene read_scene(const SceneConfig& config) {
       config.positive_or("solver.anticipation_distance", w.anticipation_distance, "m");
   w.warm_start = config.boolean_or("solver.warm_start", w.warm_start);
   s.steps = config.integer_in_or("solver.steps", s.steps, 1, big);
+  s.contact_problems_every =
+      config.integer_in_or("output.contact_problems_every", 0, 0, 2'000'000'000);
+  s.contact_problems_max = config.integer_in_or("output.contact_problems_max", 20, 1, 100'000);
   config.check_all_used();
   try {
     solver::validate(w);
@@ -91,9 +102,26 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
   std::int64_t converged = 0;
   std::size_t contacts_final = 0, active_final = 0;
 
+  std::int64_t problems_written = 0;
+  double export_s = 0.0;
   const auto start = std::chrono::steady_clock::now();
   for (std::int64_t n = 0; n < scene.steps; ++n) {
     const solver::StepReport r = world.step();
+    if (scene.contact_problems_every > 0 && (n + 1) % scene.contact_problems_every == 0 &&
+        problems_written < scene.contact_problems_max) {
+      const auto t0 = std::chrono::steady_clock::now();
+      output::FclibLocal f = fclib_of(world.last_local_problem());
+      f.title = "fracture pile, step " + std::to_string(n + 1);
+      f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
+                      "r: impulses (N s), U: formal local velocities (m/s), normal first";
+      f.math_info = "W = H^T M^-1 H positive semi-definite; solution from nlgs, quad " +
+                    std::to_string(r.solve.quad);
+      const std::filesystem::path dir = context.out_dir / "contact_problems";
+      std::filesystem::create_directories(dir);
+      output::write_fclib_local(dir / ("step_" + std::to_string(n + 1) + ".hdf5"), f);
+      ++problems_written;
+      export_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
     std::size_t active = 0;
     for (const solver::ConstraintRow& row : world.rows()) active += row.impulse_n > 0.0 ? 1 : 0;
     iterations += r.solve.iterations;
@@ -108,7 +136,7 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
                  r.solve.converged ? 1.0 : 0.0, world.kinetic_energy()});
   }
   const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - export_s;
   for (std::size_t k = 0; k < rows.size(); k += 8) {
     series.add_row(std::vector<double>(rows.begin() + static_cast<std::ptrdiff_t>(k),
                                        rows.begin() + static_cast<std::ptrdiff_t>(k + 8)));
@@ -124,6 +152,7 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
   summary["bodies"] = world.body_count();
   summary["wall_time_s"] = wall;
   summary["steps"] = scene.steps;
+  summary["contact_problems_written"] = problems_written;
   summary["contacts_final"] = contacts_final;
   summary["active_contacts_final"] = active_final;
   summary["iterations_mean"] = iterations / static_cast<double>(scene.steps);

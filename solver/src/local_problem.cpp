@@ -3,6 +3,7 @@
 #include <Eigen/SparseCore>
 
 #include <cstdint>
+#include <vector>
 
 namespace fracture::solver {
 
@@ -70,6 +71,16 @@ LocalProblem local_problem(std::span<const ConstraintRow> rows, std::size_t firs
   out.q.assign(q.data(), q.data() + q.size());
   out.r.assign(r.data(), r.data() + r.size());
   out.u.assign(u.data(), u.data() + u.size());
+
+  out.rows.assign(rows.begin(), rows.end());
+  out.inverse_mass.assign(inv.begin(), inv.end());
+  out.free_velocity.assign(v.begin(), v.end());
+  std::vector<ConstraintRow> negated(rows.begin(), rows.end());
+  for (ConstraintRow& row : negated) {
+    row.impulse_n = -row.impulse_n;
+    row.impulse_t = -row.impulse_t;
+  }
+  apply_impulses(negated, out.free_velocity, inv);
   return out;
 }
 

@@ -6,3 +6,5 @@ fracture_add_test(test_assembly_frames SOURCES test_assembly_frames.cpp
                   LIBS fracture_output VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS output)
 fracture_add_test(test_fclib_file SOURCES test_fclib_file.cpp LIBS fracture_output LABELS output)
 fracture_add_test(test_atomic_file SOURCES test_atomic_file.cpp LIBS fracture_output LABELS output)
+fracture_add_test(test_fclib_rows SOURCES test_fclib_rows.cpp LIBS fracture_pipeline LABELS output)
+target_include_directories(test_fclib_rows PRIVATE ${PROJECT_SOURCE_DIR}/tests)

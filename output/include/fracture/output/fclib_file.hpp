@@ -7,15 +7,48 @@
 //   Coulomb cone |r_t| <= mu r_n with De Saxcé's modified velocity),
 // as `/fclib_local` {W (sparse, compressed columns), vectors q, mu, spacedim, info}, the warm
 // start as `/guesses/1` (r) and the solver's answer as `/solution` (r, u). Plain types only: no
-// solver header is included (pipeline/ converts). Files are written to a temporary name in the
-// same folder and renamed, so a reader never sees a half-written problem.
+// solver header is included (pipeline/ converts).
+//
+// FCLib's local form leaves out what the project's own solvers work on (velocity form,
+// solver/contact_solver.hpp: constraint rows, body inverse masses, free velocities), and the
+// joint (interface) rows, whose impulses it freezes in q. So a file may also hold the group
+// `/fracture_rows` (not part of FCLib; FCLib readers ignore it): one 1D dataset per field of
+// every row (joints first, then the contacts of /fclib_local in the same order), named as in
+// kFclibRowFields (int64 body_a, body_b, kind: 0 contact, 1 interface; doubles for the rest,
+// the ConstraintRow fields of the same name plus start_n/start_t, the solver's start impulse,
+// and solution_n/solution_t, its answer), and one per body field of kFclibBodyFields (inverse
+// mass 1/kg, inverse inertia 1/(kg m^2), free velocity v_free = v - M^-1 H r in m/s, m/s,
+// rad/s). With them the step's rows, start velocities v_free + M^-1 H r_start and inverse
+// masses are rebuilt exactly (pipeline/contact_problem_file.hpp). Files are written to a temporary
+// name in the same folder and renamed, so a reader never sees a half-written problem.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace fracture::output {
+
+/// Double-valued per-row datasets of /fracture_rows, in this order.
+inline constexpr std::array<const char*, 20> kFclibRowFields = {
+    "normal_x", "normal_y",   "ra_n",    "ra_t",    "rb_n",       "rb_t",      "w_nn",
+    "w_nt",     "w_tt",       "inv_nn",  "inv_nt",  "inv_tt",     "bias_n",    "bias_t",
+    "friction", "compliance", "start_n", "start_t", "solution_n", "solution_t"};
+/// Per-body datasets of /fracture_rows, in this order.
+inline constexpr std::array<const char*, 5> kFclibBodyFields = {"inverse_mass", "inverse_inertia",
+                                                                "free_vx", "free_vy", "free_w"};
+
+/// The velocity form of the step (group /fracture_rows, see above).
+struct FclibRows {
+  std::vector<std::int64_t> body_a, body_b, kind;                ///< per row; kind 1 = interface
+  std::array<std::vector<double>, kFclibRowFields.size()> row;   ///< row[field][row]
+  std::array<std::vector<double>, kFclibBodyFields.size()> body; ///< body[field][body]
+  std::size_t rows() const { return body_a.size(); }
+  std::size_t bodies() const { return body[0].size(); }
+};
 
 struct FclibLocal {
   int contacts = 0;                          ///< n_c; W is 2 n_c x 2 n_c
@@ -28,6 +61,7 @@ struct FclibLocal {
   std::vector<double> solution_r;            ///< solver's impulses, N s (empty: none written)
   std::vector<double> solution_u;            ///< formal local velocities, m/s
   std::string title, description, math_info; ///< the file's info strings
+  std::optional<FclibRows> rows;             ///< /fracture_rows (absent in other codes' files)
 };
 
 /// Writes `problem` to `path` (created or replaced). Throws std::runtime_error naming the path
@@ -35,7 +69,8 @@ struct FclibLocal {
 void write_fclib_local(const std::filesystem::path& path, const FclibLocal& problem);
 
 /// Reads a file written by write_fclib_local (or any FCLib 2D local problem in compressed
-/// columns). Throws std::runtime_error naming the path when it is not one.
+/// columns), with /fracture_rows when the file has it. Throws std::runtime_error naming the path
+/// when it is not one, or when /fracture_rows is there but incomplete or inconsistent.
 FclibLocal read_fclib_local(const std::filesystem::path& path);
 
 } // namespace fracture::output

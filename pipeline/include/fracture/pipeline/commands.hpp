@@ -20,4 +20,8 @@ void add_mesh_command(CLI::App& app);
 /// --out DIR` (shapes_command.cpp)
 void add_shapes_command(CLI::App& app);
 
+/// `fracture contact-solve FILE --solver nlgs|newton [--tolerance X] [--max-iterations N]
+/// [--json]` (contact_solve_command.cpp)
+void add_contact_solve_command(CLI::App& app);
+
 } // namespace fracture::pipeline

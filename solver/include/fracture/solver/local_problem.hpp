@@ -32,6 +32,12 @@ struct LocalProblem {
   std::vector<double> u;         ///< formal local velocities U = W r + q, m/s
   std::vector<double> guess;     ///< the solver's start (warm start), N s; empty if not known
   std::size_t joint_rows = 0;    ///< interface rows left out (their impulses are frozen in q)
+  // The velocity form of the same step (contact_solver.hpp), so the project's own solvers can
+  // solve it again: every row (joints first), the bodies' free velocities and inverse masses.
+  std::vector<ConstraintRow> rows;         ///< all rows, impulses as given (the answer)
+  std::vector<Vec2> row_start;             ///< each row's start impulse, N s; empty if not known
+  std::vector<BodyVelocity> free_velocity; ///< v_free = v - M^-1 H r, per body
+  std::vector<InverseMass> inverse_mass;   ///< per body
 };
 
 /// The local problem of the rows from `first_contact` on, at velocities `v` into which every

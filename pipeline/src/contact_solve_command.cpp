@@ -1,0 +1,234 @@
+// `fracture contact-solve FILE --solver nlgs|newton [options] [--json]`: solves one exported
+// contact problem (FCLib file with /fracture_rows, pipeline/contact_problem_file.hpp) again with
+// the project's own solvers and reports the natural-map residual (solver/contact_residual.hpp,
+// relative) against wall time (steady_clock, solver calls only; residual evaluations are not
+// timed). Start: the step's own warm start (default) or cold (zero impulses, v = v_free).
+//
+// NLGS (solve_nlgs) runs in chunks of sweeps, the residual measured after each chunk (sweep
+// counts 2, 4, 6, 10, 16, 24, 40, ... up to --max-iterations, even so that the symmetric order
+// stays in phase), and stops at the first checkpoint whose residual is <= --tolerance: the
+// points are (time, residual) pairs along one run. Its own Quad criterion is switched off.
+// Newton (solve_newton_contact, NLGS fallback on) is timed as one call; its residual after each
+// iteration is reported as `history` (record_history; not timed per iteration).
+// --freeze-joints drops the interface rows after setting their impulses to the stored
+// solution: the problem left is exactly the file's /fclib_local one (W, q, mu), the one other
+// codes (Siconos) solve.
+#include "fracture/pipeline/commands.hpp"
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "fracture/output/fclib_file.hpp"
+#include "fracture/pipeline/contact_problem_file.hpp"
+#include "fracture/solver/contact_residual.hpp"
+#include "fracture/solver/newton_contact.hpp"
+
+namespace fracture::pipeline {
+namespace {
+
+struct ContactSolveOptions {
+  std::string file;
+  std::string solver = "nlgs";
+  double tolerance = 1e-8;
+  int max_iterations = 0; // 0: 10000 sweeps (nlgs), 60 iterations (newton)
+  double relaxation = 1.0;
+  std::string order = "fixed";
+  std::string start = "warm";
+  int presweeps = 0;
+  bool freeze_joints = false;
+  bool json = false;
+};
+
+using Clock = std::chrono::steady_clock;
+double seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+solver::RowOrder order_of(const std::string& name) {
+  if (name == "fixed") return solver::RowOrder::fixed;
+  if (name == "symmetric") return solver::RowOrder::symmetric;
+  if (name == "shuffled") return solver::RowOrder::shuffled;
+  throw std::invalid_argument("--order: '" + name + "' is not fixed, symmetric or shuffled");
+}
+
+// The problem to solve, from the file, as the options say.
+RowProblem load(const ContactSolveOptions& o) {
+  const output::FclibLocal f = output::read_fclib_local(o.file);
+  RowProblem p = row_problem(f, o.file);
+  if (o.freeze_joints && p.interface_rows > 0) {
+    // Joints at the stored answer, contacts at their start; then the joints leave the rows.
+    std::vector<solver::ConstraintRow> undo(p.rows.begin(), p.rows.begin() + p.interface_rows);
+    for (solver::ConstraintRow& r : undo) {
+      r.impulse_n = -r.impulse_n;
+      r.impulse_t = -r.impulse_t;
+    }
+    solver::apply_impulses(undo, p.v, p.inv);
+    for (std::size_t k = 0; k < p.interface_rows; ++k) {
+      p.rows[k].impulse_n = p.solution[k].x;
+      p.rows[k].impulse_t = p.solution[k].y;
+    }
+    solver::apply_impulses(std::span(p.rows).first(p.interface_rows), p.v, p.inv);
+    p.rows.erase(p.rows.begin(), p.rows.begin() + static_cast<std::ptrdiff_t>(p.interface_rows));
+    p.solution.erase(p.solution.begin(),
+                     p.solution.begin() + static_cast<std::ptrdiff_t>(p.interface_rows));
+    p.interface_rows = 0;
+  }
+  if (o.start == "cold") {
+    std::vector<solver::ConstraintRow> undo = p.rows;
+    for (solver::ConstraintRow& r : undo) {
+      r.impulse_n = -r.impulse_n;
+      r.impulse_t = -r.impulse_t;
+    }
+    solver::apply_impulses(undo, p.v, p.inv);
+    for (solver::ConstraintRow& r : p.rows) r.impulse_n = r.impulse_t = 0.0;
+  } else if (o.start != "warm") {
+    throw std::invalid_argument("--start: '" + o.start + "' is not warm or cold");
+  }
+  return p;
+}
+
+nlohmann::json run_nlgs(RowProblem& p, const ContactSolveOptions& o) {
+  solver::NlgsOptions nlgs;
+  nlgs.relaxation = o.relaxation;
+  nlgs.order = order_of(o.order);
+  nlgs.tolerance = std::numeric_limits<double>::min(); // only the natural map decides
+  const int cap = o.max_iterations > 0 ? o.max_iterations : 10000;
+  nlohmann::json points = nlohmann::json::array();
+  double time = 0.0;
+  int done = 0, chunk = 0;
+  double residual = solver::contact_residual(p.rows, p.v).relative;
+  points.push_back({{"iterations", 0}, {"time_s", 0.0}, {"residual", residual}});
+  std::vector<int> marks;
+  for (double m = 2.0; static_cast<int>(m) < cap; m *= 1.6) {
+    const int even = 2 * static_cast<int>(std::ceil(m / 2.0));
+    if (marks.empty() || even > marks.back()) marks.push_back(even);
+  }
+  marks.push_back(cap);
+  for (const int mark : marks) {
+    if (residual <= o.tolerance || mark <= done) continue;
+    nlgs.max_iterations = mark - done;
+    nlgs.check_every = nlgs.max_iterations; // one (cheap) Quad check per chunk
+    nlgs.shuffle_seed = 1 + static_cast<std::uint64_t>(chunk++);
+    solver::validate(nlgs);
+    const auto t0 = Clock::now();
+    solver::solve_nlgs(p.rows, p.v, p.inv, nlgs);
+    time += seconds(Clock::now() - t0);
+    done = mark;
+    residual = solver::contact_residual(p.rows, p.v).relative;
+    points.push_back({{"iterations", done}, {"time_s", time}, {"residual", residual}});
+  }
+  return {{"points", points},
+          {"residual", residual},
+          {"time_s", time},
+          {"iterations", done},
+          {"converged", residual <= o.tolerance},
+          {"fell_back", false}};
+}
+
+nlohmann::json run_newton(RowProblem& p, const ContactSolveOptions& o) {
+  solver::NewtonContactOptions newton;
+  newton.tolerance = o.tolerance;
+  if (o.max_iterations > 0) newton.max_iterations = o.max_iterations;
+  newton.nlgs_presweeps = o.presweeps;
+  newton.fallback.relaxation = o.relaxation;
+  newton.fallback.order = order_of(o.order);
+  newton.record_history = true;
+  solver::validate(newton);
+  const double start = solver::contact_residual(p.rows, p.v).relative;
+  const auto t0 = Clock::now();
+  const solver::NewtonContactReport rep = solver::solve_newton_contact(p.rows, p.v, p.inv, newton);
+  const double time = seconds(Clock::now() - t0);
+  const double residual = solver::contact_residual(p.rows, p.v).relative;
+  nlohmann::json points = nlohmann::json::array();
+  points.push_back({{"iterations", 0}, {"time_s", 0.0}, {"residual", start}});
+  points.push_back({{"iterations", rep.iterations}, {"time_s", time}, {"residual", residual}});
+  return {{"points", points},
+          {"residual", residual},
+          {"time_s", time},
+          {"iterations", rep.iterations},
+          {"converged", rep.converged},
+          {"fell_back", rep.fell_back},
+          {"failure", rep.failure},
+          {"selected", rep.selected},
+          {"factorizations", rep.factorizations},
+          {"fallback_sweeps", rep.nlgs.iterations},
+          {"history", rep.residual_history}};
+}
+
+void run_contact_solve(const ContactSolveOptions& o) {
+  if (o.solver != "nlgs" && o.solver != "newton") {
+    throw std::invalid_argument("--solver: '" + o.solver + "' is not nlgs or newton");
+  }
+  if (!(o.tolerance > 0.0)) throw std::invalid_argument("--tolerance must be > 0");
+  if (o.max_iterations < 0) throw std::invalid_argument("--max-iterations must be >= 0");
+  if (!(o.relaxation > 0.0 && o.relaxation < 2.0))
+    throw std::invalid_argument("--relaxation must be in (0, 2)");
+  order_of(o.order);
+  RowProblem p = load(o);
+  // The exporting solver's answer, judged by the same residual.
+  const RowProblem exported = at_solution(p);
+  nlohmann::json j;
+  j["file"] = o.file;
+  j["solver"] = o.solver;
+  j["options"] = {{"tolerance", o.tolerance},
+                  {"max_iterations", o.max_iterations},
+                  {"relaxation", o.relaxation},
+                  {"order", o.order},
+                  {"start", o.start},
+                  {"presweeps", o.presweeps},
+                  {"freeze_joints", o.freeze_joints}};
+  std::size_t bodies = 0;
+  for (const solver::InverseMass& m : p.inv) bodies += m.mass != 0.0 || m.inertia != 0.0 ? 1 : 0;
+  j["rows"] = p.rows.size();
+  j["joint_rows"] = p.interface_rows;
+  j["contacts"] = p.rows.size() - p.interface_rows;
+  j["mobile_bodies"] = bodies;
+  j["exported_residual"] = solver::contact_residual(exported.rows, exported.v).relative;
+  j["start_residual"] = solver::contact_residual(p.rows, p.v).relative;
+  j.update(o.solver == "nlgs" ? run_nlgs(p, o) : run_newton(p, o));
+  if (o.json) {
+    std::cout << j.dump() << '\n';
+  } else {
+    std::cout << o.file << ": " << o.solver << ", " << j["rows"] << " rows, residual "
+              << j["residual"] << " after " << j["iterations"] << " iterations in " << j["time_s"]
+              << " s" << (j["fell_back"].get<bool>() ? " (fell back to NLGS)" : "") << '\n';
+  }
+}
+
+} // namespace
+
+void add_contact_solve_command(CLI::App& app) {
+  auto options = std::make_shared<ContactSolveOptions>();
+  CLI::App* cmd = app.add_subcommand("contact-solve",
+                                     "Solve an exported contact problem (FCLib file) again, timed");
+  cmd->add_option("file", options->file, "FCLib file with /fracture_rows (contact_problems/)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--solver", options->solver, "nlgs or newton")->capture_default_str();
+  cmd->add_option("--tolerance", options->tolerance, "Target of the relative natural-map residual")
+      ->capture_default_str();
+  cmd->add_option("--max-iterations", options->max_iterations,
+                  "Sweep cap (nlgs, default 10000) or iteration cap (newton, default 60)");
+  cmd->add_option("--relaxation", options->relaxation, "NLGS relaxation (also the fallback's)")
+      ->capture_default_str();
+  cmd->add_option("--order", options->order, "NLGS row order: fixed, symmetric, shuffled")
+      ->capture_default_str();
+  cmd->add_option("--start", options->start, "warm (the step's warm start) or cold (zero)")
+      ->capture_default_str();
+  cmd->add_option("--presweeps", options->presweeps, "Newton: NLGS sweeps before Newton")
+      ->capture_default_str();
+  cmd->add_flag("--freeze-joints", options->freeze_joints,
+                "Freeze the interface rows at the stored solution (the /fclib_local problem)");
+  cmd->add_flag("--json", options->json, "Print one JSON object");
+  cmd->callback([options] { run_contact_solve(*options); });
+}
+
+} // namespace fracture::pipeline

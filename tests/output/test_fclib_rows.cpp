@@ -1,0 +1,116 @@
+// The velocity form of an exported contact problem (/fracture_rows, output/fclib_file.hpp;
+// pipeline/contact_problem_file.hpp): a step of a small pile written, read back, its rows
+// rebuilt bit for bit, its stored answer judged by the same residual as in the world, and the
+// step solved again by NLGS from the rebuilt start to the same residual.
+#include "fracture/pipeline/contact_problem_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "fracture/output/fclib_file.hpp"
+#include "fracture/solver/contact_residual.hpp"
+#include "fracture/solver/nscd.hpp"
+#include "solver/contact_problems.hpp"
+
+namespace fracture::pipeline {
+namespace {
+
+std::filesystem::path scratch(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / "fracture_test_fclib_rows";
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
+// 40 polygons settled for 150 steps (well under a second), friction 0.5.
+const solver::World& pile() {
+  static const solver::World world = solver::testing::settled_pile(40, 5, 0.5, 150);
+  return world;
+}
+
+TEST(FclibRows, StepRebuildsExactlyAndSolvesAgainToTheSameResidual) {
+  const solver::World& world = pile();
+  const solver::LocalProblem lp = world.last_local_problem();
+  ASSERT_GT(lp.contacts, 10u);
+  const auto path = scratch("pile.hdf5");
+  output::write_fclib_local(path, fclib_of(lp));
+  const output::FclibLocal back = output::read_fclib_local(path);
+  ASSERT_TRUE(back.rows.has_value());
+  EXPECT_EQ(back.rows->rows(), lp.rows.size());
+  EXPECT_EQ(back.rows->bodies(), world.body_count());
+
+  const RowProblem p = row_problem(back, path);
+  ASSERT_EQ(p.rows.size(), world.rows().size());
+  for (std::size_t k = 0; k < p.rows.size(); ++k) {
+    const solver::ConstraintRow &a = p.rows[k], &b = world.rows()[k];
+    EXPECT_EQ(a.body_a, b.body_a);
+    EXPECT_EQ(a.body_b, b.body_b);
+    EXPECT_EQ(a.normal.x, b.normal.x);
+    EXPECT_EQ(a.rb_t, b.rb_t);
+    EXPECT_EQ(a.w_nt, b.w_nt);
+    EXPECT_EQ(a.inv_tt, b.inv_tt);
+    EXPECT_EQ(a.bias_n, b.bias_n);
+    EXPECT_EQ(a.friction, b.friction);
+    EXPECT_EQ(a.impulse_n, lp.row_start[k].x) << "rows start at the step's warm start";
+    EXPECT_EQ(p.solution[k].x, b.impulse_n);
+    EXPECT_EQ(p.solution[k].y, b.impulse_t);
+  }
+
+  // The stored answer, at v = v_free + M^-1 H r, is the world's own state.
+  const solver::testing::ContactProblem here = solver::testing::problem_of(world);
+  const double world_residual = solver::contact_residual(here.rows, here.v).relative;
+  const RowProblem answer = at_solution(p);
+  for (std::size_t b = 0; b < here.v.size(); ++b) {
+    EXPECT_NEAR(answer.v[b].vx, here.v[b].vx, 1e-12);
+    EXPECT_NEAR(answer.v[b].w, here.v[b].w, 1e-10);
+  }
+  EXPECT_NEAR(solver::contact_residual(answer.rows, answer.v).relative, world_residual,
+              1e-6 * world_residual + 1e-14);
+
+  // The same NLGS from the rebuilt start: the same residual (up to rounding in v_free).
+  RowProblem again = p;
+  solver::NlgsOptions o; // settled_pile's own settings
+  o.max_iterations = 200;
+  o.tolerance = 1e-5;
+  solver::solve_nlgs(again.rows, again.v, again.inv, o);
+  EXPECT_NEAR(solver::contact_residual(again.rows, again.v).relative, world_residual,
+              1e-3 * world_residual);
+}
+
+TEST(FclibRows, AFileWithoutRowsIsRefusedByName) {
+  const solver::LocalProblem lp = pile().last_local_problem();
+  output::FclibLocal f = fclib_of(lp);
+  f.rows.reset();
+  const auto path = scratch("local_only.hdf5");
+  output::write_fclib_local(path, f);
+  const output::FclibLocal back = output::read_fclib_local(path);
+  EXPECT_FALSE(back.rows.has_value());
+  try {
+    row_problem(back, path);
+    FAIL() << "no /fracture_rows: refused";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/fracture_rows"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FclibRows, InconsistentRowsAreRefusedAndLeaveNoFile) {
+  output::FclibLocal f = fclib_of(pile().last_local_problem());
+  f.rows->body_b[0] = 100000; // no such body
+  const auto path = scratch("bad_rows.hdf5");
+  std::filesystem::remove(path);
+  EXPECT_THROW(output::write_fclib_local(path, f), std::runtime_error);
+  EXPECT_FALSE(std::filesystem::exists(path));
+  f = fclib_of(pile().last_local_problem());
+  f.rows->row[3].pop_back();
+  try {
+    output::write_fclib_local(path, f);
+    FAIL() << "a short field: refused";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("ra_t"), std::string::npos) << e.what();
+  }
+}
+
+} // namespace
+} // namespace fracture::pipeline
