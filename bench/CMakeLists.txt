@@ -10,7 +10,7 @@ fracture_add_bench(bench_interface_law SOURCES bench_interface_law.cpp LIBS frac
 fracture_add_bench(bench_mesher SOURCES bench_mesher.cpp LIBS fracture_mesher)
 fracture_add_bench(bench_solver SOURCES bench_solver.cpp LIBS fracture_solver)
 # NLGS vs the Newton contact solver on generated hyperstatic piles (shares the tests' scenes)
-fracture_add_bench(bench_contact SOURCES bench_contact.cpp LIBS fracture_solver)
+fracture_add_bench(bench_contact SOURCES bench_contact.cpp LIBS fracture_pipeline)
 target_include_directories(bench_contact PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 # study driver for studies/solver_cluster_rigidity.py (not a benchmark; built alongside them)
 fracture_add_bench(solver_cluster_study SOURCES ${PROJECT_SOURCE_DIR}/studies/solver_cluster_study.cpp LIBS fracture_solver)

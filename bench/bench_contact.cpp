@@ -8,16 +8,30 @@
 // start (the generating world's NLGS answer, as a warm start would give). Counters: residual
 // (relative natural map), iterations (sweeps or Newton iterations), converged, and for Newton
 // fell_back (no NLGS fallback runs here: a failure is timed as Newton's attempt alone),
-// factorizations, selected. Reading FCLib files (output/fclib_file.hpp) is not wired in.
-// Quote ratios from one run: the machine is shared. Run by hand, never by ctest:
+// factorizations, selected.
+// Exported problems: FCLib files with /fracture_rows (pipeline/contact_problem_file.hpp) named
+// by FRACTURE_CONTACT_PROBLEMS (a folder: every *.hdf5 in it, in name order; or files
+// separated by ':') become BM_FileNlgs (to 1e-4 Quad, cap 3000, from the step's warm start) and
+// BM_FileNewton (1e-8, no fallback) cases, labelled with the file name; without the variable,
+// or with no file in it, there are no such cases (nothing fails). Quote ratios from one run: the
+// machine is shared. Run by hand, never by ctest:
 //
 //   build/bench/bench_contact --benchmark_filter=pile
+//   FRACTURE_CONTACT_PROBLEMS=runs/contact_solvers/paper/contact_problems \
+//     build/bench/bench_contact --benchmark_filter=File
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
 #include <map>
 #include <string>
+#include <vector>
 
+#include "fracture/output/fclib_file.hpp"
+#include "fracture/pipeline/contact_problem_file.hpp"
 #include "fracture/solver/contact_residual.hpp"
 #include "fracture/solver/newton_contact.hpp"
 #include "solver/contact_problems.hpp"
@@ -114,6 +128,103 @@ BENCHMARK(BM_Newton)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// --- exported problems (FRACTURE_CONTACT_PROBLEMS) ---------------------------------------
+std::vector<std::filesystem::path> problem_files() {
+  std::vector<std::filesystem::path> out;
+  const char* env = std::getenv("FRACTURE_CONTACT_PROBLEMS");
+  if (env == nullptr || *env == '\0') return out;
+  const std::string list = env;
+  if (std::filesystem::is_directory(list)) {
+    for (const auto& e : std::filesystem::directory_iterator(list)) {
+      if (e.path().extension() == ".hdf5") out.push_back(e.path());
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    const std::size_t end = std::min(list.find(':', start), list.size());
+    if (end > start) out.emplace_back(list.substr(start, end - start));
+    start = end + 1;
+  }
+  return out;
+}
+
+void count_rows(benchmark::State& state, const fracture::pipeline::RowProblem& p) {
+  state.counters["contacts"] = static_cast<double>(p.rows.size() - p.interface_rows);
+  state.counters["joint_rows"] = static_cast<double>(p.interface_rows);
+}
+
+void file_nlgs(benchmark::State& state, const fracture::pipeline::RowProblem& p) {
+  NlgsOptions o;
+  o.tolerance = 1e-4;
+  o.max_iterations = 3000;
+  o.check_every = 10;
+  NlgsReport rep;
+  fracture::pipeline::RowProblem q;
+  for (auto _ : state) {
+    state.PauseTiming();
+    q = p;
+    state.ResumeTiming();
+    rep = solve_nlgs(q.rows, q.v, q.inv, o);
+  }
+  count_rows(state, p);
+  state.counters["residual"] = contact_residual(q.rows, q.v).relative;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["converged"] = rep.converged;
+}
+
+void file_newton(benchmark::State& state, const fracture::pipeline::RowProblem& p) {
+  NewtonContactOptions o;
+  o.tolerance = 1e-8;
+  o.fall_back_to_nlgs = false;
+  NewtonContactReport rep;
+  fracture::pipeline::RowProblem q;
+  for (auto _ : state) {
+    state.PauseTiming();
+    q = p;
+    state.ResumeTiming();
+    rep = solve_newton_contact(q.rows, q.v, q.inv, o);
+  }
+  if (rep.fell_back) state.SetLabel("FAILED: " + rep.failure);
+  count_rows(state, p);
+  state.counters["residual"] = rep.residual;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["fell_back"] = rep.fell_back;
+}
+
+void register_files() {
+  // Kept alive for the whole run: the benchmarks hold references.
+  static std::vector<fracture::pipeline::RowProblem> problems;
+  const std::vector<std::filesystem::path> files = problem_files();
+  problems.reserve(files.size());
+  for (const std::filesystem::path& f : files) {
+    try {
+      problems.push_back(fracture::pipeline::row_problem(fracture::output::read_fclib_local(f), f));
+    } catch (const std::exception& e) {
+      std::cerr << "bench_contact: skipping " << f.string() << ": " << e.what() << '\n';
+      continue;
+    }
+    const fracture::pipeline::RowProblem& p = problems.back();
+    const std::string name = f.filename().string();
+    benchmark::RegisterBenchmark(("BM_FileNlgs/" + name).c_str(),
+                                 [&p](benchmark::State& s) { file_nlgs(s, p); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_FileNewton/" + name).c_str(),
+                                 [&p](benchmark::State& s) { file_newton(s, p); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+  }
+}
+
 } // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  register_files();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
