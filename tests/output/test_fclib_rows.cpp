@@ -8,7 +8,11 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
 
+#include "child_process.hpp"
 #include "fracture/output/fclib_file.hpp"
 #include "fracture/solver/contact_residual.hpp"
 #include "fracture/solver/nscd.hpp"
@@ -110,6 +114,45 @@ TEST(FclibRows, InconsistentRowsAreRefusedAndLeaveNoFile) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("ra_t"), std::string::npos) << e.what();
   }
+}
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// `fracture contact-solve` end to end: JSON with the residual it reached, and a named refusal
+// (exit 1) of a file without /fracture_rows.
+TEST(FclibRows, ContactSolveCommandReportsAndRefusesByName) {
+  const auto good = scratch("cli_pile.hdf5");
+  output::write_fclib_local(good, fclib_of(pile().last_local_problem()));
+  const auto log = scratch("cli.log"), err = scratch("cli.err");
+  for (const char* solver : {"nlgs", "newton"}) {
+    const auto r = detail::run_process({FRACTURE_EXE, "contact-solve", good.string(), "--solver",
+                                        solver, "--max-iterations", "50", "--json"},
+                                       log, err);
+    ASSERT_TRUE(r.ok()) << r.describe() << ": " << slurp(err);
+    const auto j = nlohmann::json::parse(slurp(log));
+    EXPECT_EQ(j["solver"], solver);
+    EXPECT_GT(j["contacts"].get<int>(), 10);
+    EXPECT_LT(j["residual"].get<double>(), j["start_residual"].get<double>());
+    EXPECT_GE(j["time_s"].get<double>(), 0.0);
+    EXPECT_GE(j["points"].size(), 2u);
+  }
+  output::FclibLocal f = fclib_of(pile().last_local_problem());
+  f.rows.reset();
+  const auto bare = scratch("cli_bare.hdf5");
+  output::write_fclib_local(bare, f);
+  const auto r = detail::run_process({FRACTURE_EXE, "contact-solve", bare.string()}, log, err);
+  EXPECT_EQ(r.exit_code, 1) << r.describe();
+  EXPECT_NE(slurp(err).find(bare.string()), std::string::npos) << slurp(err);
+  EXPECT_NE(slurp(err).find("/fracture_rows"), std::string::npos) << slurp(err);
+  const auto bad = detail::run_process(
+      {FRACTURE_EXE, "contact-solve", good.string(), "--solver", "lemke"}, log, err);
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+  EXPECT_NE(slurp(err).find("--solver"), std::string::npos) << slurp(err);
 }
 
 } // namespace
