@@ -7,9 +7,12 @@ four families, for our NLGS (row orders fixed and symmetric, relaxation 1.2), ou
 fc2d_lexicolemke on problems of at most 300 contacts).
   pile:          polygon_pile.toml (2000 polygons, mu 0.5), steps 200, 400, 600, 800;
   deposit:       oedometer_small.toml's deposit (12 grains), deposit steps 200 .. 500;
-  post-collapse: the paper scene (oedometer.toml) from a deposited sample, steps 400 .. 700
-                 (0.20 .. 0.35 s; the ramp ends in a collapse at 0.17 s);
-  creep:         the same run, steps 1700 .. 2000 (0.85 .. 1.0 s, the hold).
+  post-collapse: the paper scene (oedometer.toml) from a deposited sample, steps 400 .. 900
+                 (0.20 .. 0.45 s; the ramp ends in a collapse at 0.17 s);
+  creep:         the same run, steps 1600 .. 2000 (0.80 .. 1.0 s, the hold).
+Of each list the first 4 usable files are solved: a file is not usable when its rows do not fit
+its bodies (a step whose damage update re-split the fragments after the solve; files written
+since this study leave /fracture_rows out then, older ones are checked here).
 Inputs are made with `fracture run` into RESULTS (skipped when the files exist); our solvers run
 through `fracture contact-solve FILE --json`, Siconos here (in-process, timed around the solver
 call). Every residual is the same formula, computed from the rows (ours) or from W, q (Siconos,
@@ -44,9 +47,10 @@ SCENES = ROOT / "pipeline" / "scenes"
 FAMILIES = {
     "pile": ("pile", [f"step_{s}" for s in (200, 400, 600, 800)]),
     "deposit": ("deposit", [f"deposit_step_{s}" for s in (200, 300, 400, 500)]),
-    "post-collapse": ("paper", [f"step_{s}" for s in (400, 500, 600, 700)]),
-    "creep": ("paper", [f"step_{s}" for s in (1700, 1800, 1900, 2000)]),
+    "post-collapse": ("paper", [f"step_{s}" for s in (400, 500, 600, 700, 800, 900)]),
+    "creep": ("paper", [f"step_{s}" for s in (1600, 1700, 1800, 1900, 2000)]),
 }
+PER_FAMILY = 4  # the first 4 usable files of each list
 LEVELS = (1e-6, 1e-8)
 LEMKE_MAX_CONTACTS = 300
 
@@ -89,6 +93,19 @@ def read_local(path):
         guess = np.array(f["/guesses/1/r"][()], dtype=float) if "/guesses/1/r" in f else np.zeros(m)
         sol = np.array(f["/solution/r"][()], dtype=float) if "/solution/r" in f else None
     return W, q, mu, guess, sol
+
+
+def usable(path):
+    """'' if the file's /fracture_rows fits its bodies, else why not."""
+    with h5py.File(path, "r") as f:
+        if "/fracture_rows" not in f:
+            return "no /fracture_rows"
+        g = f["/fracture_rows"]
+        im, ii = g["inverse_mass"][()], g["inverse_inertia"][()]
+        a, b = g["body_a"][()], g["body_b"][()]
+        w = im[a] + im[b] + ii[a] * g["ra_n"][()] ** 2 + ii[b] * g["rb_n"][()] ** 2
+        bad = int(np.sum(~(np.abs(w - g["w_nn"][()]) <= 1e-9 * np.abs(g["w_nn"][()]))))
+    return f"{bad} of {len(w)} rows do not fit the bodies (fragments re-split after the solve)" if bad else ""
 
 
 def natural_map(W, q, mu, r):
@@ -183,7 +200,7 @@ def ours(exe, path, name, cap):
 
 def first_time(points, level):
     for p in points:
-        if p["residual"] <= level:
+        if residual_of(p) <= level:
             return p["time_s"]
     return None
 
@@ -197,15 +214,30 @@ def main():
     ap.add_argument("--siconos-cap", type=int, default=1000,
                     help="Siconos NSGS iteration cap (its sweeps cost ~40 times ours here)")
     ap.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
+    ap.add_argument("--redraw", action="store_true", help="only redraw from RESULTS/results.json")
     a = ap.parse_args()
     results = Path(a.results)
+    if a.redraw:
+        with open(results / "results.json") as f:
+            saved = json.load(f)
+        draw(saved["problems"], saved["meta"], Path(a.figures))
+        return
     results.mkdir(parents=True, exist_ok=True)
     generate(a.exe, results, a.sample)
 
-    data = {}
+    data, skipped = {}, {}
     for fam, (run, names) in FAMILIES.items():
+        taken = 0
         for n in names:
             path = results / run / "contact_problems" / f"{n}.hdf5"
+            if taken >= PER_FAMILY:
+                break
+            why = usable(path)
+            if why:
+                skipped[f"{fam}/{n}"] = why
+                print(f"{fam}: {path.name} skipped: {why}", flush=True)
+                continue
+            taken += 1
             print(f"{fam}: {path.name}", flush=True)
             rec = {"family": fam, "file": str(path.relative_to(results)), "solvers": {}}
             for s in OURS:
@@ -221,10 +253,15 @@ def main():
             "machine": f"{platform.node()}: {os.cpu_count()} cores, {platform.platform()}, "
                        f"load average {load[0]:.1f} at the end (shared with other jobs)",
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cap": a.cap,
-            "siconos_cap": a.siconos_cap}
+            "siconos_cap": a.siconos_cap, "skipped": skipped}
     with open(results / "results.json", "w") as f:
         json.dump({"meta": meta, "problems": data}, f, indent=1)
     draw(data, meta, Path(a.figures))
+
+
+def residual_of(p):
+    """A point's residual; JSON null (NaN: the iteration blew up) counts as infinite."""
+    return float("inf") if p["residual"] is None else p["residual"]
 
 
 SOLVERS = ["nlgs fixed", "nlgs symmetric", "nlgs fixed, omega 1.2", "newton", "newton, 200 presweeps",
@@ -244,7 +281,7 @@ def draw(data, meta, figures):
                 if s not in r["solvers"]:
                     continue
                 res = r["solvers"][s]
-                pts = [p for p in res["points"] if p["time_s"] > 0]
+                pts = [p for p in res["points"] if p["time_s"] > 0 and p["residual"] is not None]
                 if not pts:
                     continue
                 x = [p["time_s"] for p in pts]
@@ -307,7 +344,7 @@ def table(data, meta):
                 ts = [first_time(g["points"], lv) for g in got]
                 ok = [t for t in ts if t is not None]
                 cells += [fmt_t(float(np.median(ok)) if ok else None), f"{len(ok)}/{len(got)}"]
-            best = float(np.median([min(p["residual"] for p in g["points"]) for g in got]))
+            best = float(np.median([min(residual_of(p) for p in g["points"]) for g in got]))
             fb = f"{sum(1 for g in got if g.get('fell_back'))}/{len(got)}" if s.startswith("newton") else ""
             lines.append(f"| {fam} | {min(cs)}–{max(cs)} | {s} | " + " | ".join(cells) +
                          f" | {best:.2g} | {fb} |")
@@ -323,19 +360,21 @@ def table(data, meta):
         nl = r["solvers"]["nlgs fixed"]
         t6 = first_time(nl["points"], 1e-6)
         ref = t6 if t6 is not None else nl["time_s"]
-        ref_res = next((p["residual"] for p in nl["points"] if p["time_s"] >= ref), nl["residual"])
+        ref_res = next((residual_of(p) for p in nl["points"] if p["time_s"] >= ref), nl["residual"])
         nw = r["solvers"]["newton"]
-        ok = (nw["residual"] <= 1e-8 and not nw["fell_back"] and nw["time_s"] <= ref / 20)
+        ok = (nw["residual"] is not None and nw["residual"] <= 1e-8 and not nw["fell_back"] and nw["time_s"] <= ref / 20)
         met_all = met_all and ok
         lines.append(f"| {key} | {r['contacts']} | {ref:.3g}{'' if t6 is not None else ' (cap)'} | "
-                     f"{ref_res:.2g} | {nw['time_s']:.3g} | {nw['residual']:.2g} | "
+                     f"{ref_res:.2g} | {nw['time_s']:.3g} | {residual_of(nw):.2g} | "
                      f"{'yes' if nw['fell_back'] else 'no'} | {nw['time_s'] / ref:.2g} | "
                      f"{'yes' if ok else 'no'} |")
     lines += ["", f"Target met on every post-collapse problem: **{'yes' if met_all else 'no'}**.", "",
               "Checks: the residual of each file's stored answer as contact-solve computes it from the rows, "
               "against this script's natural_map on W, q (they must agree; joint rows would make them "
-              "differ, none here):", "",
-              "| problem | joint rows | from rows | from W, q |", "|---|---|---|---|"]
+              "differ, none here):"]
+    if meta.get("skipped"):
+        lines += ["", "Files left out (not usable):", ""] + [f"- {k}: {w}" for k, w in meta["skipped"].items()]
+    lines += ["", "| problem | joint rows | from rows | from W, q |", "|---|---|---|---|"]
     for key, r in data.items():
         py = r["exported_residual_py"]
         lines.append(f"| {key} | {r['joint_rows']} | {r['exported_residual']:.4g} | "

@@ -298,15 +298,17 @@ void OedometerLoading<W>::export_contact_problem(std::int64_t step,
   f.title = "fracture oedometer, loading step " + std::to_string(step);
   f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
                   "r: impulses (N s), U: formal local velocities (m/s), normal component first";
-  f.math_info = "W = H^T M^-1 H positive semi-definite (hyperstatic packings: rank-deficient); "
-                "solution from " +
-                std::string(contact.fell_back ? "nlgs (newton fell back)"
-                            : contact.solver == solver::ContactSolverKind::nlgs ? "nlgs"
-                                                                                : "newton") +
-                ", natural-map residual " + std::to_string(contact.residual) +
-                (p.joint_rows > 0 ? "; " + std::to_string(p.joint_rows) +
-                                        " joint rows left out, their impulses frozen in q"
-                                  : "");
+  f.math_info =
+      "W = H^T M^-1 H positive semi-definite (hyperstatic packings: rank-deficient); "
+      "solution from " +
+      std::string(contact.fell_back                                   ? "nlgs (newton fell back)"
+                  : contact.solver == solver::ContactSolverKind::nlgs ? "nlgs"
+                                                                      : "newton") +
+      ", natural-map residual " + std::to_string(contact.residual) +
+      (p.joint_rows > 0 ? "; " + std::to_string(p.joint_rows) +
+                              " joint rows left out, their impulses frozen in q"
+                        : "") +
+      (p.velocity_form_missing.empty() ? "" : "; no /fracture_rows: " + p.velocity_form_missing);
   const std::filesystem::path dir = context_.out_dir / "contact_problems";
   std::filesystem::create_directories(dir);
   output::write_fclib_local(dir / ("step_" + std::to_string(step) + ".hdf5"), f);

@@ -172,7 +172,7 @@ void ContactProblem::store_impulses() {
 LocalProblem ContactProblem::local_problem(std::span<const BodyVelocity> v,
                                            std::span<const InverseMass> inv_mass) const {
   LocalProblem p = solver::local_problem(rows_, interface_rows_, v, inv_mass);
-  p.row_start = warm_impulses_;
+  if (!p.rows.empty()) p.row_start = warm_impulses_;
   for (std::size_t k = interface_rows_; k < warm_impulses_.size(); ++k) {
     p.guess.push_back(warm_impulses_[k].x);
     p.guess.push_back(warm_impulses_[k].y);

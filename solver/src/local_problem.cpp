@@ -2,7 +2,9 @@
 
 #include <Eigen/SparseCore>
 
+#include <cmath>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace fracture::solver {
@@ -72,6 +74,19 @@ LocalProblem local_problem(std::span<const ConstraintRow> rows, std::size_t firs
   out.r.assign(r.data(), r.data() + r.size());
   out.u.assign(u.data(), u.data() + u.size());
 
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const ConstraintRow& row = rows[k];
+    const InverseMass& a = inv[row.body_a];
+    const InverseMass& b = inv[row.body_b];
+    const double w_nn =
+        a.mass + b.mass + a.inertia * row.ra_n * row.ra_n + b.inertia * row.rb_n * row.rb_n;
+    if (!(std::abs(w_nn - row.w_nn) <= 1e-9 * std::abs(row.w_nn))) {
+      out.velocity_form_missing = "row " + std::to_string(k) + " has W_nn " +
+                                  std::to_string(row.w_nn) + " 1/kg, its bodies give " +
+                                  std::to_string(w_nn) + " 1/kg (bodies changed after the solve)";
+      return out;
+    }
+  }
   out.rows.assign(rows.begin(), rows.end());
   out.inverse_mass.assign(inv.begin(), inv.end());
   out.free_velocity.assign(v.begin(), v.end());

@@ -116,6 +116,19 @@ TEST(FclibRows, InconsistentRowsAreRefusedAndLeaveNoFile) {
   }
 }
 
+// Rows that do not fit the bodies (as after a fragment re-split following the solve) give no
+// velocity form, and the file no /fracture_rows, rather than a wrong one.
+TEST(FclibRows, RowsThatDoNotFitTheBodiesAreLeftOut) {
+  const solver::testing::ContactProblem here = solver::testing::problem_of(pile());
+  std::vector<solver::InverseMass> inv = here.inv;
+  for (solver::InverseMass& m : inv) m.mass *= 2.0;
+  const solver::LocalProblem lp = solver::local_problem(here.rows, 0, here.v, inv);
+  EXPECT_TRUE(lp.rows.empty());
+  EXPECT_NE(lp.velocity_form_missing.find("W_nn"), std::string::npos) << lp.velocity_form_missing;
+  EXPECT_FALSE(fclib_of(lp).rows.has_value());
+  EXPECT_TRUE(pile().last_local_problem().velocity_form_missing.empty());
+}
+
 std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p);
   std::stringstream s;

@@ -14,6 +14,7 @@
 
 #include <cstddef>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "fracture/solver/contact_solver.hpp"
@@ -34,10 +35,14 @@ struct LocalProblem {
   std::size_t joint_rows = 0;    ///< interface rows left out (their impulses are frozen in q)
   // The velocity form of the same step (contact_solver.hpp), so the project's own solvers can
   // solve it again: every row (joints first), the bodies' free velocities and inverse masses.
+  // Left empty (with the reason in `velocity_form_missing`) when the rows do not fit the bodies
+  // given: a row's W_nn differs from the one the inverse masses give (relative 1e-9), as after
+  // a step whose damage update re-split the fragments after the solve (FragmentWorld).
   std::vector<ConstraintRow> rows;         ///< all rows, impulses as given (the answer)
   std::vector<Vec2> row_start;             ///< each row's start impulse, N s; empty if not known
   std::vector<BodyVelocity> free_velocity; ///< v_free = v - M^-1 H r, per body
   std::vector<InverseMass> inverse_mass;   ///< per body
+  std::string velocity_form_missing;       ///< why rows etc. are empty ("" when they are set)
 };
 
 /// The local problem of the rows from `first_contact` on, at velocities `v` into which every
