@@ -295,7 +295,8 @@ def draw(data, meta, figures):
                 first = False
         for lv in LEVELS:
             ax.axhline(lv, color="grey", ls="--", lw=0.8)
-            ax.text(ax.get_xlim()[0] if False else 1e-5, lv * 1.3, f"{lv:g}", color="grey", fontsize=8)
+            ax.text(0.99, lv * 1.3, f"{lv:g}", color="grey", fontsize=8, ha="right",
+                    transform=ax.get_yaxis_transform())
         c = [r["contacts"] for r in recs]
         ax.set_title(f"{fam}: {len(recs)} problems, {min(c)}-{max(c)} contacts")
         ax.set_xscale("log")
@@ -303,10 +304,15 @@ def draw(data, meta, figures):
         ax.set_xlabel("wall time, s")
         ax.set_ylabel("relative natural-map residual")
         ax.grid(True, which="major", alpha=0.3)
-    axes[0, 0].legend(fontsize=8, loc="lower left")
+    handles = {}
+    for ax in axes.ravel():
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    order = [s for s in SOLVERS if s in handles]
+    fig.legend([handles[s] for s in order], order, loc="lower center", ncol=len(order), fontsize=8)
     fig.suptitle("Contact solvers: residual against wall time (Newton: o converged, x fell back to NLGS)",
                  fontsize=11)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.04, 1, 0.97))
     fig.savefig(figures / "contact_solvers.png", dpi=110)
     (figures / "contact_solvers.md").write_text(table(data, meta))
 
