@@ -17,8 +17,8 @@
 // machine is shared. Run by hand, never by ctest:
 //
 //   build/bench/bench_contact --benchmark_filter=pile
-//   FRACTURE_CONTACT_PROBLEMS=runs/contact_solvers/paper/contact_problems \
-//     build/bench/bench_contact --benchmark_filter=File
+//   FRACTURE_CONTACT_PROBLEMS=DIR build/bench/bench_contact --benchmark_filter=File
+// with DIR e.g. runs/contact_solvers/paper/contact_problems (studies/contact_solvers.py).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
