@@ -483,7 +483,13 @@ FragmentStepReport FragmentWorld::step() {
   }
 
   // Stage 10 — split fragments whose interfaces broke (defer: with the end-of-step state).
-  if (topology_dirty_) rebuild_fragments();
+  // The rows keep the solve's fragment numbering: its bodies are kept for last_local_problem.
+  solved_kept_ = topology_dirty_;
+  if (solved_kept_) {
+    solved_velocity_ = velocity_;
+    solved_inv_mass_ = inv_mass_;
+    rebuild_fragments();
+  }
   lap(clock, prof[Stage::split]);
 
   // Stage 11 — store contact impulses for the next warm start.
@@ -714,6 +720,7 @@ double FragmentWorld::next_fracture_in() const {
 }
 
 LocalProblem FragmentWorld::last_local_problem() const {
+  if (solved_kept_) return problem_.local_problem(solved_velocity_, solved_inv_mass_);
   return problem_.local_problem(velocity_, inv_mass_);
 }
 

@@ -806,6 +806,32 @@ TEST(FragmentWorld, ResolvePolicyCompletesACascadeWithinTheStepDeferSpreadsIt) {
               static_cast<long long>(first_defer), n_defer, n_resolve, passes_resolve);
 }
 
+// A step whose damage update splits fragments after the solve renumbers them; the rows of its
+// local problem (the FCLib export) still refer to the solve's fragments, whose velocities and
+// inverse masses the world keeps for it (before 2026-12-16 they were mixed with the new
+// fragments' and the exported W, q were wrong).
+TEST(FragmentWorld, LocalProblemOfAStepThatSplitsFragmentsIsTheSolvedOne) {
+  FragmentWorldOptions o;
+  o.world = no_gravity();
+  FragmentWorld world(o);
+  const PulledWall w = pulled_wall(4, 3, 1.0, weak(), 1.15);
+  add_grain(world, w.grain, 0);
+  int checked = 0;
+  for (int s = 0; s < 900 && checked < 3; ++s) {
+    const double stress = 4e5 * world.time();
+    for (const auto& [b, f] : w.loads) world.set_applied_force(b, stress * f, 0.0);
+    const std::size_t fragments_before = world.fragment_count();
+    const FragmentStepReport r = world.step();
+    if (r.broken_this_step == 0 || r.contact_points == 0) continue;
+    if (world.fragment_count() == fragments_before) continue; // no split, nothing renumbered
+    const LocalProblem p = world.last_local_problem();
+    EXPECT_TRUE(p.velocity_form_missing.empty()) << "step " << s << ": " << p.velocity_form_missing;
+    EXPECT_EQ(p.rows.size(), r.contact_points + r.interface_rows) << "step " << s;
+    ++checked;
+  }
+  EXPECT_GE(checked, 1) << "no step split fragments while it had contact rows";
+}
+
 // The interface-force stage runs fragments on force_threads OpenMP threads; each fragment is
 // solved alone, so one and two threads give the same fracture sequence and the same final bits
 // on a wall that splits into many fragments (which is when several run at once).

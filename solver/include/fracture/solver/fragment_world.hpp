@@ -151,7 +151,9 @@ public:
   /// (+infinity if none would).
   double next_fracture_in() const;
   /// The local problem U = W r + q of the last step's contact rows (local_problem.hpp), with
-  /// the step's warm start as the guess and its answer: what an FCLib export writes.
+  /// the step's warm start as the guess and its answer: what an FCLib export writes. The rows
+  /// refer to the fragments of the solve, also when the step's damage update split them
+  /// afterwards (their velocities and inverse masses are kept for this).
   LocalProblem last_local_problem() const;
 
   // --- state, per body (particle, wall or platen), as in World ------------------------------
@@ -263,6 +265,11 @@ private:
   std::vector<Fragment> fragments_;
   std::vector<BodyVelocity> velocity_; ///< per fragment (hot)
   std::vector<InverseMass> inv_mass_;  ///< per fragment (hot)
+  /// The fragments' velocities and inverse masses of the last solve, kept when a split after it
+  /// renumbered the fragments (solved_kept_), for last_local_problem().
+  std::vector<BodyVelocity> solved_velocity_;
+  std::vector<InverseMass> solved_inv_mass_;
+  bool solved_kept_ = false;
   bool topology_dirty_ = true;
   // the step's contact problem (joint rows first, then contact points) and its work arrays
   BroadPhase broad_phase_;
