@@ -123,6 +123,8 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
   options.world.newton.impulse_growth_limit =
       config.number_in_or("solver.newton_impulse_growth_limit",
                           options.world.newton.impulse_growth_limit, 1.0 + 1e-9, 1e300, "1");
+  options.world.newton.selection_slack = config.number_in_or(
+      "solver.newton_selection_slack", options.world.newton.selection_slack, 1.0, 1e6, "1");
 }
 
 double read_compliance(const SceneConfig& config, SolverMethod method) {
@@ -180,7 +182,8 @@ nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
       {"solver.contact_solver",
        o.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs" : "newton"},
       {"solver.newton_tolerance", o.world.newton.tolerance},
-      {"solver.newton_impulse_growth_limit", o.world.newton.impulse_growth_limit}};
+      {"solver.newton_impulse_growth_limit", o.world.newton.impulse_growth_limit},
+      {"solver.newton_selection_slack", o.world.newton.selection_slack}};
 }
 
 nlohmann::json merged(std::initializer_list<nlohmann::json> parts) {

@@ -37,6 +37,7 @@ void validate(const NewtonContactOptions& o) {
   }
   if (!(o.min_step > 0.0 && o.min_step <= 1.0)) fail("min_step", o.min_step, "in (0, 1]");
   if (o.stall_iterations < 1) fail("stall_iterations", o.stall_iterations, ">= 1");
+  if (!(o.selection_slack >= 1.0)) fail("selection_slack", o.selection_slack, ">= 1");
   if (!(o.impulse_growth_limit > 1.0)) fail("impulse_growth_limit", o.impulse_growth_limit, "> 1");
   if (o.refinement_steps < 0 || o.refinement_steps > 10) {
     fail("refinement_steps", o.refinement_steps, "in [0, 10]");
@@ -808,7 +809,7 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
       std::string why = solver.select(report);
       if (why.empty()) {
         const double res = contact_residual(rows, v).relative;
-        if (res > options.tolerance) {
+        if (res > options.selection_slack * options.tolerance) {
           char buf[32];
           std::snprintf(buf, sizeof buf, "%.3e", res);
           why = std::string("selection: residual ") + buf + " above tolerance";

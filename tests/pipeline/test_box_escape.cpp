@@ -74,10 +74,11 @@ TEST(BoxEscape, ANonFiniteVelocityIsNamedAsSuch) {
 // at the step where the particle leaves, naming it, and keeps the series up to there. If a
 // change of the Newton solver or the event jump makes this run sound, the test fails on the exit
 // status and needs another provoking scene (or only the crafted states above).
-// The run that threw a particle out before the Newton solver's impulse-growth guard existed:
-// with the guard switched off (solver.newton_impulse_growth_limit = 1e300) it still does, and
-// the escape check stops it; with the default guard the same run stays in the box.
-ProcessResult run_three_grain_newton(const std::filesystem::path& dir, const char* growth_limit) {
+// The run that threw a particle out before the Newton solver's impulse-growth guard and
+// selection slack existed: with both switched off (solver.newton_impulse_growth_limit = 1e300,
+// solver.newton_selection_slack = 1) it still does, and the escape check stops it; with the
+// defaults the same run stays in the box.
+ProcessResult run_three_grain_newton(const std::filesystem::path& dir, bool guarded) {
   const std::string scene =
       std::string(FRACTURE_SOURCE_DIR) + "/pipeline/scenes/oedometer_small.toml";
   std::vector<std::string> args = {FRACTURE_EXE, "run", scene, "--out", (dir / "run").string()};
@@ -90,14 +91,19 @@ ProcessResult run_three_grain_newton(const std::filesystem::path& dir, const cha
     args.push_back("--set");
     args.push_back(kv);
   }
-  args.push_back("--set");
-  args.push_back(std::string("solver.newton_impulse_growth_limit=") + growth_limit);
+  if (!guarded) {
+    for (const char* kv :
+         {"solver.newton_impulse_growth_limit=1e300", "solver.newton_selection_slack=1"}) {
+      args.push_back("--set");
+      args.push_back(kv);
+    }
+  }
   return run_process(args, dir / "log.txt");
 }
 
 TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
   const auto dir = test_support::fresh_dir("box_escape");
-  const ProcessResult r = run_three_grain_newton(dir, "1e300");
+  const ProcessResult r = run_three_grain_newton(dir, false);
   const std::string log = test_support::slurp(dir / "log.txt");
   EXPECT_EQ(r.exit_code, 1) << log;
   for (const char* part : {"fracture: error: particle 0 (body 3) left the box at step 1340",
@@ -115,7 +121,7 @@ TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
 
 TEST(BoxEscape, TheImpulseGrowthGuardKeepsTheSameRunInTheBox) {
   const auto dir = test_support::fresh_dir("box_guard");
-  const ProcessResult r = run_three_grain_newton(dir, "100");
+  const ProcessResult r = run_three_grain_newton(dir, true);
   const std::string log = test_support::slurp(dir / "log.txt");
   ASSERT_EQ(r.exit_code, 0) << log;
   const nlohmann::json s = nlohmann::json::parse(test_support::slurp(dir / "run" / "summary.json"));

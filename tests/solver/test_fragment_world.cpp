@@ -948,7 +948,9 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
 // only with a commit that says why. Measured when pinned: the dropped bricks select the
 // least-energy impulses on 298 of 300 steps and fall back to NLGS on 1; the pulled wall has rows
 // on ~165 of 700 steps and falls back on 15 (defer, joint), 23 (resolve, joint) and 0 (defer,
-// rigid: rows on 6 steps only), so NLGS changes reach these hashes too.
+// rigid: rows on 6 steps only), so NLGS changes reach these hashes too. Re-pinned once, the same
+// day: the selection slack (a selected answer kept up to 2 x tolerance) changed the two joint
+// walls; the bricks and defer + rigid, which never met the slack, kept their values.
 TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   const ContactSolverKind n = ContactSolverKind::newton;
   const std::uint64_t bricks = dropped_bricks_hash(n);
@@ -960,8 +962,8 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   EXPECT_NE(bricks, dropped_bricks_hash()) << "the solver choice must show in the hash";
   RecordProperty("dropped_bricks_newton", std::to_string(bricks));
   EXPECT_EQ(bricks, 14632771907796232238u) << "reference hash: " << bricks;
-  EXPECT_EQ(defer_joint, 15583832151751266509u) << "reference hash: " << defer_joint;
-  EXPECT_EQ(resolve_joint, 8241169439280796620u) << "reference hash: " << resolve_joint;
+  EXPECT_EQ(defer_joint, 6679692602712956899u) << "reference hash: " << defer_joint;
+  EXPECT_EQ(resolve_joint, 5662285579610736435u) << "reference hash: " << resolve_joint;
   EXPECT_EQ(defer_rigid, 13530237728820127995u) << "reference hash: " << defer_rigid;
 }
 

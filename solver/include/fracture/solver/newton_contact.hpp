@@ -62,7 +62,7 @@
 //      the generalised Hessian sum_k w_k H_k P'_k H_k^T (LDL^T on the same pattern) and an
 //      Armijo line search: globally convergent, 2–6 iterations measured. C_k is read off v*
 //      with the threshold `selection_threshold` (impulse units). If it fails or the selected
-//      answer's residual exceeds `tolerance`, stage 1's answer is returned with
+//      answer's residual exceeds selection_slack x `tolerance`, stage 1's answer is returned with
 //      selected = false and the reason.
 // Accuracy floor. Recovering r from v through 1/(eps d) loses digits: the residual floor is
 // ~1e-17 / eps (measured on random chains: eps 1e-6 -> 1e-11, 1e-8 -> 1e-9, 1e-10 -> 1e-7).
@@ -128,6 +128,13 @@ struct NewtonContactOptions {
   double selection_threshold = 1e-6;
   /// Selection stops when |H r - M (v* - v_free)| <= this times its right-hand side, (0, 1).
   double selection_tolerance = 1e-10;
+  /// The selected answer is kept when its residual is at most this factor times `tolerance`,
+  /// >= 1. It is the unique answer; its residual is that of stage 1 plus what classifying rows
+  /// at v* adds (measured: 1.2e-8 after a stage 1 at 1e-8 on every step of a glued grain on a
+  /// floor, where a factor 1 refused every selection). 10 was tried: the answers it admits
+  /// carry force errors of up to ~1e-7 relative, which moved the event-jump test's damage by
+  /// 4e-9 against stepping (EventJumpScene.AHoldEndingBetween...: < 1e-9 with 2).
+  double selection_slack = 2.0;
   /// Cap on the selection's dual Newton iterations, >= 1.
   int selection_iterations = 50;
   /// Smallest step of the backtracking line search, in (0, 1].
