@@ -144,9 +144,9 @@ template <SceneWorld W> void OedometerLoading<W>::check_escape(std::int64_t step
     return;
   }
   series_.write(context_.out_dir / "series.csv");
+  fractures_.write(context_.out_dir / "fractures.csv");
   throw std::runtime_error(escape_message(*e, what, step, world_.time(), box, width) +
-                           "; the series so far is in " +
-                           (context_.out_dir / "series.csv").string());
+                           "; the series and fractures so far are in " + context_.out_dir.string());
 }
 
 template <SceneWorld W> void OedometerLoading<W>::record() {

@@ -107,7 +107,7 @@ TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
   const std::string log = test_support::slurp(dir / "log.txt");
   EXPECT_EQ(r.exit_code, 1) << log;
   for (const char* part : {"fracture: error: particle 0 (body 3) left the box at step 1340",
-                           "(t = 0.67 s): centre (", "series so far"}) {
+                           "(t = 0.67 s): centre (", "series and fractures so far"}) {
     EXPECT_NE(log.find(part), std::string::npos) << part << " not in: " << log;
   }
   // the series so far, complete (written atomically): rows up to t = 0.66 s
@@ -116,6 +116,8 @@ TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
   const std::size_t last = series.rfind('\n', series.size() - 2) + 1;
   EXPECT_NEAR(std::stod(series.substr(last)), 0.66, 1e-6) << series.substr(last);
   EXPECT_FALSE(std::filesystem::exists(dir / "run" / "summary.json"));
+  // the fractures so far, with their header
+  EXPECT_EQ(test_support::slurp(dir / "run" / "fractures.csv").rfind("time [s]", 0), 0u);
   std::filesystem::remove_all(dir);
 }
 
