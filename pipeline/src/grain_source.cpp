@@ -4,6 +4,9 @@
 
 #include "scene_keys.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace fracture::pipeline::detail {
 
 std::filesystem::path resolve_path(const SceneConfig& config, const std::string& p) {
@@ -102,6 +105,39 @@ mesher::Assembly mesh_grains(const std::vector<mesher::Outline>& outlines, const
   } catch (const std::exception& e) {
     config.fail("grains.particle_size", e.what());
   }
+}
+
+mesher::Outline stand_on_longest_edge(const mesher::Outline& in, double base) {
+  const std::vector<mesher::Point>& v = in.vertices;
+  std::size_t longest = 0;
+  double best = -1.0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const mesher::Point& a = v[i];
+    const mesher::Point& b = v[(i + 1) % v.size()];
+    const double l = std::hypot(b.x - a.x, b.y - a.y);
+    if (l > best) {
+      best = l;
+      longest = i;
+    }
+  }
+  const mesher::Point a = v[longest], b = v[(longest + 1) % v.size()];
+  // Counter-clockwise outline: the edge a -> b has the interior on its left; turning it to
+  // point along +x puts the interior above it.
+  const double angle = -std::atan2(b.y - a.y, b.x - a.x);
+  const double c = std::cos(angle), s = std::sin(angle);
+  mesher::Outline out = in;
+  double min_x = 1e300, max_x = -1e300, min_y = 1e300;
+  for (mesher::Point& p : out.vertices) {
+    const double x = c * (p.x - a.x) - s * (p.y - a.y);
+    const double y = s * (p.x - a.x) + c * (p.y - a.y);
+    p = {x, y};
+    min_x = std::min(min_x, x);
+    max_x = std::max(max_x, x);
+    min_y = std::min(min_y, y);
+  }
+  const double shift_x = -0.5 * (min_x + max_x);
+  for (mesher::Point& p : out.vertices) p = {p.x + shift_x, p.y - min_y + base};
+  return out;
 }
 
 } // namespace fracture::pipeline::detail

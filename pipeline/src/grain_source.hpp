@@ -50,4 +50,8 @@ mesher::Assembly mesh_grains(const std::vector<mesher::Outline>& outlines,
 // A path of the scene file, relative to the file's directory unless absolute.
 std::filesystem::path resolve_path(const SceneConfig& config, const std::string& path);
 
+/// The outline turned so that its longest edge is horizontal and at the bottom, centred on
+/// x = 0, its lowest point at y = base (m): a grain standing on a platen (grain_crush scenes).
+mesher::Outline stand_on_longest_edge(const mesher::Outline& in, double base);
+
 } // namespace fracture::pipeline::detail

@@ -54,36 +54,6 @@ std::vector<std::string> coarse(const std::vector<std::string>& more) {
   return all;
 }
 
-// Copy of grain_crush_scene.cpp's stand_on_longest_edge (anonymous there).
-mesher::Outline stand_on_longest_edge(const mesher::Outline& in, double base) {
-  const std::vector<mesher::Point>& v = in.vertices;
-  std::size_t longest = 0;
-  double best = -1.0;
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    const double l = std::hypot(v[(i + 1) % v.size()].x - v[i].x, v[(i + 1) % v.size()].y - v[i].y);
-    if (l > best) {
-      best = l;
-      longest = i;
-    }
-  }
-  const mesher::Point a = v[longest], b = v[(longest + 1) % v.size()];
-  const double angle = -std::atan2(b.y - a.y, b.x - a.x);
-  const double c = std::cos(angle), s = std::sin(angle);
-  mesher::Outline out = in;
-  double min_x = 1e300, max_x = -1e300, min_y = 1e300;
-  for (mesher::Point& p : out.vertices) {
-    const double x = c * (p.x - a.x) - s * (p.y - a.y);
-    const double y = s * (p.x - a.x) + c * (p.y - a.y);
-    p = {x, y};
-    min_x = std::min(min_x, x);
-    max_x = std::max(max_x, x);
-    min_y = std::min(min_y, y);
-  }
-  const double shift_x = -0.5 * (min_x + max_x);
-  for (mesher::Point& p : out.vertices) p = {p.x + shift_x, p.y - min_y + base};
-  return out;
-}
-
 // The single-grain scene, read with the scene's own key readers.
 struct Crush {
   PreparedSample sample;
@@ -106,7 +76,7 @@ Crush read_crush(const std::vector<std::string>& overrides) {
   detail::read_solver_policies(config, c.options);
   const std::vector<mesher::Outline> outlines = detail::read_grain_outlines(grains, config);
   EXPECT_EQ(outlines.size(), 1u);
-  const mesher::Outline o = stand_on_longest_edge(outlines.front(), 0.0);
+  const mesher::Outline o = detail::stand_on_longest_edge(outlines.front(), 0.0);
   double min_x = 1e300, max_x = -1e300;
   for (const mesher::Point& p : o.vertices) {
     c.height = std::max(c.height, p.y);
