@@ -37,6 +37,7 @@ void validate(const NewtonContactOptions& o) {
   }
   if (!(o.min_step > 0.0 && o.min_step <= 1.0)) fail("min_step", o.min_step, "in (0, 1]");
   if (o.stall_iterations < 1) fail("stall_iterations", o.stall_iterations, ">= 1");
+  if (o.diverge_iterations < 0) fail("diverge_iterations", o.diverge_iterations, ">= 0");
   if (!(o.selection_slack >= 1.0)) fail("selection_slack", o.selection_slack, ">= 1");
   if (!(o.impulse_growth_limit > 1.0)) fail("impulse_growth_limit", o.impulse_growth_limit, "> 1");
   if (o.refinement_steps < 0 || o.refinement_steps > 10) {
@@ -254,6 +255,7 @@ public:
     double best = HUGE_VAL;
     int best_at = 0;
     double eps = o_.initial_compliance, factored_eps = 0.0;
+    const double start = contact_residual(rows_, v_).relative;
     for (int it = 1; it <= o_.max_iterations; ++it) {
       report.iterations = it;
       // 1. Proximal centre: the current iterate; compliance of this step.
@@ -295,6 +297,10 @@ public:
       if (o_.record_history) report.residual_history.push_back(res);
       if (!std::isfinite(res)) return "non-finite residual at iteration " + std::to_string(it);
       if (res <= o_.tolerance) return {};
+      if (o_.diverge_iterations > 0 && it == o_.diverge_iterations && res > start) {
+        return "diverging from the start: residual " + sci(res) + " after " + std::to_string(it) +
+               " iterations, " + sci(start) + " at the start";
+      }
       if (res < 0.5 * best) {
         best = res;
         best_at = it;

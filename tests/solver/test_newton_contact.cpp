@@ -235,8 +235,9 @@ TEST(NewtonContactFailure, ColdStartOfADenseFrictionalPileFallsBackToNlgs) {
 
 TEST(NewtonContactFailure, TinyBodyAmongBigOnesFallsBackToNlgs) {
   // One box of 16 made 1e6 times lighter (inverse mass and inertia x 1e6): its rows' W_kk are
-  // 1e6 times the mean one that scales the compliance, and the Newton stage stalls (at ~1e-2;
-  // at a ratio of 1e3 it still converges to 3e-10).
+  // 1e6 times the mean one that scales the compliance, and the Newton stage climbs away from
+  // its start (diverge_iterations = 3 ends it after 3 iterations; without that rule, the
+  // default, it stalls at ~1e-2; at a ratio of 1e3 it still converges to 3e-10).
   ContactProblem p = testing::problem_of(testing::boxes_in_a_box(4, 4, 1.0, 60));
   const std::uint32_t tiny = 3 + 5; // a box of the second layer (bodies 0-2 are the walls)
   p.inv[tiny].mass *= 1e6;
@@ -250,6 +251,8 @@ TEST(NewtonContactFailure, TinyBodyAmongBigOnesFallsBackToNlgs) {
   o.nlgs_presweeps = 200;
   o.fallback.max_iterations = 300;
   expect_fallback_is_nlgs(testing::cold(p), o, "stalled");
+  o.diverge_iterations = 3;
+  expect_fallback_is_nlgs(testing::cold(p), o, "diverging from the start");
 }
 
 TEST(NewtonContactFailure, IterationCapAboveToleranceFallsBackToNlgs) {

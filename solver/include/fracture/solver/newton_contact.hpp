@@ -68,7 +68,8 @@
 // ~1e-17 / eps (measured on random chains: eps 1e-6 -> 1e-11, 1e-8 -> 1e-9, 1e-10 -> 1e-7).
 // Keep tolerance >= ~10 x that floor (the default 1e-8 with eps 1e-8 leaves a factor 10).
 // Failure and fallback. If a factorisation fails, the iterate stops being finite, the
-// residual does not halve within `stall_iterations` or the cap is met above `tolerance`, the
+// residual does not halve within `stall_iterations`, stays above the start's after
+// `diverge_iterations`, or the cap is met above `tolerance`, the
 // report says why, the rows and v are reset to the start (before any presweeps) and NLGS (the
 // `fallback` options) runs on them: the caller gets NLGS's answer and both reports, never a
 // silently half-solved state. Measured regimes where stage 1 fails:
@@ -141,6 +142,14 @@ struct NewtonContactOptions {
   double min_step = 1.0 / 1024.0;
   /// Give up when the residual has not halved within this many iterations, >= 1.
   int stall_iterations = 12;
+  /// Give up when, after this many iterations, the residual is still above the start's, >= 0
+  /// (0: never, the default). Measured on the paper sample's hold (warm starts at residual
+  /// 1e-7..1e-6, where NLGS converges in 2 sweeps): stage 1 climbed away from the start on
+  /// every exported step (2.5e-7 -> 1e-5 in 13 iterations, 0.15 s) before the stall rule ended
+  /// it; with 3 it gives up after 3 (0.02-0.04 s). Off by default: it also turns some steps of
+  /// the reference scenes that converged after a climb into fallbacks (their pinned hashes
+  /// changed), which is not yet measured at scene level.
+  int diverge_iterations = 0;
   /// Iterative refinement steps per linear solve (same factorisation), [0, 10].
   int refinement_steps = 1;
   /// w_k of each row in the selection metric (see above), dimensionless, > 0; empty = all 1.
