@@ -4,6 +4,26 @@
 
 namespace fracture::pipeline {
 
+void write_contact_problem(const std::filesystem::path& run_dir, const std::string& name,
+                           const solver::LocalProblem& p, const std::string& title,
+                           const std::string& solved_by) {
+  output::FclibLocal f = fclib_of(p);
+  f.title = title;
+  f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
+                  "r: impulses (N s), U: formal local velocities (m/s), normal component first";
+  f.math_info =
+      "W = H^T M^-1 H positive semi-definite (hyperstatic packings: rank-deficient); "
+      "solution from " +
+      solved_by +
+      (p.joint_rows > 0 ? "; " + std::to_string(p.joint_rows) +
+                              " joint rows left out, their impulses frozen in q"
+                        : "") +
+      (p.velocity_form_missing.empty() ? "" : "; no /fracture_rows: " + p.velocity_form_missing);
+  const std::filesystem::path dir = run_dir / "contact_problems";
+  std::filesystem::create_directories(dir);
+  output::write_fclib_local(dir / (name + ".hdf5"), f);
+}
+
 output::FclibLocal fclib_of(const solver::LocalProblem& p) {
   output::FclibLocal f;
   f.contacts = static_cast<int>(p.contacts);

@@ -111,16 +111,10 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
     ++steps;
     if (s.deposit_contact_problems_every > 0 && steps % s.deposit_contact_problems_every == 0 &&
         exported < s.contact_problems_max) {
-      output::FclibLocal f = fclib_of(world.last_local_problem());
-      f.title = "fracture oedometer, deposit step " + std::to_string(steps);
-      f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
-                      "r: impulses (N s), U: formal local velocities (m/s), normal first";
-      f.math_info = "W = H^T M^-1 H positive semi-definite; solution from nlgs (deposit "
-                    "settings), quad " +
-                    std::to_string(step_report.solve.quad);
-      const std::filesystem::path dir = out_dir / "contact_problems";
-      std::filesystem::create_directories(dir);
-      output::write_fclib_local(dir / ("deposit_step_" + std::to_string(steps) + ".hdf5"), f);
+      write_contact_problem(
+          out_dir, "deposit_step_" + std::to_string(steps), world.last_local_problem(),
+          "fracture oedometer, deposit step " + std::to_string(steps),
+          "nlgs (deposit settings), quad " + std::to_string(step_report.solve.quad));
       ++exported;
     }
     speed = max_particle_speed(world, n);

@@ -389,25 +389,13 @@ template <SceneWorld W>
 void OedometerLoading<W>::export_contact_problem(std::int64_t step,
                                                  const solver::ContactSolveReport& contact) {
   const auto t0 = Clock::now();
-  const solver::LocalProblem p = world_.last_local_problem();
-  output::FclibLocal f = fclib_of(p);
-  f.title = "fracture oedometer, loading step " + std::to_string(step);
-  f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
-                  "r: impulses (N s), U: formal local velocities (m/s), normal component first";
-  f.math_info =
-      "W = H^T M^-1 H positive semi-definite (hyperstatic packings: rank-deficient); "
-      "solution from " +
+  write_contact_problem(
+      context_.out_dir, "step_" + std::to_string(step), world_.last_local_problem(),
+      "fracture oedometer, loading step " + std::to_string(step),
       std::string(contact.fell_back                                   ? "nlgs (newton fell back)"
                   : contact.solver == solver::ContactSolverKind::nlgs ? "nlgs"
                                                                       : "newton") +
-      ", natural-map residual " + std::to_string(contact.residual) +
-      (p.joint_rows > 0 ? "; " + std::to_string(p.joint_rows) +
-                              " joint rows left out, their impulses frozen in q"
-                        : "") +
-      (p.velocity_form_missing.empty() ? "" : "; no /fracture_rows: " + p.velocity_form_missing);
-  const std::filesystem::path dir = context_.out_dir / "contact_problems";
-  std::filesystem::create_directories(dir);
-  output::write_fclib_local(dir / ("step_" + std::to_string(step) + ".hdf5"), f);
+          ", natural-map residual " + std::to_string(contact.residual));
   ++contact_problems_written_;
   output_time_ += seconds_since(t0);
 }

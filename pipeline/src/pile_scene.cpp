@@ -110,15 +110,10 @@ void run_pile_scene(const SceneConfig& config, const RunContext& context) {
     if (scene.contact_problems_every > 0 && (n + 1) % scene.contact_problems_every == 0 &&
         problems_written < scene.contact_problems_max) {
       const auto t0 = std::chrono::steady_clock::now();
-      output::FclibLocal f = fclib_of(world.last_local_problem());
-      f.title = "fracture pile, step " + std::to_string(n + 1);
-      f.description = "local 2D frictional contact problem U = W r + q of one Moreau-Jean step; "
-                      "r: impulses (N s), U: formal local velocities (m/s), normal first";
-      f.math_info = "W = H^T M^-1 H positive semi-definite; solution from nlgs, quad " +
-                    std::to_string(r.solve.quad);
-      const std::filesystem::path dir = context.out_dir / "contact_problems";
-      std::filesystem::create_directories(dir);
-      output::write_fclib_local(dir / ("step_" + std::to_string(n + 1) + ".hdf5"), f);
+      write_contact_problem(context.out_dir, "step_" + std::to_string(n + 1),
+                            world.last_local_problem(),
+                            "fracture pile, step " + std::to_string(n + 1),
+                            "nlgs, quad " + std::to_string(r.solve.quad));
       ++problems_written;
       export_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }

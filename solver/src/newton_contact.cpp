@@ -255,7 +255,7 @@ public:
     double best = HUGE_VAL;
     int best_at = 0;
     double eps = o_.initial_compliance, factored_eps = 0.0;
-    const double start = contact_residual(rows_, v_).relative;
+    const double start = o_.diverge_iterations > 0 ? contact_residual(rows_, v_).relative : 0.0;
     for (int it = 1; it <= o_.max_iterations; ++it) {
       report.iterations = it;
       // 1. Proximal centre: the current iterate; compliance of this step.

@@ -7,6 +7,7 @@
 #include "fracture/pipeline/oedometer.hpp"
 #include "fracture/pipeline/scenes.hpp"
 
+#include "oedometer_run.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -24,11 +25,7 @@ const std::filesystem::path kScene =
     std::filesystem::path(FRACTURE_SOURCE_DIR) / "pipeline/scenes/oedometer_small.toml";
 
 nlohmann::json run(const std::vector<std::string>& overrides, const std::filesystem::path& dir) {
-  RunContext context;
-  context.out_dir = dir;
-  run_oedometer_scene(SceneConfig::load(kScene, overrides), context);
-  std::ifstream in(dir / "summary.json");
-  return nlohmann::json::parse(in);
+  return testing::run_oedometer(kScene, overrides, dir);
 }
 
 struct Fracture {

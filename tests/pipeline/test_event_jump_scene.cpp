@@ -10,6 +10,7 @@
 #include "fracture/pipeline/oedometer.hpp"
 #include "fracture/pipeline/scenes.hpp"
 
+#include "oedometer_run.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -50,11 +51,7 @@ std::vector<std::string> with(std::vector<std::string> base, const std::vector<s
 }
 
 nlohmann::json run(const std::vector<std::string>& overrides, const std::filesystem::path& dir) {
-  RunContext context;
-  context.out_dir = dir;
-  run_oedometer_scene(SceneConfig::load(kScene, overrides), context);
-  std::ifstream in(dir / "summary.json");
-  return nlohmann::json::parse(in);
+  return testing::run_oedometer(kScene, overrides, dir);
 }
 
 // One column of a CSV file with a "name [unit]" header.

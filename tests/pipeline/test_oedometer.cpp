@@ -11,6 +11,8 @@
 #include "fracture/output/fclib_file.hpp"
 
 #include <gtest/gtest.h>
+
+#include "oedometer_run.hpp"
 #include <nlohmann/json.hpp>
 
 #include <fstream>
@@ -71,11 +73,7 @@ std::string read_text(const std::filesystem::path& file) {
 
 nlohmann::json run(const std::vector<std::string>& overrides, const std::filesystem::path& dir,
                    bool resume = false) {
-  RunContext context;
-  context.out_dir = dir;
-  context.resume = resume;
-  run_oedometer_scene(SceneConfig::load(kScene, overrides), context);
-  return read_json(dir / "summary.json");
+  return testing::run_oedometer(kScene, overrides, dir, resume);
 }
 
 struct Series {

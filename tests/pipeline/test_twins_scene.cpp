@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "oedometer_run.hpp"
 #include "test_support.hpp"
 
 namespace fracture::pipeline {
@@ -34,12 +35,8 @@ const std::filesystem::path kScene =
     std::filesystem::path(FRACTURE_SOURCE_DIR) / "pipeline/scenes/oedometer_small.toml";
 
 nlohmann::json run(std::vector<std::string> overrides, const std::filesystem::path& dir) {
-  RunContext context;
-  context.out_dir = dir;
   overrides.insert(overrides.end(), {"output.pictures=false", "output.frame_interval=0"});
-  run_oedometer_scene(SceneConfig::load(kScene, overrides), context);
-  std::ifstream in(dir / "summary.json");
-  return nlohmann::json::parse(in);
+  return testing::run_oedometer(kScene, overrides, dir);
 }
 
 TEST(TwinsScene, StressRatesOneBillionthApartGiveTheSameStrainAndBreakageAt4sWithNewton) {

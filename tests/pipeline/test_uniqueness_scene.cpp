@@ -16,6 +16,7 @@
 
 #include "glued_particles.hpp"
 #include "grain_source.hpp"
+#include "orderings.hpp"
 #include "platen_loading.hpp"
 #include "scene_keys.hpp"
 
@@ -88,28 +89,8 @@ Crush read_crush(const std::vector<std::string>& overrides) {
   return c;
 }
 
-struct Ordering {
-  std::vector<std::uint32_t> perm;  ///< new index of original particle i
-  std::vector<std::uint32_t> order; ///< interfaces, in the order added
-  std::vector<bool> swap;           ///< sides a and b swapped
-  std::uint64_t seed = 0;           ///< 0: identity and the fixed NLGS order
-};
-
-Ordering ordering(std::size_t particles, std::size_t interfaces, std::uint64_t seed) {
-  Ordering o;
-  o.seed = seed;
-  o.perm.resize(particles);
-  o.order.resize(interfaces);
-  std::iota(o.perm.begin(), o.perm.end(), 0u);
-  std::iota(o.order.begin(), o.order.end(), 0u);
-  o.swap.assign(interfaces, false);
-  if (seed == 0) return o;
-  std::mt19937_64 rng(seed);
-  std::shuffle(o.perm.begin(), o.perm.end(), rng);
-  std::shuffle(o.order.begin(), o.order.end(), rng);
-  for (std::size_t k = 0; k < interfaces; ++k) o.swap[k] = (rng() & 1u) != 0;
-  return o;
-}
+using test_support::Ordering;
+using test_support::ordering;
 
 struct FirstBreak {
   std::int64_t step = -1; ///< step index of the first fracture, -1: none

@@ -17,6 +17,8 @@
 
 #include <gtest/gtest.h>
 
+#include "orderings.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -98,31 +100,15 @@ Scene grain_on_floor() {
   return s;
 }
 
-struct Ordering {
-  std::vector<std::uint32_t> perm; ///< new index of original body i
-  std::vector<std::uint32_t> order;
-  std::vector<bool> swap;
-  RowOrder row_order = RowOrder::fixed;
-  std::uint64_t shuffle_seed = 1;
-};
+using test_support::Ordering;
 
 // Seed 0: identity and fixed rows; others: shuffled numbering, interface order and sides, and a
-// shuffled NLGS order with its own seed.
+// shuffled NLGS order with the same seed.
 Ordering ordering(const Scene& s, std::uint64_t seed) {
-  Ordering o;
-  o.perm.resize(s.bodies.size());
-  o.order.resize(s.interfaces.size());
-  std::iota(o.perm.begin(), o.perm.end(), 0u);
-  std::iota(o.order.begin(), o.order.end(), 0u);
-  o.swap.assign(s.interfaces.size(), false);
-  if (seed == 0) return o;
-  std::mt19937_64 rng(seed);
-  std::shuffle(o.perm.begin(), o.perm.end(), rng);
-  std::shuffle(o.order.begin(), o.order.end(), rng);
-  for (std::size_t k = 0; k < o.swap.size(); ++k) o.swap[k] = (rng() & 1u) != 0;
-  o.row_order = RowOrder::shuffled;
-  o.shuffle_seed = seed;
-  return o;
+  return test_support::ordering(s.bodies.size(), s.interfaces.size(), seed);
+}
+RowOrder row_order(const Ordering& o) {
+  return o.seed == 0 ? RowOrder::fixed : RowOrder::shuffled;
 }
 
 // A contact force on the dynamic body of the pair, in original numbering: (body, point, force).
@@ -141,11 +127,11 @@ struct Outcome {
 template <class W, class Options>
 Outcome run(const Scene& s, const Ordering& o, Options options, int steps) {
   if constexpr (std::is_same_v<Options, WorldOptions>) {
-    options.nlgs.order = o.row_order;
-    options.nlgs.shuffle_seed = o.shuffle_seed;
+    options.nlgs.order = row_order(o);
+    options.nlgs.shuffle_seed = o.seed;
   } else {
-    options.world.nlgs.order = o.row_order;
-    options.world.nlgs.shuffle_seed = o.shuffle_seed;
+    options.world.nlgs.order = row_order(o);
+    options.world.nlgs.shuffle_seed = o.seed;
   }
   W world(options);
   std::vector<std::uint32_t> original(o.perm.size());

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "orderings.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -553,25 +555,8 @@ FractureRun pulled_wall_fractures(const Options& options, const std::vector<std:
   return {events, first_contact_step};
 }
 
-struct Ordering {
-  std::vector<std::uint32_t> perm, order;
-  std::vector<bool> swap;
-};
-
-Ordering ordering(std::size_t bodies, std::size_t interfaces, std::uint64_t seed) {
-  Ordering o;
-  o.perm.resize(bodies);
-  o.order.resize(interfaces);
-  std::iota(o.perm.begin(), o.perm.end(), 0u);
-  std::iota(o.order.begin(), o.order.end(), 0u);
-  o.swap.assign(interfaces, false);
-  if (seed == 0) return o;
-  std::mt19937_64 rng(seed);
-  std::shuffle(o.perm.begin(), o.perm.end(), rng);
-  std::shuffle(o.order.begin(), o.order.end(), rng);
-  for (std::size_t k = 0; k < interfaces; ++k) o.swap[k] = (rng() & 1u) != 0;
-  return o;
-}
+using test_support::Ordering;
+using test_support::ordering;
 
 std::string describe(const std::vector<Event>& events, std::size_t count = 30) {
   // (a stream, not string concatenation: g++ 12 at -O3 warns falsely on the latter, -Wrestrict)

@@ -19,6 +19,14 @@ namespace fracture::pipeline {
 /// without it, /fracture_rows is left out.
 output::FclibLocal fclib_of(const solver::LocalProblem& p);
 
+/// Writes `p` as RUN_DIR/contact_problems/<name>.hdf5 (the folder created if needed), titled
+/// `title`; its math_info says which solver answered (`solved_by`, e.g. "nlgs, quad 1e-7"),
+/// how many joint rows were left out and why /fracture_rows is missing, if it is. Throws
+/// std::runtime_error naming the file when it cannot be written (nothing half-written).
+void write_contact_problem(const std::filesystem::path& run_dir, const std::string& name,
+                           const solver::LocalProblem& p, const std::string& title,
+                           const std::string& solved_by);
+
 /// The velocity form of a step, ready for solve_nlgs / solve_newton_contact.
 struct RowProblem {
   std::vector<solver::ConstraintRow> rows; ///< impulses: the start (warm start of the step)
