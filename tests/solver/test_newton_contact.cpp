@@ -336,6 +336,18 @@ TEST(NewtonContact, EmptyProblemAndOptionValidation) {
   o.impulse_growth_limit = 1.0;
   expect_invalid(o, "impulse_growth_limit");
   o = {};
+  o.impulse_growth_limit = std::numeric_limits<double>::quiet_NaN();
+  expect_invalid(o, "impulse_growth_limit");
+  o = {};
+  o.selection_slack = 0.5;
+  expect_invalid(o, "selection_slack");
+  o = {};
+  o.selection_slack = std::numeric_limits<double>::quiet_NaN();
+  expect_invalid(o, "selection_slack");
+  o = {};
+  o.diverge_iterations = -1;
+  expect_invalid(o, "diverge_iterations");
+  o = {};
   o.initial_compliance = 1e-9; // below the target
   expect_invalid(o, "initial_compliance");
   o = {};
