@@ -28,3 +28,8 @@ add_subdirectory(solver)
 add_subdirectory(mesher)
 add_subdirectory(output)
 add_subdirectory(pipeline)
+
+# The workflow's run script (workflow/scripts/run_fracture.py), with a stand-in fracture command.
+add_test(NAME workflow.run_fracture
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/workflow/test_run_fracture.py)
+set_tests_properties(workflow.run_fracture PROPERTIES LABELS workflow)

@@ -43,6 +43,9 @@ struct ContactSolveOptions {
   std::string order = "fixed";
   std::string start = "warm";
   int presweeps = 0;
+  double initial_compliance = solver::NewtonContactOptions{}.initial_compliance;
+  double compliance = solver::NewtonContactOptions{}.compliance;
+  int diverge_iterations = solver::NewtonContactOptions{}.diverge_iterations;
   bool freeze_joints = false;
   bool json = false;
 };
@@ -138,6 +141,9 @@ nlohmann::json run_newton(RowProblem& p, const ContactSolveOptions& o) {
   newton.tolerance = o.tolerance;
   if (o.max_iterations > 0) newton.max_iterations = o.max_iterations;
   newton.nlgs_presweeps = o.presweeps;
+  newton.initial_compliance = o.initial_compliance;
+  newton.compliance = o.compliance;
+  newton.diverge_iterations = o.diverge_iterations;
   newton.fallback.relaxation = o.relaxation;
   newton.fallback.order = order_of(o.order);
   newton.record_history = true;
@@ -184,6 +190,9 @@ void run_contact_solve(const ContactSolveOptions& o) {
                   {"order", o.order},
                   {"start", o.start},
                   {"presweeps", o.presweeps},
+                  {"initial_compliance", o.initial_compliance},
+                  {"compliance", o.compliance},
+                  {"diverge_iterations", o.diverge_iterations},
                   {"freeze_joints", o.freeze_joints}};
   std::size_t bodies = 0;
   for (const solver::InverseMass& m : p.inv) bodies += m.mass != 0.0 || m.inertia != 0.0 ? 1 : 0;
@@ -224,6 +233,14 @@ void add_contact_solve_command(CLI::App& app) {
   cmd->add_option("--start", options->start, "warm (the step's warm start) or cold (zero)")
       ->capture_default_str();
   cmd->add_option("--presweeps", options->presweeps, "Newton: NLGS sweeps before Newton")
+      ->capture_default_str();
+  cmd->add_option("--initial-compliance", options->initial_compliance,
+                  "Newton: eps of the first iteration [1]")
+      ->capture_default_str();
+  cmd->add_option("--compliance", options->compliance, "Newton: final eps [1]")
+      ->capture_default_str();
+  cmd->add_option("--diverge-iterations", options->diverge_iterations,
+                  "Newton: give up above the start's residual after this many iterations (0: off)")
       ->capture_default_str();
   cmd->add_flag("--freeze-joints", options->freeze_joints,
                 "Freeze the interface rows at the stored solution (the /fclib_local problem)");

@@ -125,6 +125,10 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
                           options.world.newton.impulse_growth_limit, 1.0 + 1e-9, 1e300, "1");
   options.world.newton.selection_slack = config.number_in_or(
       "solver.newton_selection_slack", options.world.newton.selection_slack, 1.0, 1e6, "1");
+  // Iterations after which Newton gives up if its residual is still above the start's (0: never).
+  options.world.newton.diverge_iterations = static_cast<int>(
+      config.integer_in_or("solver.newton_diverge_iterations",
+                           options.world.newton.diverge_iterations, 0, 1000000));
 }
 
 double read_compliance(const SceneConfig& config, SolverMethod method) {
@@ -183,7 +187,8 @@ nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
        o.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs" : "newton"},
       {"solver.newton_tolerance", o.world.newton.tolerance},
       {"solver.newton_impulse_growth_limit", o.world.newton.impulse_growth_limit},
-      {"solver.newton_selection_slack", o.world.newton.selection_slack}};
+      {"solver.newton_selection_slack", o.world.newton.selection_slack},
+      {"solver.newton_diverge_iterations", o.world.newton.diverge_iterations}};
 }
 
 nlohmann::json merged(std::initializer_list<nlohmann::json> parts) {

@@ -3,7 +3,8 @@
 
     run_fracture.py EXE SCENE OUT [--set KEY=VALUE ...]
 
-- OUT/summary.json of a completed run: nothing to do.
+- OUT/summary.json of a completed run: nothing to do, unless the run was made with another
+  loading.duration than the one asked for (then it starts over: a run cannot be extended).
 - OUT/checkpoint.json of an unfinished run: `fracture run --resume OUT` continues it to the
   same final bits as an uninterrupted run.
 - otherwise: a fresh run (an unfinished attempt without a checkpoint is cleared first).
@@ -18,11 +19,23 @@ import sys
 from pathlib import Path
 
 
-def completed(out):
+def summary(out):
     try:
-        return json.loads((out / "summary.json").read_text()).get("completed", False)
+        return json.loads((out / "summary.json").read_text())
     except (OSError, ValueError):
-        return False
+        return {}
+
+
+def completed(out):
+    return bool(summary(out).get("completed", False))
+
+
+def asked_duration(overrides):
+    """The loading.duration of the --set overrides (s), or None."""
+    for key, value in zip(overrides, overrides[1:]):
+        if key == "--set" and value.startswith("loading.duration="):
+            return float(value.split("=", 1)[1])
+    return None
 
 
 def main(argv):
@@ -31,8 +44,14 @@ def main(argv):
         return 2
     exe, scene, out = argv[1], argv[2], Path(argv[3])
     overrides = argv[4:]
-    if completed(out):
+    asked = asked_duration(overrides)
+    done = summary(out).get("loading", {}).get("duration")
+    if completed(out) and (asked is None or done is None or abs(done - asked) <= 1e-12 * asked):
         return 0
+    if completed(out):
+        print(f"run_fracture: {out} was run to {done} s, {asked} s asked: starting over",
+              file=sys.stderr)
+        shutil.rmtree(out)
     if (out / "checkpoint.json").exists():
         args = [exe, "run", "--resume", str(out)]
     else:
