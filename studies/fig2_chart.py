@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Fig. 2 (b), (c), (d) from finished oedometer runs: median over realisations with a min-max
-band, and a table of the values at the end of the ramp and at 1, 2, 5, 10 and 20 s.
+band, and a table of the values at the end of the ramp and at 1, 2, 4, 5, 10 and 20 s, with
+the wall time of the runs.
 
     /usr/bin/python3 studies/fig2_chart.py --runs runs/fig2 --realisations 3 [--panels b,c,d]
         [--figures docs/figures]
@@ -26,7 +27,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fig2_curves import PANELS  # noqa: E402
 
-TABLE_TIMES = (1.0, 2.0, 5.0, 10.0, 20.0)  # s, plus the end of the ramp
+TABLE_TIMES = (1.0, 2.0, 4.0, 5.0, 10.0, 20.0)  # s, plus the end of the ramp
 
 
 def read_run(run_dir):
@@ -64,8 +65,10 @@ def main():
     runs, figures = Path(a.runs), Path(a.figures)
     figures.mkdir(parents=True, exist_ok=True)
     table = ["| panel | curve | realisations | simulated to (s) | first fracture (s) | ramp end (s) | "
-             "strain / nu at ramp end | " + " | ".join(f"at {t:g} s" for t in TABLE_TIMES) + " |",
-             "|---|---|---|---|---|---|---|" + "---|" * len(TABLE_TIMES)]
+             "strain / nu at ramp end | " + " | ".join(f"at {t:g} s" for t in TABLE_TIMES) +
+             " | wall time (s), min–max |",
+             "|---|---|---|---|---|---|---|" + "---|" * (len(TABLE_TIMES) + 1)]
+    wall = {}  # run directory -> wall time (s); a run shared by two panels counts once
     for panel in a.panels.split(","):
         fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=150)
         rows_out = []
@@ -96,9 +99,12 @@ def main():
             firsts = [s.get("first_fracture_time") for _, s in realisations]
             firsts = [f for f in firsts if f is not None]
             reached = min(cols["time"][-1] for cols, _ in realisations)
+            walls = [s["wall_time_s"] for _, s in realisations]
+            for k, w in enumerate(walls, start=1):
+                wall[f"{run}_r{k}"] = w
             table.append(f"| {panel} | {label} | {len(realisations)} | {reached:.2f} | "
                          f"{(min(firsts) if firsts else float('nan')):.4f}–{(max(firsts) if firsts else float('nan')):.4f} | "
-                         f"{ramp_end:.3f} | " + " | ".join(cells) + " |")
+                         f"{ramp_end:.3f} | " + " | ".join(cells) + f" | {min(walls):.0f}–{max(walls):.0f} |")
         s = realisations[0][1]
         ax.set_xlabel("t / t_F" if panel == "b" else "t / eta")
         ax.set_ylabel("axial strain" if panel == "b" else "axial strain, nu")
@@ -114,8 +120,11 @@ def main():
             w.writerow(["curve", "t_over_tF" if panel == "b" else "t_over_eta", "strain_median",
                         "strain_min", "strain_max", "nu_median", "nu_min", "nu_max"])
             w.writerows(rows_out[::8] + rows_out[-1:])
+    total = sum(wall.values())
     (figures / "fig2_table.md").write_text(
-        "Medians over realisations with (min–max); strain / nu.\n\n" + "\n".join(table) + "\n")
+        "Medians over realisations with (min–max); strain / nu.\n\n" + "\n".join(table) + "\n\n"
+        f"Wall time of the {len(wall)} runs: {total:.0f} s in all (each run's `wall_time_s`; "
+        "two run at a time on 2 cores).\n")
     return 0
 
 
