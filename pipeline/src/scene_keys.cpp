@@ -126,9 +126,8 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
   options.world.newton.selection_slack = config.number_in_or(
       "solver.newton_selection_slack", options.world.newton.selection_slack, 1.0, 1e6, "1");
   // Iterations after which Newton gives up if its residual is still above the start's (0: never).
-  options.world.newton.diverge_iterations = static_cast<int>(
-      config.integer_in_or("solver.newton_diverge_iterations",
-                           options.world.newton.diverge_iterations, 0, 1000000));
+  options.world.newton.diverge_iterations = static_cast<int>(config.integer_in_or(
+      "solver.newton_diverge_iterations", options.world.newton.diverge_iterations, 0, 1000000));
 }
 
 double read_compliance(const SceneConfig& config, SolverMethod method) {
