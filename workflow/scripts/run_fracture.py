@@ -45,10 +45,12 @@ def main(argv):
     exe, scene, out = argv[1], argv[2], Path(argv[3])
     overrides = argv[4:]
     asked = asked_duration(overrides)
-    done = summary(out).get("loading", {}).get("duration")
-    if completed(out) and (asked is None or done is None or abs(done - asked) <= 1e-12 * asked):
+    previous = summary(out)
+    done = previous.get("loading", {}).get("duration")
+    finished = bool(previous.get("completed", False))
+    if finished and (asked is None or done is None or abs(done - asked) <= 1e-12 * asked):
         return 0
-    if completed(out):
+    if finished:
         print(f"run_fracture: {out} was run to {done} s, {asked} s asked: starting over",
               file=sys.stderr)
         shutil.rmtree(out)
