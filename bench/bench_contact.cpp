@@ -12,7 +12,9 @@
 // Exported problems: FCLib files with /fracture_rows (pipeline/contact_problem_file.hpp) named
 // by FRACTURE_CONTACT_PROBLEMS (a folder: every *.hdf5 in it, in name order; or files
 // separated by ':') become BM_FileNlgs (to 1e-4 Quad, cap 3000, from the step's warm start) and
-// BM_FileNewton (1e-8, no fallback) cases, labelled with the file name; without the variable,
+// BM_FileNewton (1e-8, no fallback) cases and BM_FileNlgsVariant/<file>/<variant> (NLGS stopped
+// on the natural-map residual 1e-7, cap 3000: plain, skip open rows, NNCG), labelled with the
+// file name; without the variable,
 // or with no file in it, there are no such cases (nothing fails). Quote ratios from one run: the
 // machine is shared. Run by hand, never by ctest:
 //
@@ -96,6 +98,43 @@ BENCHMARK(BM_Nlgs)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// The NLGS variants of contact_solver.hpp, stopped on the natural-map residual.
+const char* kVariants[] = {"plain", "skip_open_rows", "nncg"};
+NlgsOptions variant_options(int variant, double tolerance) {
+  NlgsOptions o;
+  o.norm = ConvergenceNorm::residual;
+  o.tolerance = tolerance;
+  o.max_iterations = 3000;
+  o.check_every = 10;
+  o.skip_open_rows = variant == 1;
+  o.acceleration = variant == 2 ? Acceleration::nncg : Acceleration::none;
+  return o;
+}
+
+// NLGS variant range(1) to the natural-map residual 10^-range(2), cap 3000, checked every 10.
+void BM_NlgsVariant(benchmark::State& state) {
+  const ContactProblem& p = problem(kNames[state.range(0)]);
+  const NlgsOptions o = variant_options(static_cast<int>(state.range(1)),
+                                        std::pow(10.0, -static_cast<double>(state.range(2))));
+  NlgsReport rep;
+  ContactProblem q;
+  for (auto _ : state) {
+    state.PauseTiming();
+    q = p;
+    state.ResumeTiming();
+    rep = solve_nlgs(q.rows, q.v, q.inv, o);
+  }
+  state.SetLabel(std::string(kNames[state.range(0)]) + " " + kVariants[state.range(1)]);
+  count_rows(state, p);
+  state.counters["residual"] = rep.residual;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["converged"] = rep.converged;
+}
+BENCHMARK(BM_NlgsVariant)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2}, {6, 8}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 // Newton to 1e-8 on the natural map after range(1) NLGS sweeps, compliance 10^-range(2).
 void BM_Newton(benchmark::State& state) {
   const ContactProblem& p = problem(kNames[state.range(0)]);
@@ -174,6 +213,23 @@ void file_nlgs(benchmark::State& state, const fracture::pipeline::RowProblem& p)
   state.counters["converged"] = rep.converged;
 }
 
+void file_nlgs_variant(benchmark::State& state, const fracture::pipeline::RowProblem& p,
+                       int variant) {
+  const NlgsOptions o = variant_options(variant, 1e-7);
+  NlgsReport rep;
+  fracture::pipeline::RowProblem q;
+  for (auto _ : state) {
+    state.PauseTiming();
+    q = p;
+    state.ResumeTiming();
+    rep = solve_nlgs(q.rows, q.v, q.inv, o);
+  }
+  count_rows(state, p);
+  state.counters["residual"] = rep.residual;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["converged"] = rep.converged;
+}
+
 void file_newton(benchmark::State& state, const fracture::pipeline::RowProblem& p) {
   NewtonContactOptions o;
   o.tolerance = 1e-8;
@@ -211,6 +267,13 @@ void register_files() {
                                  [&p](benchmark::State& s) { file_nlgs(s, p); })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
+    for (int variant = 0; variant < 3; ++variant) {
+      benchmark::RegisterBenchmark(
+          ("BM_FileNlgsVariant/" + name + "/" + kVariants[variant]).c_str(),
+          [&p, variant](benchmark::State& s) { file_nlgs_variant(s, p, variant); })
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
     benchmark::RegisterBenchmark(("BM_FileNewton/" + name).c_str(),
                                  [&p](benchmark::State& s) { file_newton(s, p); })
         ->Unit(benchmark::kMillisecond)

@@ -2,7 +2,8 @@
 """Speed against accuracy of the contact solvers on exported contact problems (issue 10, part 4).
 
 Relative natural-map residual (solver/contact_residual.hpp) against wall time on FCLib files of
-four families, for our NLGS (row orders fixed and symmetric, relaxation 1.2), our Newton solver
+four families, for our NLGS (row orders fixed and symmetric, relaxation 1.2, skipping open rows
+between checks, NNCG acceleration, whose points are separate runs), our Newton solver
 (warm start, and after 200 NLGS presweeps; NLGS fallback on) and Siconos 4.4 (fc2d_nsgs_sbm;
 fc2d_lexicolemke on problems of at most 300 contacts).
   pile:          polygon_pile.toml (2000 polygons, mu 0.5), steps 200, 400, 600, 800;
@@ -185,6 +186,8 @@ OURS = {
     "nlgs fixed": ["--solver", "nlgs"],
     "nlgs symmetric": ["--solver", "nlgs", "--order", "symmetric"],
     "nlgs fixed, omega 1.2": ["--solver", "nlgs", "--relaxation", "1.2"],
+    "nlgs fixed, skip open rows": ["--solver", "nlgs", "--skip-open-rows"],
+    "nncg": ["--solver", "nlgs", "--acceleration", "nncg"],
     "newton": ["--solver", "newton"],
     "newton, 200 presweeps": ["--solver", "newton", "--presweeps", "200"],
 }
@@ -264,10 +267,10 @@ def residual_of(p):
     return float("inf") if p["residual"] is None else p["residual"]
 
 
-SOLVERS = ["nlgs fixed", "nlgs symmetric", "nlgs fixed, omega 1.2", "newton", "newton, 200 presweeps",
-           "siconos nsgs", "siconos lemke"]
-COLORS = dict(zip(SOLVERS, ["tab:blue", "tab:cyan", "tab:purple", "tab:red", "tab:orange", "tab:green",
-                            "tab:olive"]))
+SOLVERS = ["nlgs fixed", "nlgs symmetric", "nlgs fixed, omega 1.2", "nlgs fixed, skip open rows", "nncg",
+           "newton", "newton, 200 presweeps", "siconos nsgs", "siconos lemke"]
+COLORS = dict(zip(SOLVERS, ["tab:blue", "tab:cyan", "tab:purple", "tab:brown", "tab:pink", "tab:red",
+                            "tab:orange", "tab:green", "tab:olive"]))
 
 
 def draw(data, meta, figures):

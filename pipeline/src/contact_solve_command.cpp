@@ -41,6 +41,8 @@ struct ContactSolveOptions {
   int max_iterations = 0; // 0: 10000 sweeps (nlgs), 60 iterations (newton)
   double relaxation = 1.0;
   std::string order = "fixed";
+  std::string acceleration = "none";
+  bool skip_open_rows = false;
   std::string start = "warm";
   int presweeps = 0;
   double initial_compliance = solver::NewtonContactOptions{}.initial_compliance;
@@ -102,6 +104,16 @@ nlohmann::json run_nlgs(RowProblem& p, const ContactSolveOptions& o) {
   solver::NlgsOptions nlgs;
   nlgs.relaxation = o.relaxation;
   nlgs.order = order_of(o.order);
+  nlgs.skip_open_rows = o.skip_open_rows;
+  if (o.acceleration == "nncg") {
+    nlgs.acceleration = solver::Acceleration::nncg;
+  } else if (o.acceleration != "none") {
+    throw std::invalid_argument("--acceleration: '" + o.acceleration + "' is not none or nncg");
+  }
+  // NNCG carries a search direction from sweep to sweep, which a new call would restart: its
+  // points are separate runs from the start, each timed from the start.
+  const bool restart_each_mark = nlgs.acceleration == solver::Acceleration::nncg;
+  const RowProblem start = p;
   nlgs.tolerance = std::numeric_limits<double>::min(); // only the natural map decides
   const int cap = o.max_iterations > 0 ? o.max_iterations : 10000;
   nlohmann::json points = nlohmann::json::array();
@@ -117,6 +129,11 @@ nlohmann::json run_nlgs(RowProblem& p, const ContactSolveOptions& o) {
   marks.push_back(cap);
   for (const int mark : marks) {
     if (residual <= o.tolerance || mark <= done) continue;
+    if (restart_each_mark) {
+      p = start;
+      done = 0;
+      time = 0.0;
+    }
     nlgs.max_iterations = mark - done;
     nlgs.check_every = nlgs.max_iterations; // one (cheap) Quad check per chunk
     nlgs.shuffle_seed = 1 + static_cast<std::uint64_t>(chunk++);
@@ -188,6 +205,8 @@ void run_contact_solve(const ContactSolveOptions& o) {
                   {"max_iterations", o.max_iterations},
                   {"relaxation", o.relaxation},
                   {"order", o.order},
+                  {"acceleration", o.acceleration},
+                  {"skip_open_rows", o.skip_open_rows},
                   {"start", o.start},
                   {"presweeps", o.presweeps},
                   {"initial_compliance", o.initial_compliance},
@@ -230,6 +249,10 @@ void add_contact_solve_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--order", options->order, "NLGS row order: fixed, symmetric, shuffled")
       ->capture_default_str();
+  cmd->add_option("--acceleration", options->acceleration, "NLGS acceleration: none or nncg")
+      ->capture_default_str();
+  cmd->add_flag("--skip-open-rows", options->skip_open_rows,
+                "NLGS: skip rows without impulse on the sweeps that do not check convergence");
   cmd->add_option("--start", options->start, "warm (the step's warm start) or cold (zero)")
       ->capture_default_str();
   cmd->add_option("--presweeps", options->presweeps, "Newton: NLGS sweeps before Newton")

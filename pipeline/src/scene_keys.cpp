@@ -81,14 +81,21 @@ void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs) {
   nlgs.tolerance = config.positive_or("solver.tolerance", defaults.tolerance, "1");
   nlgs.check_every = static_cast<int>(
       config.integer_in_or("solver.check_every", defaults.check_every, 1, 1'000'000));
-  const std::string norm = config.choice_or("solver.norm", "quad", {"quad", "maxm", "both"});
-  nlgs.norm = norm == "quad"   ? solver::ConvergenceNorm::quad
-              : norm == "maxm" ? solver::ConvergenceNorm::maxm
-                               : solver::ConvergenceNorm::both;
+  const std::string norm =
+      config.choice_or("solver.norm", "quad", {"quad", "maxm", "both", "residual"});
+  nlgs.norm = norm == "quad"       ? solver::ConvergenceNorm::quad
+              : norm == "maxm"     ? solver::ConvergenceNorm::maxm
+              : norm == "residual" ? solver::ConvergenceNorm::residual
+                                   : solver::ConvergenceNorm::both;
   const std::string order = config.choice_or("solver.order", "fixed", {"fixed", "shuffled"});
   nlgs.order = order == "fixed" ? solver::RowOrder::fixed : solver::RowOrder::shuffled;
   nlgs.shuffle_seed = config.seed_or("solver.shuffle_seed", defaults.shuffle_seed);
   nlgs.relaxation = config.number_or("solver.relaxation", defaults.relaxation, "1");
+  const std::string acceleration =
+      config.choice_or("solver.acceleration", "none", {"none", "nncg"});
+  nlgs.acceleration =
+      acceleration == "nncg" ? solver::Acceleration::nncg : solver::Acceleration::none;
+  nlgs.skip_open_rows = config.boolean_or("solver.skip_open_rows", defaults.skip_open_rows);
 }
 
 void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOptions& options) {
@@ -173,7 +180,13 @@ nlohmann::json nlgs_keys(const solver::NlgsOptions& n) {
           {"solver.tolerance", n.tolerance},
           {"solver.check_every", n.check_every},
           {"solver.relaxation", n.relaxation},
-          {"solver.order", n.order == solver::RowOrder::fixed ? "fixed" : "shuffled"}};
+          {"solver.order", n.order == solver::RowOrder::fixed ? "fixed" : "shuffled"},
+          {"solver.norm", n.norm == solver::ConvergenceNorm::quad       ? "quad"
+                          : n.norm == solver::ConvergenceNorm::maxm     ? "maxm"
+                          : n.norm == solver::ConvergenceNorm::residual ? "residual"
+                                                                        : "both"},
+          {"solver.acceleration", n.acceleration == solver::Acceleration::nncg ? "nncg" : "none"},
+          {"solver.skip_open_rows", n.skip_open_rows}};
 }
 
 nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {

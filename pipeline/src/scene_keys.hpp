@@ -54,8 +54,9 @@ double read_bodies(const SceneConfig& config, solver::WorldOptions& world);
 void read_time_stepping(const SceneConfig& config, solver::WorldOptions& world);
 
 // NLGS: solver.max_iterations (500), solver.tolerance (1e-4, on solver.norm), solver.check_every
-// (1), solver.norm ("quad" | "maxm" | "both"), solver.order ("fixed" | "shuffled"),
-// solver.shuffle_seed (1), solver.relaxation (1, in (0, 2)). The defaults are the solver's own.
+// (1), solver.norm ("quad" | "maxm" | "both" | "residual"), solver.order ("fixed" |
+// "shuffled"), solver.shuffle_seed (1), solver.relaxation (1, in (0, 2)), solver.acceleration
+// ("none" | "nncg"), solver.skip_open_rows (false). The defaults are the solver's own.
 void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs);
 
 // solver.damage_update ("exact"), solver.fracture_policy ("defer"), solver.hinges ("joint") and

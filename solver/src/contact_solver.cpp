@@ -1,8 +1,11 @@
 #include "fracture/solver/contact_solver.hpp"
 
+#include "fracture/solver/contact_residual.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <span>
 #include <stdexcept>
 #include <string>
 
@@ -138,6 +141,23 @@ void validate(const NlgsOptions& o) {
     throw std::invalid_argument("NLGS: relaxation must be in (0, 2), got " +
                                 std::to_string(o.relaxation));
   }
+  if (o.order == RowOrder::partitioned && o.skip_open_rows) {
+    throw std::invalid_argument(
+        "NLGS: skip_open_rows is not implemented for the partitioned order");
+  }
+  // NNCG's recurrence assumes the same plain sweep every time; each of these broke it on the
+  // paper sample's contact problems (docs/solver.md): stalls at residual ~3e-6 where plain NLGS
+  // reaches 3e-8.
+  if (o.acceleration == Acceleration::nncg) {
+    if (o.skip_open_rows) throw std::invalid_argument("NLGS: nncg does not take skip_open_rows");
+    if (o.relaxation != 1.0) {
+      throw std::invalid_argument("NLGS: nncg needs relaxation 1, got " +
+                                  std::to_string(o.relaxation));
+    }
+    if (o.order != RowOrder::fixed && o.order != RowOrder::shuffled) {
+      throw std::invalid_argument("NLGS: nncg needs the fixed or shuffled order");
+    }
+  }
 }
 
 namespace {
@@ -190,24 +210,81 @@ inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel, cons
   }
 }
 
+// An open contact row: its last visit left it no impulse (skip_open_rows).
+inline bool open_row(const ConstraintRow& row) {
+  return row.kind == RowKind::contact && row.impulse_n == 0.0 && row.impulse_t == 0.0;
+}
+
 template <bool Record, bool Check>
 SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n, BodyVelocity* vel,
-                 const InverseMass* im, double omega, Vec2* last_u, bool backward) {
+                 const InverseMass* im, double omega, Vec2* last_u, bool backward, bool skip_open) {
   SweepNorms norms;
   if (backward) {
-    for (std::size_t k = n; k-- > 0;)
+    for (std::size_t k = n; k-- > 0;) {
+      if (skip_open && open_row(rows[k])) continue;
       visit<Record, Check>(rows[k], k, vel, im, omega, last_u, norms);
+    }
     return norms;
   }
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t index = order ? order[k] : k;
+    if (skip_open && open_row(rows[index])) continue;
     visit<Record, Check>(rows[index], index, vel, im, omega, last_u, norms);
   }
   return norms;
 }
 
+// NNCG's step after a sweep (Acceleration::nncg): g = r - r_before, p = beta p + g with the
+// restart rule, and the impulses moved by beta p (the previous direction), v kept consistent.
+struct Nncg {
+  std::vector<Vec2> before, p;
+  double gg_previous = 0.0;
+  bool started = false;
+
+  void remember(std::span<const ConstraintRow> rows) {
+    before.resize(rows.size());
+    for (std::size_t k = 0; k < rows.size(); ++k)
+      before[k] = {rows[k].impulse_n, rows[k].impulse_t};
+  }
+
+  void step(std::span<ConstraintRow> rows, BodyVelocity* vel, const InverseMass* im) {
+    const std::size_t n = rows.size();
+    double gg = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double gn = rows[k].impulse_n - before[k].x;
+      const double gt = rows[k].impulse_t - before[k].y;
+      gg += gn * gn + gt * gt;
+    }
+    if (!started) {
+      p.resize(n);
+      for (std::size_t k = 0; k < n; ++k)
+        p[k] = {rows[k].impulse_n - before[k].x, rows[k].impulse_t - before[k].y};
+      started = true;
+      gg_previous = gg;
+      return;
+    }
+    const double beta = gg_previous > 0.0 ? gg / gg_previous : 2.0;
+    gg_previous = gg;
+    if (!(beta <= 1.0)) { // restart: no momentum this time
+      for (std::size_t k = 0; k < n; ++k)
+        p[k] = {rows[k].impulse_n - before[k].x, rows[k].impulse_t - before[k].y};
+      return;
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      ConstraintRow& row = rows[k];
+      const Vec2 g{row.impulse_n - before[k].x, row.impulse_t - before[k].y};
+      const double dn = beta * p[k].x, dt = beta * p[k].y;
+      apply_delta(row, dn, dt, vel, im);
+      row.impulse_n += dn;
+      row.impulse_t += dt;
+      p[k] = {dn + g.x, dt + g.y};
+    }
+  }
+};
+
 bool converged_by(const NlgsOptions& options, NlgsReport& report, const SweepNorms& norms,
-                  std::size_t n) {
+                  std::span<const ConstraintRow> rows, std::span<const BodyVelocity> v) {
+  const std::size_t n = rows.size();
   if (norms.sum_wr2 > 0.0) {
     report.quad = std::sqrt(norms.sum_du2 / norms.sum_wr2);
     report.maxm = std::sqrt(norms.max_du2 / (norms.sum_wr2 / static_cast<double>(n)));
@@ -216,6 +293,10 @@ bool converged_by(const NlgsOptions& options, NlgsReport& report, const SweepNor
     report.quad = report.maxm = norms.sum_du2 > 0.0 ? 1.0 : 0.0;
   }
   if (options.record_history) report.quad_history.push_back(report.quad);
+  if (options.norm == ConvergenceNorm::residual) {
+    report.residual = contact_residual(rows, v).relative;
+    return report.residual < options.tolerance;
+  }
   const bool quad_ok = report.quad < options.tolerance;
   const bool maxm_ok = report.maxm < options.tolerance;
   return options.norm == ConvergenceNorm::quad   ? quad_ok
@@ -304,15 +385,16 @@ void solve_partitioned(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
   const InverseMass* im = inv.data();
   Vec2* last = last_u.data();
   const double omega = options.relaxation;
-  const std::size_t n = rows.size();
+  const std::span<const ConstraintRow> all_rows = rows;
+  const std::span<const BodyVelocity> all_v = v;
   const int parts = options.partitions;
   Partition& pt = partition;
   std::vector<SweepNorms>& pn = part_norms;
   bool stop = false;
   int done = 0;
 #if defined(_OPENMP)
-#pragma omp parallel num_threads(std::min(options.threads, parts)) default(none)                   \
-    shared(row_data, vel, im, last, omega, options, report, stop, done, n, parts, pt, pn)
+#pragma omp parallel num_threads(std::min(options.threads, parts)) default(none) shared(           \
+    row_data, vel, im, last, omega, options, report, stop, done, all_rows, all_v, parts, pt, pn)
 #endif
   for (int iter = 1; iter <= options.max_iterations; ++iter) {
     const bool check = is_check(options, iter);
@@ -343,7 +425,7 @@ void solve_partitioned(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
         total.sum_du2 += b.sum_du2;
         total.sum_wr2 += b.sum_wr2;
         total.max_du2 = std::max(total.max_du2, b.max_du2);
-        stop = converged_by(options, report, total, n);
+        stop = converged_by(options, report, total, all_rows, all_v);
       }
     }
     if (stop) break;
@@ -376,6 +458,9 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
     std::iota(order.begin(), order.end(), 0u);
   }
   std::uint64_t seed = options.shuffle_seed;
+  const bool nncg = options.acceleration == Acceleration::nncg;
+  thread_local Nncg accelerator;
+  accelerator = {};
 
   for (int iter = 1; iter <= options.max_iterations; ++iter) {
     if (shuffled) {
@@ -388,26 +473,29 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
     const bool record = is_check(options, iter + 1);
     const std::uint32_t* ord = shuffled ? order.data() : nullptr;
     const bool backward = options.order == RowOrder::symmetric && iter % 2 == 0;
+    const bool skip = options.skip_open_rows && !check && !record;
+    if (nncg) accelerator.remember(rows);
     SweepNorms norms;
     if (check && record) {
       norms = sweep<true, true>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                                last_u.data(), backward);
+                                last_u.data(), backward, skip);
     } else if (check) {
       norms = sweep<false, true>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                                 last_u.data(), backward);
+                                 last_u.data(), backward, skip);
     } else if (record) {
       sweep<true, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                         last_u.data(), backward);
+                         last_u.data(), backward, skip);
     } else {
       sweep<false, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                          last_u.data(), backward);
+                          last_u.data(), backward, skip);
     }
     report.iterations = iter;
-    if (!check) continue;
-    if (converged_by(options, report, norms, n)) {
+    if (check && converged_by(options, report, norms, rows, v)) {
       report.converged = true;
       break;
     }
+    // After the check, so that a converged answer is a projected sweep's, inside the cones.
+    if (nncg && iter < options.max_iterations) accelerator.step(rows, v.data(), inv.data());
   }
   return report;
 }

@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <vector>
+
+#include "fracture/solver/contact_residual.hpp"
+#include "solver/contact_problems.hpp"
 
 namespace fracture::solver {
 namespace {
@@ -172,6 +176,177 @@ TEST(Nlgs, IterationCapAndCheckEveryAreHonoured) {
   bad = {};
   bad.max_iterations = 0;
   EXPECT_THROW(solve_nlgs(rows, v, inv, bad), std::invalid_argument);
+}
+
+// The residual norm stops NLGS on the natural-map residual of the iterate, the measure that
+// does not trust the solver. On a hyperstatic packing (64 boxes in a box, 2 points per face,
+// mu = 1) the law holds long before Quad, the drift over a sweep, settles: NLGS keeps moving the
+// impulses along the null space of W without changing the velocities.
+TEST(Nlgs, ResidualNormStopsWhenTheLawHoldsAndReportsTheTrueResidual) {
+  const testing::ContactProblem start =
+      testing::cold(testing::problem_of(testing::boxes_in_a_box(8, 8, 1.0, 60)));
+  auto run = [&](ConvergenceNorm norm, double tolerance, int cap) {
+    testing::ContactProblem p = start;
+    NlgsOptions o;
+    o.norm = norm;
+    o.tolerance = tolerance;
+    o.max_iterations = cap;
+    o.check_every = 10;
+    const NlgsReport rep = solve_nlgs(p.rows, p.v, p.inv, o);
+    return std::pair{rep, contact_residual(p.rows, p.v).relative};
+  };
+  const auto [by_residual, residual_after] = run(ConvergenceNorm::residual, 1e-8, 20000);
+  ASSERT_TRUE(by_residual.converged) << by_residual.residual;
+  EXPECT_LT(residual_after, 1e-8);
+  EXPECT_DOUBLE_EQ(by_residual.residual, residual_after); // the report is the state's residual
+  EXPECT_EQ(by_residual.iterations % 10, 0);              // checked every 10 sweeps only
+  // Quad to the same figure needs more sweeps, and its answer is no closer to the law.
+  const auto [by_quad, quad_residual] = run(ConvergenceNorm::quad, 1e-8, 20000);
+  EXPECT_GT(by_quad.iterations, by_residual.iterations) << by_quad.quad;
+  EXPECT_GT(quad_residual, 0.0);
+  // Below the reachable floor it runs to the cap, says so, and reports where it ended.
+  const auto [capped, capped_residual] = run(ConvergenceNorm::residual, 1e-300, 50);
+  EXPECT_FALSE(capped.converged);
+  EXPECT_EQ(capped.iterations, 50);
+  EXPECT_DOUBLE_EQ(capped.residual, capped_residual);
+  EXPECT_GT(capped_residual, 1e-8);
+}
+
+// Skipping open rows is exact where no open row would close: the skipped visits would have
+// changed nothing (zero impulse in, zero out), so the answer and the sweep count are the same
+// bits. A resting stack (340 of 468 rows open) and a settled pile (105 of 198).
+TEST(Nlgs, SkippingOpenRowsChangesNothingWhereNoRowCloses) {
+  for (const testing::ContactProblem& start :
+       {testing::problem_of(testing::boxes_in_a_box(8, 8, 1.0, 60)),
+        testing::problem_of(testing::settled_pile(60, 10, 1.0, 300))}) {
+    auto run = [&](bool skip) {
+      testing::ContactProblem p = start;
+      NlgsOptions o;
+      o.norm = ConvergenceNorm::residual;
+      o.tolerance = 1e-9;
+      o.max_iterations = 20000;
+      o.check_every = 10;
+      o.skip_open_rows = skip;
+      const NlgsReport rep = solve_nlgs(p.rows, p.v, p.inv, o);
+      return std::pair{rep.iterations, p};
+    };
+    const auto [plain_sweeps, plain] = run(false);
+    const auto [skip_sweeps, skipped] = run(true);
+    EXPECT_EQ(plain_sweeps, skip_sweeps);
+    for (std::size_t b = 0; b < plain.v.size(); ++b) {
+      EXPECT_EQ(plain.v[b].vx, skipped.v[b].vx) << b;
+      EXPECT_EQ(plain.v[b].vy, skipped.v[b].vy) << b;
+      EXPECT_EQ(plain.v[b].w, skipped.v[b].w) << b;
+    }
+    for (std::size_t k = 0; k < plain.rows.size(); ++k)
+      EXPECT_EQ(plain.rows[k].impulse_n, skipped.rows[k].impulse_n) << k;
+  }
+}
+
+// Where skipping breaks down: from a cold start every row is "open", so the sweeps before the
+// first measured one do nothing at all; the rows are solved from the sweep before a check on,
+// and the answer is judged on every row, so it is still the law's (one check period late).
+TEST(Nlgs, SkippingOpenRowsFromAColdStartWaitsForTheFirstMeasuredSweep) {
+  const double h = 1e-3, g = 9.81;
+  std::vector<InverseMass> inv{{0.0, 0.0}, {1.0, 6.0}};
+  auto make_rows = [&] {
+    std::vector<ConstraintRow> rows(2);
+    for (int k = 0; k < 2; ++k) {
+      rows[k].body_a = 0;
+      rows[k].body_b = 1;
+      rows[k].normal = {0.0, 1.0};
+      rows[k].friction = 0.5;
+      prepare_row(rows[k], {}, {k == 0 ? -0.5 : 0.5, -0.5}, inv);
+    }
+    return rows;
+  };
+  NlgsOptions o;
+  o.skip_open_rows = true;
+  o.check_every = 10;
+  o.max_iterations = 1; // checks start at sweep 2, so sweep 1 measures nothing
+  std::vector<BodyVelocity> v{{}, {0.0, -g * h, 0.0}};
+  auto rows = make_rows();
+  EXPECT_FALSE(solve_nlgs(rows, v, inv, o).converged);
+  EXPECT_EQ(v[1].vy, -g * h); // untouched: both rows skipped
+  EXPECT_EQ(rows[0].impulse_n, 0.0);
+  {
+    NlgsOptions plain = o;
+    plain.skip_open_rows = false;
+    std::vector<BodyVelocity> w = v;
+    auto visited = make_rows();
+    solve_nlgs(visited, w, inv, plain);
+    EXPECT_GT(visited[0].impulse_n, 0.0); // the same sweep without skipping does act
+  }
+  o.norm = ConvergenceNorm::residual;
+  o.tolerance = 1e-12;
+  o.max_iterations = 1000;
+  const NlgsReport rep = solve_nlgs(rows, v, inv, o);
+  EXPECT_TRUE(rep.converged);
+  EXPECT_NEAR(rows[0].impulse_n + rows[1].impulse_n, g * h, 1e-12);
+  EXPECT_NEAR(v[1].vy, 0.0, 1e-12);
+}
+
+// NNCG on a stack of boxes just after they were dropped (mu = 1, moving): it reaches residual
+// 1e-9 in ~460 sweeps where plain NLGS is still at ~1.5e-6 after 5000; from a resting stack's
+// warm start, 1e-10 in 410 sweeps against 16,360.
+TEST(Nlgs, NncgReachesTheLawInFewerSweepsOnAStack) {
+  for (const int steps : {6, 60}) {
+    const testing::ContactProblem start =
+        testing::problem_of(testing::boxes_in_a_box(8, 8, 1.0, steps));
+    auto run = [&](Acceleration a) {
+      testing::ContactProblem p = start;
+      NlgsOptions o;
+      o.norm = ConvergenceNorm::residual;
+      o.tolerance = 1e-9;
+      o.max_iterations = 20000;
+      o.check_every = 10;
+      o.acceleration = a;
+      const NlgsReport rep = solve_nlgs(p.rows, p.v, p.inv, o);
+      return std::pair{rep, p};
+    };
+    const auto [plain, p] = run(Acceleration::none);
+    const auto [nncg, q] = run(Acceleration::nncg);
+    ASSERT_TRUE(nncg.converged) << steps;
+    EXPECT_LT(contact_residual(q.rows, q.v).relative, 1e-9);
+    EXPECT_LT(10 * nncg.iterations, plain.iterations) << steps;
+    for (const ConstraintRow& r : q.rows) { // the answer is a projected sweep's: in the cones
+      EXPECT_GE(r.impulse_n, 0.0);
+      EXPECT_LE(std::abs(r.impulse_t), r.friction * r.impulse_n * (1 + 1e-12));
+    }
+  }
+}
+
+// Where NNCG breaks down: on a settled 60-polygon pile at mu = 1 NLGS meets a residual floor of
+// ~2e-9 and NNCG meets the same one (no gain); the solve says so (not converged, at the cap)
+// and returns the last projected sweep, inside the cones. And combinations measured to stall
+// on the paper sample's contact problems are refused.
+TEST(Nlgs, NncgAtAResidualFloorSaysSoAndBadCombinationsAreRefused) {
+  testing::ContactProblem p = testing::problem_of(testing::settled_pile(60, 10, 1.0, 150));
+  NlgsOptions o;
+  o.norm = ConvergenceNorm::residual;
+  o.tolerance = 1e-10;
+  o.max_iterations = 2000;
+  o.check_every = 10;
+  o.acceleration = Acceleration::nncg;
+  const NlgsReport rep = solve_nlgs(p.rows, p.v, p.inv, o);
+  EXPECT_FALSE(rep.converged);
+  EXPECT_EQ(rep.iterations, 2000);
+  EXPECT_DOUBLE_EQ(rep.residual, contact_residual(p.rows, p.v).relative);
+  EXPECT_GT(rep.residual, 1e-10);
+  EXPECT_LT(rep.residual, 1e-7);
+  for (const ConstraintRow& r : p.rows) {
+    EXPECT_GE(r.impulse_n, 0.0);
+    EXPECT_LE(std::abs(r.impulse_t), r.friction * r.impulse_n * (1 + 1e-12));
+  }
+  const std::vector<std::function<void(NlgsOptions&)>> bad_changes = {
+      [](NlgsOptions& b) { b.skip_open_rows = true; }, [](NlgsOptions& b) { b.relaxation = 1.3; },
+      [](NlgsOptions& b) { b.order = RowOrder::symmetric; },
+      [](NlgsOptions& b) { b.order = RowOrder::partitioned; }};
+  for (const auto& bad : bad_changes) {
+    NlgsOptions b = o;
+    bad(b);
+    EXPECT_THROW(validate(b), std::invalid_argument);
+  }
 }
 
 } // namespace

@@ -89,7 +89,13 @@ Vec2 solve_signorini_coulomb(const ConstraintRow& row, double u0_n, double u0_t)
 /// Solution of one bilateral row U0 + (W + C) r = 0. Returns (r_n, r_t).
 Vec2 solve_bilateral(const ConstraintRow& row, double u0_n, double u0_t);
 
-enum class ConvergenceNorm { quad, maxm, both };
+/// quad, maxm: LMGC90's norms on the drift of each row's local velocity over a sweep (above);
+/// both: Quad and Maxm below tolerance; residual: the natural-map residual of the iterate
+/// (contact_residual().relative, contact_residual.hpp), computed after each checked sweep at
+/// the cost of about one more sweep. Quad measures how much a sweep still changes, which stays
+/// large while NLGS redistributes the impulses of a hyperstatic network along the null space of
+/// W even when the law already holds; the residual measures whether the law holds.
+enum class ConvergenceNorm { quad, maxm, both, residual };
 /// fixed: row order as given; symmetric: forward, then backward, alternately; shuffled: a new
 /// permutation every sweep; partitioned: the mobile
 /// bodies are cut into `partitions` index ranges, the rows inside each range are swept (the
@@ -98,6 +104,14 @@ enum class ConvergenceNorm { quad, maxm, both };
 /// gives the same bits whatever the thread count.
 enum class RowOrder { fixed, symmetric, shuffled, partitioned };
 
+/// none: plain (projected) Gauss–Seidel sweeps. nncg: the nonsmooth nonlinear conjugate
+/// gradient of Silcowitz, Niebe and Erleben (2010): each sweep's change of the impulses g_k is
+/// taken as a descent direction and the search direction p_k = beta_k p_(k-1) + g_k, beta_k =
+/// |g_k|^2 / |g_(k-1)|^2, is added to the impulses after the sweep (restarted, p = 0, when
+/// beta_k > 1); the next sweep projects what leaves the cones. About 1.3 sweeps of work per
+/// sweep. Not with the partitioned order.
+enum class Acceleration { none, nncg };
+
 struct NlgsOptions {
   int max_iterations = 500;                     ///< iteration cap (sweeps), >= 1
   double tolerance = 1e-4;                      ///< on the chosen norm, dimensionless
@@ -105,10 +119,16 @@ struct NlgsOptions {
   int check_every = 1;                          ///< test convergence every N sweeps, >= 1
   double relaxation = 1.0;          ///< omega in (0, 2), dimensionless; 1 = plain Gauss–Seidel
   RowOrder order = RowOrder::fixed; ///< shuffled: a new permutation every sweep
-  std::uint64_t shuffle_seed = 1;   ///< seed of the (portable) shuffle
-  int partitions = 2;               ///< body ranges of the partitioned order, [1, 256]
-  int threads = 1;                  ///< OpenMP threads for the partitioned order, [1, 256]
-  bool record_history = false;      ///< keep Quad after every checked sweep
+  Acceleration acceleration = Acceleration::none; ///< nncg: see Acceleration
+  /// Skip, on the sweeps that do not measure convergence (neither a check sweep nor the one
+  /// before it), the contact rows whose impulse is zero (open at their last visit). Checked
+  /// sweeps visit every row, so a row that closes meanwhile is caught there and the answer is
+  /// judged on all rows. Not with the partitioned order.
+  bool skip_open_rows = false;
+  std::uint64_t shuffle_seed = 1; ///< seed of the (portable) shuffle
+  int partitions = 2;             ///< body ranges of the partitioned order, [1, 256]
+  int threads = 1;                ///< OpenMP threads for the partitioned order, [1, 256]
+  bool record_history = false;    ///< keep Quad after every checked sweep
 };
 
 /// What one solve did.
@@ -116,6 +136,7 @@ struct NlgsReport {
   int iterations = 0;               ///< sweeps done
   double quad = 0.0;                ///< Quad norm at the last check
   double maxm = 0.0;                ///< Maxm norm at the last check
+  double residual = 0.0;            ///< natural-map residual at the last check (norm residual)
   bool converged = false;           ///< tolerance met before the cap
   std::vector<double> quad_history; ///< Quad at each check (record_history only)
 };
