@@ -72,6 +72,31 @@ void count_rows(benchmark::State& state, const ContactProblem& p) {
   state.counters["bodies"] = static_cast<double>(bodies);
 }
 
+// Times solve(q) on fresh copies q of p (the copy is not timed); q is left with the last answer.
+template <class Problem, class Solve>
+auto timed(benchmark::State& state, const Problem& p, Problem& q, Solve solve) {
+  decltype(solve(q)) rep{};
+  for (auto _ : state) {
+    state.PauseTiming();
+    q = p;
+    state.ResumeTiming();
+    rep = solve(q);
+  }
+  return rep;
+}
+
+template <class Problem>
+NlgsReport timed_nlgs(benchmark::State& state, const Problem& p, const NlgsOptions& o, Problem& q) {
+  return timed(state, p, q, [&o](Problem& x) { return solve_nlgs(x.rows, x.v, x.inv, o); });
+}
+
+template <class Problem>
+NewtonContactReport timed_newton(benchmark::State& state, const Problem& p,
+                                 const NewtonContactOptions& o, Problem& q) {
+  return timed(state, p, q,
+               [&o](Problem& x) { return solve_newton_contact(x.rows, x.v, x.inv, o); });
+}
+
 // NLGS to a Quad tolerance (range(1): -log10) with a cap (range(2) sweeps), checked every 10.
 void BM_Nlgs(benchmark::State& state) {
   const ContactProblem& p = problem(kNames[state.range(0)]);
@@ -79,14 +104,8 @@ void BM_Nlgs(benchmark::State& state) {
   o.tolerance = std::pow(10.0, -static_cast<double>(state.range(1)));
   o.max_iterations = static_cast<int>(state.range(2));
   o.check_every = 10;
-  NlgsReport rep;
   ContactProblem q;
-  for (auto _ : state) {
-    state.PauseTiming();
-    q = p;
-    state.ResumeTiming();
-    rep = solve_nlgs(q.rows, q.v, q.inv, o);
-  }
+  const NlgsReport rep = timed_nlgs(state, p, o, q);
   state.SetLabel(kNames[state.range(0)]);
   count_rows(state, p);
   state.counters["residual"] = contact_residual(q.rows, q.v).relative;
@@ -116,14 +135,8 @@ void BM_NlgsVariant(benchmark::State& state) {
   const ContactProblem& p = problem(kNames[state.range(0)]);
   const NlgsOptions o = variant_options(static_cast<int>(state.range(1)),
                                         std::pow(10.0, -static_cast<double>(state.range(2))));
-  NlgsReport rep;
   ContactProblem q;
-  for (auto _ : state) {
-    state.PauseTiming();
-    q = p;
-    state.ResumeTiming();
-    rep = solve_nlgs(q.rows, q.v, q.inv, o);
-  }
+  const NlgsReport rep = timed_nlgs(state, p, o, q);
   state.SetLabel(std::string(kNames[state.range(0)]) + " " + kVariants[state.range(1)]);
   count_rows(state, p);
   state.counters["residual"] = rep.residual;
@@ -143,14 +156,8 @@ void BM_Newton(benchmark::State& state) {
   o.nlgs_presweeps = static_cast<int>(state.range(1));
   o.compliance = std::pow(10.0, -static_cast<double>(state.range(2)));
   o.fall_back_to_nlgs = false;
-  NewtonContactReport rep;
   ContactProblem q;
-  for (auto _ : state) {
-    state.PauseTiming();
-    q = p;
-    state.ResumeTiming();
-    rep = solve_newton_contact(q.rows, q.v, q.inv, o);
-  }
+  const NewtonContactReport rep = timed_newton(state, p, o, q);
   state.SetLabel(std::string(kNames[state.range(0)]) +
                  (rep.fell_back ? " FAILED: " + rep.failure : ""));
   count_rows(state, p);
@@ -199,14 +206,8 @@ void file_nlgs(benchmark::State& state, const fracture::pipeline::RowProblem& p)
   o.tolerance = 1e-4;
   o.max_iterations = 3000;
   o.check_every = 10;
-  NlgsReport rep;
   fracture::pipeline::RowProblem q;
-  for (auto _ : state) {
-    state.PauseTiming();
-    q = p;
-    state.ResumeTiming();
-    rep = solve_nlgs(q.rows, q.v, q.inv, o);
-  }
+  const NlgsReport rep = timed_nlgs(state, p, o, q);
   count_rows(state, p);
   state.counters["residual"] = contact_residual(q.rows, q.v).relative;
   state.counters["iterations"] = rep.iterations;
@@ -216,14 +217,8 @@ void file_nlgs(benchmark::State& state, const fracture::pipeline::RowProblem& p)
 void file_nlgs_variant(benchmark::State& state, const fracture::pipeline::RowProblem& p,
                        int variant) {
   const NlgsOptions o = variant_options(variant, 1e-7);
-  NlgsReport rep;
   fracture::pipeline::RowProblem q;
-  for (auto _ : state) {
-    state.PauseTiming();
-    q = p;
-    state.ResumeTiming();
-    rep = solve_nlgs(q.rows, q.v, q.inv, o);
-  }
+  const NlgsReport rep = timed_nlgs(state, p, o, q);
   count_rows(state, p);
   state.counters["residual"] = rep.residual;
   state.counters["iterations"] = rep.iterations;
@@ -234,14 +229,8 @@ void file_newton(benchmark::State& state, const fracture::pipeline::RowProblem& 
   NewtonContactOptions o;
   o.tolerance = 1e-8;
   o.fall_back_to_nlgs = false;
-  NewtonContactReport rep;
   fracture::pipeline::RowProblem q;
-  for (auto _ : state) {
-    state.PauseTiming();
-    q = p;
-    state.ResumeTiming();
-    rep = solve_newton_contact(q.rows, q.v, q.inv, o);
-  }
+  const NewtonContactReport rep = timed_newton(state, p, o, q);
   if (rep.fell_back) state.SetLabel("FAILED: " + rep.failure);
   count_rows(state, p);
   state.counters["residual"] = rep.residual;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include "fracture/solver/contact_residual.hpp"
@@ -89,12 +90,9 @@ TEST(LocalSolver, BilateralWithComplianceSolvesTheShiftedSystem) {
   EXPECT_DOUBLE_EQ(r.y, 0.5);
 }
 
-TEST(Nlgs, BoxOnGroundConvergesToTheWeight) {
-  // A square of mass 1 kg resting on two points; free velocity -g h; the impulses must cancel
-  // it exactly (u = 0) and share the weight equally by symmetry.
-  const double h = 1e-3, g = 9.81;
-  std::vector<InverseMass> inv{{0.0, 0.0}, {1.0, 6.0}}; // I = 1/6 kg m^2 (side 1 m)
-  std::vector<BodyVelocity> v{{}, {0.0, -g * h, 0.0}};
+// A unit square (mass 1 kg, I = 1/6 kg m^2, body 1) resting on the static body 0 at its two
+// bottom corners, friction 0.5.
+std::vector<ConstraintRow> box_on_two_points(const std::vector<InverseMass>& inv) {
   std::vector<ConstraintRow> rows(2);
   for (int k = 0; k < 2; ++k) {
     rows[k].body_a = 0;
@@ -103,6 +101,16 @@ TEST(Nlgs, BoxOnGroundConvergesToTheWeight) {
     rows[k].friction = 0.5;
     prepare_row(rows[k], {}, {k == 0 ? -0.5 : 0.5, -0.5}, inv);
   }
+  return rows;
+}
+
+TEST(Nlgs, BoxOnGroundConvergesToTheWeight) {
+  // A square of mass 1 kg resting on two points; free velocity -g h; the impulses must cancel
+  // it exactly (u = 0) and share the weight equally by symmetry.
+  const double h = 1e-3, g = 9.81;
+  std::vector<InverseMass> inv{{0.0, 0.0}, {1.0, 6.0}}; // I = 1/6 kg m^2 (side 1 m)
+  std::vector<BodyVelocity> v{{}, {0.0, -g * h, 0.0}};
+  std::vector<ConstraintRow> rows = box_on_two_points(inv);
   NlgsOptions o;
   o.tolerance = 1e-10;
   o.max_iterations = 1000;
@@ -119,17 +127,7 @@ TEST(Nlgs, BoxOnGroundConvergesToTheWeight) {
 TEST(Nlgs, ShuffledOrderAndRelaxationReachTheSameSolution) {
   const double h = 1e-3, g = 9.81;
   std::vector<InverseMass> inv{{0.0, 0.0}, {1.0, 6.0}};
-  auto make_rows = [&] {
-    std::vector<ConstraintRow> rows(2);
-    for (int k = 0; k < 2; ++k) {
-      rows[k].body_a = 0;
-      rows[k].body_b = 1;
-      rows[k].normal = {0.0, 1.0};
-      rows[k].friction = 0.5;
-      prepare_row(rows[k], {}, {k == 0 ? -0.5 : 0.5, -0.5}, inv);
-    }
-    return rows;
-  };
+  auto make_rows = [&] { return box_on_two_points(inv); };
   for (auto [order, omega] : {std::pair{RowOrder::shuffled, 1.0},
                               {RowOrder::fixed, 0.7},
                               {RowOrder::fixed, 1.3},
@@ -153,14 +151,7 @@ TEST(Nlgs, ShuffledOrderAndRelaxationReachTheSameSolution) {
 TEST(Nlgs, IterationCapAndCheckEveryAreHonoured) {
   std::vector<InverseMass> inv{{0.0, 0.0}, {1.0, 6.0}};
   std::vector<BodyVelocity> v{{}, {0.0, -0.01, 0.0}};
-  std::vector<ConstraintRow> rows(2);
-  for (int k = 0; k < 2; ++k) {
-    rows[k].body_a = 0;
-    rows[k].body_b = 1;
-    rows[k].normal = {0.0, 1.0};
-    rows[k].friction = 0.5;
-    prepare_row(rows[k], {}, {k == 0 ? -0.5 : 0.5, -0.5}, inv);
-  }
+  std::vector<ConstraintRow> rows = box_on_two_points(inv);
   NlgsOptions o;
   o.tolerance = 1e-300;
   o.max_iterations = 7;
@@ -178,6 +169,20 @@ TEST(Nlgs, IterationCapAndCheckEveryAreHonoured) {
   EXPECT_THROW(solve_nlgs(rows, v, inv, bad), std::invalid_argument);
 }
 
+// NLGS on a copy of `start`, checked every 10 sweeps, with the norm, tolerance and cap given
+// (the variant options are set by the caller on `o`); returns the report and the solved copy.
+std::pair<NlgsReport, testing::ContactProblem> solve_copy(const testing::ContactProblem& start,
+                                                          NlgsOptions o, ConvergenceNorm norm,
+                                                          double tolerance, int cap) {
+  testing::ContactProblem p = start;
+  o.norm = norm;
+  o.tolerance = tolerance;
+  o.max_iterations = cap;
+  o.check_every = 10;
+  const NlgsReport rep = solve_nlgs(p.rows, p.v, p.inv, o);
+  return {rep, std::move(p)};
+}
+
 // The residual norm stops NLGS on the natural-map residual of the iterate, the measure that
 // does not trust the solver. On a hyperstatic packing (64 boxes in a box, 2 points per face,
 // mu = 1) the law holds long before Quad, the drift over a sweep, settles: NLGS keeps moving the
@@ -186,13 +191,7 @@ TEST(Nlgs, ResidualNormStopsWhenTheLawHoldsAndReportsTheTrueResidual) {
   const testing::ContactProblem start =
       testing::cold(testing::problem_of(testing::boxes_in_a_box(8, 8, 1.0, 60)));
   auto run = [&](ConvergenceNorm norm, double tolerance, int cap) {
-    testing::ContactProblem p = start;
-    NlgsOptions o;
-    o.norm = norm;
-    o.tolerance = tolerance;
-    o.max_iterations = cap;
-    o.check_every = 10;
-    const NlgsReport rep = solve_nlgs(p.rows, p.v, p.inv, o);
+    const auto [rep, p] = solve_copy(start, {}, norm, tolerance, cap);
     return std::pair{rep, contact_residual(p.rows, p.v).relative};
   };
   const auto [by_residual, residual_after] = run(ConvergenceNorm::residual, 1e-8, 20000);
@@ -220,15 +219,10 @@ TEST(Nlgs, SkippingOpenRowsChangesNothingWhereNoRowCloses) {
        {testing::problem_of(testing::boxes_in_a_box(8, 8, 1.0, 60)),
         testing::problem_of(testing::settled_pile(60, 10, 1.0, 300))}) {
     auto run = [&](bool skip) {
-      testing::ContactProblem p = start;
       NlgsOptions o;
-      o.norm = ConvergenceNorm::residual;
-      o.tolerance = 1e-9;
-      o.max_iterations = 20000;
-      o.check_every = 10;
       o.skip_open_rows = skip;
-      const NlgsReport rep = solve_nlgs(p.rows, p.v, p.inv, o);
-      return std::pair{rep.iterations, p};
+      auto [rep, p] = solve_copy(start, o, ConvergenceNorm::residual, 1e-9, 20000);
+      return std::pair{rep.iterations, std::move(p)};
     };
     const auto [plain_sweeps, plain] = run(false);
     const auto [skip_sweeps, skipped] = run(true);
@@ -249,17 +243,7 @@ TEST(Nlgs, SkippingOpenRowsChangesNothingWhereNoRowCloses) {
 TEST(Nlgs, SkippingOpenRowsFromAColdStartWaitsForTheFirstMeasuredSweep) {
   const double h = 1e-3, g = 9.81;
   std::vector<InverseMass> inv{{0.0, 0.0}, {1.0, 6.0}};
-  auto make_rows = [&] {
-    std::vector<ConstraintRow> rows(2);
-    for (int k = 0; k < 2; ++k) {
-      rows[k].body_a = 0;
-      rows[k].body_b = 1;
-      rows[k].normal = {0.0, 1.0};
-      rows[k].friction = 0.5;
-      prepare_row(rows[k], {}, {k == 0 ? -0.5 : 0.5, -0.5}, inv);
-    }
-    return rows;
-  };
+  auto make_rows = [&] { return box_on_two_points(inv); };
   NlgsOptions o;
   o.skip_open_rows = true;
   o.check_every = 10;
@@ -294,15 +278,9 @@ TEST(Nlgs, NncgReachesTheLawInFewerSweepsOnAStack) {
     const testing::ContactProblem start =
         testing::problem_of(testing::boxes_in_a_box(8, 8, 1.0, steps));
     auto run = [&](Acceleration a) {
-      testing::ContactProblem p = start;
       NlgsOptions o;
-      o.norm = ConvergenceNorm::residual;
-      o.tolerance = 1e-9;
-      o.max_iterations = 20000;
-      o.check_every = 10;
       o.acceleration = a;
-      const NlgsReport rep = solve_nlgs(p.rows, p.v, p.inv, o);
-      return std::pair{rep, p};
+      return solve_copy(start, o, ConvergenceNorm::residual, 1e-9, 20000);
     };
     const auto [plain, p] = run(Acceleration::none);
     const auto [nncg, q] = run(Acceleration::nncg);
