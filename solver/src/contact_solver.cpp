@@ -459,8 +459,9 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
   }
   std::uint64_t seed = options.shuffle_seed;
   const bool nncg = options.acceleration == Acceleration::nncg;
-  thread_local Nncg accelerator;
-  accelerator = {};
+  thread_local Nncg accelerator; // its vectors keep their capacity from solve to solve
+  accelerator.started = false;
+  accelerator.gg_previous = 0.0;
 
   for (int iter = 1; iter <= options.max_iterations; ++iter) {
     if (shuffled) {

@@ -92,9 +92,10 @@ Vec2 solve_bilateral(const ConstraintRow& row, double u0_n, double u0_t);
 /// quad, maxm: LMGC90's norms on the drift of each row's local velocity over a sweep (above);
 /// both: Quad and Maxm below tolerance; residual: the natural-map residual of the iterate
 /// (contact_residual().relative, contact_residual.hpp), computed after each checked sweep at
-/// the cost of about one more sweep. Quad measures how much a sweep still changes, which stays
-/// large while NLGS redistributes the impulses of a hyperstatic network along the null space of
-/// W even when the law already holds; the residual measures whether the law holds.
+/// the cost of about one more sweep. Quad measures how much a sweep still changes the local
+/// velocities, the residual whether the law holds. They track each other (64-box stack: Quad
+/// about 1.15 x the residual at every tolerance from 1e-4 to 1e-8), so residual is no speed-up:
+/// it makes the stopping figure the one reported (series.csv `contact_residual`).
 enum class ConvergenceNorm { quad, maxm, both, residual };
 /// fixed: row order as given; symmetric: forward, then backward, alternately; shuffled: a new
 /// permutation every sweep; partitioned: the mobile
@@ -107,8 +108,8 @@ enum class RowOrder { fixed, symmetric, shuffled, partitioned };
 /// none: plain (projected) Gauss–Seidel sweeps. nncg: the nonsmooth nonlinear conjugate
 /// gradient of Silcowitz, Niebe and Erleben (2010): each sweep's change of the impulses g_k is
 /// taken as a descent direction and the search direction p_k = beta_k p_(k-1) + g_k, beta_k =
-/// |g_k|^2 / |g_(k-1)|^2, is added to the impulses after the sweep (restarted, p = 0, when
-/// beta_k > 1); the next sweep projects what leaves the cones. About 1.3 sweeps of work per
+/// |g_k|^2 / |g_(k-1)|^2, is added to the impulses after the sweep (restarted, p_k = g_k,
+/// when beta_k > 1); the next sweep projects what leaves the cones. About 1.3 sweeps of work per
 /// sweep. Not with the partitioned order.
 enum class Acceleration { none, nncg };
 
