@@ -96,6 +96,18 @@ void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs) {
   nlgs.acceleration =
       acceleration == "nncg" ? solver::Acceleration::nncg : solver::Acceleration::none;
   nlgs.skip_open_rows = config.boolean_or("solver.skip_open_rows", defaults.skip_open_rows);
+  if (!(nlgs.relaxation > 0.0 && nlgs.relaxation < 2.0)) {
+    config.fail("solver.relaxation",
+                "expected a number in (0, 2), got " + std::to_string(nlgs.relaxation));
+  }
+  // The combinations solver::validate refuses (measured to stall, docs/solver.md).
+  if (nlgs.acceleration == solver::Acceleration::nncg && nlgs.relaxation != 1.0) {
+    config.fail("solver.acceleration",
+                "\"nncg\" needs solver.relaxation = 1, got " + std::to_string(nlgs.relaxation));
+  }
+  if (nlgs.acceleration == solver::Acceleration::nncg && nlgs.skip_open_rows) {
+    config.fail("solver.skip_open_rows", "cannot be combined with solver.acceleration = \"nncg\"");
+  }
 }
 
 void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOptions& options) {
@@ -135,6 +147,12 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
   // Iterations after which Newton gives up if its residual is still above the start's (0: never).
   options.world.newton.diverge_iterations = static_cast<int>(config.integer_in_or(
       "solver.newton_diverge_iterations", options.world.newton.diverge_iterations, 0, 1000000));
+  // Cap on Newton iterations, and the stall rule (give up when the residual has not halved in
+  // that many iterations): what a failed attempt may cost before the NLGS fallback.
+  options.world.newton.max_iterations = static_cast<int>(config.integer_in_or(
+      "solver.newton_max_iterations", options.world.newton.max_iterations, 1, 1000000));
+  options.world.newton.stall_iterations = static_cast<int>(config.integer_in_or(
+      "solver.newton_stall_iterations", options.world.newton.stall_iterations, 1, 1000000));
 }
 
 double read_compliance(const SceneConfig& config, SolverMethod method) {
@@ -200,7 +218,9 @@ nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
       {"solver.newton_tolerance", o.world.newton.tolerance},
       {"solver.newton_impulse_growth_limit", o.world.newton.impulse_growth_limit},
       {"solver.newton_selection_slack", o.world.newton.selection_slack},
-      {"solver.newton_diverge_iterations", o.world.newton.diverge_iterations}};
+      {"solver.newton_diverge_iterations", o.world.newton.diverge_iterations},
+      {"solver.newton_max_iterations", o.world.newton.max_iterations},
+      {"solver.newton_stall_iterations", o.world.newton.stall_iterations}};
 }
 
 nlohmann::json merged(std::initializer_list<nlohmann::json> parts) {

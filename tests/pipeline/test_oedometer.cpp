@@ -540,6 +540,13 @@ TEST(OedometerErrors, ContactSolverEventJumpAndExportKeysRefuseBadValues) {
            {"solver.newton_diverge_iterations=-1", "solver.newton_diverge_iterations"},
            {"solver.newton_diverge_iterations=2.5", "solver.newton_diverge_iterations"},
            {"solver.newton_diverge_iterations=1e300", "solver.newton_diverge_iterations"},
+           {"solver.newton_max_iterations=0", "solver.newton_max_iterations"},
+           {"solver.newton_stall_iterations=0", "solver.newton_stall_iterations"},
+           {"solver.newton_stall_iterations=1.5", "solver.newton_stall_iterations"},
+           {"solver.acceleration=\"cg\"", "solver.acceleration"},
+           {"solver.skip_open_rows=2", "solver.skip_open_rows"},
+           {"solver.relaxation=3", "solver.relaxation"},
+           {"solver.norm=\"l2\"", "solver.norm"},
            {"deposit.contact_problems_every=-1", "deposit.contact_problems_every"},
            {"deposit.contact_problems_every=1e300", "deposit.contact_problems_every"},
            {"solver.event_jump=3", "solver.event_jump"},
@@ -554,6 +561,15 @@ TEST(OedometerErrors, ContactSolverEventJumpAndExportKeysRefuseBadValues) {
     const std::string e = error_of(with(kTiny, {override}));
     EXPECT_NE(e.find(key), std::string::npos) << override << ": " << e;
   }
+}
+
+TEST(OedometerErrors, NncgWithRelaxationOrRowSkippingIsRefusedNamingTheKey) {
+  EXPECT_NE(error_of(with(kTiny, {"solver.acceleration=\"nncg\"", "solver.relaxation=1.2"}))
+                .find("solver.acceleration"),
+            std::string::npos);
+  EXPECT_NE(error_of(with(kTiny, {"solver.acceleration=\"nncg\"", "solver.skip_open_rows=true"}))
+                .find("solver.skip_open_rows"),
+            std::string::npos);
 }
 
 TEST(OedometerErrors, BothSigma0AndSigmaFAreRefused) {
