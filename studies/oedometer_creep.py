@@ -7,7 +7,9 @@ Runs the scene into --runs unless a completed run is there (`fracture run` with 
 list), then draws docs/figures/oedometer_creep.png and writes docs/figures/oedometer_creep.md.
 nu is drawn from fractures.csv (every fracture at its own time), the strain from series.csv.
 Usage: /usr/bin/python3 studies/oedometer_creep.py [--exe build/pipeline/fracture]
-       [--runs runs/oedometer_creep] [--fit-from 1]
+       [--runs runs/oedometer_creep] [--fit-from 1] [--name oedometer_creep --label TEXT]
+--runs may name any completed oedometer run with a hold (e.g. the paper sample's); --name sets
+the figure's file names and --label what the table says the run was.
 """
 import argparse
 import csv
@@ -47,6 +49,9 @@ def main():
     p.add_argument("--runs", default=str(ROOT / "runs" / "oedometer_creep"))
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     p.add_argument("--fit-from", type=float, default=1.0, help="s: the fit's first time")
+    p.add_argument("--name", default="oedometer_creep", help="file names of the chart and table")
+    p.add_argument("--label", default="pipeline/scenes/oedometer_creep.toml",
+                   help="what the run was, for the table's first line")
     a = p.parse_args()
     run = Path(a.runs)
     if not completed(run):
@@ -107,9 +112,9 @@ def main():
     fig.tight_layout()
     figures = Path(a.figures)
     figures.mkdir(parents=True, exist_ok=True)
-    fig.savefig(figures / "oedometer_creep.png", dpi=130)
+    fig.savefig(figures / f"{a.name}.png", dpi=130)
     text = [
-        f"Creep hold (pipeline/scenes/oedometer_creep.toml), {s['loading']['duration']:g} s at "
+        f"Creep hold ({a.label}), {s['loading']['duration']:g} s at "
         f"{s['loading']['hold_stress'] / 1e3:g} kPa, {s['particles']} particles; written by "
         "studies/oedometer_creep.py.", "",
         "| quantity | value |", "|---|---|",
@@ -124,7 +129,7 @@ def main():
         f"| newton fallback steps | {s['contact_solver']['newton_fallback_steps']} |",
         f"| loading wall time | {s['timing']['loading_s']:.1f} s (run: {s['wall_time_s']:.1f} s) |",
     ]
-    (figures / "oedometer_creep.md").write_text("\n".join(text) + "\n")
+    (figures / f"{a.name}.md").write_text("\n".join(text) + "\n")
     print("\n".join(text))
 
 
