@@ -237,47 +237,36 @@ SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n,
 // NNCG's step after a sweep (Acceleration::nncg): g = r - r_before, p = beta p + g with the
 // restart rule, and the impulses moved by beta p (the previous direction), v kept consistent.
 struct Nncg {
-  std::vector<Vec2> before, p;
+  std::vector<Vec2> g, p; // g: the impulses before the sweep, then (in step) the sweep's change
   double gg_previous = 0.0;
   bool started = false;
 
   void remember(std::span<const ConstraintRow> rows) {
-    before.resize(rows.size());
-    for (std::size_t k = 0; k < rows.size(); ++k)
-      before[k] = {rows[k].impulse_n, rows[k].impulse_t};
+    g.resize(rows.size());
+    for (std::size_t k = 0; k < rows.size(); ++k) g[k] = {rows[k].impulse_n, rows[k].impulse_t};
   }
 
   void step(std::span<ConstraintRow> rows, BodyVelocity* vel, const InverseMass* im) {
     const std::size_t n = rows.size();
     double gg = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
-      const double gn = rows[k].impulse_n - before[k].x;
-      const double gt = rows[k].impulse_t - before[k].y;
-      gg += gn * gn + gt * gt;
+      g[k] = {rows[k].impulse_n - g[k].x, rows[k].impulse_t - g[k].y};
+      gg += dot(g[k], g[k]);
     }
-    if (!started) {
-      p.resize(n);
-      for (std::size_t k = 0; k < n; ++k)
-        p[k] = {rows[k].impulse_n - before[k].x, rows[k].impulse_t - before[k].y};
-      started = true;
-      gg_previous = gg;
-      return;
-    }
-    const double beta = gg_previous > 0.0 ? gg / gg_previous : 2.0;
+    const double beta = started && gg_previous > 0.0 ? gg / gg_previous : 2.0;
     gg_previous = gg;
-    if (!(beta <= 1.0)) { // restart: no momentum this time
-      for (std::size_t k = 0; k < n; ++k)
-        p[k] = {rows[k].impulse_n - before[k].x, rows[k].impulse_t - before[k].y};
+    if (!(beta <= 1.0)) { // first step, or restart: no momentum this time
+      p = g;
+      started = true;
       return;
     }
     for (std::size_t k = 0; k < n; ++k) {
       ConstraintRow& row = rows[k];
-      const Vec2 g{row.impulse_n - before[k].x, row.impulse_t - before[k].y};
       const double dn = beta * p[k].x, dt = beta * p[k].y;
       apply_delta(row, dn, dt, vel, im);
       row.impulse_n += dn;
       row.impulse_t += dt;
-      p[k] = {dn + g.x, dt + g.y};
+      p[k] = {dn + g[k].x, dt + g[k].y};
     }
   }
 };
