@@ -100,16 +100,20 @@ RowProblem load(const ContactSolveOptions& o) {
   return p;
 }
 
+solver::Acceleration acceleration_of(const std::string& name) {
+  try {
+    return solver::parse_acceleration(name);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("--acceleration: " + std::string(e.what()));
+  }
+}
+
 nlohmann::json run_nlgs(RowProblem& p, const ContactSolveOptions& o) {
   solver::NlgsOptions nlgs;
   nlgs.relaxation = o.relaxation;
   nlgs.order = order_of(o.order);
   nlgs.skip_open_rows = o.skip_open_rows;
-  if (o.acceleration == "nncg") {
-    nlgs.acceleration = solver::Acceleration::nncg;
-  } else if (o.acceleration != "none") {
-    throw std::invalid_argument("--acceleration: '" + o.acceleration + "' is not none or nncg");
-  }
+  nlgs.acceleration = acceleration_of(o.acceleration);
   // NNCG carries a search direction from sweep to sweep, which a new call would restart: its
   // points are separate runs from the start, each timed from the start.
   const bool restart_each_mark = nlgs.acceleration == solver::Acceleration::nncg;
@@ -195,6 +199,7 @@ void run_contact_solve(const ContactSolveOptions& o) {
   if (!(o.relaxation > 0.0 && o.relaxation < 2.0))
     throw std::invalid_argument("--relaxation must be in (0, 2)");
   order_of(o.order);
+  acceleration_of(o.acceleration);
   RowProblem p = load(o);
   // The exporting solver's answer, judged by the same residual.
   const RowProblem exported = at_solution(p);

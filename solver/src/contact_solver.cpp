@@ -10,6 +10,18 @@
 #include <string>
 
 namespace fracture::solver {
+
+Acceleration parse_acceleration(std::string_view name) {
+  if (name == "none") return Acceleration::none;
+  if (name == "nncg") return Acceleration::nncg;
+  throw std::invalid_argument("acceleration must be 'none' or 'nncg', got '" + std::string(name) +
+                              "'");
+}
+
+std::string_view to_string(Acceleration acceleration) {
+  return acceleration == Acceleration::nncg ? "nncg" : "none";
+}
+
 namespace {
 
 // Body a loses, body b gains the impulse increment dr_n n + dr_t t (N s). Immobile bodies (zero

@@ -166,6 +166,17 @@ TEST(FclibRows, ContactSolveCommandReportsAndRefusesByName) {
       {FRACTURE_EXE, "contact-solve", good.string(), "--solver", "lemke"}, log, err);
   EXPECT_EQ(bad.exit_code, 1) << bad.describe();
   EXPECT_NE(slurp(err).find("--solver"), std::string::npos) << slurp(err);
+  const auto bad_acceleration = detail::run_process(
+      {FRACTURE_EXE, "contact-solve", good.string(), "--acceleration", "cg"}, log, err);
+  EXPECT_EQ(bad_acceleration.exit_code, 1) << bad_acceleration.describe();
+  EXPECT_NE(slurp(err).find("--acceleration"), std::string::npos) << slurp(err);
+  EXPECT_NE(slurp(err).find("'cg'"), std::string::npos) << slurp(err);
+  const auto nncg =
+      detail::run_process({FRACTURE_EXE, "contact-solve", good.string(), "--acceleration", "nncg",
+                           "--max-iterations", "50", "--json"},
+                          log, err);
+  ASSERT_TRUE(nncg.ok()) << nncg.describe() << ": " << slurp(err);
+  EXPECT_EQ(nlohmann::json::parse(slurp(log))["options"]["acceleration"], "nncg");
 }
 
 } // namespace

@@ -36,6 +36,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "fracture/solver/vec2.hpp"
@@ -112,6 +113,11 @@ enum class RowOrder { fixed, symmetric, shuffled, partitioned };
 /// when beta_k > 1); the next sweep projects what leaves the cones. About 1.3 sweeps of work per
 /// sweep. Not with the partitioned order.
 enum class Acceleration { none, nncg };
+
+/// "none" | "nncg" (the spelling of scene keys and command options); parse throws
+/// std::invalid_argument naming the two for anything else.
+Acceleration parse_acceleration(std::string_view name);
+std::string_view to_string(Acceleration acceleration);
 
 struct NlgsOptions {
   int max_iterations = 500;                     ///< iteration cap (sweeps), >= 1
