@@ -260,6 +260,8 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
     contact_residual_sum_ += report.contact.residual;
     contact_residual_max_ = std::max(contact_residual_max_, report.contact.residual);
     if (report.contact.fell_back) ++newton_fallbacks_;
+    if (report.contact.newton_skipped) ++newton_skipped_;
+    newton_failed_seconds_ += report.contact.failed_attempt_seconds;
     chain_frozen_ = 0.0;
     if (quiet_) {
       // Quiet only with the whole step in the hold (the load constant) and nothing broken.
@@ -444,7 +446,9 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
   j["contact_solver"] = {
       {"solver",
        s_.options.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs" : "newton"},
-      {"newton_fallback_steps", newton_fallbacks_}};
+      {"newton_fallback_steps", newton_fallbacks_},
+      {"newton_skipped_steps", newton_skipped_},
+      {"newton_failed_attempts_s", newton_failed_seconds_}};
   j["contact_problems_written"] = contact_problems_written_;
   j["event_jump"] = {{"enabled", s_.event_jump},
                      {"jumps", jumps_},

@@ -98,7 +98,9 @@ private:
   double last_residual_ = 0.0, iterations_sum_ = 0.0;
   double last_contact_residual_ = 0.0; ///< natural map, relative
   double contact_residual_sum_ = 0.0, contact_residual_max_ = 0.0;
-  std::int64_t newton_fallbacks_ = 0; ///< steps on which the newton solver fell back to NLGS
+  std::int64_t newton_fallbacks_ = 0;  ///< steps on which the newton solver fell back to NLGS
+  std::int64_t newton_skipped_ = 0;    ///< steps the newton backoff sent straight to NLGS
+  double newton_failed_seconds_ = 0.0; ///< wall time of the failed newton attempts, s
   std::int64_t contact_problems_written_ = 0;
   void export_contact_problem(std::int64_t step, const solver::ContactSolveReport& contact);
   double max_speed() const; ///< fastest particle or platen, m/s

@@ -93,8 +93,7 @@ void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs) {
   nlgs.relaxation = config.number_or("solver.relaxation", defaults.relaxation, "1");
   const std::string acceleration =
       config.choice_or("solver.acceleration", "none", {"none", "nncg"});
-  nlgs.acceleration =
-      acceleration == "nncg" ? solver::Acceleration::nncg : solver::Acceleration::none;
+  nlgs.acceleration = solver::parse_acceleration(acceleration); // a choice checked above
   nlgs.skip_open_rows = config.boolean_or("solver.skip_open_rows", defaults.skip_open_rows);
   if (!(nlgs.relaxation > 0.0 && nlgs.relaxation < 2.0)) {
     config.fail("solver.relaxation",
@@ -153,6 +152,9 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
       "solver.newton_max_iterations", options.world.newton.max_iterations, 1, 1000000));
   options.world.newton.stall_iterations = static_cast<int>(config.integer_in_or(
       "solver.newton_stall_iterations", options.world.newton.stall_iterations, 1, 1000000));
+  // Backoff after failed attempts: up to this many solves go straight to NLGS (0: off).
+  options.world.newton_backoff_steps = static_cast<int>(config.integer_in_or(
+      "solver.newton_backoff_steps", options.world.newton_backoff_steps, 0, 1000000));
 }
 
 double read_compliance(const SceneConfig& config, SolverMethod method) {
@@ -203,7 +205,7 @@ nlohmann::json nlgs_keys(const solver::NlgsOptions& n) {
                           : n.norm == solver::ConvergenceNorm::maxm     ? "maxm"
                           : n.norm == solver::ConvergenceNorm::residual ? "residual"
                                                                         : "both"},
-          {"solver.acceleration", n.acceleration == solver::Acceleration::nncg ? "nncg" : "none"},
+          {"solver.acceleration", std::string(solver::to_string(n.acceleration))},
           {"solver.skip_open_rows", n.skip_open_rows}};
 }
 
@@ -220,7 +222,8 @@ nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
       {"solver.newton_selection_slack", o.world.newton.selection_slack},
       {"solver.newton_diverge_iterations", o.world.newton.diverge_iterations},
       {"solver.newton_max_iterations", o.world.newton.max_iterations},
-      {"solver.newton_stall_iterations", o.world.newton.stall_iterations}};
+      {"solver.newton_stall_iterations", o.world.newton.stall_iterations},
+      {"solver.newton_backoff_steps", o.world.newton_backoff_steps}};
 }
 
 nlohmann::json merged(std::initializer_list<nlohmann::json> parts) {

@@ -453,8 +453,8 @@ FragmentStepReport FragmentWorld::step() {
     lap(clock, prof[Stage::warm_start]);
 
     // Stage 6 — iterate: the contact solver (NLGS, or Newton) on fragment bodies.
-    report.solve =
-        detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, o, report.contact);
+    report.solve = detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, o,
+                                                 newton_backoff_, report.contact);
     lap(clock, prof[Stage::iterate]);
 
     // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.
@@ -755,6 +755,7 @@ std::uint64_t FragmentWorld::state_hash() const {
   }
   hash.mix_interfaces(interfaces_);
   hash.mix_warm_start(problem_);
+  hash.mix_backoff(newton_backoff_, options_.world);
   return hash.value();
 }
 

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -787,6 +788,10 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
     report.converged = true;
     return report;
   }
+  const auto attempt_start = std::chrono::steady_clock::now();
+  const auto attempt_seconds = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - attempt_start).count();
+  };
   // The start, kept for the fallback.
   std::vector<Vec2> start_r(rows.size());
   for (std::size_t k = 0; k < rows.size(); ++k) start_r[k] = {rows[k].impulse_n, rows[k].impulse_t};
@@ -846,6 +851,7 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
     report.converged = true;
     report.residual = res.relative;
     report.max_residual = res.max_relative;
+    report.attempt_seconds = attempt_seconds();
     return report;
   }
   report.failure = failure;
@@ -856,6 +862,7 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
     rows[k].impulse_t = start_r[k].y;
   }
   std::copy(start_v.begin(), start_v.end(), v.begin());
+  report.attempt_seconds = attempt_seconds();
   if (options.fall_back_to_nlgs) {
     report.nlgs = solve_nlgs(rows, v, inv, options.fallback);
     report.quad = report.nlgs.quad;

@@ -55,6 +55,9 @@ void validate(const WorldOptions& o) {
   if (!finite(o.gravity)) bad("NSCD: gravity is not finite");
   validate(o.nlgs);
   if (o.contact_solver == ContactSolverKind::newton) validate(o.newton);
+  if (o.newton_backoff_steps < 0) {
+    bad("NSCD: newton_backoff_steps must be >= 0, got " + std::to_string(o.newton_backoff_steps));
+  }
 }
 
 World::World(const WorldOptions& options) : options_(options), broad_phase_(options.broad_phase) {
@@ -188,7 +191,7 @@ StepReport World::step() {
   // Stage 6 — iterate: the contact solver (NLGS, or Newton) on the Signorini–Coulomb and
   // bilateral rows.
   report.solve = detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, options_,
-                                               report.contact);
+                                               newton_backoff_, report.contact);
   lap(clock, prof[Stage::iterate]);
 
   // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on non-finite state.
@@ -315,6 +318,7 @@ std::uint64_t World::state_hash() const {
   }
   h.mix_interfaces(interfaces_);
   h.mix_warm_start(problem_);
+  h.mix_backoff(newton_backoff_, options_);
   return h.value();
 }
 

@@ -72,11 +72,14 @@ void check_imposed_velocity(std::uint32_t body, bool velocity_driven, Vec2 v, do
 
 NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
                                  std::span<const InverseMass> inv, const WorldOptions& options,
-                                 ContactSolveReport& contact) {
+                                 NewtonBackoff& backoff, ContactSolveReport& contact) {
   contact = {};
   contact.solver = options.contact_solver;
   NlgsReport out;
-  if (options.contact_solver == ContactSolverKind::nlgs) {
+  const bool newton_asked = options.contact_solver == ContactSolverKind::newton;
+  contact.newton_skipped =
+      newton_asked && options.newton_backoff_steps > 0 && backoff.skip_this_solve();
+  if (!newton_asked || contact.newton_skipped) {
     out = solve_nlgs(rows, v, inv, options.nlgs);
     contact.residual = contact_residual(rows, v).relative;
     return out;
@@ -90,6 +93,8 @@ NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVe
   contact.factorizations = r.factorizations;
   contact.selected = r.selected;
   contact.residual = r.residual;
+  contact.failed_attempt_seconds = r.attempt_seconds;
+  if (options.newton_backoff_steps > 0) backoff.record(r.fell_back, options.newton_backoff_steps);
   if (r.fell_back) return r.nlgs;
   out.iterations = r.iterations;
   out.converged = r.converged;

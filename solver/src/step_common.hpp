@@ -105,10 +105,11 @@ void check_applied_force(std::uint32_t body, bool dynamic, Vec2 force, double to
 
 // Stage 6: the contact solver the options ask for on rows whose warm start is applied to v.
 // Returns the NLGS-shaped report (iterations are Newton's when it converged) and fills
-// `contact`, the natural-map residual included.
+// `contact`, the natural-map residual included. `backoff` is the world's newton backoff state
+// (WorldOptions::newton_backoff_steps), updated here.
 NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
                                  std::span<const InverseMass> inv, const WorldOptions& options,
-                                 ContactSolveReport& contact);
+                                 NewtonBackoff& backoff, ContactSolveReport& contact);
 
 // The predicted configuration q_m = q- + h (1 - theta) v- of a body (or fragment) at q-.
 inline Transform predicted_transform(Vec2 position, double angle, const BodyVelocity& v0, double h,
@@ -171,6 +172,13 @@ public:
       mix(g.impulse_n);
       mix(g.impulse_t);
     }
+  }
+  // The newton backoff state, mixed only when the backoff is on (hashes of runs without it
+  // are those of before it existed).
+  void mix_backoff(const NewtonBackoff& b, const WorldOptions& options) {
+    if (options.newton_backoff_steps == 0) return;
+    mix(static_cast<std::uint64_t>(b.failures_in_a_row));
+    mix(static_cast<std::uint64_t>(b.skip_left));
   }
   void mix_warm_start(const ContactProblem& problem) {
     problem.visit_warm_start([this](auto x) { mix(x); });

@@ -90,12 +90,8 @@ inline std::vector<std::uint32_t> shuffled(std::size_t n, std::uint64_t seed) {
 /// Square boxes (side `side`) stacked in `columns` x `layers` touching columns inside a fixed
 /// box, friction mu, run `steps` steps so every box rests on 2 points below, 2 above and
 /// touches its neighbours: several contacts per body, hyperstatic.
-inline World boxes_in_a_box(int columns, int layers, double mu, int steps, std::uint64_t seed = 3) {
-  WorldOptions o;
-  o.friction = mu;
-  o.dt = 5e-4;
-  o.nlgs.max_iterations = 300;
-  o.nlgs.tolerance = 1e-6;
+inline World boxes_in_a_box(int columns, int layers, const WorldOptions& o, int steps,
+                            std::uint64_t seed = 3) {
   World world(o);
   const double side = 0.01, gap = 1e-5;
   const double width = columns * side + (columns + 1) * gap;
@@ -113,6 +109,20 @@ inline World boxes_in_a_box(int columns, int layers, double mu, int steps, std::
   }
   for (int s = 0; s < steps; ++s) world.step();
   return world;
+}
+
+/// The options of boxes_in_a_box below: friction mu, dt 5e-4 s, NLGS 1e-6 / 300 sweeps.
+inline WorldOptions boxes_options(double mu) {
+  WorldOptions o;
+  o.friction = mu;
+  o.dt = 5e-4;
+  o.nlgs.max_iterations = 300;
+  o.nlgs.tolerance = 1e-6;
+  return o;
+}
+
+inline World boxes_in_a_box(int columns, int layers, double mu, int steps, std::uint64_t seed = 3) {
+  return boxes_in_a_box(columns, layers, boxes_options(mu), steps, seed);
 }
 
 /// A random polygon pile (solver_fixtures.hpp) settled for `steps` steps with friction mu.

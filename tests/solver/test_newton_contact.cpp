@@ -364,5 +364,102 @@ TEST(NewtonContact, EmptyProblemAndOptionValidation) {
   EXPECT_THROW(solve_newton_contact(p.rows, p.v, p.inv, {}), std::invalid_argument);
 }
 
+// (e) The backoff (WorldOptions::newton_backoff_steps) on a World whose Newton attempts all fail
+// (one iteration to a tolerance of 1e-15): after k failures in a row the next min(2^(k-1), cap)
+// steps skip Newton. A skipped step's answer is NLGS's from the same start, as a fallback's is,
+// so the trajectory is bit for bit that of plain NLGS and of Newton without backoff.
+struct BackoffRun {
+  std::vector<int> attempted; ///< steps (1-based) on which Newton was tried
+  int skipped = 0;
+  std::vector<double> state; ///< positions and velocities at the end
+};
+
+BackoffRun run_boxes(ContactSolverKind solver, int backoff, int steps) {
+  WorldOptions o = testing::boxes_options(1.0);
+  o.contact_solver = solver;
+  o.newton.max_iterations = 1;
+  o.newton.tolerance = 1e-15;
+  o.newton_backoff_steps = backoff;
+  World world = testing::boxes_in_a_box(3, 3, o, 0);
+  BackoffRun out;
+  for (int s = 1; s <= steps; ++s) {
+    const StepReport r = world.step();
+    if (solver == ContactSolverKind::newton && !r.contact.newton_skipped) {
+      EXPECT_TRUE(r.contact.fell_back) << s;
+      EXPECT_GT(r.contact.failed_attempt_seconds, 0.0) << s;
+      out.attempted.push_back(s);
+    }
+    if (r.contact.newton_skipped) {
+      ++out.skipped;
+      EXPECT_FALSE(r.contact.fell_back) << s;
+      EXPECT_EQ(r.contact.failed_attempt_seconds, 0.0) << s;
+    }
+  }
+  for (std::uint32_t b = 0; b < world.body_count(); ++b) {
+    out.state.insert(out.state.end(),
+                     {world.position(b).x, world.position(b).y, world.angle(b), world.velocity(b).x,
+                      world.velocity(b).y, world.angular_velocity(b)});
+  }
+  return out;
+}
+
+TEST(NewtonBackoff, SkipsDoublingRunsOfStepsUpToTheCapAfterFailures) {
+  const BackoffRun r = run_boxes(ContactSolverKind::newton, 4, 25);
+  // Tried at 1 (skip 1), 3 (skip 2), 6 (skip 4), 11 (skip 4: the cap), 16, 21.
+  EXPECT_EQ(r.attempted, (std::vector<int>{1, 3, 6, 11, 16, 21}));
+  EXPECT_EQ(r.skipped, 25 - 6);
+  const BackoffRun off = run_boxes(ContactSolverKind::newton, 0, 25);
+  EXPECT_EQ(off.attempted.size(), 25u); // off: tried on every step
+  EXPECT_EQ(off.skipped, 0);
+}
+
+TEST(NewtonBackoff, WhereNewtonAlwaysFailsTheRunIsPlainNlgsBitForBit) {
+  const BackoffRun nlgs = run_boxes(ContactSolverKind::nlgs, 0, 25);
+  const BackoffRun backoff = run_boxes(ContactSolverKind::newton, 8, 25);
+  const BackoffRun every = run_boxes(ContactSolverKind::newton, 0, 25);
+  ASSERT_EQ(nlgs.state.size(), backoff.state.size());
+  for (std::size_t k = 0; k < nlgs.state.size(); ++k) {
+    EXPECT_EQ(std::memcmp(&nlgs.state[k], &backoff.state[k], sizeof(double)), 0) << k;
+    EXPECT_EQ(std::memcmp(&nlgs.state[k], &every.state[k], sizeof(double)), 0) << k;
+  }
+}
+
+TEST(NewtonBackoff, AConvergedAttemptResetsTheCount) {
+  NewtonBackoff b;
+  b.record(true, 100); // 1st failure: skip 1
+  EXPECT_TRUE(b.skip_this_solve());
+  EXPECT_FALSE(b.skip_this_solve());
+  b.record(true, 100); // 2nd in a row: skip 2
+  EXPECT_TRUE(b.skip_this_solve());
+  EXPECT_TRUE(b.skip_this_solve());
+  EXPECT_FALSE(b.skip_this_solve());
+  b.record(false, 100); // converged: the next failure is a 1st again
+  EXPECT_FALSE(b.skip_this_solve());
+  b.record(true, 100);
+  EXPECT_TRUE(b.skip_this_solve());
+  EXPECT_FALSE(b.skip_this_solve());
+  for (int k = 0; k < 40; ++k) b.record(true, std::numeric_limits<int>::max()); // no overflow
+  EXPECT_EQ(b.skip_left, 1 << 30);
+}
+
+TEST(NewtonBackoff, WhereNewtonConvergesNothingIsSkipped) {
+  // The default Newton converges on every step of the settling stack.
+  WorldOptions o = testing::boxes_options(1.0);
+  o.contact_solver = ContactSolverKind::newton;
+  o.newton_backoff_steps = 16;
+  World world = testing::boxes_in_a_box(3, 3, o, 0);
+  for (int s = 1; s <= 20; ++s) {
+    const StepReport r = world.step();
+    EXPECT_FALSE(r.contact.newton_skipped) << s;
+    EXPECT_FALSE(r.contact.fell_back) << s << ": " << r.contact.failure;
+  }
+}
+
+TEST(NewtonBackoff, ANegativeCapIsRefused) {
+  WorldOptions o;
+  o.newton_backoff_steps = -1;
+  EXPECT_THROW(World{o}, std::invalid_argument);
+}
+
 } // namespace
 } // namespace fracture::solver

@@ -274,6 +274,7 @@ private:
   // the step's contact problem (joint rows first, then contact points) and its work arrays
   BroadPhase broad_phase_;
   ContactProblem problem_;
+  NewtonBackoff newton_backoff_; ///< stage 6's solver choice across steps
   std::vector<Vec2> displacement_;
   std::vector<Transform> predicted_fragment_;
   std::vector<Transform> predicted_particle_;

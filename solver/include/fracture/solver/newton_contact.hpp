@@ -178,12 +178,15 @@ struct NewtonContactReport {
   /// The returned answer met its solver's criterion: Newton's residual <= tolerance, or, after
   /// a fallback, NLGS's own tolerance.
   bool converged = false;
-  double residual = 0.0;         ///< contact_residual().relative of the returned answer
-  double max_residual = 0.0;     ///< contact_residual().max_relative of the returned answer
-  int factorizations = 0;        ///< numeric sparse factorisations
-  int active_set_changes = 0;    ///< iterations whose classification differed from the previous
-  bool fell_back = false;        ///< Newton failed; the answer is NLGS's from the same start
-  std::string failure;           ///< why Newton failed (empty when it converged)
+  double residual = 0.0;      ///< contact_residual().relative of the returned answer
+  double max_residual = 0.0;  ///< contact_residual().max_relative of the returned answer
+  int factorizations = 0;     ///< numeric sparse factorisations
+  int active_set_changes = 0; ///< iterations whose classification differed from the previous
+  bool fell_back = false;     ///< Newton failed; the answer is NLGS's from the same start
+  std::string failure;        ///< why Newton failed (empty when it converged)
+  /// Wall-clock seconds of the Newton attempt: all of the solve when it converged, the part
+  /// before the fallback when it failed (for the cost of failed attempts; not deterministic).
+  double attempt_seconds = 0.0;
   bool selected = false;         ///< the least-energy selection succeeded (the unique answer)
   std::string selection_failure; ///< why it did not (the rigid iterate is returned then)
   int selection_iterations = 0;  ///< dual Newton iterations of the selection

@@ -19,6 +19,7 @@
 // bodies by index. The solver never sees a scene or mesh: pipeline/ builds it body by body.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -48,6 +49,30 @@ enum class ContactSolverKind {
 /// "nlgs" | "newton"; throws std::invalid_argument otherwise.
 ContactSolverKind parse_contact_solver(std::string_view name);
 
+/// The newton solver's backoff across solves (WorldOptions::newton_backoff_steps), part of a
+/// world's state: failed attempts in a row, and solves still to skip.
+struct NewtonBackoff {
+  int failures_in_a_row = 0;
+  int skip_left = 0;
+
+  /// Whether the coming solve goes straight to NLGS (and counts it as skipped).
+  bool skip_this_solve() {
+    if (skip_left == 0) return false;
+    --skip_left;
+    return true;
+  }
+  /// After an attempt: a failure schedules 1, 2, 4, ... skipped solves for the 1st, 2nd, 3rd,
+  /// ... failure in a row, at most `cap`; a converged attempt resets the count.
+  void record(bool failed, int cap) {
+    if (!failed) {
+      failures_in_a_row = 0;
+      return;
+    }
+    failures_in_a_row = std::min(failures_in_a_row + 1, 31);
+    skip_left = std::min(1 << (failures_in_a_row - 1), cap);
+  }
+};
+
 /// What stage 6 did, whichever solver ran (StepReport, FragmentStepReport).
 struct ContactSolveReport {
   ContactSolverKind solver = ContactSolverKind::nlgs; ///< the one asked for
@@ -56,6 +81,11 @@ struct ContactSolveReport {
   int newton_iterations = 0;
   int factorizations = 0; ///< sparse factorisations (newton)
   bool selected = false;  ///< newton: the least-energy impulses were selected (unique answer)
+  /// newton asked, not tried: the backoff after failed attempts sent this solve straight to
+  /// NLGS (WorldOptions::newton_backoff_steps); the answer is NLGS's, as after a fallback.
+  bool newton_skipped = false;
+  /// Wall-clock seconds of a failed Newton attempt (before its NLGS fallback); 0 otherwise.
+  double failed_attempt_seconds = 0.0;
   /// Natural-map residual (De Saxcé) of the returned impulses, relative (contact_residual.hpp),
   /// computed from the rows and velocities alone, for either solver. Dimensionless.
   double residual = 0.0;
@@ -87,6 +117,12 @@ struct WorldOptions {
   ContactSolverKind contact_solver = ContactSolverKind::nlgs; ///< stage 6's solver
   /// Settings of the newton solver; its `fallback` is replaced by `nlgs` at every solve.
   NewtonContactOptions newton;
+  /// Backoff of the newton solver, steps, >= 0 (0 = off: Newton is tried on every solve).
+  /// After k failed attempts in a row the next min(2^(k-1), newton_backoff_steps) solves go
+  /// straight to NLGS (reported as ContactSolveReport::newton_skipped); a converged attempt
+  /// resets k. Where Newton fails on most steps (after a collapse) each failed attempt costs
+  /// several NLGS solves (docs/solver.md, "Newton backoff").
+  int newton_backoff_steps = 0;
   law::DamageUpdate damage_update = law::DamageUpdate::exact; ///< scheme for d over a step
   BroadPhaseOptions broad_phase;                              ///< tree scaling (broad_phase.hpp)
 };
@@ -213,6 +249,7 @@ private:
   // the step's contact problem and its work arrays
   BroadPhase broad_phase_;
   ContactProblem problem_;
+  NewtonBackoff newton_backoff_; ///< stage 6's solver choice across steps
   std::vector<Vec2> displacement_;
   std::vector<Transform> predicted_;
   std::vector<BodyVelocity> v_begin_;
