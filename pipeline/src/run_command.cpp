@@ -101,9 +101,11 @@ void run(RunOptions options) {
                                         : std::filesystem::path(options.out);
   context.interactive = ::isatty(STDERR_FILENO) != 0;
   context.resume = resume;
+  bool created_here = false; // the run directory did not exist before this run
   if (!resume) {
     // A directory that is no run directory is refused before run.lock is put into it.
     refuse_foreign_directory(context.out_dir);
+    created_here = !std::filesystem::exists(context.out_dir);
     std::filesystem::create_directories(context.out_dir);
     lock = std::make_unique<RunDirectoryLock>(context.out_dir);
   }
@@ -134,7 +136,19 @@ void run(RunOptions options) {
     prepared = true;
   };
   StopSignal::clear();
-  runner->second(config, context);
+  try {
+    runner->second(config, context);
+  } catch (...) {
+    // A scene that failed its checks in a directory made for it leaves no directory behind
+    // (only run.lock is in it: nothing is written before the checks pass).
+    if (created_here && !prepared) {
+      lock.reset();
+      std::error_code ec;
+      std::filesystem::remove(context.out_dir / run_lock_file, ec);
+      std::filesystem::remove(context.out_dir, ec); // only if empty
+    }
+    throw;
+  }
   context.scene_checked(); // (every kind calls it; a kind that did not still gets its run.json)
   if (const int signal_number = StopSignal::received(); signal_number != 0) {
     std::string message = "stopped by " + signal_name(signal_number) + "; results so far in " +

@@ -1,6 +1,7 @@
 #include "scene_keys.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
 
@@ -46,19 +47,27 @@ SolverMethod read_solver_method(const SceneConfig& config, bool law_allowed) {
 }
 
 law::Material read_material(const SceneConfig& config) {
+  // Each value is checked at the key that set it (the law's own check would name only the
+  // parameter, law::validate).
   law::Material m;
   m.r = config.number("material.r", "1");
-  const std::optional<double> sigma0 = config.optional_number("material.sigma0", "Pa");
-  const std::optional<double> sigma_f = config.optional_number("material.sigma_f", "Pa");
+  if (!(m.r > 0.0 && m.r <= 1.0)) {
+    std::ostringstream got;
+    got.precision(17);
+    got << m.r;
+    config.fail("material.r", "expected a value in (0, 1] (sigma0 / sigma_f), got " + got.str());
+  }
+  const std::optional<double> sigma0 = config.optional_positive("material.sigma0", "Pa");
+  const std::optional<double> sigma_f = config.optional_positive("material.sigma_f", "Pa");
   if (sigma0.has_value() == sigma_f.has_value()) {
     config.fail(sigma0 ? "material.sigma_f" : "material.sigma0",
                 "give exactly one of material.sigma0 (damage threshold) and material.sigma_f "
                 "(fracture threshold, sigma0 = r sigma_f)");
   }
   m.sigma0 = sigma0 ? *sigma0 : m.r * *sigma_f;
-  m.m = config.number_or("material.m", 1.0, "1");
-  m.eta = config.number("material.eta", "s");
-  m.mu = config.number_or("material.mu", 1.0, "1");
+  m.m = config.positive_or("material.m", 1.0, "1");
+  m.eta = config.positive("material.eta", "s");
+  m.mu = config.non_negative_or("material.mu", 1.0, "1");
   return m;
 }
 

@@ -201,7 +201,8 @@ TEST(InterfaceScene, CommandLineRefusesBadInputWithAClearMessage) {
 
   EXPECT_EQ(run_cli("run " + scene + " --set material.r=1.5 --out " + (dir / "b").string(), log),
             1);
-  EXPECT_NE(slurp(log).find("parameter r = 1.5"), std::string::npos) << slurp(log);
+  EXPECT_NE(slurp(log).find("key 'material.r'"), std::string::npos) << slurp(log);
+  EXPECT_NE(slurp(log).find("got 1.5"), std::string::npos) << slurp(log);
 
   // Backward Euler at m dt / eta = 2 is refused, naming the key and the reason.
   EXPECT_EQ(run_cli("run " + scene +

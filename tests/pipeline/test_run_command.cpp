@@ -123,6 +123,22 @@ TEST(RunCommand, DirectoryThatIsNoRunIsLeftUntouched) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(RunCommand, ARefusedSceneLeavesNoNewDirectoryAndAnExistingOneAsItWas) {
+  const auto dir = fresh_dir("refused");
+  const auto log = dir / "log.txt";
+  const auto out = dir / "new_run";
+  EXPECT_EQ(run_cli(interface_run(out) + Args{"--set", "material.sigma0=-1"}, log), exit_error);
+  EXPECT_NE(slurp(log).find("material.sigma0"), std::string::npos) << slurp(log);
+  EXPECT_FALSE(std::filesystem::exists(out)); // made for the run, removed with its lock
+  const auto existing = dir / "empty_run";
+  std::filesystem::create_directories(existing);
+  EXPECT_EQ(run_cli(interface_run(existing) + Args{"--set", "material.sigma0=-1"}, log),
+            exit_error);
+  EXPECT_TRUE(std::filesystem::is_directory(existing)); // the user's directory stays
+  EXPECT_FALSE(std::filesystem::exists(existing / run_record_file));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(RunCommand, UsageErrorsExitTwoAndBadInputOne) {
   const auto dir = fresh_dir("usage");
   const auto log = dir / "log.txt";
