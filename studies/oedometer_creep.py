@@ -94,7 +94,10 @@ def main():
     ax[0].set_ylabel("strain")
     ax[0].ticklabel_format(axis="y", useOffset=False)
     ax[0].legend(fontsize=7)
-    ts = np.concatenate([[t[1]], tf, [t[-1]]])
+    # From the first series row or the first fracture, whichever comes first (a staircase
+    # that starts after its first step would draw backwards).
+    t_first = min(t[1], tf[0]) if len(tf) else t[1]
+    ts = np.concatenate([[t_first], tf, [t[-1]]])
     ns = np.concatenate([[nu0], nuf, [nuf[-1] if len(nuf) else nu0]])
     ax[1].step(ts, ns, "b-", where="post", lw=1, label="nu (fractures.csv)")
     if True:
