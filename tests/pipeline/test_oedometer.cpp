@@ -295,6 +295,31 @@ TEST_F(OedometerRun, ASavedSampleReusedSkipsTheDepositAndGivesTheSameRun) {
 // impulse-growth guard (NewtonContactOptions::impulse_growth_limit) a converged-looking Newton
 // answer with 6.7e6 N s of self-equilibrated impulses became the next warm start and particle 0
 // left the box at step 123 at 5.4 km/s; the run now goes through (the box check would stop it).
+// The newton backoff (solver.newton_backoff_steps) in the scene: through the same collapse, where
+// newton fails on most steps, the backoff sends steps straight to NLGS and the summary counts
+// them next to the fallbacks and the wall time of the failed attempts.
+TEST_F(OedometerRun, NewtonBackoffSkipsStepsAndTheSummaryCountsThem) {
+  const auto run_with = [&](const std::string& name, int backoff) {
+    return run(with(kTiny, {"sample.load=\"" + (*dir_ / "sample.json").string() + "\"",
+                            "loading.duration=0.1", "solver.contact_solver=\"newton\"",
+                            "solver.newton_backoff_steps=" + std::to_string(backoff)}),
+               fresh_dir(name));
+  };
+  const nlohmann::json off = run_with("backoff_off", 0);
+  const nlohmann::json on = run_with("backoff_on", 8);
+  EXPECT_EQ(off["contact_solver"]["newton_skipped_steps"], 0);
+  EXPECT_EQ(on["keys"]["solver.newton_backoff_steps"], 8);
+  const auto fallbacks = on["contact_solver"]["newton_fallback_steps"].get<std::int64_t>();
+  const auto skipped = on["contact_solver"]["newton_skipped_steps"].get<std::int64_t>();
+  ASSERT_GT(off["contact_solver"]["newton_fallback_steps"].get<std::int64_t>(), 0);
+  EXPECT_GT(skipped, 0);
+  EXPECT_LE(fallbacks + skipped, on["steps"].get<std::int64_t>());
+  // Each failure skips at most 8 steps.
+  EXPECT_LE(skipped, 8 * fallbacks);
+  EXPECT_GT(on["contact_solver"]["newton_failed_attempts_s"].get<double>(), 0.0);
+  EXPECT_GT(off["contact_solver"]["newton_failed_attempts_s"].get<double>(), 0.0);
+}
+
 TEST_F(OedometerRun, NewtonSolverRunsAndExportedContactProblemsReadBack) {
   const auto dir = fresh_dir("newton");
   const nlohmann::json s =
