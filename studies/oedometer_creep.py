@@ -1,15 +1,17 @@
 #!/usr/bin/python3
-"""The long creep hold (pipeline/scenes/oedometer_creep.toml, t / eta = 1000): strain and nu
-against log t, and the fitted creep slopes d strain / d log10 t and d nu / d log10 t over the
-hold from --fit-from seconds to the end.
+"""The long creep hold (pipeline/scenes/oedometer_creep.toml: the paper sample, t / eta = 1000):
+strain and nu against log t, and the fitted creep slopes d strain / d log10 t and d nu / d log10 t
+over the hold from --fit-from seconds to the end.
 
 Runs the scene into --runs unless a completed run is there (`fracture run` with an argument
 list), then draws docs/figures/oedometer_creep.png and writes docs/figures/oedometer_creep.md.
 nu is drawn from fractures.csv (every fracture at its own time), the strain from series.csv.
 Usage: /usr/bin/python3 studies/oedometer_creep.py [--exe build/pipeline/fracture]
-       [--runs runs/oedometer_creep] [--fit-from 1] [--name oedometer_creep --label TEXT]
---runs may name any completed oedometer run with a hold (e.g. the paper sample's); --name sets
-the figure's file names and --label what the table says the run was.
+       [--scene pipeline/scenes/oedometer_creep.toml] [--runs runs/oedometer_creep]
+       [--fit-from 1] [--name oedometer_creep --label TEXT]
+The small sample's hold: --scene pipeline/scenes/oedometer_creep_small.toml --runs
+runs/oedometer_creep_small --name oedometer_creep_small. --runs may name any completed oedometer
+run with a hold; --name sets the figure's file names and --label what the table says the run was.
 """
 import argparse
 import csv
@@ -46,16 +48,20 @@ def completed(run):
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--exe", default=str(ROOT / "build" / "pipeline" / "fracture"))
+    p.add_argument("--scene", default=str(SCENE), help="scene run when --runs holds no completed run")
     p.add_argument("--runs", default=str(ROOT / "runs" / "oedometer_creep"))
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     p.add_argument("--fit-from", type=float, default=1.0, help="s: the fit's first time")
     p.add_argument("--name", default="oedometer_creep", help="file names of the chart and table")
-    p.add_argument("--label", default="pipeline/scenes/oedometer_creep.toml",
+    p.add_argument("--label", default=None,
                    help="what the run was, for the table's first line")
     a = p.parse_args()
+    if a.label is None:
+        scene = Path(a.scene).resolve()
+        a.label = str(scene.relative_to(ROOT)) if scene.is_relative_to(ROOT) else str(scene)
     run = Path(a.runs)
     if not completed(run):
-        subprocess.run([a.exe, "run", str(SCENE), "--out", str(run), "--force", "--set",
+        subprocess.run([a.exe, "run", a.scene, "--out", str(run), "--force", "--set",
                         "output.pictures=false"], check=True)
     with open(run / "summary.json") as f:
         s = json.load(f)

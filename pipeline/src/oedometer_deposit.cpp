@@ -72,6 +72,13 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
   // says, so that both solvers load the same sample (the newton solver made the small scene's
   // deposit 10 times slower and, through a different packing, a different run).
   options.world.contact_solver = solver::ContactSolverKind::nlgs;
+  // For the same reason the loading's NLGS speed settings do not reach the deposit: a scene
+  // that checks convergence every 10 sweeps, skips open rows or accelerates its NLGS still
+  // settles the sample of the scene without them (oedometer_creep.toml loads the sample of
+  // oedometer.toml).
+  options.world.nlgs.check_every = 1;
+  options.world.nlgs.skip_open_rows = false;
+  options.world.nlgs.acceleration = solver::Acceleration::none;
   GlueMaterial glue{s.density, s.material, s.compliance};
   if (!s.deposit_breakable) glue.law.sigma0 = 1e30; // Pa: g_d < 0 for any force
   W world = make_world<W>(options);

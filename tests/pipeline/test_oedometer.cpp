@@ -298,6 +298,20 @@ TEST_F(OedometerRun, ASavedSampleReusedSkipsTheDepositAndGivesTheSameRun) {
 // The newton backoff (solver.newton_backoff_steps) in the scene: through the same collapse, where
 // newton fails on most steps, the backoff sends steps straight to NLGS and the summary counts
 // them next to the fallbacks and the wall time of the failed attempts.
+// The loading's solver settings do not reach the deposit: with the faster NLGS settings and the
+// newton solver (as in oedometer_creep.toml) the deposit settles the very sample of the plain
+// scene, byte for byte.
+TEST_F(OedometerRun, TheLoadingsSolverSettingsLeaveTheDepositAsItIs) {
+  const auto dir = fresh_dir("deposit_settings");
+  run(with(kTiny, {"loading.duration=0.001", "solver.check_every=10", "solver.skip_open_rows=true",
+                   "solver.contact_solver=\"newton\"", "solver.newton_backoff_steps=64"}),
+      dir);
+  EXPECT_EQ(read_text(dir / "sample.json"), read_text(*dir_ / "sample.json"));
+  const auto nncg = fresh_dir("deposit_nncg");
+  run(with(kTiny, {"loading.duration=0.001", "solver.acceleration=\"nncg\""}), nncg);
+  EXPECT_EQ(read_text(nncg / "sample.json"), read_text(*dir_ / "sample.json"));
+}
+
 TEST_F(OedometerRun, NewtonBackoffSkipsStepsAndTheSummaryCountsThem) {
   const auto run_with = [&](const std::string& name, int backoff) {
     return run(with(kTiny, {"sample.load=\"" + (*dir_ / "sample.json").string() + "\"",
