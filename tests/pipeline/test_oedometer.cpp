@@ -313,14 +313,15 @@ TEST_F(OedometerRun, TheLoadingsSolverSettingsLeaveTheDepositAsItIs) {
 }
 
 TEST_F(OedometerRun, NewtonBackoffSkipsStepsAndTheSummaryCountsThem) {
-  const auto run_with = [&](const std::string& name, int backoff) {
+  const auto run_with = [&](const std::filesystem::path& dir, int backoff) {
     return run(with(kTiny, {"sample.load=\"" + (*dir_ / "sample.json").string() + "\"",
                             "loading.duration=0.1", "solver.contact_solver=\"newton\"",
                             "solver.newton_backoff_steps=" + std::to_string(backoff)}),
-               fresh_dir(name));
+               dir);
   };
-  const nlohmann::json off = run_with("backoff_off", 0);
-  const nlohmann::json on = run_with("backoff_on", 8);
+  const nlohmann::json off = run_with(fresh_dir("backoff_off"), 0);
+  const auto on_dir = fresh_dir("backoff_on");
+  const nlohmann::json on = run_with(on_dir, 8);
   EXPECT_EQ(off["contact_solver"]["newton_skipped_steps"], 0);
   EXPECT_EQ(on["keys"]["solver.newton_backoff_steps"], 8);
   const auto fallbacks = on["contact_solver"]["newton_fallback_steps"].get<std::int64_t>();
@@ -332,6 +333,18 @@ TEST_F(OedometerRun, NewtonBackoffSkipsStepsAndTheSummaryCountsThem) {
   EXPECT_LE(skipped, 8 * fallbacks);
   EXPECT_GT(on["contact_solver"]["newton_failed_attempts_s"].get<double>(), 0.0);
   EXPECT_GT(off["contact_solver"]["newton_failed_attempts_s"].get<double>(), 0.0);
+  // The backoff's count is state: a run stopped in the collapse resumes (by replay) to the
+  // uninterrupted run's bits.
+  const auto dir = fresh_dir("backoff_resume");
+  const auto stop = with(kTiny, {"sample.load=\"" + (*dir_ / "sample.json").string() + "\"",
+                                 "loading.duration=0.1", "solver.contact_solver=\"newton\"",
+                                 "solver.newton_backoff_steps=8", "output.stop_at_step=90"});
+  ASSERT_FALSE(run(stop, dir)["completed"].get<bool>());
+  const nlohmann::json resumed = run(stop, dir, /*resume=*/true);
+  EXPECT_TRUE(resumed["completed"].get<bool>());
+  EXPECT_EQ(resumed["final"]["state_hash"], on["final"]["state_hash"]);
+  EXPECT_EQ(resumed["contact_solver"]["newton_skipped_steps"], skipped);
+  EXPECT_EQ(read_text(dir / "series.csv"), read_text(on_dir / "series.csv"));
 }
 
 TEST_F(OedometerRun, NewtonSolverRunsAndExportedContactProblemsReadBack) {
