@@ -597,6 +597,8 @@ TEST(OedometerErrors, ContactSolverEventJumpAndExportKeysRefuseBadValues) {
            {"solver.newton_stall_iterations=1.5", "solver.newton_stall_iterations"},
            {"solver.newton_backoff_steps=-1", "solver.newton_backoff_steps"},
            {"solver.newton_backoff_steps=0.5", "solver.newton_backoff_steps"},
+           {"solver.newton_backoff_steps=10000000", "solver.newton_backoff_steps"},
+           {"solver.newton_backoff_steps=nan", "solver.newton_backoff_steps"},
            {"solver.acceleration=\"cg\"", "solver.acceleration"},
            {"solver.skip_open_rows=2", "solver.skip_open_rows"},
            {"solver.relaxation=3", "solver.relaxation"},
