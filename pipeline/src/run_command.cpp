@@ -4,6 +4,7 @@
 // for the kinds that checkpoint (oedometer). The directory is locked for the whole run and a new
 // run refuses a directory holding another run unless --force (run_control.hpp); a run stopped by
 // a signal ends with RunStopped, which main turns into exit status 3 (exit_status.hpp).
+// `fracture run --check SCENE.toml` reads and checks the scene as a run would and stops there.
 #include "fracture/pipeline/commands.hpp"
 #include "fracture/pipeline/exit_status.hpp"
 #include "fracture/pipeline/run_control.hpp"
@@ -39,13 +40,53 @@ const std::map<std::string, SceneRunner>& scene_kinds() {
   return kinds;
 }
 
+// The runner of the scene's `kind`; an unknown kind is refused naming the known ones.
+SceneRunner runner_for(const SceneConfig& config, const std::string& kind) {
+  const auto runner = scene_kinds().find(kind);
+  if (runner == scene_kinds().end()) {
+    std::string known;
+    for (const auto& [name, _] : scene_kinds()) known += (known.empty() ? "" : ", ") + name;
+    config.fail("kind", "unknown scene kind '" + kind + "': expected one of " + known);
+  }
+  return runner->second;
+}
+
 struct RunOptions {
   std::string scene;
   std::vector<std::string> overrides;
   std::string out;
   std::string resume; ///< run directory to continue
   bool force = false; ///< clear a previous run in the run directory
+  bool check = false; ///< read and check the scene's keys, run nothing, write nothing
 };
+
+// Thrown from RunContext::scene_checked under --check: the scene has read and checked every key
+// and named file, and nothing more is to be done.
+struct SceneChecked {};
+
+// `fracture run --check SCENE`: the scene's own reader checks every key (and the files it names)
+// exactly as a run would, then stops before the run directory is touched.
+void check_only(const RunOptions& options) {
+  if (!options.resume.empty() || options.force || !options.out.empty()) {
+    throw ConfigError("--check reads the scene and runs nothing; give no --resume, --force or "
+                      "--out with it");
+  }
+  if (options.scene.empty()) throw ConfigError("a scene file is required with --check");
+  const SceneConfig config = SceneConfig::load(options.scene, options.overrides);
+  const std::string kind = config.string("kind");
+  const SceneRunner runner = runner_for(config, kind);
+  RunContext context;
+  context.scene_checked = [] { throw SceneChecked{}; };
+  try {
+    runner(config, context);
+  } catch (const SceneChecked&) {
+    std::cout << options.scene << ": scene kind '" << kind
+              << "', every key checked; nothing run, nothing written\n";
+    return;
+  }
+  // Every kind calls scene_checked before it writes anything; one that did not ran to its end.
+  throw std::logic_error("--check: scene kind '" + kind + "' ran without checking its keys first");
+}
 
 std::string signal_name(int signal_number) {
   switch (signal_number) {
@@ -59,6 +100,10 @@ std::string signal_name(int signal_number) {
 }
 
 void run(RunOptions options) {
+  if (options.check) {
+    check_only(options);
+    return;
+  }
   const bool resume = !options.resume.empty();
   if (resume) {
     if (!options.scene.empty() || !options.overrides.empty() || !options.out.empty() ||
@@ -86,12 +131,7 @@ void run(RunOptions options) {
   if (options.scene.empty()) throw ConfigError("a scene file (or --resume DIR) is required");
   const SceneConfig config = SceneConfig::load(options.scene, options.overrides);
   const std::string kind = config.string("kind");
-  const auto runner = scene_kinds().find(kind);
-  if (runner == scene_kinds().end()) {
-    std::string known;
-    for (const auto& [name, _] : scene_kinds()) known += (known.empty() ? "" : ", ") + name;
-    config.fail("kind", "unknown scene kind '" + kind + "': expected one of " + known);
-  }
+  const SceneRunner runner = runner_for(config, kind);
   if (resume && kind != "oedometer") {
     config.fail("kind", "scene kind '" + kind + "' cannot be resumed (only oedometer runs can)");
   }
@@ -137,7 +177,7 @@ void run(RunOptions options) {
   };
   StopSignal::clear();
   try {
-    runner->second(config, context);
+    runner(config, context);
   } catch (...) {
     // A scene that failed its checks in a directory made for it leaves no directory behind
     // (only run.lock is in it: nothing is written before the checks pass).
@@ -181,6 +221,9 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--resume", options->resume,
                   "Continue the interrupted run in DIR (oedometer scenes) from its checkpoint")
       ->check(CLI::ExistingDirectory);
+  cmd->add_flag("--check", options->check,
+                "Read the scene and check every key and file it names, as a run would, then stop: "
+                "nothing is run and nothing written");
   cmd->callback([options] { run(*options); });
 }
 

@@ -11,6 +11,7 @@
 
 #include "test_support.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <fstream>
@@ -136,6 +137,41 @@ TEST(RunCommand, ARefusedSceneLeavesNoNewDirectoryAndAnExistingOneAsItWas) {
             exit_error);
   EXPECT_TRUE(std::filesystem::is_directory(existing)); // the user's directory stays
   EXPECT_FALSE(std::filesystem::exists(existing / run_record_file));
+  std::filesystem::remove_all(dir);
+}
+
+// `--check` reads each shipped scene with its kind's own reader (every key, every file it names)
+// and stops there: no run directory appears. A misspelt key is refused as a run would refuse it.
+TEST(RunCommand, CheckReadsEveryShippedSceneAndWritesNothing) {
+  const auto dir = fresh_dir("check");
+  const auto log = dir / "log.txt";
+  std::vector<std::filesystem::path> scenes;
+  for (const auto& entry : std::filesystem::directory_iterator(kScenes)) {
+    if (entry.path().extension() == ".toml") scenes.push_back(entry.path());
+  }
+  std::sort(scenes.begin(), scenes.end());
+  ASSERT_GE(scenes.size(), 8U); // the shipped scenes, every kind among them
+  for (const auto& scene : scenes) {
+    const auto default_out = std::filesystem::path("runs") / scene.stem();
+    const bool existed = std::filesystem::exists(default_out);
+    EXPECT_EQ(run_cli({"run", "--check", scene.string()}, log), exit_ok)
+        << scene << ": " << slurp(log);
+    EXPECT_NE(slurp(log).find("every key checked"), std::string::npos) << slurp(log);
+    EXPECT_EQ(std::filesystem::exists(default_out), existed) << scene;
+  }
+  EXPECT_EQ(
+      run_cli({"run", "--check", kScenes + "oedometer.toml", "--set", "solver.tolerence=1"}, log),
+      exit_error);
+  EXPECT_NE(slurp(log).find("solver.tolerence"), std::string::npos) << slurp(log);
+  EXPECT_EQ(run_cli({"run", "--check", kScenes + "grain_crush.toml", "--set", "material.r=2"}, log),
+            exit_error);
+  EXPECT_NE(slurp(log).find("material.r"), std::string::npos) << slurp(log);
+  const auto out = dir / "not_made";
+  EXPECT_EQ(
+      run_cli({"run", "--check", kScenes + "interface_tension.toml", "--out", out.string()}, log),
+      exit_error);
+  EXPECT_NE(slurp(log).find("--check"), std::string::npos) << slurp(log);
+  EXPECT_FALSE(std::filesystem::exists(out));
   std::filesystem::remove_all(dir);
 }
 
