@@ -37,6 +37,8 @@ output::CsvSeries loading_series() {
                             {"iterations", "1"},
                             {"residual", "1"},
                             {"contact_residual", "1"},
+                            {"steps_without_selection", "1"},
+                            {"capped_steps", "1"},
                             {"kinetic_energy", "J"},
                             {"platen_velocity", "m/s"},
                             {"max_overlap", "m"}});
@@ -156,7 +158,8 @@ template <SceneWorld W> void OedometerLoading<W>::record() {
   series_.add_row({world_.time(), s_.loading.stress_at(world_.time()), u / sample_.settled_height,
                    broken_fraction(), u, static_cast<double>(fragments_),
                    static_cast<double>(last_contacts_), static_cast<double>(last_iterations_),
-                   last_residual_, last_contact_residual_, world_.kinetic_energy(),
+                   last_residual_, last_contact_residual_, static_cast<double>(unselected_steps_),
+                   static_cast<double>(capped_steps_), world_.kinetic_energy(),
                    world_.velocity(platen_).y, overlap_now()});
   check_inside();
   output_time_ += seconds_since(t0);
@@ -261,6 +264,8 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
     contact_residual_max_ = std::max(contact_residual_max_, report.contact.residual);
     if (report.contact.fell_back) ++newton_fallbacks_;
     if (report.contact.newton_skipped) ++newton_skipped_;
+    if (report.contact_points > 0 && !report.contact.selected) ++unselected_steps_;
+    if (!report.solve.converged) ++capped_steps_;
     newton_failed_seconds_ += report.contact.failed_attempt_seconds;
     chain_frozen_ = 0.0;
     if (quiet_) {
@@ -448,7 +453,9 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
        s_.options.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs" : "newton"},
       {"newton_fallback_steps", newton_fallbacks_},
       {"newton_skipped_steps", newton_skipped_},
-      {"newton_failed_attempts_s", newton_failed_seconds_}};
+      {"newton_failed_attempts_s", newton_failed_seconds_},
+      {"steps_without_selection", unselected_steps_},
+      {"capped_steps", capped_steps_}};
   j["contact_problems_written"] = contact_problems_written_;
   j["event_jump"] = {{"enabled", s_.event_jump},
                      {"jumps", jumps_},

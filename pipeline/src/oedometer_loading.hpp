@@ -101,6 +101,11 @@ private:
   std::int64_t newton_fallbacks_ = 0;  ///< steps on which the newton solver fell back to NLGS
   std::int64_t newton_skipped_ = 0;    ///< steps the newton backoff sent straight to NLGS
   double newton_failed_seconds_ = 0.0; ///< wall time of the failed newton attempts, s
+  /// Steps with contacts whose impulses are not the least-energy selection (every NLGS answer;
+  /// with newton its fallbacks, backoff skips and refused selections): series column
+  /// `steps_without_selection`.
+  std::int64_t unselected_steps_ = 0;
+  std::int64_t capped_steps_ = 0; ///< the answering solver stopped above its tolerance
   std::int64_t contact_problems_written_ = 0;
   void export_contact_problem(std::int64_t step, const solver::ContactSolveReport& contact);
   double max_speed() const; ///< fastest particle or platen, m/s

@@ -333,6 +333,23 @@ TEST_F(OedometerRun, NewtonBackoffSkipsStepsAndTheSummaryCountsThem) {
   EXPECT_LE(skipped, 8 * fallbacks);
   EXPECT_GT(on["contact_solver"]["newton_failed_attempts_s"].get<double>(), 0.0);
   EXPECT_GT(off["contact_solver"]["newton_failed_attempts_s"].get<double>(), 0.0);
+  // Fallbacks and skipped steps take NLGS's answer: none of them is a least-energy selection.
+  for (const nlohmann::json* j : {&off, &on}) {
+    const auto& c = (*j)["contact_solver"];
+    const auto unselected = c["steps_without_selection"].get<std::int64_t>();
+    EXPECT_GE(unselected, c["newton_fallback_steps"].get<std::int64_t>() +
+                              c["newton_skipped_steps"].get<std::int64_t>());
+    EXPECT_LE(unselected, (*j)["steps"].get<std::int64_t>());
+    EXPECT_LE(c["capped_steps"].get<std::int64_t>(), unselected); // Newton never stops capped
+  }
+  // The series counts them as they come: non-decreasing, the last row is the summary's count.
+  const Series series = read_series(on_dir / "series.csv");
+  const std::size_t unselected = series.column("steps_without_selection");
+  for (std::size_t r = 1; r < series.rows.size(); ++r) {
+    EXPECT_GE(series.rows[r][unselected], series.rows[r - 1][unselected]);
+  }
+  EXPECT_EQ(series.rows.back()[unselected],
+            on["contact_solver"]["steps_without_selection"].get<double>());
   // The backoff's count is state: a run stopped in the collapse resumes (by replay) to the
   // uninterrupted run's bits.
   const auto dir = fresh_dir("backoff_resume");
@@ -388,6 +405,19 @@ TEST_F(OedometerRun, NewtonSolverRunsAndExportedContactProblemsReadBack) {
   // The NLGS run reports the same measure.
   EXPECT_EQ((*summary_)["contact_solver"]["solver"], "nlgs");
   EXPECT_GT((*summary_)["contact_residual"]["max"].get<double>(), 0.0);
+  // With NLGS no step is a least-energy selection: every step with contacts counts.
+  const Series nlgs = read_series(*dir_ / "series.csv");
+  const std::size_t contacts = nlgs.column("contacts");
+  const std::size_t first_contact = [&] {
+    for (std::size_t r = 1; r < nlgs.rows.size(); ++r) {
+      if (nlgs.rows[r][contacts] > 0) return r;
+    }
+    return nlgs.rows.size();
+  }();
+  ASSERT_LT(first_contact, nlgs.rows.size());
+  EXPECT_EQ((*summary_)["contact_solver"]["steps_without_selection"].get<std::int64_t>(),
+            (*summary_)["steps"].get<std::int64_t>()); // the tiny sample is in contact throughout
+  EXPECT_GT((*summary_)["contact_solver"]["capped_steps"].get<std::int64_t>(), 0); // cap 200
   std::filesystem::remove_all(dir);
 }
 
