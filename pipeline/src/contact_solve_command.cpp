@@ -185,6 +185,8 @@ nlohmann::json run_newton(RowProblem& p, const ContactSolveOptions& o) {
           {"fell_back", rep.fell_back},
           {"failure", rep.failure},
           {"selected", rep.selected},
+          {"selection_failure", rep.selection_failure},
+          {"selection_iterations", rep.selection_iterations},
           {"factorizations", rep.factorizations},
           {"fallback_sweeps", rep.nlgs.iterations},
           {"history", rep.residual_history}};

@@ -410,6 +410,7 @@ public:
     };
     Eigen::VectorXd grad, trial_grad, step;
     double psi = evaluate(lambda, &grad);
+    double damping = 0.0; // relative to the Hessian's largest diagonal entry
     bool done = false;
     for (int it = 1; it <= o_.selection_iterations; ++it) {
       report.selection_iterations = it;
@@ -417,7 +418,7 @@ public:
         done = true;
         break;
       }
-      if (!factorise_hessian(x)) return "selection: Hessian factorisation failed";
+      if (!factorise_hessian(x, damping)) return "selection: Hessian factorisation failed";
       ++report.factorizations;
       step = -ldlt_.solve(grad);
       if (!step.allFinite()) return "selection: non-finite Newton step";
@@ -428,8 +429,18 @@ public:
         t *= 0.5;
         trial = evaluate(lambda + t * step, nullptr);
       }
+      if (o_.selection_damping && !(trial <= psi + 1e-4 * t * slope)) {
+        // No decrease even at the shortest step: the generalised Hessian is (nearly) singular
+        // along the step (dofs whose rows all project to zero). Do not take it; damp the
+        // Hessian (Levenberg-Marquardt) and solve again from the same multipliers.
+        damping = damping == 0.0 ? 1e-8 : 100.0 * damping;
+        if (damping > 1.0) return "selection: no descent direction with damping up to 1";
+        psi = evaluate(lambda, &grad); // x back at lambda (the search evaluated trial points)
+        continue;
+      }
       lambda += t * step;
       psi = evaluate(lambda, &grad);
+      if (t == 1.0 && damping > 0.0) damping = damping > 1e-8 ? 0.01 * damping : 0.0;
     }
     if (!done && grad.norm() > o_.selection_tolerance * f_norm) {
       return "selection: dual Newton did not converge (|H r - f| / |f| = " +
@@ -497,8 +508,10 @@ private:
   }
 
   // sum_k w_k H_k P'_k H_k^T plus a tiny diagonal shift (dofs with no admissible row have an
-  // empty Hessian row; their multiplier stays 0), into the shared pattern; LDL^T.
-  bool factorise_hessian(const std::vector<Vec2>& x) {
+  // empty Hessian row; their multiplier stays 0), into the shared pattern; LDL^T. With
+  // `damping` > 0 (after a failed line search) that fraction of the largest diagonal entry is
+  // added to every diagonal entry instead (Levenberg-Marquardt).
+  bool factorise_hessian(const std::vector<Vec2>& x, double damping) {
     double* val = a_.valuePtr();
     std::fill(val, val + a_.nonZeros(), 0.0);
     for (std::size_t k = 0; k < p_.rows; ++k) {
@@ -518,8 +531,12 @@ private:
     }
     double max_diag = 0.0;
     for (const int s : diag_slot_) max_diag = std::max(max_diag, val[s]);
-    const double shift = 1e-12 * std::max(max_diag, 1e-300);
-    for (const int s : diag_slot_) val[s] += val[s] > shift ? shift : 1.0 * max_diag;
+    if (damping > 0.0) {
+      for (const int s : diag_slot_) val[s] += damping * std::max(max_diag, 1e-300);
+    } else {
+      const double shift = 1e-12 * std::max(max_diag, 1e-300);
+      for (const int s : diag_slot_) val[s] += val[s] > shift ? shift : 1.0 * max_diag;
+    }
     if (!ldlt_analysed_) {
       ldlt_.analyzePattern(a_);
       ldlt_analysed_ = true;

@@ -106,15 +106,15 @@ TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
   const ProcessResult r = run_three_grain_newton(dir, false);
   const std::string log = test_support::slurp(dir / "log.txt");
   EXPECT_EQ(r.exit_code, 1) << log;
-  for (const char* part : {"fracture: error: particle 0 (body 3) left the box at step 1340",
-                           "(t = 0.67 s): centre (", "series and fractures so far"}) {
+  for (const char* part : {"fracture: error: particle 30 (body 33) left the box at step 1239",
+                           "(t = 0.6195 s): centre (", "series and fractures so far"}) {
     EXPECT_NE(log.find(part), std::string::npos) << part << " not in: " << log;
   }
-  // the series so far, complete (written atomically): rows up to t = 0.66 s
+  // the series so far, complete (written atomically): rows up to t = 0.61 s
   const std::string series = test_support::slurp(dir / "run" / "series.csv");
   ASSERT_FALSE(series.empty());
   const std::size_t last = series.rfind('\n', series.size() - 2) + 1;
-  EXPECT_NEAR(std::stod(series.substr(last)), 0.66, 1e-6) << series.substr(last);
+  EXPECT_NEAR(std::stod(series.substr(last)), 0.61, 1e-6) << series.substr(last);
   EXPECT_FALSE(std::filesystem::exists(dir / "run" / "summary.json"));
   // the fractures so far, with their header
   EXPECT_EQ(test_support::slurp(dir / "run" / "fractures.csv").rfind("time [s]", 0), 0u);

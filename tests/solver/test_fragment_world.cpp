@@ -935,7 +935,9 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
 // on ~165 of 700 steps and falls back on 15 (defer, joint), 23 (resolve, joint) and 0 (defer,
 // rigid: rows on 6 steps only), so NLGS changes reach these hashes too. Re-pinned once, the same
 // day: the selection slack (a selected answer kept up to 2 x tolerance) changed the two joint
-// walls; the bricks and defer + rigid, which never met the slack, kept their values.
+// walls; the bricks and defer + rigid, which never met the slack, kept their values. Re-pinned
+// 2026-12-17 (defer + joint only): the selection's damped retry after a line search that found
+// no descent (Levenberg-Marquardt) replaced an undamped step on that wall.
 TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   const ContactSolverKind n = ContactSolverKind::newton;
   const std::uint64_t bricks = dropped_bricks_hash(n);
@@ -947,7 +949,7 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   EXPECT_NE(bricks, dropped_bricks_hash()) << "the solver choice must show in the hash";
   RecordProperty("dropped_bricks_newton", std::to_string(bricks));
   EXPECT_EQ(bricks, 14632771907796232238u) << "reference hash: " << bricks;
-  EXPECT_EQ(defer_joint, 6679692602712956899u) << "reference hash: " << defer_joint;
+  EXPECT_EQ(defer_joint, 18302784444172480095u) << "reference hash: " << defer_joint;
   EXPECT_EQ(resolve_joint, 5662285579610736435u) << "reference hash: " << resolve_joint;
   EXPECT_EQ(defer_rigid, 13530237728820127995u) << "reference hash: " << defer_rigid;
 }

@@ -187,6 +187,49 @@ TEST(NewtonContact, SmallHyperstaticPileGivesTheSameImpulsesInEveryOrderAndNumbe
   }
 }
 
+// Where the selection used to break down, and what it does now. On settled polygon piles the
+// selection's generalised Hessian can be nearly singular along the Newton step (dofs whose rows
+// all project to zero at the current multipliers): the step is huge, no backtracking length
+// lowers psi, and the shortest step was taken anyway, throwing the dual iterate away (|H r - f|
+// grew to 1e7 |f| on this pile). Measured on 120 settled piles (3-10 columns, 3-8 layers,
+// seeds 1-4, mu 0.5 and 1, the last step's problem from NLGS's answer): without damping 27
+// selections were refused after a converged stage 1 (25 with the dual diverging), with it 2
+// (both by the residual check, refused in both variants). With the damped retry
+// (Levenberg-Marquardt) this one selects, and the selected impulses are the same in every row order
+// and body numbering.
+TEST(NewtonContact, DampedSelectionSelectsWhereAnUndampedStepThrewTheDualAway) {
+  const World world = testing::settled_pile(9, 3, 0.5, 200, 2);
+  const ContactProblem base = testing::problem_of(world);
+  {
+    ContactProblem p = base;
+    NewtonContactOptions undamped = no_fallback();
+    undamped.selection_damping = false;
+    const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, undamped);
+    ASSERT_TRUE(rep.converged) << rep.failure;
+    EXPECT_FALSE(rep.selected);
+    EXPECT_NE(rep.selection_failure.find("dual Newton did not converge"), std::string::npos)
+        << rep.selection_failure;
+  }
+  Eigen::VectorXd reference;
+  for (std::uint64_t variant = 0; variant < 6; ++variant) {
+    const std::vector<std::uint32_t> order = variant == 0
+                                                 ? testing::identity(base.rows.size())
+                                                 : testing::shuffled(base.rows.size(), variant);
+    const std::vector<std::uint32_t> bodies = variant == 0
+                                                  ? testing::identity(base.v.size())
+                                                  : testing::shuffled(base.v.size(), variant + 9);
+    ContactProblem p = testing::permuted(base, order, bodies);
+    const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, no_fallback());
+    ASSERT_TRUE(rep.converged) << rep.failure;
+    ASSERT_TRUE(rep.selected) << variant << ": " << rep.selection_failure;
+    EXPECT_LT(rep.selection_iterations, NewtonContactOptions{}.selection_iterations);
+    EXPECT_LE(rep.residual, 2.0 * NewtonContactOptions{}.tolerance);
+    const Eigen::VectorXd r = impulses(p, order);
+    if (variant == 0) reference = r;
+    EXPECT_LT((r - reference).norm(), 1e-9 * reference.norm()) << variant;
+  }
+}
+
 TEST(NewtonContact, DuplicatedContactPointsShareTheirImpulseEqually) {
   // Redundant rows (the same point twice): NLGS gives all to whichever row comes first.
   ContactProblem p = block_on_floor(2);

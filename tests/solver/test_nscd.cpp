@@ -385,13 +385,15 @@ TEST(Nscd, FinalStateHashIsBitIdenticalRunAfterRun) {
 // fallback), its default options, the rows' build order or warm start, and whatever changes the
 // NLGS hash above. Change it only with a commit that says why. Measured when pinned: 224 of the
 // 300 steps select the least-energy impulses, 10 fall back to NLGS. Re-pinned once, the same day:
-// the selection slack (a selected answer kept up to 2 x tolerance) changed it.
+// the selection slack (a selected answer kept up to 2 x tolerance) changed it. Re-pinned
+// 2026-12-17: the selection no longer takes a step its line search could not make descend (it
+// damps the Hessian instead, Levenberg-Marquardt), so selections that took such a step change.
 TEST(Nscd, FinalStateHashWithNewtonIsBitIdenticalAndFixed) {
   const std::uint64_t a = pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton);
   EXPECT_EQ(a, pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton));
   EXPECT_NE(a, pile_hash(RowOrder::fixed));
   RecordProperty("hash", std::to_string(a));
-  EXPECT_EQ(a, 12387357562119473630u) << "reference hash: " << a;
+  EXPECT_EQ(a, 5408607316531733453u) << "reference hash: " << a;
 }
 
 // The partitioned order is one fixed Gauss–Seidel order whatever the number of threads: the

@@ -138,6 +138,13 @@ struct NewtonContactOptions {
   double selection_slack = 2.0;
   /// Cap on the selection's dual Newton iterations, >= 1.
   int selection_iterations = 50;
+  /// When a selection step finds no descent down to `min_step` (its generalised Hessian nearly
+  /// singular along the step), refuse the step and solve again with the Hessian damped by
+  /// 1e-8, 1e-6, ... of its largest diagonal entry (Levenberg-Marquardt; the damping falls by
+  /// 100 after each full step). false: take the short step anyway (before 2026-12-17), which on
+  /// the paper sample's ramp threw the dual iterate away (psi from -13 to 1e11 in one step) and
+  /// refused 3 of 24 selections that now converge (docs/solver.md, "Selection damping").
+  bool selection_damping = true;
   /// Smallest step of the backtracking line search, in (0, 1].
   double min_step = 1.0 / 1024.0;
   /// Give up when the residual has not halved within this many iterations, >= 1.
