@@ -32,6 +32,7 @@ struct FragmentForceSolver::Impl {
   Eigen::SparseMatrix<double> extra_equilibrium; ///< B_e, 3P x 2E
   Eigen::VectorXd extra_weights;                 ///< W_e diagonal
   Eigen::MatrixXd extra_u, extra_z, extra_g;     ///< U, Z (3P x 2E), G (2E x 2E)
+  Eigen::LDLT<Eigen::MatrixXd> all_closed;       ///< of I + G: every crack closed
 };
 
 namespace {
@@ -171,6 +172,15 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     if (s.pinned_path) s.extra_u.middleRows<3>(3 * s.pinned).setZero();
     s.extra_z = s.factor.solve(s.extra_u);
     s.extra_g = s.extra_u.transpose() * s.extra_z;
+    // The capacitance matrix with every crack closed (the first round of every
+    // solve_opening_cracks), built entry by entry as a solve builds it.
+    const Eigen::Index m = s.extra_g.rows();
+    Eigen::MatrixXd c(m, m);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      for (Eigen::Index j = 0; j < m; ++j) c(i, j) = s.extra_g(i, j);
+      c(i, i) += 1.0;
+    }
+    s.all_closed.compute(c);
   }
 
   // Rigid virtual velocities in the scaled space: translations, and the rotation about the mean
@@ -219,15 +229,50 @@ FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> r
   return solve(required, {});
 }
 
-FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> required,
-                                                       std::span<const std::uint8_t> closed) const {
-  const Impl& s = *impl_;
-  if (required.size() != s.particles) {
-    throw std::invalid_argument("fragment force solve: " + std::to_string(required.size()) +
-                                " wrenches for " + std::to_string(s.particles) + " particles");
+namespace {
+
+// The part of a solve that does not depend on which cracks are closed: w (moment rows scaled),
+// its self-balanced part and, on the pinned path, x = K'^-1 w_balanced.
+struct Prepared {
+  double w_norm = 0.0;
+  Eigen::VectorXd balanced;
+  double imbalance = 0.0;
+  Eigen::VectorXd x; ///< K'^-1 balanced (pinned rows zeroed first)
+};
+
+} // namespace
+
+struct FragmentForceSolver::Solve {
+  static Prepared prepare(const Impl& s, std::span<const Wrench> required) {
+    if (required.size() != s.particles) {
+      throw std::invalid_argument("fragment force solve: " + std::to_string(required.size()) +
+                                  " wrenches for " + std::to_string(s.particles) + " particles");
+    }
+    Prepared p;
+    Eigen::VectorXd w(static_cast<Eigen::Index>(3 * s.particles));
+    for (std::size_t i = 0; i < s.particles; ++i) {
+      const auto r = static_cast<Eigen::Index>(3 * i);
+      w[r] = required[i].force.x;
+      w[r + 1] = required[i].force.y;
+      w[r + 2] = required[i].moment / s.length_scale;
+    }
+    p.w_norm = w.norm();
+    if (p.w_norm == 0.0) return p;
+    // 1. Self-balanced part of w.
+    const Eigen::Vector3d net = s.rigid_modes.transpose() * w;
+    p.balanced = w - s.rigid_modes * net;
+    p.imbalance = net.norm() / p.w_norm;
+    Eigen::VectorXd rhs = p.balanced;
+    if (s.pinned_path) rhs.segment<3>(3 * s.pinned).setZero();
+    p.x = s.factor.solve(rhs);
+    return p;
   }
-  std::vector<Eigen::Index> on; // columns of the closed extras
-  if (!closed.empty()) {
+
+  // Columns of the closed extras, in order.
+  static std::vector<Eigen::Index> closed_columns(const Impl& s,
+                                                  std::span<const std::uint8_t> closed) {
+    std::vector<Eigen::Index> on;
+    if (closed.empty()) return on;
     if (closed.size() != s.extras) {
       throw std::invalid_argument("fragment force solve: " + std::to_string(closed.size()) +
                                   " crack flags for " + std::to_string(s.extras) + " cracks");
@@ -237,80 +282,103 @@ FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> r
       on.push_back(static_cast<Eigen::Index>(2 * j));
       on.push_back(static_cast<Eigen::Index>(2 * j + 1));
     }
+    return on;
   }
-  Result result;
-  result.forces.assign(s.interfaces + s.extras, law::Force{});
-  Eigen::VectorXd w(static_cast<Eigen::Index>(3 * s.particles));
-  for (std::size_t p = 0; p < s.particles; ++p) {
-    const auto r = static_cast<Eigen::Index>(3 * p);
-    w[r] = required[p].force.x;
-    w[r + 1] = required[p].force.y;
-    w[r + 2] = required[p].moment / s.length_scale;
-  }
-  const double w_norm = w.norm();
-  if (w_norm == 0.0 || s.interfaces + on.size() == 0) return result;
 
-  // 1. Self-balanced part of w.
-  const Eigen::Vector3d net = s.rigid_modes.transpose() * w;
-  const Eigen::VectorXd balanced = w - s.rigid_modes * net;
-  result.imbalance = net.norm() / w_norm;
+  static Result finish(const Impl& s, const Prepared& p, const std::vector<Eigen::Index>& on) {
+    Result result;
+    result.forces.assign(s.interfaces + s.extras, law::Force{});
+    if (p.w_norm == 0.0 || s.interfaces + on.size() == 0) return result;
+    result.imbalance = p.imbalance;
 
-  // 2. K lambda = w: pinned exact solve, or the regularized factor with iterative refinement;
-  // closed cracks enter both by Woodbury, through the small capacitance matrix I + G_SS.
-  const auto m = static_cast<Eigen::Index>(on.size());
-  Eigen::LDLT<Eigen::MatrixXd> capacitance;
-  if (m > 0) {
-    Eigen::MatrixXd c(m, m);
-    for (Eigen::Index i = 0; i < m; ++i) {
-      for (Eigen::Index j = 0; j < m; ++j) {
-        c(i, j) = s.extra_g(on[static_cast<std::size_t>(i)], on[static_cast<std::size_t>(j)]);
+    // 2. K lambda = w: pinned exact solve, or the regularized factor with iterative refinement;
+    // closed cracks enter both by Woodbury, through the small capacitance matrix I + G_SS (with
+    // every crack closed, the one factored when the solver was built).
+    const auto m = static_cast<Eigen::Index>(on.size());
+    const bool all_closed = m == static_cast<Eigen::Index>(2 * s.extras) && m > 0;
+    Eigen::LDLT<Eigen::MatrixXd> capacitance;
+    if (m > 0 && !all_closed) {
+      Eigen::MatrixXd c(m, m);
+      for (Eigen::Index i = 0; i < m; ++i) {
+        for (Eigen::Index j = 0; j < m; ++j) {
+          c(i, j) = s.extra_g(on[static_cast<std::size_t>(i)], on[static_cast<std::size_t>(j)]);
+        }
+        c(i, i) += 1.0;
       }
-      c(i, i) += 1.0;
+      capacitance.compute(c);
     }
-    capacitance.compute(c);
-  }
-  const auto inverse = [&](Eigen::VectorXd rhs) {
-    if (s.pinned_path) rhs.segment<3>(3 * s.pinned).setZero();
-    Eigen::VectorXd x = s.factor.solve(rhs);
-    if (m > 0) {
-      Eigen::VectorXd y(m);
-      for (Eigen::Index i = 0; i < m; ++i)
-        y[i] = s.extra_u.col(on[static_cast<std::size_t>(i)]).dot(x);
-      const Eigen::VectorXd z = capacitance.solve(y);
-      for (Eigen::Index i = 0; i < m; ++i)
-        x -= z[i] * s.extra_z.col(on[static_cast<std::size_t>(i)]);
+    const Eigen::LDLT<Eigen::MatrixXd>& cap = all_closed ? s.all_closed : capacitance;
+    const auto woodbury = [&](Eigen::VectorXd x) {
+      if (m > 0) {
+        Eigen::VectorXd y(m);
+        for (Eigen::Index i = 0; i < m; ++i)
+          y[i] = s.extra_u.col(on[static_cast<std::size_t>(i)]).dot(x);
+        const Eigen::VectorXd z = cap.solve(y);
+        for (Eigen::Index i = 0; i < m; ++i)
+          x -= z[i] * s.extra_z.col(on[static_cast<std::size_t>(i)]);
+      }
+      return x;
+    };
+    const auto inverse = [&](Eigen::VectorXd rhs) {
+      if (s.pinned_path) rhs.segment<3>(3 * s.pinned).setZero();
+      return woodbury(s.factor.solve(rhs));
+    };
+    Eigen::VectorXd lambda = woodbury(p.x);
+    if (!s.pinned_path) {
+      for (int pass = 0; pass < 2; ++pass) {
+        Eigen::VectorXd k_lambda = s.stiffness * lambda;
+        for (Eigen::Index c : on) k_lambda += s.extra_u.col(c) * s.extra_u.col(c).dot(lambda);
+        lambda += inverse(p.balanced - k_lambda);
+      }
     }
-    return x;
-  };
-  Eigen::VectorXd lambda = inverse(balanced);
-  if (!s.pinned_path) {
-    for (int pass = 0; pass < 2; ++pass) {
-      Eigen::VectorXd k_lambda = s.stiffness * lambda;
-      for (Eigen::Index c : on) k_lambda += s.extra_u.col(c) * s.extra_u.col(c).dot(lambda);
-      lambda += inverse(balanced - k_lambda);
-    }
-  }
 
-  // 3. F = W B^T lambda (closed cracks: W_e B_e^T lambda; open ones carry nothing).
-  const Eigen::VectorXd forces = s.weights.asDiagonal() * (s.equilibrium.transpose() * lambda);
-  for (std::size_t k = 0; k < s.interfaces; ++k) {
-    result.forces[k] = law::Force{forces[static_cast<Eigen::Index>(2 * k)],
-                                  forces[static_cast<Eigen::Index>(2 * k + 1)]};
-  }
-  Eigen::VectorXd carried = s.equilibrium * forces;
-  if (!on.empty()) {
-    Eigen::VectorXd crack(static_cast<Eigen::Index>(2 * s.extras));
-    crack.setZero();
-    for (Eigen::Index c : on)
-      crack[c] = s.extra_weights[c] * s.extra_equilibrium.col(c).dot(lambda);
-    for (std::size_t j = 0; j < s.extras; ++j) {
-      result.forces[s.interfaces + j] = law::Force{crack[static_cast<Eigen::Index>(2 * j)],
-                                                   crack[static_cast<Eigen::Index>(2 * j + 1)]};
+    // 3. F = W B^T lambda (closed cracks: W_e B_e^T lambda; open ones carry nothing).
+    const Eigen::VectorXd forces = s.weights.asDiagonal() * (s.equilibrium.transpose() * lambda);
+    for (std::size_t k = 0; k < s.interfaces; ++k) {
+      result.forces[k] = law::Force{forces[static_cast<Eigen::Index>(2 * k)],
+                                    forces[static_cast<Eigen::Index>(2 * k + 1)]};
     }
-    carried += s.extra_equilibrium * crack;
+    Eigen::VectorXd carried = s.equilibrium * forces;
+    if (!on.empty()) {
+      Eigen::VectorXd crack(static_cast<Eigen::Index>(2 * s.extras));
+      crack.setZero();
+      for (Eigen::Index c : on)
+        crack[c] = s.extra_weights[c] * s.extra_equilibrium.col(c).dot(lambda);
+      for (std::size_t j = 0; j < s.extras; ++j) {
+        result.forces[s.interfaces + j] = law::Force{crack[static_cast<Eigen::Index>(2 * j)],
+                                                     crack[static_cast<Eigen::Index>(2 * j + 1)]};
+      }
+      carried += s.extra_equilibrium * crack;
+    }
+    result.residual = (carried - p.balanced).norm() / p.w_norm;
+    return result;
   }
-  result.residual = (carried - balanced).norm() / w_norm;
-  return result;
+};
+
+FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> required,
+                                                       std::span<const std::uint8_t> closed) const {
+  const Impl& s = *impl_;
+  const Prepared p = Solve::prepare(s, required);
+  return Solve::finish(s, p, Solve::closed_columns(s, closed));
+}
+
+FragmentForceSolver::Result
+FragmentForceSolver::solve_opening_cracks(std::span<const Wrench> required,
+                                          std::vector<std::uint8_t>& closed) const {
+  const Impl& s = *impl_;
+  const Prepared p = Solve::prepare(s, required);
+  closed.assign(s.extras, 1);
+  for (;;) {
+    Result res = Solve::finish(s, p, Solve::closed_columns(s, closed));
+    bool opened = false;
+    for (std::size_t j = 0; j < s.extras; ++j) {
+      if (closed[j] != 0 && res.forces[s.interfaces + j].normal > 0.0) {
+        closed[j] = 0;
+        opened = true;
+      }
+    }
+    if (!opened) return res;
+  }
 }
 
 } // namespace fracture::solver

@@ -677,18 +677,8 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
         mf.cracked_for = mf.cracks;
         ++new_factors;
       }
-      std::vector<std::uint8_t> on(mf.cracks.size(), 1);
-      for (;;) {
-        res = mf.cracked->solve(local, on);
-        bool opened = false;
-        for (std::size_t j = 0; j < on.size(); ++j) {
-          if (on[j] != 0 && res.forces[mf.interfaces.size() + j].normal > 0.0) {
-            on[j] = 0;
-            opened = true;
-          }
-        }
-        if (!opened) break;
-      }
+      thread_local std::vector<std::uint8_t> closed;
+      res = mf.cracked->solve_opening_cracks(local, closed);
     }
     residual = std::max(residual, res.residual);
     imbalance = std::max(imbalance, res.imbalance);

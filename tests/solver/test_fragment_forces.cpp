@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -297,6 +299,66 @@ TEST(FragmentForces, SwitchedCracksMatchASystemFactoredWithThem) {
     }
     EXPECT_THROW(switched.solve(load, std::vector<std::uint8_t>(cracks.size() + 1, 1)),
                  std::invalid_argument);
+  }
+}
+
+// solve_opening_cracks is the active set the fragment world runs (all cracks closed, open the
+// tensile ones, again until none): its twin is that loop written out with solve(load, closed),
+// and the two must agree bit for bit (the stage's pinned hashes rest on it), with at least one
+// crack opened and one left closed so that both kinds of round are exercised. Also: no closed
+// crack is left in tension at the end.
+TEST(FragmentForces, OpeningCracksMatchesTheRoundByRoundActiveSetBitForBit) {
+  for (bool hinged : {false, true}) {
+    const Cluster full = lattice(6, 5);
+    Cluster base;
+    base.centroids = full.centroids;
+    std::vector<FragmentInterface> cracks;
+    for (std::size_t k = 0; k < full.interfaces.size(); ++k) {
+      (k % 4 == 1 ? cracks : base.interfaces).push_back(full.interfaces[k]);
+    }
+    if (hinged) {
+      const auto extra = static_cast<std::uint32_t>(base.centroids.size());
+      base.centroids.push_back(base.centroids[0] + Vec2{0.0, -0.005});
+      base.interfaces.push_back(
+          {0, extra, base.centroids[0] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
+    }
+    const FragmentForceSolver solver(base.centroids, base.interfaces, cracks);
+    for (std::uint64_t seed : {3u, 11u, 19u}) {
+      const std::vector<Wrench> load = balanced_load(base, seed);
+      std::vector<std::uint8_t> twin(cracks.size(), 1);
+      FragmentForceSolver::Result expected;
+      int rounds = 0;
+      for (;;) {
+        expected = solver.solve(load, twin);
+        ++rounds;
+        bool opened = false;
+        for (std::size_t j = 0; j < twin.size(); ++j) {
+          if (twin[j] != 0 && expected.forces[base.interfaces.size() + j].normal > 0.0) {
+            twin[j] = 0;
+            opened = true;
+          }
+        }
+        if (!opened) break;
+      }
+      std::vector<std::uint8_t> closed;
+      const FragmentForceSolver::Result got = solver.solve_opening_cracks(load, closed);
+      EXPECT_EQ(closed, twin) << hinged << " " << seed;
+      ASSERT_EQ(got.forces.size(), expected.forces.size());
+      for (std::size_t k = 0; k < got.forces.size(); ++k) {
+        EXPECT_EQ(got.forces[k].normal, expected.forces[k].normal) << hinged << seed << " " << k;
+        EXPECT_EQ(got.forces[k].tangential, expected.forces[k].tangential) << k;
+      }
+      EXPECT_EQ(got.residual, expected.residual);
+      EXPECT_EQ(got.imbalance, expected.imbalance);
+      EXPECT_GE(rounds, 2) << "no crack opened: the test would not see the later rounds";
+      const auto still_closed = std::count(closed.begin(), closed.end(), std::uint8_t{1});
+      EXPECT_GT(still_closed, 0) << "every crack opened: the all-closed factor is not compared";
+      for (std::size_t j = 0; j < closed.size(); ++j) {
+        if (closed[j] != 0) {
+          EXPECT_LE(got.forces[base.interfaces.size() + j].normal, 0.0);
+        }
+      }
+    }
   }
 }
 

@@ -91,6 +91,13 @@ public:
   /// `forces` then holds the interfaces, then the extras (zero for open ones). An empty
   /// `closed` means all open. Throws std::invalid_argument for a flag count other than E.
   Result solve(std::span<const Wrench> required, std::span<const std::uint8_t> closed) const;
+  /// The active set on the extras (closed cracks that carry no tension): starts with every
+  /// extra closed, opens those whose normal force comes out tensile, and solves again until none
+  /// does; `closed` receives the final flags. The same result, bit for bit, as calling
+  /// solve(required, closed) round by round, but w's projection and the sparse solve are done
+  /// once, and the all-closed round reuses a factor kept from construction.
+  Result solve_opening_cracks(std::span<const Wrench> required,
+                              std::vector<std::uint8_t>& closed) const;
   std::size_t extra_count() const;
 
   std::size_t particle_count() const;
@@ -103,6 +110,7 @@ public:
 
 private:
   struct Impl;
+  struct Solve; // the steps of a solve (fragment_forces.cpp)
   std::unique_ptr<Impl> impl_;
 };
 
