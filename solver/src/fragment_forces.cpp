@@ -8,6 +8,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace fracture::solver {
 
@@ -285,11 +286,11 @@ struct FragmentForceSolver::Solve {
     return on;
   }
 
-  static Result finish(const Impl& s, const Prepared& p, const std::vector<Eigen::Index>& on) {
-    Result result;
-    result.forces.assign(s.interfaces + s.extras, law::Force{});
-    if (p.w_norm == 0.0 || s.interfaces + on.size() == 0) return result;
-    result.imbalance = p.imbalance;
+  // lambda for the closed columns `on`; empty when there is nothing to solve (no load, or
+  // nothing to carry it).
+  static Eigen::VectorXd lambda_for(const Impl& s, const Prepared& p,
+                                    const std::vector<Eigen::Index>& on) {
+    if (p.w_norm == 0.0 || s.interfaces + on.size() == 0) return {};
 
     // 2. K lambda = w: pinned exact solve, or the regularized factor with iterative refinement;
     // closed cracks enter both by Woodbury, through the small capacitance matrix I + G_SS (with
@@ -331,7 +332,20 @@ struct FragmentForceSolver::Solve {
         lambda += inverse(p.balanced - k_lambda);
       }
     }
+    return lambda;
+  }
 
+  // Force carried by closed crack column c.
+  static double crack_force(const Impl& s, Eigen::Index c, const Eigen::VectorXd& lambda) {
+    return s.extra_weights[c] * s.extra_equilibrium.col(c).dot(lambda);
+  }
+
+  static Result result_from(const Impl& s, const Prepared& p, const std::vector<Eigen::Index>& on,
+                            const Eigen::VectorXd& lambda) {
+    Result result;
+    result.forces.assign(s.interfaces + s.extras, law::Force{});
+    if (lambda.size() == 0) return result;
+    result.imbalance = p.imbalance;
     // 3. F = W B^T lambda (closed cracks: W_e B_e^T lambda; open ones carry nothing).
     const Eigen::VectorXd forces = s.weights.asDiagonal() * (s.equilibrium.transpose() * lambda);
     for (std::size_t k = 0; k < s.interfaces; ++k) {
@@ -342,8 +356,7 @@ struct FragmentForceSolver::Solve {
     if (!on.empty()) {
       Eigen::VectorXd crack(static_cast<Eigen::Index>(2 * s.extras));
       crack.setZero();
-      for (Eigen::Index c : on)
-        crack[c] = s.extra_weights[c] * s.extra_equilibrium.col(c).dot(lambda);
+      for (Eigen::Index c : on) crack[c] = crack_force(s, c, lambda);
       for (std::size_t j = 0; j < s.extras; ++j) {
         result.forces[s.interfaces + j] = law::Force{crack[static_cast<Eigen::Index>(2 * j)],
                                                      crack[static_cast<Eigen::Index>(2 * j + 1)]};
@@ -359,7 +372,8 @@ FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> r
                                                        std::span<const std::uint8_t> closed) const {
   const Impl& s = *impl_;
   const Prepared p = Solve::prepare(s, required);
-  return Solve::finish(s, p, Solve::closed_columns(s, closed));
+  const std::vector<Eigen::Index> on = Solve::closed_columns(s, closed);
+  return Solve::result_from(s, p, on, Solve::lambda_for(s, p, on));
 }
 
 FragmentForceSolver::Result
@@ -369,15 +383,18 @@ FragmentForceSolver::solve_opening_cracks(std::span<const Wrench> required,
   const Prepared p = Solve::prepare(s, required);
   closed.assign(s.extras, 1);
   for (;;) {
-    Result res = Solve::finish(s, p, Solve::closed_columns(s, closed));
+    const std::vector<Eigen::Index> on = Solve::closed_columns(s, closed);
+    const Eigen::VectorXd lambda = Solve::lambda_for(s, p, on);
     bool opened = false;
-    for (std::size_t j = 0; j < s.extras; ++j) {
-      if (closed[j] != 0 && res.forces[s.interfaces + j].normal > 0.0) {
+    for (std::size_t j = 0; j < s.extras && lambda.size() > 0; ++j) {
+      // The normal force of closed crack j, as result_from computes it.
+      if (closed[j] != 0 && Solve::crack_force(s, static_cast<Eigen::Index>(2 * j), lambda) > 0.0) {
         closed[j] = 0;
         opened = true;
       }
     }
-    if (!opened) return res;
+    // Only the last round's interface forces and residual are needed.
+    if (!opened) return Solve::result_from(s, p, on, lambda);
   }
 }
 
