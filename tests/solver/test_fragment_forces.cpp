@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <utility>
 
 #include <Eigen/Dense>
 
@@ -239,6 +240,26 @@ TEST(FragmentForces, AHingedPairBalancesForcesAndReportsAnUnbalancedMoment) {
   EXPECT_GT(net.imbalance, 0.5);
 }
 
+// A 6 x 5 lattice whose interfaces k with k % every == which are cracks (the extras), the rest
+// glue; with `hinged`, one more particle held by a single interface (a mechanism).
+std::pair<Cluster, std::vector<FragmentInterface>> cracked_lattice(bool hinged, std::size_t every,
+                                                                   std::size_t which) {
+  const Cluster full = lattice(6, 5);
+  Cluster base;
+  base.centroids = full.centroids;
+  std::vector<FragmentInterface> cracks;
+  for (std::size_t k = 0; k < full.interfaces.size(); ++k) {
+    (k % every == which ? cracks : base.interfaces).push_back(full.interfaces[k]);
+  }
+  if (hinged) {
+    const auto extra = static_cast<std::uint32_t>(base.centroids.size());
+    base.centroids.push_back(base.centroids[0] + Vec2{0.0, -0.005});
+    base.interfaces.push_back(
+        {0, extra, base.centroids[0] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
+  }
+  return {base, cracks};
+}
+
 // Closed cracks switched on per solve (Woodbury on the one factorisation) give the forces of a
 // solver factored with those cracks as ordinary interfaces, for any subset; the open ones carry
 // nothing. Tested on a lattice with every fifth interface made a crack (pinned path), and on
@@ -246,19 +267,7 @@ TEST(FragmentForces, AHingedPairBalancesForcesAndReportsAnUnbalancedMoment) {
 // regularized path with refinement).
 TEST(FragmentForces, SwitchedCracksMatchASystemFactoredWithThem) {
   for (bool hinged : {false, true}) {
-    const Cluster full = lattice(6, 5);
-    Cluster base;
-    base.centroids = full.centroids;
-    std::vector<FragmentInterface> cracks;
-    for (std::size_t k = 0; k < full.interfaces.size(); ++k) {
-      (k % 5 == 2 ? cracks : base.interfaces).push_back(full.interfaces[k]);
-    }
-    if (hinged) {
-      const auto extra = static_cast<std::uint32_t>(base.centroids.size());
-      base.centroids.push_back(base.centroids[0] + Vec2{0.0, -0.005});
-      base.interfaces.push_back(
-          {0, extra, base.centroids[0] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
-    }
+    const auto [base, cracks] = cracked_lattice(hinged, 5, 2);
     const FragmentForceSolver switched(base.centroids, base.interfaces, cracks);
     EXPECT_EQ(switched.mechanism_modes() > 0, hinged);
     ASSERT_EQ(switched.extra_count(), cracks.size());
@@ -309,19 +318,7 @@ TEST(FragmentForces, SwitchedCracksMatchASystemFactoredWithThem) {
 // crack is left in tension at the end.
 TEST(FragmentForces, OpeningCracksMatchesTheRoundByRoundActiveSetBitForBit) {
   for (bool hinged : {false, true}) {
-    const Cluster full = lattice(6, 5);
-    Cluster base;
-    base.centroids = full.centroids;
-    std::vector<FragmentInterface> cracks;
-    for (std::size_t k = 0; k < full.interfaces.size(); ++k) {
-      (k % 4 == 1 ? cracks : base.interfaces).push_back(full.interfaces[k]);
-    }
-    if (hinged) {
-      const auto extra = static_cast<std::uint32_t>(base.centroids.size());
-      base.centroids.push_back(base.centroids[0] + Vec2{0.0, -0.005});
-      base.interfaces.push_back(
-          {0, extra, base.centroids[0] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
-    }
+    const auto [base, cracks] = cracked_lattice(hinged, 4, 1);
     const FragmentForceSolver solver(base.centroids, base.interfaces, cracks);
     for (std::uint64_t seed : {3u, 11u, 19u}) {
       const std::vector<Wrench> load = balanced_load(base, seed);

@@ -166,25 +166,37 @@ TEST(NewtonContact, BlockOnFloorImpulsesAreTheLeastNormOnesInEveryRowOrder) {
   }
 }
 
-TEST(NewtonContact, SmallHyperstaticPileGivesTheSameImpulsesInEveryOrderAndNumbering) {
-  const World world = testing::boxes_in_a_box(3, 3, 1.0, 60);
-  const ContactProblem base = testing::problem_of(world);
+// Variant 0: the problem as built; variants 1..: shuffled rows and renumbered bodies.
+std::vector<std::uint32_t> row_order(const ContactProblem& p, std::uint64_t variant) {
+  return variant == 0 ? testing::identity(p.rows.size())
+                      : testing::shuffled(p.rows.size(), variant);
+}
+std::vector<std::uint32_t> body_numbering(const ContactProblem& p, std::uint64_t variant) {
+  return variant == 0 ? testing::identity(p.v.size()) : testing::shuffled(p.v.size(), variant + 9);
+}
+
+// Newton (no fallback) selects on the problem in six row orders and body numberings, within its
+// iteration cap and the selection slack, and the selected impulses agree to 1e-9.
+void expect_one_selection_in_every_order_and_numbering(const ContactProblem& base) {
   Eigen::VectorXd reference;
   for (std::uint64_t variant = 0; variant < 6; ++variant) {
-    const std::vector<std::uint32_t> order = variant == 0
-                                                 ? testing::identity(base.rows.size())
-                                                 : testing::shuffled(base.rows.size(), variant);
-    const std::vector<std::uint32_t> bodies = variant == 0
-                                                  ? testing::identity(base.v.size())
-                                                  : testing::shuffled(base.v.size(), variant + 9);
-    ContactProblem p = testing::permuted(base, order, bodies);
+    const std::vector<std::uint32_t> order = row_order(base, variant);
+    ContactProblem p = testing::permuted(base, order, body_numbering(base, variant));
     const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, no_fallback());
     ASSERT_TRUE(rep.converged) << rep.failure;
-    ASSERT_TRUE(rep.selected) << rep.selection_failure;
+    ASSERT_TRUE(rep.selected) << variant << ": " << rep.selection_failure;
+    EXPECT_LT(rep.selection_iterations, NewtonContactOptions{}.selection_iterations);
+    EXPECT_LE(rep.residual, 2.0 * NewtonContactOptions{}.tolerance);
     const Eigen::VectorXd r = impulses(p, order);
     if (variant == 0) reference = r;
     EXPECT_LT((r - reference).norm(), 1e-9 * reference.norm()) << variant;
   }
+}
+
+TEST(NewtonContact, SmallHyperstaticPileGivesTheSameImpulsesInEveryOrderAndNumbering) {
+  const World world = testing::boxes_in_a_box(3, 3, 1.0, 60);
+  const ContactProblem base = testing::problem_of(world);
+  expect_one_selection_in_every_order_and_numbering(base);
 }
 
 // Where the selection used to break down, and what it does now. On settled polygon piles the
@@ -210,24 +222,7 @@ TEST(NewtonContact, DampedSelectionSelectsWhereAnUndampedStepThrewTheDualAway) {
     EXPECT_NE(rep.selection_failure.find("dual Newton did not converge"), std::string::npos)
         << rep.selection_failure;
   }
-  Eigen::VectorXd reference;
-  for (std::uint64_t variant = 0; variant < 6; ++variant) {
-    const std::vector<std::uint32_t> order = variant == 0
-                                                 ? testing::identity(base.rows.size())
-                                                 : testing::shuffled(base.rows.size(), variant);
-    const std::vector<std::uint32_t> bodies = variant == 0
-                                                  ? testing::identity(base.v.size())
-                                                  : testing::shuffled(base.v.size(), variant + 9);
-    ContactProblem p = testing::permuted(base, order, bodies);
-    const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, no_fallback());
-    ASSERT_TRUE(rep.converged) << rep.failure;
-    ASSERT_TRUE(rep.selected) << variant << ": " << rep.selection_failure;
-    EXPECT_LT(rep.selection_iterations, NewtonContactOptions{}.selection_iterations);
-    EXPECT_LE(rep.residual, 2.0 * NewtonContactOptions{}.tolerance);
-    const Eigen::VectorXd r = impulses(p, order);
-    if (variant == 0) reference = r;
-    EXPECT_LT((r - reference).norm(), 1e-9 * reference.norm()) << variant;
-  }
+  expect_one_selection_in_every_order_and_numbering(base);
 }
 
 TEST(NewtonContact, DuplicatedContactPointsShareTheirImpulseEqually) {
