@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """Where twins part: the paper sample (pipeline/scenes/oedometer.toml) loaded at stress rates
-2.3 MPa/s x (1 - eps), x 1 and x (1 + eps), series every step, with the newton contact solver and
-with NLGS. For a response that depends smoothly on the rate, the two differences to the middle
-run d+ and d- are opposite, of size eps x (sensitivity): their symmetric part S = (d+ + d-) / 2 is
+2.3 MPa/s x (1 - eps), x 1 and x (1 + eps), series every step, with the newton contact solver,
+with NLGS, and with NLGS at a fixed 3000 sweeps (no stopping test: a continuous function of the
+data). For a response that depends smoothly on the rate, the two differences to the middle run
+d+ and d- are opposite, of size eps x (sensitivity): their symmetric part S = (d+ + d-) / 2 is
 O(eps^2) and the antisymmetric part A = (d+ - d-) / 2 is O(eps). The first step at which |S|
 passes |A| is where the runs stop being a smooth function of the data: a branch was taken
 differently (a contact answer that is not unique, an interface broken one step apart).
@@ -10,7 +11,7 @@ differently (a contact answer that is not unique, an interface broken one step a
 Charted against the steps whose contact answer is not the unique least-energy selection (series
 column steps_without_selection: Newton fell back to NLGS, or NLGS ran) and the first fracture.
 Writes docs/figures/twin_divergence.png and twin_divergence.md; runs into --runs (~10 min on
-2 cores: 8 runs of 160 steps, two at a time).
+2 cores: 11 runs of 160 steps, two at a time).
 Usage: /usr/bin/python3 studies/twin_divergence.py [--exe build/pipeline/fracture]
        [--sample runs/.../sample.json] [--duration 0.08] [--runs runs/studies/twin_divergence]
 Without --sample the scene's own sample is deposited first (one 1 ms run, ~1 min).
@@ -76,18 +77,22 @@ def main():
         run(a.exe, sample.parent, ["loading.duration=0.001"])
     base = ["loading.duration=%r" % a.duration, "output.interval=5e-4",
             'sample.load="%s"' % sample.resolve()]
-    cases = []  # (solver, eps, sign)
-    for solver, epsilons in (("newton", (1e-9, 1e-6)), ("nlgs", (1e-9,))):
+    # (solver, eps, sign); "nlgs-fixed": NLGS with tolerance 1e-30, so that every step runs its
+    # 3000 sweeps and the solver is a continuous function of the data (no stopping test).
+    cases = []
+    for solver, epsilons in (("newton", (1e-9, 1e-6)), ("nlgs", (1e-9,)), ("nlgs-fixed", (1e-9,))):
         cases.append((solver, 0.0, 0))
         for eps in epsilons:
             cases += [(solver, eps, +1), (solver, eps, -1)]
+    settings = {"newton": ['solver.contact_solver="newton"'],
+                "nlgs": ['solver.contact_solver="nlgs"'],
+                "nlgs-fixed": ['solver.contact_solver="nlgs"', "solver.tolerance=1e-30"]}
 
     def one(case):
         solver, eps, sign = case
         out = runs / f"{solver}_{eps:g}_{'+' if sign > 0 else '-' if sign < 0 else '0'}"
         rate = RATE * (1.0 + sign * eps)
-        summary, wall = run(a.exe, out, base + [f'solver.contact_solver="{solver}"',
-                                                f"loading.stress_rate={rate!r}"])
+        summary, wall = run(a.exe, out, base + settings[solver] + [f"loading.stress_rate={rate!r}"])
         return case, out, summary, wall
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
@@ -98,7 +103,8 @@ def main():
     lines = ["| solver | eps | smooth until (s) | first step without selection (s) | "
              "first fracture (s) | |A| there (m) | |d+|, |d-| at the end (m) |",
              "|---|---|---|---|---|---|---|"]
-    colours = {("newton", 1e-9): "C0", ("newton", 1e-6): "C2", ("nlgs", 1e-9): "C3"}
+    colours = {("newton", 1e-9): "C0", ("newton", 1e-6): "C2", ("nlgs", 1e-9): "C3",
+               ("nlgs-fixed", 1e-9): "C1"}
     for (solver, eps), colour in colours.items():
         mid = columns(results[(solver, 0.0, 0)][0] / "series.csv")
         plus = columns(results[(solver, eps, +1)][0] / "series.csv")
@@ -117,7 +123,7 @@ def main():
         unselected = mid["steps_without_selection"][:n]
         first_unsel = first_index(unselected > 0)
         first_frac = results[(solver, 0.0, 0)][1].get("first_fracture_time")
-        if eps == 1e-9:
+        if eps == 1e-9 and solver != "nlgs-fixed":
             ax[1].plot(t, unselected, "-", color=colour,
                        label=f"{solver}: steps without selection")
             ax[1].plot(t, mid["capped_steps"][:n], "--", color=colour,
