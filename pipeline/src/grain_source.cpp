@@ -28,6 +28,14 @@ GrainSource read_grain_source(const SceneConfig& config) {
   if (has_files) {
     for (const std::string& f : config.string_list_or("grains.files", {})) {
       s.files.push_back(resolve_path(config, f));
+      // Checked with the keys, before the run directory is touched (a --force run with a
+      // mistyped path must not clear the earlier run first).
+      if (!std::filesystem::is_regular_file(s.files.back())) {
+        config.fail("grains.files",
+                    "shape file " + s.files.back().string() +
+                        (std::filesystem::exists(s.files.back()) ? " is not a regular file"
+                                                                 : " does not exist"));
+      }
     }
     if (s.files.empty()) config.fail("grains.files", "the list is empty");
   } else if (has_glob) {

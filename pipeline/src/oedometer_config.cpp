@@ -1,5 +1,7 @@
 #include "oedometer_config.hpp"
 
+#include <filesystem>
+
 namespace fracture::pipeline::detail {
 
 OedometerScene read_oedometer_scene(const SceneConfig& config) {
@@ -41,7 +43,15 @@ OedometerScene read_oedometer_scene(const SceneConfig& config) {
       config.integer_in_or("deposit.max_iterations", s.deposit_max_iterations, 1, 100'000'000));
   s.deposit_contact_problems_every =
       config.integer_in_or("deposit.contact_problems_every", 0, 0, 2'000'000'000);
-  if (config.has("sample.load")) s.sample_file = resolve_path(config, config.string("sample.load"));
+  if (config.has("sample.load")) {
+    s.sample_file = resolve_path(config, config.string("sample.load"));
+    if (!std::filesystem::is_regular_file(s.sample_file)) {
+      config.fail("sample.load",
+                  "sample file " + s.sample_file.string() +
+                      (std::filesystem::exists(s.sample_file) ? " is not a regular file"
+                                                              : " does not exist"));
+    }
+  }
 
   // --- solver --------------------------------------------------------------------------------
   s.method = read_solver_method(config);

@@ -166,6 +166,27 @@ TEST(RunCommand, CheckReadsEveryShippedSceneAndWritesNothing) {
   EXPECT_EQ(run_cli({"run", "--check", kScenes + "grain_crush.toml", "--set", "material.r=2"}, log),
             exit_error);
   EXPECT_NE(slurp(log).find("material.r"), std::string::npos) << slurp(log);
+  // Files named by keys are checked with the keys (a run checks them before it touches its
+  // directory, so --force with a mistyped path leaves the earlier run in place).
+  EXPECT_EQ(run_cli({"run", "--check", kScenes + "oedometer.toml", "--set",
+                     "sample.load=\"" + (dir / "no_such_sample.json").string() + "\""},
+                    log),
+            exit_error);
+  EXPECT_NE(slurp(log).find("sample.load"), std::string::npos) << slurp(log);
+  EXPECT_NE(slurp(log).find("does not exist"), std::string::npos) << slurp(log);
+  EXPECT_EQ(run_cli({"run", "--check", kScenes + "grain_crush.toml", "--set",
+                     "grains.files=\"" + dir.string() + "\""},
+                    log),
+            exit_error);
+  EXPECT_NE(slurp(log).find("is not a regular file"), std::string::npos) << slurp(log);
+  const auto earlier = dir / "earlier";
+  ASSERT_EQ(run_cli(interface_run(earlier), log), exit_ok) << slurp(log);
+  EXPECT_EQ(run_cli({"run", kScenes + "oedometer_small.toml", "--out", earlier.string(), "--force",
+                     "--set", "grains.files=[\"no_such.wkt\"]"},
+                    log),
+            exit_error);
+  EXPECT_NE(slurp(log).find("grains.files"), std::string::npos) << slurp(log);
+  EXPECT_TRUE(std::filesystem::exists(earlier / "summary.json")) << "the earlier run was cleared";
   const auto out = dir / "not_made";
   EXPECT_EQ(
       run_cli({"run", "--check", kScenes + "interface_tension.toml", "--out", out.string()}, log),
