@@ -14,6 +14,14 @@ std::filesystem::path resolve_path(const SceneConfig& config, const std::string&
   return path.is_absolute() ? path : config.directory() / path;
 }
 
+void require_regular_file(const SceneConfig& config, std::string_view key, std::string_view what,
+                          const std::filesystem::path& path) {
+  if (std::filesystem::is_regular_file(path)) return;
+  config.fail(key,
+              std::string(what) + " " + path.string() +
+                  (std::filesystem::exists(path) ? " is not a regular file" : " does not exist"));
+}
+
 GrainSource read_grain_source(const SceneConfig& config) {
   GrainSource s;
   const bool has_files = config.has("grains.files"), has_glob = config.has("grains.glob");
@@ -28,14 +36,7 @@ GrainSource read_grain_source(const SceneConfig& config) {
   if (has_files) {
     for (const std::string& f : config.string_list_or("grains.files", {})) {
       s.files.push_back(resolve_path(config, f));
-      // Checked with the keys, before the run directory is touched (a --force run with a
-      // mistyped path must not clear the earlier run first).
-      if (!std::filesystem::is_regular_file(s.files.back())) {
-        config.fail("grains.files",
-                    "shape file " + s.files.back().string() +
-                        (std::filesystem::exists(s.files.back()) ? " is not a regular file"
-                                                                 : " does not exist"));
-      }
+      require_regular_file(config, "grains.files", "shape file", s.files.back());
     }
     if (s.files.empty()) config.fail("grains.files", "the list is empty");
   } else if (has_glob) {

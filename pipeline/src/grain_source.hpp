@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <string_view>
 #include <vector>
 
 #include "fracture/mesher/mesher.hpp"
@@ -49,6 +50,12 @@ mesher::Assembly mesh_grains(const std::vector<mesher::Outline>& outlines,
 
 // A path of the scene file, relative to the file's directory unless absolute.
 std::filesystem::path resolve_path(const SceneConfig& config, const std::string& path);
+
+// An input file named by `key` must exist as a regular file when the keys are read, before the
+// run directory is touched; otherwise config.fail(key, "<what> <path> does not exist" / "is not
+// a regular file").
+void require_regular_file(const SceneConfig& config, std::string_view key, std::string_view what,
+                          const std::filesystem::path& path);
 
 /// The outline turned so that its longest edge is horizontal and at the bottom, centred on
 /// x = 0, its lowest point at y = base (m): a grain standing on a platen (grain_crush scenes).

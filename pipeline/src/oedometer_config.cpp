@@ -1,7 +1,5 @@
 #include "oedometer_config.hpp"
 
-#include <filesystem>
-
 namespace fracture::pipeline::detail {
 
 OedometerScene read_oedometer_scene(const SceneConfig& config) {
@@ -45,12 +43,7 @@ OedometerScene read_oedometer_scene(const SceneConfig& config) {
       config.integer_in_or("deposit.contact_problems_every", 0, 0, 2'000'000'000);
   if (config.has("sample.load")) {
     s.sample_file = resolve_path(config, config.string("sample.load"));
-    if (!std::filesystem::is_regular_file(s.sample_file)) {
-      config.fail("sample.load",
-                  "sample file " + s.sample_file.string() +
-                      (std::filesystem::exists(s.sample_file) ? " is not a regular file"
-                                                              : " does not exist"));
-    }
+    require_regular_file(config, "sample.load", "sample file", s.sample_file);
   }
 
   // --- solver --------------------------------------------------------------------------------

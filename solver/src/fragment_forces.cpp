@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -45,6 +46,20 @@ std::size_t small_pivots(const Eigen::VectorXd& pivots, double floor) {
     if (!(pivots[i] >= floor)) ++n;
   }
   return n;
+}
+
+// LDL^T of the capacitance matrix I + G_SS for the closed columns S = `on`.
+Eigen::LDLT<Eigen::MatrixXd> capacitance_factor(const Eigen::MatrixXd& g,
+                                                const std::vector<Eigen::Index>& on) {
+  const auto m = static_cast<Eigen::Index>(on.size());
+  Eigen::MatrixXd c(m, m);
+  for (Eigen::Index i = 0; i < m; ++i) {
+    for (Eigen::Index j = 0; j < m; ++j) {
+      c(i, j) = g(on[static_cast<std::size_t>(i)], on[static_cast<std::size_t>(j)]);
+    }
+    c(i, i) += 1.0;
+  }
+  return Eigen::LDLT<Eigen::MatrixXd>(c);
 }
 
 } // namespace
@@ -175,13 +190,9 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     s.extra_g = s.extra_u.transpose() * s.extra_z;
     // The capacitance matrix with every crack closed (the first round of every
     // solve_opening_cracks), built entry by entry as a solve builds it.
-    const Eigen::Index m = s.extra_g.rows();
-    Eigen::MatrixXd c(m, m);
-    for (Eigen::Index i = 0; i < m; ++i) {
-      for (Eigen::Index j = 0; j < m; ++j) c(i, j) = s.extra_g(i, j);
-      c(i, i) += 1.0;
-    }
-    s.all_closed.compute(c);
+    std::vector<Eigen::Index> every(static_cast<std::size_t>(s.extra_g.rows()));
+    std::iota(every.begin(), every.end(), Eigen::Index{0});
+    s.all_closed = capacitance_factor(s.extra_g, every);
   }
 
   // Rigid virtual velocities in the scaled space: translations, and the rotation about the mean
@@ -298,16 +309,7 @@ struct FragmentForceSolver::Solve {
     const auto m = static_cast<Eigen::Index>(on.size());
     const bool all_closed = m == static_cast<Eigen::Index>(2 * s.extras) && m > 0;
     Eigen::LDLT<Eigen::MatrixXd> capacitance;
-    if (m > 0 && !all_closed) {
-      Eigen::MatrixXd c(m, m);
-      for (Eigen::Index i = 0; i < m; ++i) {
-        for (Eigen::Index j = 0; j < m; ++j) {
-          c(i, j) = s.extra_g(on[static_cast<std::size_t>(i)], on[static_cast<std::size_t>(j)]);
-        }
-        c(i, i) += 1.0;
-      }
-      capacitance.compute(c);
-    }
+    if (m > 0 && !all_closed) capacitance = capacitance_factor(s.extra_g, on);
     const Eigen::LDLT<Eigen::MatrixXd>& cap = all_closed ? s.all_closed : capacitance;
     const auto woodbury = [&](Eigen::VectorXd x) {
       if (m > 0) {
