@@ -5,6 +5,7 @@
 #   sample_fuzz      sample.json             pipeline::parse_prepared_sample
 #   checkpoint_fuzz  checkpoint.json         pipeline::read_oedometer_checkpoint
 #   run_record_fuzz  run.json                pipeline::parse_run_record
+#   state_fuzz       state.bin               solver::FragmentWorld::restore_state
 function(fracture_add_fuzzer name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE ${ARGN})
@@ -16,3 +17,4 @@ fracture_add_fuzzer(scene_fuzz fracture_pipeline)
 fracture_add_fuzzer(sample_fuzz fracture_pipeline)
 fracture_add_fuzzer(checkpoint_fuzz fracture_pipeline)
 fracture_add_fuzzer(run_record_fuzz fracture_pipeline)
+fracture_add_fuzzer(state_fuzz fracture_solver)

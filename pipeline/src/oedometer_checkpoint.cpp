@@ -13,13 +13,50 @@
 
 namespace fracture::pipeline::detail {
 
-void write_checkpoint(const std::filesystem::path& dir, const Checkpoint& c) {
+std::uint64_t checksum(std::string_view bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (char c : bytes) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+void write_checkpoint(const std::filesystem::path& dir, Checkpoint c, std::string_view state) {
   nlohmann::json j;
-  j["format"] = "fracture oedometer checkpoint 1 (replay)";
+  j["format"] = "fracture oedometer checkpoint 2 (state, or replay)";
   j["steps"] = c.steps;
   j["state_hash"] = std::to_string(c.state_hash);
   j["frame_times"] = c.frame_times;
+  if (!state.empty()) {
+    output::write_file_atomically(dir / "state.bin", state);
+    j["state_file"] = "state.bin";
+    j["state_size"] = state.size();
+    j["state_checksum"] = std::to_string(checksum(state));
+  }
   output::write_file_atomically(dir / "checkpoint.json", j.dump(1) + "\n");
+}
+
+std::string read_checkpoint_state(const std::filesystem::path& dir, const Checkpoint& c) {
+  const std::filesystem::path file = dir / c.state_file;
+  std::string bytes;
+  try {
+    bytes = mesher::read_input_file(file, "checkpoint state", c.state_size);
+  } catch (const std::exception& e) {
+    throw ConfigError(std::string("--resume: ") + e.what() +
+                      " (resume by replaying the steps instead: fracture run --resume " +
+                      dir.string() + " --replay)");
+  }
+  if (bytes.size() != c.state_size || checksum(bytes) != c.state_checksum) {
+    throw ConfigError("--resume: " + file.string() + " is not the state checkpoint.json names (" +
+                      std::to_string(bytes.size()) + " bytes, checksum " +
+                      std::to_string(checksum(bytes)) + "; expected " +
+                      std::to_string(c.state_size) + " bytes, checksum " +
+                      std::to_string(c.state_checksum) +
+                      "); resume by replaying the steps instead: fracture run --resume " +
+                      dir.string() + " --replay");
+  }
+  return bytes;
 }
 
 Checkpoint read_checkpoint(const std::filesystem::path& dir, std::int64_t total_steps) {
@@ -49,6 +86,16 @@ OedometerCheckpoint read_oedometer_checkpoint(const std::filesystem::path& dir) 
     steps = output::json_integer(j.at("steps"), "steps", INT64_MIN, INT64_MAX);
     c.state_hash = std::stoull(j.at("state_hash").get<std::string>());
     c.frame_times = j.at("frame_times").get<std::vector<double>>();
+    if (j.contains("state_file")) {
+      // A plain name in the run directory, nothing that points elsewhere.
+      c.state_file = j.at("state_file").get<std::string>();
+      if (c.state_file != "state.bin") {
+        throw std::runtime_error("state_file = \"" + c.state_file + "\", expected \"state.bin\"");
+      }
+      c.state_size = static_cast<std::uint64_t>(
+          output::json_integer(j.at("state_size"), "state_size", 1, INT64_MAX));
+      c.state_checksum = std::stoull(j.at("state_checksum").get<std::string>());
+    }
   } catch (const std::exception& e) {
     throw ConfigError("--resume: " + file.string() + " is malformed: " + e.what());
   }

@@ -1,6 +1,8 @@
-// Replay checkpoints of an oedometer run (checkpoint.json in the run directory): the loading
-// steps done, the state hash at that step and the times of the VTK frames written so far.
-// `fracture run --resume DIR` replays the steps silently and checks the hash (oedometer.hpp).
+// Checkpoints of an oedometer run: checkpoint.json in the run directory (the loading steps done,
+// the state hash at that step, the times of the VTK frames written so far) and state.bin (the
+// world's and the loading's state then). `fracture run --resume DIR` restores state.bin and
+// checks the hash; with `--replay`, or for a checkpoint without a state, it replays the steps
+// silently and checks the hash at the end (oedometer.hpp).
 //
 // read_checkpoint refuses a checkpoint that this scene cannot continue: a negative step count,
 // or one beyond the scene's last step (a checkpoint of a longer run, or an edited file); the
@@ -12,13 +14,25 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
+#include <string_view>
 #include <vector>
 
 namespace fracture::pipeline::detail {
 
 using Checkpoint = OedometerCheckpoint; ///< declared in oedometer.hpp (the fuzz target reads it)
 
-void write_checkpoint(const std::filesystem::path& dir, const Checkpoint& checkpoint);
+// Writes DIR/state.bin (when `state` is not empty) and then DIR/checkpoint.json naming it, both
+// atomically: a checkpoint.json never names a state that is not complete on disk.
+void write_checkpoint(const std::filesystem::path& dir, Checkpoint checkpoint,
+                      std::string_view state = {});
+
+// The saved state a checkpoint names, its size and checksum checked. Throws ConfigError naming
+// the file and what is wrong (missing, another size, another checksum).
+std::string read_checkpoint_state(const std::filesystem::path& dir, const Checkpoint& checkpoint);
+
+// FNV-1a 64 of the bytes.
+std::uint64_t checksum(std::string_view bytes);
 
 // Reads DIR/checkpoint.json; `total_steps`: the scene's loading steps. Throws ConfigError.
 Checkpoint read_checkpoint(const std::filesystem::path& dir, std::int64_t total_steps);

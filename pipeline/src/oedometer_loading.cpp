@@ -11,6 +11,7 @@
 #include "scene_common.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -203,7 +204,21 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   const std::int64_t replay_until = resume_from_ ? resume_from_->steps : 0;
   if (s_.event_jump) quiet_.emplace(s_.quiet);
 
-  record();
+  // Resume: from the saved state (the loop goes on at the checkpoint's step), or by replaying
+  // the steps up to it (--replay, or a checkpoint without a state).
+  restored_ = resume_from_ && !resume_from_->state_file.empty() && !context_.replay;
+  if (restored_) {
+    restore_state(read_checkpoint_state(dir, *resume_from_));
+    if (world_.state_hash() != resume_from_->state_hash) {
+      throw ConfigError("--resume: " + (dir / "state.bin").string() +
+                        ": the restored state's hash differs from checkpoint.json's (another "
+                        "scene or sample); resume by replaying the steps instead: fracture run "
+                        "--resume " +
+                        dir.string() + " --replay");
+    }
+  } else {
+    record();
+  }
   std::filesystem::create_directories(dir / "pictures");
   if (!resume_from_) {
     const output::AssemblyFrame first =
@@ -216,7 +231,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   const auto t_loop = Clock::now();
   double replay_time = 0.0;
   bool stopped = false;
-  std::int64_t n_step = 0;
+  std::int64_t n_step = restored_ ? replay_until : 0;
   for (; n_step < total_steps; ++n_step) {
     // Event jumps: whole steps of a quiet hold crossed at once, chained across output
     // boundaries (whose rows, frames and checkpoints are written as if stepped) until a
@@ -230,9 +245,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
       if (n_step > replay_until) {
         if ((frame_every > 0 && n_step % frame_every == 0) || n_step == total_steps) write_frame();
         if (checkpoint_every > 0 && n_step % checkpoint_every == 0 && n_step < total_steps) {
-          series_.write(dir / "series.csv");
-          fractures_.write(dir / "fractures.csv");
-          write_checkpoint(dir, {n_step, world_.state_hash(), frames_.times()});
+          write_checkpoint_files(n_step);
         }
       }
     }
@@ -295,9 +308,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
       export_contact_problem(done, report.contact);
     }
     if (checkpoint_every > 0 && done % checkpoint_every == 0 && done < total_steps) {
-      series_.write(dir / "series.csv");
-      fractures_.write(dir / "fractures.csv");
-      write_checkpoint(dir, {done, world_.state_hash(), frames_.times()});
+      write_checkpoint_files(done);
     }
     if (context_.interactive) {
       char extra[64];
@@ -308,7 +319,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   progress.finish();
   const double loop_time = seconds_since(t_loop);
   const std::int64_t steps = n_step;
-  if (stopped) write_checkpoint(dir, {steps, world_.state_hash(), frames_.times()});
+  if (stopped) write_checkpoint_files(steps);
 
   const auto t_out = Clock::now();
   series_.write(dir / "series.csv");
@@ -323,6 +334,172 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   out.stopped = stopped;
   out.summary = summary(steps, stopped, loop_time, replay_time, seconds_since(t_out));
   return out;
+}
+
+template <SceneWorld W> void OedometerLoading<W>::write_checkpoint_files(std::int64_t steps) {
+  const std::filesystem::path& dir = context_.out_dir;
+  series_.write(dir / "series.csv");
+  fractures_.write(dir / "fractures.csv");
+  Checkpoint c;
+  c.steps = steps;
+  c.state_hash = world_.state_hash();
+  c.frame_times = frames_.times();
+  write_checkpoint(dir, std::move(c), save_state());
+}
+
+namespace {
+
+void save_series(solver::StateWriter& out, const output::CsvSeries& series) {
+  out.size(series.columns().size());
+  out.size(series.rows());
+  for (std::size_t r = 0; r < series.rows(); ++r) {
+    for (std::size_t c = 0; c < series.columns().size(); ++c) out.f64(series.at(r, c));
+  }
+}
+
+void restore_series(solver::StateReader& in, output::CsvSeries& series) {
+  const std::size_t columns = series.columns().size();
+  in.expect_size(columns, "series column");
+  const std::size_t rows = in.size(in.left() / (8 * columns), "series row");
+  std::vector<double> row(columns);
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (double& x : row) x = in.f64();
+    series.add_row(row);
+  }
+}
+
+// FNV-1a 64 over every value of the sample (geometry, the deposit's damage and fractures): a
+// sample.json edited after the checkpoint is refused on restore.
+std::uint64_t sample_fingerprint(const PreparedSample& sample) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  const auto mix = [&h](double x) {
+    const auto bits = std::bit_cast<std::uint64_t>(x);
+    for (int i = 0; i < 8; ++i) {
+      h ^= (bits >> (8 * i)) & 0xffu;
+      h *= 0x100000001b3ULL;
+    }
+  };
+  for (double x : {sample.box_width, sample.thickness, sample.settled_height,
+                   static_cast<double>(sample.grains), sample.deposit_time,
+                   static_cast<double>(sample.deposit_steps)}) {
+    mix(x);
+  }
+  for (const PreparedSample::Particle& p : sample.particles) {
+    mix(p.grain);
+    for (const solver::Vec2& v : p.vertices) {
+      mix(v.x);
+      mix(v.y);
+    }
+  }
+  for (const PreparedSample::Interface& f : sample.interfaces) {
+    for (double x :
+         {static_cast<double>(f.a), static_cast<double>(f.b), f.start.x, f.start.y, f.end.x,
+          f.end.y, f.normal.x, f.normal.y, f.length, f.damage, f.broken ? 1.0 : 0.0}) {
+      mix(x);
+    }
+  }
+  return h;
+}
+
+} // namespace
+
+// The loading's part of state.bin follows the world's, in this order; a field added here is
+// read back in the same place (a state.bin of another build is refused by its section tags or
+// its size only when they differ: `--replay` checks the whole run).
+template <SceneWorld W> std::string OedometerLoading<W>::save_state() const {
+  solver::StateWriter out;
+  world_.save_state(out);
+  out.tag("oedometer loading 1");
+  out.u64(sample_fingerprint(sample_));
+  out.size(fragments_);
+  out.f64(outside_max_);
+  out.f64(overlap_max_);
+  out.i64(last_iterations_);
+  out.f64(last_residual_);
+  out.f64(iterations_sum_);
+  out.f64(last_contact_residual_);
+  out.f64(contact_residual_sum_);
+  out.f64(contact_residual_max_);
+  out.i64(newton_fallbacks_);
+  out.i64(newton_skipped_);
+  out.f64(newton_failed_seconds_);
+  out.i64(unselected_steps_);
+  out.i64(capped_steps_);
+  out.i64(contact_problems_written_);
+  out.i64(jumps_);
+  out.i64(steps_jumped_);
+  out.f64(frozen_displacement_);
+  out.f64(max_speed_at_jump_);
+  out.f64(chain_frozen_);
+  out.boolean(quiet_ready_);
+  out.size(last_contacts_);
+  out.f64(output_time_);
+  out.boolean(first_fracture_.time().has_value());
+  out.f64(first_fracture_.time().value_or(0.0));
+  out.size(fracture_noted_.size());
+  for (char c : fracture_noted_) out.boolean(c != 0);
+  out.boolean(quiet_.has_value());
+  if (quiet_) quiet_->save_state(out);
+  save_series(out, series_);
+  save_series(out, fractures_);
+  return out.bytes();
+}
+
+template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view bytes) {
+  const std::filesystem::path file = context_.out_dir / "state.bin";
+  try {
+    solver::StateReader in(bytes);
+    world_.restore_state(in);
+    in.tag("oedometer loading 1");
+    if (in.u64() != sample_fingerprint(sample_)) {
+      throw solver::StateError("the run's sample.json differs from the checkpoint's sample "
+                               "(edited after the checkpoint?)");
+    }
+    fragments_ = in.size(world_.body_count(), "fragment");
+    outside_max_ = in.f64();
+    overlap_max_ = in.f64();
+    last_iterations_ = in.i64();
+    last_residual_ = in.f64();
+    iterations_sum_ = in.f64();
+    last_contact_residual_ = in.f64();
+    contact_residual_sum_ = in.f64();
+    contact_residual_max_ = in.f64();
+    newton_fallbacks_ = in.i64();
+    newton_skipped_ = in.i64();
+    newton_failed_seconds_ = in.f64();
+    unselected_steps_ = in.i64();
+    capped_steps_ = in.i64();
+    contact_problems_written_ = in.i64();
+    jumps_ = in.i64();
+    steps_jumped_ = in.i64();
+    frozen_displacement_ = in.f64();
+    max_speed_at_jump_ = in.f64();
+    chain_frozen_ = in.f64();
+    quiet_ready_ = in.boolean();
+    last_contacts_ = in.size(SIZE_MAX, "contact");
+    output_time_ = in.f64();
+    const bool broke = in.boolean();
+    const double first = in.f64();
+    first_fracture_ = FirstFracture{};
+    if (broke) first_fracture_.set(first);
+    in.expect_size(fracture_noted_.size(), "interface");
+    for (char& c : fracture_noted_) c = in.boolean() ? 1 : 0;
+    if (in.boolean() != quiet_.has_value()) {
+      throw solver::StateError("state: saved with solver.event_jump " +
+                               std::string(quiet_ ? "off" : "on") + ", resumed with it " +
+                               std::string(quiet_ ? "on" : "off"));
+    }
+    if (quiet_) quiet_->restore_state(in);
+    restore_series(in, series_);
+    restore_series(in, fractures_);
+    if (!in.done()) {
+      throw solver::StateError("state: " + std::to_string(in.left()) + " bytes after the end");
+    }
+  } catch (const solver::StateError& e) {
+    throw ConfigError("--resume: " + file.string() + ": " + e.what() +
+                      "; resume by replaying the steps instead: fracture run --resume " +
+                      context_.out_dir.string() + " --replay");
+  }
 }
 
 namespace {
@@ -421,6 +598,9 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
   j["steps_total"] = s_.total_steps();
   j["completed"] = !stopped;
   j["resumed_from_step"] = resume_from_ ? resume_from_->steps : 0;
+  // "state": state.bin restored; "replay": the steps replayed; null: not resumed.
+  j["resumed_by"] =
+      !resume_from_ ? nlohmann::json(nullptr) : nlohmann::json(restored_ ? "state" : "replay");
   j["interfaces_initial"] = initial_intact_;
   j["interfaces_broken_in_deposit"] = sample_.interfaces.size() - initial_intact_;
   j["first_fracture_time"] = first_fracture_.json();

@@ -15,8 +15,9 @@
 // interfaces intact at its start), a VTK frame every output.frame_interval, a checkpoint every
 // output.checkpoint_interval and on a stop; fractures.csv, one row per interface broken in the
 // loading (its time, the loop step, the two particles, nu after it). Resuming replays the
-// checkpoint's steps silently (no output but the series rows, which are rebuilt) and checks the
-// state hash there. Internal to pipeline/src.
+// checkpoint's saved state (state.bin) and checks the state hash; with --replay, or from a
+// checkpoint without a state, it replays the checkpoint's steps silently (no output but the
+// series rows, which are rebuilt) and checks the state hash there. Internal to pipeline/src.
 #pragma once
 
 #include <cstdint>
@@ -68,6 +69,12 @@ private:
   /// whether they broke inside an event jump.
   void note_fractures(std::int64_t done, bool jumped);
   void write_frame();
+  /// series.csv, fractures.csv, state.bin and checkpoint.json after `steps` loop steps.
+  void write_checkpoint_files(std::int64_t steps);
+  /// The world's state and the loading's own (counters, series rows, the quiet window), as
+  /// bytes for state.bin; and back. restore_state throws ConfigError naming state.bin.
+  std::string save_state() const;
+  void restore_state(std::string_view bytes);
   nlohmann::json summary(std::int64_t steps, bool stopped, double loop_time, double replay_time,
                          double final_output_time) const;
 
@@ -76,6 +83,7 @@ private:
   const RunContext& context_;
   const StopSignal& stop_;
   std::optional<Checkpoint> resume_from_;
+  bool restored_ = false; ///< resumed from state.bin (not by replay)
 
   W world_;
   GluedBodies glued_;

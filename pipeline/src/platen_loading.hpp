@@ -94,6 +94,8 @@ public:
     }
   }
   const std::optional<double>& time() const { return time_; }
+  /// Restores a checkpoint's first-fracture time, s.
+  void set(double t) { time_ = t; }
   /// The time, or null when nothing broke.
   nlohmann::json json() const { return time_ ? nlohmann::json(*time_) : nlohmann::json(nullptr); }
 

@@ -55,9 +55,10 @@ struct RunOptions {
   std::string scene;
   std::vector<std::string> overrides;
   std::string out;
-  std::string resume; ///< run directory to continue
-  bool force = false; ///< clear a previous run in the run directory
-  bool check = false; ///< read and check the scene's keys, run nothing, write nothing
+  std::string resume;  ///< run directory to continue
+  bool force = false;  ///< clear a previous run in the run directory
+  bool check = false;  ///< read and check the scene's keys, run nothing, write nothing
+  bool replay = false; ///< with --resume: replay the steps instead of restoring state.bin
 };
 
 // Thrown from RunContext::scene_checked under --check: the scene has read and checked every key
@@ -67,9 +68,10 @@ struct SceneChecked {};
 // `fracture run --check SCENE`: the scene's own reader checks every key (and the files it names)
 // exactly as a run would, then stops before the run directory is touched.
 void check_only(const RunOptions& options) {
-  if (!options.resume.empty() || options.force || !options.out.empty()) {
-    throw ConfigError("--check reads the scene and runs nothing; give no --resume, --force or "
-                      "--out with it");
+  if (!options.resume.empty() || options.force || !options.out.empty() || options.replay) {
+    throw ConfigError(
+        "--check reads the scene and runs nothing; give no --resume, --replay, --force or "
+        "--out with it");
   }
   if (options.scene.empty()) throw ConfigError("a scene file is required with --check");
   const SceneConfig config = SceneConfig::load(options.scene, options.overrides);
@@ -105,6 +107,7 @@ void run(RunOptions options) {
     return;
   }
   const bool resume = !options.resume.empty();
+  if (options.replay && !resume) throw ConfigError("--replay goes with --resume DIR");
   if (resume) {
     if (!options.scene.empty() || !options.overrides.empty() || !options.out.empty() ||
         options.force) {
@@ -141,6 +144,7 @@ void run(RunOptions options) {
                                         : std::filesystem::path(options.out);
   context.interactive = ::isatty(STDERR_FILENO) != 0;
   context.resume = resume;
+  context.replay = options.replay;
   bool created_here = false; // the run directory did not exist before this run
   if (!resume) {
     // A directory that is no run directory is refused before run.lock is put into it.
@@ -221,6 +225,9 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--resume", options->resume,
                   "Continue the interrupted run in DIR (oedometer scenes) from its checkpoint")
       ->check(CLI::ExistingDirectory);
+  cmd->add_flag("--replay", options->replay,
+                "With --resume: replay the steps from the sample and check the state hash at the "
+                "checkpoint, instead of restoring the saved state (state.bin)");
   cmd->add_flag("--check", options->check,
                 "Read the scene and check every key and file it names, as a run would, then stop: "
                 "nothing is run and nothing written");

@@ -169,6 +169,36 @@ void ContactProblem::store_impulses() {
   previous_.swap(keys_);
 }
 
+void ContactProblem::save_warm_start(StateWriter& out) const {
+  out.tag("warm start");
+  out.size(previous_.size());
+  for (const ContactKey& k : previous_) {
+    out.u64(k.pair);
+    out.u64(k.feature);
+    out.f64(k.impulse_n);
+    out.f64(k.impulse_t);
+  }
+}
+
+void ContactProblem::restore_warm_start(StateReader& in) {
+  in.tag("warm start");
+  const std::size_t n = in.size(in.left() / 32, "warm-start point");
+  std::vector<ContactKey> points(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    ContactKey& k = points[i];
+    k.pair = in.u64();
+    const std::uint64_t feature = in.u64();
+    if (feature > UINT32_MAX) throw StateError("state: warm-start feature out of range");
+    k.feature = static_cast<std::uint32_t>(feature);
+    k.impulse_n = in.f64();
+    k.impulse_t = in.f64();
+    if (i > 0 && k.pair < points[i - 1].pair) {
+      throw StateError("state: warm-start points not sorted by body pair");
+    }
+  }
+  previous_ = std::move(points);
+}
+
 LocalProblem ContactProblem::local_problem(std::span<const BodyVelocity> v,
                                            std::span<const InverseMass> inv_mass) const {
   LocalProblem p = solver::local_problem(rows_, interface_rows_, v, inv_mass);

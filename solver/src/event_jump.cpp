@@ -64,4 +64,20 @@ bool QuietDetector::observe(double time, double max_speed,
   return time - quiet_since_ >= options_.window * (1.0 - 1e-9);
 }
 
+void QuietDetector::save_state(StateWriter& out) const {
+  out.tag("quiet detector");
+  out.f64(quiet_since_);
+  out.f64(last_change_);
+  out.size(previous_.size());
+  for (double x : previous_) out.f64(x);
+}
+
+void QuietDetector::restore_state(StateReader& in) {
+  in.tag("quiet detector");
+  quiet_since_ = in.f64();
+  last_change_ = in.f64();
+  previous_.resize(in.size(in.left() / 8, "quiet-window force"));
+  for (double& x : previous_) x = in.f64();
+}
+
 } // namespace fracture::solver

@@ -322,4 +322,45 @@ std::uint64_t World::state_hash() const {
   return h.value();
 }
 
+void World::save_state(StateWriter& out) const {
+  out.tag("world 1");
+  detail::save_definition(out, kind_, polygon_, mass_, interfaces_, options_);
+  detail::save_interfaces(out, interfaces_);
+  out.tag("bodies' state");
+  for (std::size_t b = 0; b < body_count(); ++b) {
+    out.vec2(position_[b]);
+    out.f64(angle_[b]);
+    out.vec2(applied_force_[b]);
+    out.f64(applied_torque_[b]);
+    out.f64(imposed_[b].vx);
+    out.f64(imposed_[b].vy);
+    out.f64(imposed_[b].w);
+  }
+  detail::save_velocities(out, velocity_);
+  detail::save_indices(out, broken_);
+  problem_.save_warm_start(out);
+  detail::save_clock(out, newton_backoff_, total_profile_, time_, step_);
+}
+
+void World::restore_state(StateReader& in) {
+  const std::size_t n = body_count();
+  in.tag("world 1");
+  detail::restore_definition(in, kind_, polygon_, mass_, interfaces_, options_);
+  detail::restore_interfaces(in, interfaces_);
+  in.tag("bodies' state");
+  for (std::size_t b = 0; b < n; ++b) {
+    position_[b] = in.vec2();
+    angle_[b] = in.f64();
+    applied_force_[b] = in.vec2();
+    applied_torque_[b] = in.f64();
+    imposed_[b].vx = in.f64();
+    imposed_[b].vy = in.f64();
+    imposed_[b].w = in.f64();
+  }
+  velocity_ = detail::restore_velocities(in, n);
+  broken_ = detail::restore_indices(in, interfaces_.size(), "broken interface");
+  problem_.restore_warm_start(in);
+  detail::restore_clock(in, newton_backoff_, total_profile_, time_, step_);
+}
+
 } // namespace fracture::solver

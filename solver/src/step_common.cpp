@@ -106,4 +106,162 @@ void check_applied_force(std::uint32_t body, bool dynamic, Vec2 force, double to
   if (!finite(force) || !std::isfinite(torque)) bad("set_applied_force: force is not finite");
 }
 
+void save_interfaces(StateWriter& out, std::span<const GluedInterface> interfaces) {
+  out.tag("interfaces");
+  out.size(interfaces.size());
+  for (const GluedInterface& g : interfaces) {
+    out.u64(body_pair_key(g.body_a, g.body_b));
+    out.f64(g.damage);
+    out.boolean(g.intact);
+    out.f64(g.impulse_n);
+    out.f64(g.impulse_t);
+    out.i64(g.broken_at_step);
+    out.f64(g.critical_damage);
+    out.f64(g.fracture_time);
+    out.f64(g.broken_at_time);
+  }
+}
+
+void restore_interfaces(StateReader& in, std::span<GluedInterface> interfaces) {
+  in.tag("interfaces");
+  in.expect_size(interfaces.size(), "interface");
+  for (std::size_t k = 0; k < interfaces.size(); ++k) {
+    GluedInterface& g = interfaces[k];
+    if (in.u64() != body_pair_key(g.body_a, g.body_b)) {
+      throw StateError("state: interface " + std::to_string(k) +
+                       " joins other bodies than in this world");
+    }
+    g.damage = in.f64();
+    g.intact = in.boolean();
+    g.impulse_n = in.f64();
+    g.impulse_t = in.f64();
+    g.broken_at_step = in.i64();
+    g.critical_damage = in.f64();
+    g.fracture_time = in.f64();
+    g.broken_at_time = in.f64();
+  }
+}
+
+namespace {
+
+std::uint64_t definition_hash(std::span<const Polygon> polygons, std::span<const double> masses,
+                              std::span<const GluedInterface> interfaces, const WorldOptions& o) {
+  StateHash h;
+  for (std::size_t b = 0; b < polygons.size(); ++b) {
+    for (const Vec2& v : polygons[b].vertices) {
+      h.mix(v.x);
+      h.mix(v.y);
+    }
+    h.mix(masses[b]);
+  }
+  for (const GluedInterface& g : interfaces) {
+    for (double x : {g.anchor_a.x, g.anchor_a.y, g.anchor_b.x, g.anchor_b.y, g.normal_a.x,
+                     g.normal_a.y, g.area, g.compliance, g.material.sigma0, g.material.r,
+                     g.material.m, g.material.eta, g.material.mu}) {
+      h.mix(x);
+    }
+  }
+  for (double x :
+       {o.dt, o.theta, o.gravity.x, o.gravity.y, o.friction, o.thickness, o.nlgs.tolerance,
+        static_cast<double>(o.nlgs.max_iterations), static_cast<double>(o.contact_solver)}) {
+    h.mix(x);
+  }
+  return h.value();
+}
+
+} // namespace
+
+void save_definition(StateWriter& out, std::span<const BodyKind> kinds,
+                     std::span<const Polygon> polygons, std::span<const double> masses,
+                     std::span<const GluedInterface> interfaces, const WorldOptions& options) {
+  out.tag("definition");
+  out.size(kinds.size());
+  for (BodyKind k : kinds) out.u64(static_cast<std::uint64_t>(k));
+  out.u64(definition_hash(polygons, masses, interfaces, options));
+}
+
+void restore_definition(StateReader& in, std::span<const BodyKind> kinds,
+                        std::span<const Polygon> polygons, std::span<const double> masses,
+                        std::span<const GluedInterface> interfaces, const WorldOptions& options) {
+  in.tag("definition");
+  in.expect_size(kinds.size(), "body");
+  for (std::size_t b = 0; b < kinds.size(); ++b) {
+    if (in.u64() != static_cast<std::uint64_t>(kinds[b])) {
+      throw StateError("state: body " + std::to_string(b) + " is of another kind in this world");
+    }
+  }
+  if (in.u64() != definition_hash(polygons, masses, interfaces, options)) {
+    throw StateError("state: saved from a world with other bodies, interfaces or options (an "
+                     "edited scene or sample)");
+  }
+}
+
+void save_indices(StateWriter& out, std::span<const std::uint32_t> list) {
+  out.size(list.size());
+  for (std::uint32_t i : list) out.u64(i);
+}
+
+std::vector<std::uint32_t> restore_indices(StateReader& in, std::size_t bound, const char* what) {
+  const std::size_t n = in.size(std::min(bound, in.left() / 8), what);
+  std::vector<std::uint32_t> list(n);
+  for (std::uint32_t& i : list) {
+    const std::uint64_t x = in.u64();
+    if (x >= bound) {
+      throw StateError(std::string("state: ") + what + " index " + std::to_string(x) +
+                       ", the world has " + std::to_string(bound));
+    }
+    i = static_cast<std::uint32_t>(x);
+  }
+  return list;
+}
+
+void save_velocities(StateWriter& out, std::span<const BodyVelocity> v) {
+  out.size(v.size());
+  for (const BodyVelocity& x : v) {
+    out.f64(x.vx);
+    out.f64(x.vy);
+    out.f64(x.w);
+  }
+}
+
+std::vector<BodyVelocity> restore_velocities(StateReader& in, std::size_t count) {
+  in.expect_size(count, "velocity");
+  std::vector<BodyVelocity> v(count);
+  for (BodyVelocity& x : v) {
+    x.vx = in.f64();
+    x.vy = in.f64();
+    x.w = in.f64();
+  }
+  return v;
+}
+
+void save_clock(StateWriter& out, const NewtonBackoff& backoff, const Profile& profile, double time,
+                std::int64_t step) {
+  out.tag("clock");
+  out.f64(time);
+  out.i64(step);
+  out.i64(backoff.failures_in_a_row);
+  out.i64(backoff.skip_left);
+  out.size(kStageCount);
+  for (double s : profile.seconds) out.f64(s);
+  out.f64(profile.total);
+}
+
+void restore_clock(StateReader& in, NewtonBackoff& backoff, Profile& profile, double& time,
+                   std::int64_t& step) {
+  in.tag("clock");
+  time = in.f64();
+  step = in.i64();
+  const std::int64_t failures = in.i64(), skip = in.i64();
+  if (!std::isfinite(time) || step < 0 || failures < 0 || failures > 31 || skip < 0 ||
+      skip > INT32_MAX) {
+    throw StateError("state: time, step or backoff counters out of range");
+  }
+  backoff.failures_in_a_row = static_cast<int>(failures);
+  backoff.skip_left = static_cast<int>(skip);
+  in.expect_size(kStageCount, "profile stage");
+  for (double& s : profile.seconds) s = in.f64();
+  profile.total = in.f64();
+}
+
 } // namespace fracture::solver::detail

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "fracture/solver/nscd.hpp"
+#include "fracture/solver/state_archive.hpp"
 
 namespace fracture::solver::detail {
 
@@ -33,6 +34,31 @@ inline void lap(Clock::time_point& start, double& slot) {
 inline bool finite(Vec2 v) {
   return std::isfinite(v.x) && std::isfinite(v.y);
 }
+
+// save_state / restore_state parts both worlds share (state_archive.hpp). Each restore checks
+// what the world's definition fixes (the interfaces' body pairs, the body count and kinds) and
+// throws StateError naming what differs.
+void save_interfaces(StateWriter& out, std::span<const GluedInterface> interfaces);
+void restore_interfaces(StateReader& in, std::span<GluedInterface> interfaces);
+// The definition a state belongs to: each body's kind, polygon and mass, each interface's
+// geometry and material, and the options that shape the step (dt, theta, gravity, friction,
+// thickness, the contact solver and its tolerance). restore throws StateError when the world it
+// is read into was built otherwise (an edited scene or sample).
+void save_definition(StateWriter& out, std::span<const BodyKind> kinds,
+                     std::span<const Polygon> polygons, std::span<const double> masses,
+                     std::span<const GluedInterface> interfaces, const WorldOptions& options);
+void restore_definition(StateReader& in, std::span<const BodyKind> kinds,
+                        std::span<const Polygon> polygons, std::span<const double> masses,
+                        std::span<const GluedInterface> interfaces, const WorldOptions& options);
+void save_indices(StateWriter& out, std::span<const std::uint32_t> list);
+// A list of indices below `bound` (bodies, interfaces), at most `bound` long.
+std::vector<std::uint32_t> restore_indices(StateReader& in, std::size_t bound, const char* what);
+void save_velocities(StateWriter& out, std::span<const BodyVelocity> v);
+std::vector<BodyVelocity> restore_velocities(StateReader& in, std::size_t count);
+void save_clock(StateWriter& out, const NewtonBackoff& backoff, const Profile& profile, double time,
+                std::int64_t step);
+void restore_clock(StateReader& in, NewtonBackoff& backoff, Profile& profile, double& time,
+                   std::int64_t& step);
 
 // Throws std::invalid_argument(what).
 [[noreturn]] void bad(const std::string& what);

@@ -16,10 +16,12 @@ namespace fracture::pipeline::testing {
 
 inline nlohmann::json run_oedometer(const std::filesystem::path& scene,
                                     const std::vector<std::string>& overrides,
-                                    const std::filesystem::path& dir, bool resume = false) {
+                                    const std::filesystem::path& dir, bool resume = false,
+                                    bool replay = false) {
   RunContext context;
   context.out_dir = dir;
   context.resume = resume;
+  context.replay = replay;
   run_oedometer_scene(SceneConfig::load(scene, overrides), context);
   std::ifstream in(dir / "summary.json");
   return nlohmann::json::parse(in);

@@ -72,8 +72,8 @@ std::string read_text(const std::filesystem::path& file) {
 }
 
 nlohmann::json run(const std::vector<std::string>& overrides, const std::filesystem::path& dir,
-                   bool resume = false) {
-  return testing::run_oedometer(kScene, overrides, dir, resume);
+                   bool resume = false, bool replay = false) {
+  return testing::run_oedometer(kScene, overrides, dir, resume, replay);
 }
 
 struct Series {
@@ -433,14 +433,66 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
   EXPECT_GT(read_vtp(dir / "vtk/particles_000002.vtp")->GetNumberOfCells(), 0); // steps 0, 200, 400
   EXPECT_FALSE(std::filesystem::exists(dir / "vtk/particles_000003.vtp"));
 
-  const nlohmann::json resumed = run(stop, dir, /*resume=*/true);
-  EXPECT_TRUE(resumed["completed"].get<bool>());
-  EXPECT_EQ(resumed["resumed_from_step"].get<int>(), 437);
+  EXPECT_TRUE(std::filesystem::exists(dir / "state.bin"));
+  // The same stop resumed twice: from the saved state (the default) and by replaying the steps.
+  const auto replay_dir = fresh_dir("resume_replay");
+  std::filesystem::copy(dir, replay_dir, std::filesystem::copy_options::recursive);
+  for (const bool replay : {false, true}) {
+    SCOPED_TRACE(replay ? "by replay" : "from the state");
+    const auto& d = replay ? replay_dir : dir;
+    const nlohmann::json resumed = run(stop, d, /*resume=*/true, replay);
+    EXPECT_TRUE(resumed["completed"].get<bool>());
+    EXPECT_EQ(resumed["resumed_from_step"].get<int>(), 437);
+    EXPECT_EQ(resumed["resumed_by"], replay ? "replay" : "state");
+    EXPECT_EQ(resumed["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
+    EXPECT_EQ(resumed["final"]["broken_fraction"], (*summary_)["final"]["broken_fraction"]);
+    EXPECT_EQ(resumed["first_fracture_time"], (*summary_)["first_fracture_time"]);
+    EXPECT_EQ(resumed["contact_residual"], (*summary_)["contact_residual"]);
+    EXPECT_EQ(read_text(d / "series.csv"), read_text(*dir_ / "series.csv"));
+    EXPECT_EQ(read_text(d / "fractures.csv"), read_text(*dir_ / "fractures.csv"));
+    EXPECT_EQ(resumed["vtk_frames"], (*summary_)["vtk_frames"]);
+  }
+  std::filesystem::remove_all(dir);
+  std::filesystem::remove_all(replay_dir);
+}
+
+// A state.bin that is not the one checkpoint.json names (a byte changed, cut short, missing) is
+// refused naming the file and the way out (--replay), before anything is written; the replay
+// then finishes the run to the uninterrupted run's bits.
+TEST_F(OedometerRun, ResumeRefusesADamagedStateAndReplaysOnRequest) {
+  const auto dir = fresh_dir("damaged_state");
+  const auto stop = with(kTiny, {"output.stop_at_step=437"});
+  run(stop, dir);
+  const std::string state = read_text(dir / "state.bin");
+  const std::string series = read_text(dir / "series.csv");
+  ASSERT_GT(state.size(), 1000u);
+  std::string flipped = state;
+  flipped[flipped.size() / 2] ^= 0x10;
+  const std::pair<std::string, std::string> damages[] = {
+      {flipped, "is not the state checkpoint.json names"},
+      {state.substr(0, state.size() - 8), "is not the state checkpoint.json names"},
+      {"", "cannot open"}};
+  for (const auto& [bytes, expected] : damages) {
+    if (bytes.empty()) {
+      std::filesystem::remove(dir / "state.bin");
+    } else {
+      std::ofstream(dir / "state.bin", std::ios::binary) << bytes;
+    }
+    try {
+      run(stop, dir, /*resume=*/true);
+      ADD_FAILURE() << "a damaged state was resumed";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(expected), std::string::npos) << what;
+      EXPECT_NE(what.find("state.bin"), std::string::npos) << what;
+      EXPECT_NE(what.find("--replay"), std::string::npos) << what;
+    }
+    EXPECT_EQ(read_text(dir / "series.csv"), series) << "a refused resume wrote the series";
+  }
+  const nlohmann::json resumed = run(stop, dir, /*resume=*/true, /*replay=*/true);
+  EXPECT_EQ(resumed["resumed_by"], "replay");
   EXPECT_EQ(resumed["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
-  EXPECT_EQ(resumed["final"]["broken_fraction"], (*summary_)["final"]["broken_fraction"]);
   EXPECT_EQ(read_text(dir / "series.csv"), read_text(*dir_ / "series.csv"));
-  EXPECT_EQ(read_text(dir / "fractures.csv"), read_text(*dir_ / "fractures.csv"));
-  EXPECT_EQ(resumed["vtk_frames"], (*summary_)["vtk_frames"]);
   std::filesystem::remove_all(dir);
 }
 
@@ -486,8 +538,9 @@ TEST(OedometerEventJump, AgreesWithSteppingAndResumesToTheSameBits) {
   for (const auto& d : {base, plain_dir, jump_dir, resume_dir}) std::filesystem::remove_all(d);
 }
 
-// The checkpoint's state hash covers the interfaces' damage: a sample.json edited between the
-// stop and the resume (one interface's damage) is caught by the replay, not resumed silently.
+// A sample.json edited between the stop and the resume (the interfaces' damage) is caught, not
+// resumed silently: by the saved state's fingerprint of the sample, and by the replay's state
+// hash (which covers the interfaces' damage).
 TEST_F(OedometerRun, ResumeRefusesASampleWhoseDamageWasEdited) {
   const auto dir = fresh_dir("edited");
   const auto stop = with(kTiny, {"output.stop_at_step=300"});
@@ -499,12 +552,15 @@ TEST_F(OedometerRun, ResumeRefusesASampleWhoseDamageWasEdited) {
     if (!f["broken"].get<bool>()) f["damage"] = f["damage"].get<double>() + 1e-6;
   }
   std::ofstream(dir / "sample.json") << sample.dump(1);
-  try {
-    run(stop, dir, /*resume=*/true);
-    ADD_FAILURE() << "an edited sample was resumed";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("differs from the checkpoint"), std::string::npos)
-        << e.what();
+  // Caught both ways: the saved state carries the sample's fingerprint, the replay its hash.
+  for (const bool replay : {false, true}) {
+    try {
+      run(stop, dir, /*resume=*/true, replay);
+      ADD_FAILURE() << "an edited sample was resumed" << (replay ? " by replay" : "");
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find("differs from the checkpoint"), std::string::npos)
+          << e.what();
+    }
   }
   std::filesystem::remove_all(dir);
 }

@@ -1072,5 +1072,179 @@ TEST(QuietDetector, NeedsTheWholeWindowOfRestAndSteadyForces) {
   EXPECT_THROW(QuietDetector{bad}, std::invalid_argument);
 }
 
+// --- Restoring a saved state (state_archive.hpp) -----------------------------------------------
+
+// The pulled wall, with the pull of pulled_wall_hash, built fresh: the world a checkpoint is
+// restored into (the scene rebuilt from its definition).
+template <class W> struct PulledWallRun {
+  PulledWall wall = pulled_wall(4, 3, 1.0, weak(), 1.15);
+  W world;
+  template <class Options> explicit PulledWallRun(const Options& o) : world(o) {
+    add_grain(world, wall.grain, 0);
+  }
+  std::size_t step() {
+    for (const auto& [b, f] : wall.loads) world.set_applied_force(b, 4e5 * world.time() * f, 0.0);
+    return world.step().broken_this_step;
+  }
+};
+
+// Steps `total` steps in one run, and in a second run saves in the middle of the breakage (after
+// half of the steps with fractures), restores into a new world and steps on: the state hash
+// after every step must be the same bits in both. Returns the fractures before and after the
+// save, so the caller can see that both parts broke interfaces.
+template <class W, class Options>
+std::pair<std::size_t, std::size_t> expect_restored_run_equals_uninterrupted(const Options& o,
+                                                                             int total) {
+  std::vector<std::uint64_t> reference;
+  std::vector<int> breaking; // steps with fractures
+  std::vector<std::size_t> broken_at;
+  {
+    PulledWallRun<W> run(o);
+    for (int s = 0; s < total; ++s) {
+      broken_at.push_back(run.step());
+      if (broken_at.back() > 0) breaking.push_back(s);
+      reference.push_back(run.world.state_hash());
+    }
+  }
+  if (breaking.size() < 2) {
+    ADD_FAILURE() << "the wall must break on at least two steps";
+    return {0, 0};
+  }
+  const int at = breaking[breaking.size() / 2]; // saved after `at` steps
+  std::size_t before = 0, after = 0;
+  for (int s = 0; s < total; ++s) (s < at ? before : after) += broken_at[s];
+  StateWriter out;
+  double saved_time = 0.0;
+  {
+    PulledWallRun<W> first(o);
+    for (int s = 0; s < at; ++s) first.step();
+    first.world.save_state(out);
+    saved_time = first.world.time();
+    EXPECT_EQ(first.world.state_hash(), reference[at - 1]);
+  }
+  PulledWallRun<W> second(o);
+  StateReader in(out.bytes());
+  second.world.restore_state(in);
+  EXPECT_TRUE(in.done()) << in.left() << " bytes left unread";
+  EXPECT_EQ(second.world.state_hash(), reference[at - 1]) << "restored state differs";
+  EXPECT_EQ(second.world.time(), saved_time);
+  for (int s = at; s < total; ++s) {
+    second.step();
+    if (second.world.state_hash() != reference[s]) {
+      ADD_FAILURE() << "the restored run parts from the uninterrupted one at step " << s;
+      break;
+    }
+  }
+  return {before, after};
+}
+
+TEST(StateRestore, FragmentWorldStepsOnBitForBitThroughFracturesEveryPolicyAndSolver) {
+  struct Case {
+    FracturePolicy fracture;
+    HingePolicy hinges;
+    ContactSolverKind solver;
+    int backoff;
+  };
+  const Case cases[] = {
+      {FracturePolicy::defer, HingePolicy::joint, ContactSolverKind::nlgs, 0},
+      {FracturePolicy::resolve, HingePolicy::joint, ContactSolverKind::nlgs, 0},
+      {FracturePolicy::defer, HingePolicy::rigid, ContactSolverKind::nlgs, 0},
+      {FracturePolicy::defer, HingePolicy::joint, ContactSolverKind::newton, 4},
+  };
+  for (const Case& c : cases) {
+    FragmentWorldOptions o;
+    o.fracture = c.fracture;
+    o.hinges = c.hinges;
+    o.world.contact_solver = c.solver;
+    o.world.newton_backoff_steps = c.backoff;
+    SCOPED_TRACE(::testing::Message()
+                 << "fracture " << static_cast<int>(c.fracture) << " hinges "
+                 << static_cast<int>(c.hinges) << " solver " << static_cast<int>(c.solver));
+    // Saved in the middle of the breakage: fractures before and after the save.
+    const auto [before, after] = expect_restored_run_equals_uninterrupted<FragmentWorld>(o, 700);
+    EXPECT_GT(before, 0u);
+    EXPECT_GT(after, 0u);
+  }
+}
+
+TEST(StateRestore, ParticleWorldStepsOnBitForBitThroughFractures) {
+  WorldOptions o;
+  const auto [before, after] = expect_restored_run_equals_uninterrupted<World>(o, 700);
+  EXPECT_GT(before, 0u);
+  EXPECT_GT(after, 0u);
+}
+
+TEST(StateRestore, DroppedBricksRestoredAmongContactsStepOnBitForBit) {
+  // Contacts between fragments and the floor: the warm start carries the state here.
+  auto build = [](FragmentWorld& world) {
+    world.add_body(fixed_box(-0.01, -0.01, 0.04, 0.0));
+    for (int k = 0; k < 3; ++k) {
+      const GridGrain g =
+          brick_grain(4, 0.006, {0.005, 0.004, 0.006}, {0.0, 0.0005 + 0.02 * k}, weak());
+      add_grain(world, g, static_cast<std::uint32_t>(world.body_count()));
+    }
+  };
+  FragmentWorldOptions o;
+  FragmentWorld a(o), b(o);
+  build(a);
+  build(b);
+  std::size_t contacts = 0;
+  for (int s = 0; s < 200; ++s) a.step();
+  StateWriter out;
+  a.save_state(out);
+  StateReader in(out.bytes());
+  b.restore_state(in);
+  for (int s = 0; s < 100; ++s) {
+    contacts = std::max(contacts, a.step().contact_points);
+    b.step();
+    ASSERT_EQ(a.state_hash(), b.state_hash()) << "parted at step " << 200 + s;
+  }
+  EXPECT_GT(contacts, 8u);
+}
+
+TEST(StateRestore, BytesOfAnotherWorldOrTruncatedAreRefusedWithWhatDiffers) {
+  FragmentWorldOptions o;
+  PulledWallRun<FragmentWorld> run(o);
+  for (int s = 0; s < 50; ++s) run.step();
+  StateWriter out;
+  run.world.save_state(out);
+  const std::string& bytes = out.bytes();
+  auto message = [](auto&& restore) {
+    try {
+      restore();
+    } catch (const StateError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // Truncated anywhere: refused, never read past the end.
+  for (std::size_t cut : {std::size_t{0}, std::size_t{7}, bytes.size() / 2, bytes.size() - 1}) {
+    PulledWallRun<FragmentWorld> fresh(o);
+    StateReader in(std::string_view(bytes).substr(0, cut));
+    EXPECT_NE(message([&] { fresh.world.restore_state(in); }).find("truncated"), std::string::npos)
+        << "cut at " << cut;
+  }
+  // Another world: one body more.
+  {
+    FragmentWorld other(o);
+    add_grain(other, run.wall.grain, 0);
+    other.add_body(fixed_box(1.0, 1.0, 1.1, 1.1));
+    StateReader in(bytes);
+    EXPECT_NE(message([&] { other.restore_state(in); }).find("body count"), std::string::npos);
+  }
+  // The particle world's bytes into a fragment world.
+  {
+    WorldOptions wo;
+    PulledWallRun<World> particles(wo);
+    StateWriter w;
+    particles.world.save_state(w);
+    PulledWallRun<FragmentWorld> fresh(o);
+    StateReader in(w.bytes());
+    EXPECT_NE(
+        message([&] { fresh.world.restore_state(in); }).find("expected section 'fragment world 1'"),
+        std::string::npos);
+  }
+}
+
 } // namespace
 } // namespace fracture::solver

@@ -67,6 +67,11 @@ struct OedometerCheckpoint {
   std::int64_t steps = 0;
   std::uint64_t state_hash = 0;
   std::vector<double> frame_times;
+  /// The saved state beside it (`state.bin`: the world's and the loading's state, restored by
+  /// `--resume` in place of the replay); empty for a replay-only checkpoint. Its size (bytes)
+  /// and FNV-1a 64 checksum, checked before it is read.
+  std::string state_file;
+  std::uint64_t state_size = 0, state_checksum = 0;
 };
 
 /// Reads DIR/checkpoint.json; throws ConfigError naming the file when missing or malformed.

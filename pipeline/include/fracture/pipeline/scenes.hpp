@@ -14,6 +14,9 @@ struct RunContext {
   std::filesystem::path out_dir; ///< created before the scene runs
   bool interactive = false;      ///< stderr is a terminal: progress lines are welcome
   bool resume = false;           ///< continue the interrupted run in out_dir (`--resume DIR`)
+  /// With resume: replay the steps from the sample even when the checkpoint has a saved state
+  /// (`--replay`: checks the whole run against the checkpoint's hash).
+  bool replay = false;
   /// Every scene calls this once all its keys are read and checked, before it writes anything:
   /// the run command then clears an earlier run (--force) and records run.json, so a scene that
   /// fails its checks leaves the directory, and an earlier run in it, as they were.

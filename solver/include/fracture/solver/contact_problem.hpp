@@ -24,6 +24,7 @@
 #include "fracture/solver/interface.hpp"
 #include "fracture/solver/local_problem.hpp"
 #include "fracture/solver/manifold.hpp"
+#include "fracture/solver/state_archive.hpp"
 
 namespace fracture::solver {
 
@@ -112,6 +113,11 @@ public:
       mix(k.impulse_t);
     }
   }
+
+  /// The warm-start points (the only part of the problem that outlives a step), for the
+  /// worlds' save_state / restore_state. restore refuses a list that is not sorted by pair.
+  void save_warm_start(StateWriter& out) const;
+  void restore_warm_start(StateReader& in);
 
 private:
   struct ContactKey {

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "fracture/solver/interface.hpp"
+#include "fracture/solver/state_archive.hpp"
 
 namespace fracture::solver {
 
@@ -49,6 +50,9 @@ public:
   void reset();
   /// Relative force change of the last observed step (0 before two observations), 1.
   double last_force_change() const { return last_change_; }
+  /// The window's state, for a checkpoint that restores the run (state_archive.hpp).
+  void save_state(StateWriter& out) const;
+  void restore_state(StateReader& in);
 
 private:
   QuietOptions options_;

@@ -86,6 +86,7 @@
 #include "fracture/solver/local_problem.hpp"
 #include "fracture/solver/manifold.hpp"
 #include "fracture/solver/nscd.hpp"
+#include "fracture/solver/state_archive.hpp"
 #include "fracture/solver/step_profile.hpp"
 
 namespace fracture::solver {
@@ -204,6 +205,17 @@ public:
   std::uint64_t state_hash() const;
   const Profile& total_profile() const { return total_profile_; }
 
+  /// The state step() reads that the bodies' and interfaces' definitions do not fix (fragments
+  /// and their frames, velocities, damage, the contact warm start, the newton backoff, the clock
+  /// and the stage profile), as bytes; and back, into a world built with the same bodies,
+  /// interfaces and options (the scene, rebuilt from its sample). The restored world steps on
+  /// bit for bit as the saved one would have: the fragments' force systems are rebuilt from the
+  /// positions they were formed at, not from the current ones. restore_state throws StateError
+  /// (naming what differs) on bytes of another world, and leaves this world unusable then.
+  /// Until the next step, contacts() and last_local_problem() are empty.
+  void save_state(StateWriter& out) const;
+  void restore_state(StateReader& in);
+
 private:
   struct Particle {
     double mass = 0.0, inertia = 0.0; ///< kg, kg m^2 (0 for immobile bodies)
@@ -258,6 +270,10 @@ private:
   std::vector<Polygon> polygon_;
   std::vector<BodyKind> kind_;
   std::vector<std::uint32_t> fragment_of_; ///< per particle
+  /// Per particle, its world position (m) and angle (rad) when its fragment's force system was
+  /// built (make_force_solver's input): what restore_state rebuilds that system from.
+  std::vector<Vec2> formed_position_;
+  std::vector<double> formed_angle_;
   std::vector<GluedInterface> interfaces_;
   InterfacePairs interface_by_pair_;
   std::vector<std::uint32_t> joint_interfaces_; ///< intact interfaces between fragments

@@ -35,6 +35,7 @@
 #include "fracture/solver/local_problem.hpp"
 #include "fracture/solver/manifold.hpp"
 #include "fracture/solver/newton_contact.hpp"
+#include "fracture/solver/state_archive.hpp"
 #include "fracture/solver/step_profile.hpp"
 
 namespace fracture::solver {
@@ -222,6 +223,15 @@ public:
   /// start. The determinism check, and what --resume compares.
   std::uint64_t state_hash() const;
   const Profile& total_profile() const { return total_profile_; }
+
+  /// The state step() reads that the definitions do not fix (poses, velocities, applied loads,
+  /// damage, the contact warm start, the newton backoff, the clock and the stage profile), as
+  /// bytes, and back into a world built with the same bodies, interfaces and options: the
+  /// restored world steps on bit for bit (FragmentWorld::save_state). restore_state throws
+  /// StateError naming what differs, and leaves the world unusable then. Until the next step,
+  /// contacts() is empty.
+  void save_state(StateWriter& out) const;
+  void restore_state(StateReader& in);
 
 private:
   ParticleState particle_state() const;
