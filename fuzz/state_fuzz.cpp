@@ -23,7 +23,8 @@ void build(FragmentWorld& w) {
   w.add_body(box(-0.1, -0.01, 0.1, 0.0, BodyKind::fixed));
   const double s = 0.01;
   for (int j = 0; j < 2; ++j) {
-    for (int i = 0; i < 3; ++i) w.add_body(box(i * s, j * s, (i + 1) * s, (j + 1) * s, BodyKind::dynamic));
+    for (int i = 0; i < 3; ++i)
+      w.add_body(box(i * s, j * s, (i + 1) * s, (j + 1) * s, BodyKind::dynamic));
   }
   const auto id = [](int i, int j) { return static_cast<std::uint32_t>(1 + j * 3 + i); };
   for (int j = 0; j < 2; ++j) {

@@ -5,6 +5,7 @@
 #include "fracture/output/json_file.hpp"
 #include "fracture/pipeline/scene_config.hpp"
 
+#include <algorithm>
 #include <cstdint>
 
 #include <nlohmann/json.hpp>
@@ -41,7 +42,9 @@ std::string read_checkpoint_state(const std::filesystem::path& dir, const Checkp
   const std::filesystem::path file = dir / c.state_file;
   std::string bytes;
   try {
-    bytes = mesher::read_input_file(file, "checkpoint state", c.state_size);
+    bytes = mesher::read_input_file(
+        file, "checkpoint state",
+        std::min<std::uintmax_t>(c.state_size, mesher::max_input_file_bytes));
   } catch (const std::exception& e) {
     throw ConfigError(std::string("--resume: ") + e.what() +
                       " (resume by replaying the steps instead: fracture run --resume " +

@@ -55,8 +55,9 @@ output::CsvSeries fracture_series() {
                             {"broken_fraction", "1"}});
 }
 
-std::vector<double> previous_frames(const std::optional<Checkpoint>& c) {
-  return c ? c->frame_times : std::vector<double>{};
+// The frames a resumed run lists again (a branch starts its own frame series).
+std::vector<double> previous_frames(const std::optional<Checkpoint>& c, const RunContext& context) {
+  return c && context.branch_from.empty() ? c->frame_times : std::vector<double>{};
 }
 
 } // namespace
@@ -68,7 +69,7 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
     : s_(scene), sample_(sample), context_(context), stop_(stop),
       resume_from_(std::move(resume_from)), world_(make_world<W>(scene.options)),
       series_(loading_series()), fractures_(fracture_series()),
-      frames_(context.out_dir / "vtk", previous_frames(resume_from_)) {
+      frames_(context.out_dir / "vtk", previous_frames(resume_from_, context)) {
   const auto t_build = Clock::now();
   const solver::WorldOptions& wo = s_.options.world;
   const double e = wo.thickness, width = sample_.box_width, H = sample_.settled_height;
@@ -207,10 +208,12 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   // Resume: from the saved state (the loop goes on at the checkpoint's step), or by replaying
   // the steps up to it (--replay, or a checkpoint without a state).
   restored_ = resume_from_ && !resume_from_->state_file.empty() && !context_.replay;
+  const std::filesystem::path& state_dir =
+      context_.branch_from.empty() ? dir : context_.branch_from;
   if (restored_) {
-    restore_state(read_checkpoint_state(dir, *resume_from_));
+    restore_state(read_checkpoint_state(state_dir, *resume_from_));
     if (world_.state_hash() != resume_from_->state_hash) {
-      throw ConfigError("--resume: " + (dir / "state.bin").string() +
+      throw ConfigError("--resume: " + (state_dir / "state.bin").string() +
                         ": the restored state's hash differs from checkpoint.json's (another "
                         "scene or sample); resume by replaying the steps instead: fracture run "
                         "--resume " +
@@ -446,7 +449,8 @@ template <SceneWorld W> std::string OedometerLoading<W>::save_state() const {
 }
 
 template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view bytes) {
-  const std::filesystem::path file = context_.out_dir / "state.bin";
+  const std::filesystem::path file =
+      (context_.branch_from.empty() ? context_.out_dir : context_.branch_from) / "state.bin";
   try {
     solver::StateReader in(bytes);
     world_.restore_state(in);
@@ -484,12 +488,14 @@ template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view
     if (broke) first_fracture_.set(first);
     in.expect_size(fracture_noted_.size(), "interface");
     for (char& c : fracture_noted_) c = in.boolean() ? 1 : 0;
-    if (in.boolean() != quiet_.has_value()) {
-      throw solver::StateError("state: saved with solver.event_jump " +
-                               std::string(quiet_ ? "off" : "on") + ", resumed with it " +
-                               std::string(quiet_ ? "on" : "off"));
+    // The quiet window, when both runs have one (a branch may switch solver.event_jump: a new
+    // window then starts empty, and one the branch does not use is read past).
+    if (in.boolean()) {
+      solver::QuietDetector saved(s_.quiet);
+      saved.restore_state(in);
+      if (quiet_) *quiet_ = std::move(saved);
     }
-    if (quiet_) quiet_->restore_state(in);
+    if (!quiet_) quiet_ready_ = false;
     restore_series(in, series_);
     restore_series(in, fractures_);
     if (!in.done()) {
@@ -599,8 +605,15 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
   j["completed"] = !stopped;
   j["resumed_from_step"] = resume_from_ ? resume_from_->steps : 0;
   // "state": state.bin restored; "replay": the steps replayed; null: not resumed.
-  j["resumed_by"] =
-      !resume_from_ ? nlohmann::json(nullptr) : nlohmann::json(restored_ ? "state" : "replay");
+  // "branch": started from another run's state (--branch); then branched_from names it.
+  j["resumed_by"] = !resume_from_ ? nlohmann::json(nullptr)
+                    : !context_.branch_from.empty()
+                        ? nlohmann::json("branch")
+                        : nlohmann::json(restored_ ? "state" : "replay");
+  j["branched_from"] =
+      context_.branch_from.empty()
+          ? nlohmann::json(nullptr)
+          : nlohmann::json{{"dir", context_.branch_from.string()}, {"step", resume_from_->steps}};
   j["interfaces_initial"] = initial_intact_;
   j["interfaces_broken_in_deposit"] = sample_.interfaces.size() - initial_intact_;
   j["first_fracture_time"] = first_fracture_.json();

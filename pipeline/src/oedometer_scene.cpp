@@ -60,6 +60,14 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
     checkpoint = detail::read_checkpoint(context.out_dir, s.total_steps());
     sample = read_prepared_sample(sample_path);
     sample_source = "resumed run: " + sample_path.string();
+  } else if (!context.branch_from.empty()) {
+    // A branch: the source run's sample and saved state (checked before the run directory was
+    // prepared, check_branch_source), this scene's settings from there on.
+    checkpoint = detail::read_checkpoint(context.branch_from, s.total_steps());
+    sample = read_prepared_sample(context.branch_from / "sample.json");
+    write_prepared_sample(sample_path, sample);
+    sample_source = "branched from " + context.branch_from.string() + " at step " +
+                    std::to_string(checkpoint->steps);
   } else if (!s.sample_file.empty()) {
     try {
       sample = read_prepared_sample(s.sample_file);
@@ -151,10 +159,36 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
   }
 }
 
+// --branch DIR: what the branch reads from DIR, checked with the keys (before the run directory
+// is prepared, so a wrong DIR leaves an earlier run in the new one as it was).
+void check_branch_source(const OedometerScene& s, const SceneConfig& config,
+                         const std::filesystem::path& dir) {
+  if (!s.sample_file.empty()) {
+    config.fail("sample.load",
+                "is not used with --branch (the sample is " + (dir / "sample.json").string() + ")");
+  }
+  try {
+    const detail::Checkpoint c = detail::read_checkpoint(dir, s.total_steps());
+    if (c.state_file.empty()) {
+      throw ConfigError("--branch: " + (dir / "checkpoint.json").string() +
+                        " names no saved state (a checkpoint of an older build)");
+    }
+    (void)detail::read_checkpoint_state(dir, c);
+    (void)read_prepared_sample(dir / "sample.json");
+  } catch (const std::runtime_error& e) {
+    // The readers speak of --resume; here the directory is a branch's source.
+    std::string what = e.what();
+    if (what.rfind("--resume: ", 0) == 0) what = what.substr(10);
+    if (what.rfind("--branch: ", 0) != 0) what = "--branch: " + what;
+    throw ConfigError(what);
+  }
+}
+
 } // namespace
 
 void run_oedometer_scene(const SceneConfig& config, const RunContext& context) {
   const OedometerScene scene = detail::read_oedometer_scene(config);
+  if (!context.branch_from.empty()) check_branch_source(scene, config, context.branch_from);
   context.scene_checked();
   detail::with_world_type(
       scene.method, [&]<class W>(std::type_identity<W>) { run_with<W>(scene, config, context); });

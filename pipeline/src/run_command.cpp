@@ -59,6 +59,7 @@ struct RunOptions {
   bool force = false;  ///< clear a previous run in the run directory
   bool check = false;  ///< read and check the scene's keys, run nothing, write nothing
   bool replay = false; ///< with --resume: replay the steps instead of restoring state.bin
+  std::string branch;  ///< run directory whose checkpoint state this run starts from
 };
 
 // Thrown from RunContext::scene_checked under --check: the scene has read and checked every key
@@ -68,9 +69,11 @@ struct SceneChecked {};
 // `fracture run --check SCENE`: the scene's own reader checks every key (and the files it names)
 // exactly as a run would, then stops before the run directory is touched.
 void check_only(const RunOptions& options) {
-  if (!options.resume.empty() || options.force || !options.out.empty() || options.replay) {
+  if (!options.resume.empty() || options.force || !options.out.empty() || options.replay ||
+      !options.branch.empty()) {
     throw ConfigError(
-        "--check reads the scene and runs nothing; give no --resume, --replay, --force or "
+        "--check reads the scene and runs nothing; give no --resume, --replay, --branch, "
+        "--force or "
         "--out with it");
   }
   if (options.scene.empty()) throw ConfigError("a scene file is required with --check");
@@ -108,6 +111,10 @@ void run(RunOptions options) {
   }
   const bool resume = !options.resume.empty();
   if (options.replay && !resume) throw ConfigError("--replay goes with --resume DIR");
+  if (!options.branch.empty() && resume) {
+    throw ConfigError("--branch DIR starts a new run from DIR's saved state; --resume continues "
+                      "a run in its own directory: give one of them");
+  }
   if (resume) {
     if (!options.scene.empty() || !options.overrides.empty() || !options.out.empty() ||
         options.force) {
@@ -145,6 +152,16 @@ void run(RunOptions options) {
   context.interactive = ::isatty(STDERR_FILENO) != 0;
   context.resume = resume;
   context.replay = options.replay;
+  context.branch_from = options.branch;
+  if (!options.branch.empty() && kind != "oedometer") {
+    config.fail("kind", "scene kind '" + kind + "' cannot branch (only oedometer runs can)");
+  }
+  if (!options.branch.empty() && std::filesystem::exists(context.out_dir) &&
+      std::filesystem::equivalent(context.out_dir, options.branch)) {
+    throw ConfigError("--branch " + options.branch +
+                      ": the branch needs its own run directory (--out), not the one it starts "
+                      "from");
+  }
   bool created_here = false; // the run directory did not exist before this run
   if (!resume) {
     // A directory that is no run directory is refused before run.lock is put into it.
@@ -228,6 +245,11 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--replay", options->replay,
                 "With --resume: replay the steps from the sample and check the state hash at the "
                 "checkpoint, instead of restoring the saved state (state.bin)");
+  cmd->add_option("--branch", options->branch,
+                  "Start this oedometer run from the state saved with DIR's last checkpoint "
+                  "(its sample, step and everything so far), with this run's scene and --set "
+                  "settings, into a new run directory")
+      ->check(CLI::ExistingDirectory);
   cmd->add_flag("--check", options->check,
                 "Read the scene and check every key and file it names, as a run would, then stop: "
                 "nothing is run and nothing written");

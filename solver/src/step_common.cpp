@@ -161,9 +161,7 @@ std::uint64_t definition_hash(std::span<const Polygon> polygons, std::span<const
       h.mix(x);
     }
   }
-  for (double x :
-       {o.dt, o.theta, o.gravity.x, o.gravity.y, o.friction, o.thickness, o.nlgs.tolerance,
-        static_cast<double>(o.nlgs.max_iterations), static_cast<double>(o.contact_solver)}) {
+  for (double x : {o.dt, o.theta, o.gravity.x, o.gravity.y, o.friction, o.thickness}) {
     h.mix(x);
   }
   return h.value();

@@ -41,9 +41,10 @@ inline bool finite(Vec2 v) {
 void save_interfaces(StateWriter& out, std::span<const GluedInterface> interfaces);
 void restore_interfaces(StateReader& in, std::span<GluedInterface> interfaces);
 // The definition a state belongs to: each body's kind, polygon and mass, each interface's
-// geometry and material, and the options that shape the step (dt, theta, gravity, friction,
-// thickness, the contact solver and its tolerance). restore throws StateError when the world it
-// is read into was built otherwise (an edited scene or sample).
+// geometry and material, and the options of the physics (dt, theta, gravity, friction,
+// thickness). restore throws StateError when the world it is read into was built otherwise (an
+// edited scene or sample). The solver's settings (contact solver, tolerances) are not part of
+// it: a state may be continued with other ones (`fracture run --branch`).
 void save_definition(StateWriter& out, std::span<const BodyKind> kinds,
                      std::span<const Polygon> polygons, std::span<const double> masses,
                      std::span<const GluedInterface> interfaces, const WorldOptions& options);

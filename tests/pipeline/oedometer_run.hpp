@@ -17,11 +17,13 @@ namespace fracture::pipeline::testing {
 inline nlohmann::json run_oedometer(const std::filesystem::path& scene,
                                     const std::vector<std::string>& overrides,
                                     const std::filesystem::path& dir, bool resume = false,
-                                    bool replay = false) {
+                                    bool replay = false,
+                                    const std::filesystem::path& branch_from = {}) {
   RunContext context;
   context.out_dir = dir;
   context.resume = resume;
   context.replay = replay;
+  context.branch_from = branch_from;
   run_oedometer_scene(SceneConfig::load(scene, overrides), context);
   std::ifstream in(dir / "summary.json");
   return nlohmann::json::parse(in);

@@ -456,6 +456,64 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
   std::filesystem::remove_all(replay_dir);
 }
 
+// --branch: a run started from another run's saved state. With the same settings it is the
+// uninterrupted run (same series, fractures, final bits); with another contact solver it goes
+// its own way from the branch step, with the source's rows before it. A source without a
+// saved state, or a branch that names sample.load, is refused before anything is written.
+TEST_F(OedometerRun, BranchFromASavedStateContinuesWithTheBranchsSettings) {
+  const auto source = fresh_dir("branch_source");
+  run(with(kTiny, {"output.stop_at_step=437"}), source);
+  const auto same = fresh_dir("branch_same");
+  const nlohmann::json a = testing::run_oedometer(kScene, kTiny, same, false, false, source);
+  EXPECT_EQ(a["resumed_by"], "branch");
+  EXPECT_EQ(a["branched_from"]["step"].get<int>(), 437);
+  EXPECT_EQ(a["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
+  EXPECT_EQ(read_text(same / "series.csv"), read_text(*dir_ / "series.csv"));
+  EXPECT_EQ(read_text(same / "fractures.csv"), read_text(*dir_ / "fractures.csv"));
+  EXPECT_EQ(read_text(same / "sample.json"), read_text(source / "sample.json"));
+
+  const auto other = fresh_dir("branch_newton");
+  const nlohmann::json b = testing::run_oedometer(
+      kScene, with(kTiny, {"solver.contact_solver=\"newton\""}), other, false, false, source);
+  EXPECT_TRUE(b["completed"].get<bool>());
+  EXPECT_NE(b["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
+  const Series rows = read_series(other / "series.csv"), base = read_series(*dir_ / "series.csv");
+  ASSERT_EQ(rows.rows.size(), base.rows.size());
+  const std::size_t t = rows.column("time");
+  for (std::size_t r = 0; r < rows.rows.size() && rows.rows[r][t] <= 437 * 5e-4; ++r) {
+    EXPECT_EQ(rows.rows[r], base.rows[r]) << "row " << r << " is before the branch";
+  }
+  // The branch's steps were solved by newton: some of them have the selected (unique) impulses
+  // that no NLGS step of the source has.
+  EXPECT_EQ(b["contact_solver"]["solver"], "newton");
+  EXPECT_LT(b["contact_solver"]["steps_without_selection"].get<int>(),
+            a["contact_solver"]["steps_without_selection"].get<int>());
+
+  // Refused: a source whose checkpoint names no state, and sample.load with --branch.
+  const auto bare = fresh_dir("branch_bare");
+  std::filesystem::copy(source, bare, std::filesystem::copy_options::recursive);
+  nlohmann::json c = read_json(bare / "checkpoint.json");
+  c.erase("state_file");
+  std::ofstream(bare / "checkpoint.json") << c.dump(1);
+  const auto refused = fresh_dir("branch_refused");
+  try {
+    testing::run_oedometer(kScene, kTiny, refused, false, false, bare);
+    ADD_FAILURE() << "a branch from a checkpoint without a state ran";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("names no saved state"), std::string::npos) << e.what();
+  }
+  try {
+    testing::run_oedometer(
+        kScene, with(kTiny, {"sample.load=\"" + (source / "sample.json").string() + "\""}), refused,
+        false, false, source);
+    ADD_FAILURE() << "a branch with sample.load ran";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("sample.load"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(refused / "series.csv"));
+  for (const auto& d : {source, same, other, bare, refused}) std::filesystem::remove_all(d);
+}
+
 // A state.bin that is not the one checkpoint.json names (a byte changed, cut short, missing) is
 // refused naming the file and the way out (--replay), before anything is written; the replay
 // then finishes the run to the uninterrupted run's bits.

@@ -309,6 +309,18 @@ TEST(RunCommand, ResumeWithForceOrAnotherSceneIsRefused) {
   EXPECT_EQ(run_cli({"run", "--resume", dir.string(), "--force"}, log), exit_error);
   EXPECT_NE(slurp(log).find("give no scene, --set, --out or --force with it"), std::string::npos)
       << slurp(log);
+  // --replay chooses how a resume proceeds: alone it is refused, before any directory is made.
+  const std::filesystem::path scene = kScenes + "oedometer_small.toml";
+  const auto out = dir / "replay_alone";
+  EXPECT_EQ(run_cli({"run", scene.string(), "--replay", "--out", out.string()}, log), exit_error);
+  EXPECT_NE(slurp(log).find("--replay goes with --resume DIR"), std::string::npos) << slurp(log);
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // --branch starts a new run: not with --resume, and not into the directory it starts from.
+  EXPECT_EQ(run_cli({"run", "--resume", dir.string(), "--branch", dir.string()}, log), exit_error);
+  EXPECT_NE(slurp(log).find("give one of them"), std::string::npos) << slurp(log);
+  EXPECT_EQ(run_cli({"run", scene.string(), "--branch", dir.string(), "--out", dir.string()}, log),
+            exit_error);
+  EXPECT_NE(slurp(log).find("needs its own run directory"), std::string::npos) << slurp(log);
   std::filesystem::remove_all(dir);
 }
 

@@ -1131,7 +1131,8 @@ std::pair<std::size_t, std::size_t> expect_restored_run_equals_uninterrupted(con
   for (int s = at; s < total; ++s) {
     second.step();
     if (second.world.state_hash() != reference[s]) {
-      ADD_FAILURE() << "the restored run parts from the uninterrupted one at step " << s;
+      ADD_FAILURE() << "the restored run parts from the uninterrupted one at step " << s
+                    << " (restored after step " << at << ")";
       break;
     }
   }

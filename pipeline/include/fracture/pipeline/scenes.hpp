@@ -17,6 +17,9 @@ struct RunContext {
   /// With resume: replay the steps from the sample even when the checkpoint has a saved state
   /// (`--replay`: checks the whole run against the checkpoint's hash).
   bool replay = false;
+  /// `--branch DIR`: start this (oedometer) run from the state DIR's last checkpoint saved, with
+  /// this run's scene and settings, into out_dir (a new run directory). Empty: not a branch.
+  std::filesystem::path branch_from;
   /// Every scene calls this once all its keys are read and checked, before it writes anything:
   /// the run command then clears an earlier run (--force) and records run.json, so a scene that
   /// fails its checks leaves the directory, and an earlier run in it, as they were.
