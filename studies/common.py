@@ -23,9 +23,10 @@ def fracture_exe():
     return exe
 
 
-def run_scene(scene, out, overrides=(), check=True):
-    """Runs `fracture run`; returns (summary dict or None, wall seconds, stderr text)."""
-    cmd = [fracture_exe(), "run", str(ROOT / scene), "--out", str(out), "--force"]  # redo
+def run_scene(scene, out, overrides=(), check=True, extra=()):
+    """Runs `fracture run` (an argument vector; `extra`: more options, e.g. ("--branch", DIR));
+    returns (summary dict or None, wall seconds, stderr text)."""
+    cmd = [fracture_exe(), "run", str(ROOT / scene), "--out", str(out), "--force", *extra]
     for o in overrides:
         cmd += ["--set", o]
     start = time.perf_counter()

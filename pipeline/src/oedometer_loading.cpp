@@ -212,7 +212,10 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
       context_.branch_from.empty() ? dir : context_.branch_from;
   if (restored_) {
     restore_state(read_checkpoint_state(state_dir, *resume_from_));
-    if (world_.state_hash() != resume_from_->state_hash) {
+    // A branch may change what the hash covers (the newton backoff's counters enter it only
+    // when the backoff is on), so only a resume compares it; state.bin's checksum and its
+    // definition and sample fingerprints have tied it to checkpoint.json and the scene.
+    if (context_.branch_from.empty() && world_.state_hash() != resume_from_->state_hash) {
       throw ConfigError("--resume: " + (state_dir / "state.bin").string() +
                         ": the restored state's hash differs from checkpoint.json's (another "
                         "scene or sample); resume by replaying the steps instead: fracture run "

@@ -472,9 +472,12 @@ TEST_F(OedometerRun, BranchFromASavedStateContinuesWithTheBranchsSettings) {
   EXPECT_EQ(read_text(same / "fractures.csv"), read_text(*dir_ / "fractures.csv"));
   EXPECT_EQ(read_text(same / "sample.json"), read_text(source / "sample.json"));
 
+  // (with the backoff on: its counters enter the state hash, which the source's did not have)
   const auto other = fresh_dir("branch_newton");
   const nlohmann::json b = testing::run_oedometer(
-      kScene, with(kTiny, {"solver.contact_solver=\"newton\""}), other, false, false, source);
+      kScene,
+      with(kTiny, {"solver.contact_solver=\"newton\"", "solver.newton_backoff_steps=8"}),
+      other, false, false, source);
   EXPECT_TRUE(b["completed"].get<bool>());
   EXPECT_NE(b["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
   const Series rows = read_series(other / "series.csv"), base = read_series(*dir_ / "series.csv");

@@ -11,13 +11,9 @@
 
 #include <bit>
 #include <cstdint>
-#include <cstring>
-#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <type_traits>
-#include <vector>
 
 #include "fracture/solver/vec2.hpp"
 
