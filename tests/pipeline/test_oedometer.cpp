@@ -435,15 +435,21 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
 
   EXPECT_TRUE(std::filesystem::exists(dir / "state.bin"));
   // The same stop resumed twice: from the saved state (the default) and by replaying the steps.
-  const auto replay_dir = fresh_dir("resume_replay");
+  // And a third time from a checkpoint.json that names no state (one written before state.bin
+  // existed): replayed without being asked.
+  const auto replay_dir = fresh_dir("resume_replay"), old_dir = fresh_dir("resume_old");
   std::filesystem::copy(dir, replay_dir, std::filesystem::copy_options::recursive);
-  for (const bool replay : {false, true}) {
-    SCOPED_TRACE(replay ? "by replay" : "from the state");
-    const auto& d = replay ? replay_dir : dir;
-    const nlohmann::json resumed = run(stop, d, /*resume=*/true, replay);
+  std::filesystem::copy(dir, old_dir, std::filesystem::copy_options::recursive);
+  nlohmann::json old_checkpoint = read_json(old_dir / "checkpoint.json");
+  for (const char* key : {"state_file", "state_size", "state_checksum"}) old_checkpoint.erase(key);
+  std::ofstream(old_dir / "checkpoint.json") << old_checkpoint.dump(1);
+  for (const int way : {0, 1, 2}) {
+    SCOPED_TRACE(way == 0 ? "from the state" : way == 1 ? "by replay" : "old checkpoint");
+    const auto& d = way == 0 ? dir : way == 1 ? replay_dir : old_dir;
+    const nlohmann::json resumed = run(stop, d, /*resume=*/true, /*replay=*/way == 1);
     EXPECT_TRUE(resumed["completed"].get<bool>());
     EXPECT_EQ(resumed["resumed_from_step"].get<int>(), 437);
-    EXPECT_EQ(resumed["resumed_by"], replay ? "replay" : "state");
+    EXPECT_EQ(resumed["resumed_by"], way == 0 ? "state" : "replay");
     EXPECT_EQ(resumed["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
     EXPECT_EQ(resumed["final"]["broken_fraction"], (*summary_)["final"]["broken_fraction"]);
     EXPECT_EQ(resumed["first_fracture_time"], (*summary_)["first_fracture_time"]);
@@ -452,8 +458,7 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
     EXPECT_EQ(read_text(d / "fractures.csv"), read_text(*dir_ / "fractures.csv"));
     EXPECT_EQ(resumed["vtk_frames"], (*summary_)["vtk_frames"]);
   }
-  std::filesystem::remove_all(dir);
-  std::filesystem::remove_all(replay_dir);
+  for (const auto& d : {dir, replay_dir, old_dir}) std::filesystem::remove_all(d);
 }
 
 // --branch: a run started from another run's saved state. With the same settings it is the
@@ -475,8 +480,7 @@ TEST_F(OedometerRun, BranchFromASavedStateContinuesWithTheBranchsSettings) {
   // (with the backoff on: its counters enter the state hash, which the source's did not have)
   const auto other = fresh_dir("branch_newton");
   const nlohmann::json b = testing::run_oedometer(
-      kScene,
-      with(kTiny, {"solver.contact_solver=\"newton\"", "solver.newton_backoff_steps=8"}),
+      kScene, with(kTiny, {"solver.contact_solver=\"newton\"", "solver.newton_backoff_steps=8"}),
       other, false, false, source);
   EXPECT_TRUE(b["completed"].get<bool>());
   EXPECT_NE(b["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
