@@ -164,8 +164,9 @@ def main():
                     f"{r['fallbacks']} / {r['skipped']} | {r['unselected'] - src_unselected} | "
                     f"{r['nu']:.4f}, {r['strain']:.5f} | {r['nu'] - ref['broken_fraction']:+.4f} |\n")
         f.write(f"\nCounts are the branch's own steps (the source's are subtracted). The first "
-                f"branch has the source's settings: its final state hash "
-                f"{rows[0]['hash']} is the uninterrupted run's.\n")
+                f"branch has the source's settings, so it is the uninterrupted run bit for bit "
+                f"(`OedometerRun.BranchFromASavedStateContinuesWithTheBranchsSettings`); final "
+                f"state hashes: {', '.join(str(r['hash']) for r in rows)}.\n")
     print(f"branch_solvers: wrote {figures / 'branch_solvers.png'} and branch_solvers.md")
 
 
