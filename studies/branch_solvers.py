@@ -20,6 +20,7 @@ Usage: /usr/bin/python3 studies/branch_solvers.py --sample runs/.../sample.json
 import argparse
 import concurrent.futures
 import csv
+import json
 import os
 import platform
 import time
@@ -72,6 +73,8 @@ def main():
     ap.add_argument("--until", type=float, default=1.0, help="s of loading")
     ap.add_argument("--runs", default=str(ROOT / "runs" / "studies" / "branch_solvers"))
     ap.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
+    ap.add_argument("--replot", action="store_true",
+                    help="redraw the figure and table from the runs already in --runs")
     args = ap.parse_args()
     if args.exe:
         os.environ["FRACTURE_EXE"] = args.exe
@@ -82,15 +85,24 @@ def main():
     sample = [f'sample.load="{Path(args.sample).resolve()}"']
 
     source = runs / "source"
-    src, src_wall = run(source, sample + until + [f"output.stop_at_step={at}"])
+    if args.replot:
+        with open(source / "summary.json") as f:
+            src = json.load(f)
+    else:
+        src, _ = run(source, sample + until + [f"output.stop_at_step={at}"])
+    src_wall = src["wall_time_s"]
     if src["steps"] != at:
         raise SystemExit(f"branch_solvers: the source stopped at step {src['steps']}, not {at}")
 
     def branch(item):
         i, (label, overrides) = item
         out = runs / f"branch_{i}"
-        summary, wall = run(out, until + overrides, branch=source)
-        return label, overrides, summary, wall, columns(out / "series.csv")
+        if args.replot:
+            with open(out / "summary.json") as f:
+                summary = json.load(f)
+        else:
+            summary, _ = run(out, until + overrides, branch=source)
+        return label, overrides, summary, summary["wall_time_s"], columns(out / "series.csv")
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
         results = list(pool.map(branch, enumerate(BRANCHES)))
@@ -123,15 +135,19 @@ def main():
 
     plt.rcParams.update({"font.size": 9})
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4.3))
-    for r in rows:
-        ax0.scatter(r["per_step"] * 1e3, r["res_median"], s=30)
-        ax0.annotate(r["label"], (r["per_step"] * 1e3, r["res_median"]), fontsize=7,
-                     xytext=(4, 3), textcoords="offset points")
+    markers = "osD^vP"
+    for k, r in enumerate(rows):
+        # Branches that give the same answers lie on one point: numbered, offset to be seen.
+        ax0.scatter(r["per_step"] * 1e3, r["res_median"], s=40, marker=markers[k],
+                    label=f"{k + 1}: {r['label']}")
+        ax0.annotate(str(k + 1), (r["per_step"] * 1e3, r["res_median"]), fontsize=8,
+                     xytext=(0, 6 + 8 * (k % 3)), textcoords="offset points", ha="center")
         t = r["series"]["time"]
         m = t >= t_branch - 1e-12
-        ax1.plot(t[m], r["series"]["broken_fraction"][m], label=r["label"], lw=1.2)
-    ax0.set_xscale("log")
-    ax0.set_yscale("log")
+        ax1.plot(t[m], r["series"]["broken_fraction"][m], label=f"{k + 1}: {r['label']}",
+                 lw=2.4 - 0.3 * k)
+    ax0.legend(fontsize=7, loc="center right")
+    ax0.set_xlim(80, 500)
     ax0.set_xlabel("wall time per step after the branch (ms)")
     ax0.set_ylabel("median natural-map residual of the series rows")
     ax0.set_title(f"from one saved state at t = {t_branch:g} s")
