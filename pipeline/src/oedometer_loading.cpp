@@ -504,7 +504,7 @@ template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view
     if (!in.done()) {
       throw solver::StateError("state: " + std::to_string(in.left()) + " bytes after the end");
     }
-  } catch (const solver::StateError& e) {
+  } catch (const std::runtime_error& e) { // StateError, or a restored series value refused
     throw ConfigError("--resume: " + file.string() + ": " + e.what() +
                       "; resume by replaying the steps instead: fracture run --resume " +
                       context_.out_dir.string() + " --replay");
