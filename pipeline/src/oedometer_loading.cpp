@@ -11,7 +11,6 @@
 #include "scene_common.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -374,37 +373,29 @@ void restore_series(solver::StateReader& in, output::CsvSeries& series) {
   }
 }
 
-// FNV-1a 64 over every value of the sample (geometry, the deposit's damage and fractures): a
+// checksum() of every value of the sample (geometry, the deposit's damage and fractures): a
 // sample.json edited after the checkpoint is refused on restore.
 std::uint64_t sample_fingerprint(const PreparedSample& sample) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  const auto mix = [&h](double x) {
-    const auto bits = std::bit_cast<std::uint64_t>(x);
-    for (int i = 0; i < 8; ++i) {
-      h ^= (bits >> (8 * i)) & 0xffu;
-      h *= 0x100000001b3ULL;
-    }
-  };
-  for (double x : {sample.box_width, sample.thickness, sample.settled_height,
-                   static_cast<double>(sample.grains), sample.deposit_time,
-                   static_cast<double>(sample.deposit_steps)}) {
-    mix(x);
+  solver::StateWriter w;
+  for (double x :
+       {sample.box_width, sample.thickness, sample.settled_height, sample.deposit_time}) {
+    w.f64(x);
   }
+  w.i64(sample.grains);
+  w.i64(sample.deposit_steps);
   for (const PreparedSample::Particle& p : sample.particles) {
-    mix(p.grain);
-    for (const solver::Vec2& v : p.vertices) {
-      mix(v.x);
-      mix(v.y);
-    }
+    w.i64(p.grain);
+    for (const solver::Vec2& v : p.vertices) w.vec2(v);
   }
   for (const PreparedSample::Interface& f : sample.interfaces) {
-    for (double x :
-         {static_cast<double>(f.a), static_cast<double>(f.b), f.start.x, f.start.y, f.end.x,
-          f.end.y, f.normal.x, f.normal.y, f.length, f.damage, f.broken ? 1.0 : 0.0}) {
-      mix(x);
-    }
+    w.u64(f.a);
+    w.u64(f.b);
+    for (const solver::Vec2& v : {f.start, f.end, f.normal}) w.vec2(v);
+    w.f64(f.length);
+    w.f64(f.damage);
+    w.boolean(f.broken);
   }
-  return h;
+  return checksum(w.bytes());
 }
 
 } // namespace

@@ -757,11 +757,16 @@ std::uint64_t FragmentWorld::state_hash() const {
   return hash.value();
 }
 
+std::vector<double> FragmentWorld::particle_masses() const {
+  std::vector<double> masses;
+  masses.reserve(particles_.size());
+  for (const Particle& p : particles_) masses.push_back(p.mass);
+  return masses;
+}
+
 void FragmentWorld::save_state(StateWriter& out) const {
   out.tag("fragment world 1");
-  std::vector<double> masses;
-  for (const Particle& p : particles_) masses.push_back(p.mass);
-  detail::save_definition(out, kind_, polygon_, masses, interfaces_, options_.world);
+  detail::save_definition(out, kind_, polygon_, particle_masses(), interfaces_, options_.world);
   detail::save_interfaces(out, interfaces_);
   out.tag("particles");
   for (std::uint32_t b = 0; b < body_count(); ++b) {
@@ -822,9 +827,7 @@ void FragmentWorld::restore_state(StateReader& in) {
   const std::size_t n = body_count();
   const std::size_t ni = interfaces_.size();
   in.tag("fragment world 1");
-  std::vector<double> masses;
-  for (const Particle& p : particles_) masses.push_back(p.mass);
-  detail::restore_definition(in, kind_, polygon_, masses, interfaces_, options_.world);
+  detail::restore_definition(in, kind_, polygon_, particle_masses(), interfaces_, options_.world);
   detail::restore_interfaces(in, interfaces_);
   in.tag("particles");
   for (std::uint32_t b = 0; b < n; ++b) {

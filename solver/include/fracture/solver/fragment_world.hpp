@@ -252,6 +252,7 @@ private:
   local_force_solver(const Fragment& f, const std::vector<std::uint32_t>& glue,
                      const std::vector<std::uint32_t>& extra) const;
   ParticleState particle_state() const;
+  std::vector<double> particle_masses() const; ///< kg, per particle (the state's definition)
   void free_velocity_stage();
   void integrate_stage();
   void interface_force_stage(FragmentStepReport& report);
