@@ -11,6 +11,7 @@ add_library(fracture_pipeline
   src/oedometer_loading.cpp
   src/oedometer_frames.cpp
   src/oedometer_checkpoint.cpp
+  src/build_identity.cpp
   src/oedometer_sample.cpp
   src/run_command.cpp
   src/mesh_command.cpp

@@ -1,5 +1,7 @@
 #include "oedometer_checkpoint.hpp"
 
+#include "build_identity.hpp"
+
 #include "fracture/mesher/input_file.hpp"
 #include "fracture/output/atomic_file.hpp"
 #include "fracture/output/json_file.hpp"
@@ -29,6 +31,7 @@ void write_checkpoint(const std::filesystem::path& dir, Checkpoint c, std::strin
   j["steps"] = c.steps;
   j["state_hash"] = std::to_string(c.state_hash);
   j["frame_times"] = c.frame_times;
+  j["build"] = build_identity();
   if (!state.empty()) {
     output::write_file_atomically(dir / "state.bin", state);
     j["state_file"] = "state.bin";
@@ -89,6 +92,7 @@ OedometerCheckpoint read_oedometer_checkpoint(const std::filesystem::path& dir) 
     steps = output::json_integer(j.at("steps"), "steps", INT64_MIN, INT64_MAX);
     c.state_hash = std::stoull(j.at("state_hash").get<std::string>());
     c.frame_times = j.at("frame_times").get<std::vector<double>>();
+    if (j.contains("build")) c.build = j.at("build").get<std::string>();
     if (j.contains("state_file")) {
       // A plain name in the run directory, nothing that points elsewhere.
       c.state_file = j.at("state_file").get<std::string>();

@@ -6,6 +6,7 @@
 
 #include "fracture/output/atomic_file.hpp"
 
+#include "build_identity.hpp"
 #include "oedometer_box.hpp"
 #include "oedometer_frames.hpp"
 #include "scene_common.hpp"
@@ -14,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <iostream>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -211,6 +213,7 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
       context_.branch_from.empty() ? dir : context_.branch_from;
   if (restored_) {
     restore_state(read_checkpoint_state(state_dir, *resume_from_));
+    check_state_build(state_dir);
     // A branch may change what the hash covers (the newton backoff's counters enter it only
     // when the backoff is on), so only a resume compares it; state.bin's checksum and its
     // definition and sample fingerprints have tied it to checkpoint.json and the scene.
@@ -339,6 +342,27 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
   out.stopped = stopped;
   out.summary = summary(steps, stopped, loop_time, replay_time, seconds_since(t_out));
   return out;
+}
+
+template <SceneWorld W>
+void OedometerLoading<W>::check_state_build(const std::filesystem::path& state_dir) {
+  const std::string& here = build_identity();
+  const std::string& there = resume_from_->build;
+  if (there == here && here != "unknown") return;
+  const bool branch = !context_.branch_from.empty();
+  const std::string written =
+      there.empty() ? "names no build (written before checkpoints recorded one)"
+                    : "was written by another build (" + there + "; this one is " + here + ")";
+  std::string w = std::string(branch ? "--branch: " : "--resume: ") +
+                  (state_dir / "checkpoint.json").string() + " " + written +
+                  ": the run continues from its saved state, and its steps from step " +
+                  std::to_string(resume_from_->steps) + " on are this build's";
+  if (!branch) {
+    w += "; to check the whole run against this build, replay it: fracture run --resume " +
+         context_.out_dir.string() + " --replay";
+  }
+  std::cerr << "fracture: warning: " << w << '\n';
+  warnings_.push_back(std::move(w));
 }
 
 template <SceneWorld W> void OedometerLoading<W>::write_checkpoint_files(std::int64_t steps) {
@@ -608,6 +632,8 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
       context_.branch_from.empty()
           ? nlohmann::json(nullptr)
           : nlohmann::json{{"dir", context_.branch_from.string()}, {"step", resume_from_->steps}};
+  j["build"] = {{"identity", build_identity()}, {"description", build_description()}};
+  j["warnings"] = warnings_;
   j["interfaces_initial"] = initial_intact_;
   j["interfaces_broken_in_deposit"] = sample_.interfaces.size() - initial_intact_;
   j["first_fracture_time"] = first_fracture_.json();

@@ -84,6 +84,11 @@ private:
   const StopSignal& stop_;
   std::optional<Checkpoint> resume_from_;
   bool restored_ = false; ///< resumed from state.bin (not by replay)
+  /// Printed to stderr ("fracture: warning: ...") when they arise, and in summary.json.
+  std::vector<std::string> warnings_;
+  /// A warning when the saved state was written by another build than this one (or by one
+  /// that recorded none): the run goes on, its later steps are this build's.
+  void check_state_build(const std::filesystem::path& state_dir);
 
   W world_;
   GluedBodies glued_;

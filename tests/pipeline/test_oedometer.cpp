@@ -434,22 +434,43 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
   EXPECT_FALSE(std::filesystem::exists(dir / "vtk/particles_000003.vtp"));
 
   EXPECT_TRUE(std::filesystem::exists(dir / "state.bin"));
-  // The same stop resumed twice: from the saved state (the default) and by replaying the steps.
-  // And a third time from a checkpoint.json that names no state (one written before state.bin
-  // existed): replayed without being asked.
-  const auto replay_dir = fresh_dir("resume_replay"), old_dir = fresh_dir("resume_old");
-  std::filesystem::copy(dir, replay_dir, std::filesystem::copy_options::recursive);
-  std::filesystem::copy(dir, old_dir, std::filesystem::copy_options::recursive);
+  // The checkpoint names the build that wrote it, the one the summary names.
+  const std::string build = read_json(dir / "checkpoint.json")["build"].get<std::string>();
+  EXPECT_TRUE(build.starts_with("exe-fnv1a-")) << build;
+  EXPECT_EQ(stopped["build"]["identity"], build);
+  // The same stop resumed four times: from the saved state (the default), by replaying the
+  // steps, from a checkpoint.json that names no state (one written before state.bin existed:
+  // replayed without being asked), and from a state that another build wrote (continued, with a
+  // warning that names both builds and the replay that would check the run); and a fifth time
+  // from a state whose checkpoint names no build (written before builds were recorded).
+  const auto replay_dir = fresh_dir("resume_replay"), old_dir = fresh_dir("resume_old"),
+             other_dir = fresh_dir("resume_other_build"), unnamed_dir = fresh_dir("resume_unnamed");
+  for (const auto& d : {replay_dir, old_dir, other_dir, unnamed_dir}) {
+    std::filesystem::copy(dir, d, std::filesystem::copy_options::recursive);
+  }
   nlohmann::json old_checkpoint = read_json(old_dir / "checkpoint.json");
   for (const char* key : {"state_file", "state_size", "state_checksum"}) old_checkpoint.erase(key);
   std::ofstream(old_dir / "checkpoint.json") << old_checkpoint.dump(1);
-  for (const int way : {0, 1, 2}) {
-    SCOPED_TRACE(way == 0 ? "from the state" : way == 1 ? "by replay" : "old checkpoint");
-    const auto& d = way == 0 ? dir : way == 1 ? replay_dir : old_dir;
+  nlohmann::json other_checkpoint = read_json(other_dir / "checkpoint.json");
+  other_checkpoint["build"] = "exe-fnv1a-0123456789abcdef";
+  std::ofstream(other_dir / "checkpoint.json") << other_checkpoint.dump(1);
+  other_checkpoint.erase("build");
+  std::ofstream(unnamed_dir / "checkpoint.json") << other_checkpoint.dump(1);
+  for (const int way : {0, 1, 2, 3, 4}) {
+    SCOPED_TRACE(way == 0   ? "from the state"
+                 : way == 1 ? "by replay"
+                 : way == 2 ? "old checkpoint"
+                 : way == 3 ? "another build's state"
+                            : "a state of an unnamed build");
+    const auto& d = way == 0   ? dir
+                    : way == 1 ? replay_dir
+                    : way == 2 ? old_dir
+                    : way == 3 ? other_dir
+                               : unnamed_dir;
     const nlohmann::json resumed = run(stop, d, /*resume=*/true, /*replay=*/way == 1);
     EXPECT_TRUE(resumed["completed"].get<bool>());
     EXPECT_EQ(resumed["resumed_from_step"].get<int>(), 437);
-    EXPECT_EQ(resumed["resumed_by"], way == 0 ? "state" : "replay");
+    EXPECT_EQ(resumed["resumed_by"], way == 1 || way == 2 ? "replay" : "state");
     EXPECT_EQ(resumed["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
     EXPECT_EQ(resumed["final"]["broken_fraction"], (*summary_)["final"]["broken_fraction"]);
     EXPECT_EQ(resumed["first_fracture_time"], (*summary_)["first_fracture_time"]);
@@ -457,8 +478,27 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
     EXPECT_EQ(read_text(d / "series.csv"), read_text(*dir_ / "series.csv"));
     EXPECT_EQ(read_text(d / "fractures.csv"), read_text(*dir_ / "fractures.csv"));
     EXPECT_EQ(resumed["vtk_frames"], (*summary_)["vtk_frames"]);
+    const auto& warnings = resumed["warnings"];
+    if (way < 3) {
+      EXPECT_TRUE(warnings.empty()) << warnings.dump();
+      continue;
+    }
+    ASSERT_EQ(warnings.size(), 1u) << warnings.dump();
+    const std::string w = warnings[0].get<std::string>();
+    if (way == 4) {
+      EXPECT_NE(w.find("names no build"), std::string::npos) << w;
+      continue;
+    }
+    for (const std::string& part :
+         {std::string("another build"), std::string("exe-fnv1a-0123456789abcdef"), build,
+          std::string("from step 437"),
+          "fracture run --resume " + other_dir.string() + " --replay"}) {
+      EXPECT_NE(w.find(part), std::string::npos) << part << " not in: " << w;
+    }
   }
-  for (const auto& d : {dir, replay_dir, old_dir}) std::filesystem::remove_all(d);
+  for (const auto& d : {dir, replay_dir, old_dir, other_dir, unnamed_dir}) {
+    std::filesystem::remove_all(d);
+  }
 }
 
 // --branch: a run started from another run's saved state. With the same settings it is the

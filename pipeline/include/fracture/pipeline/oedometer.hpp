@@ -72,6 +72,9 @@ struct OedometerCheckpoint {
   /// and FNV-1a 64 checksum, checked before it is read.
   std::string state_file;
   std::uint64_t state_size = 0, state_checksum = 0;
+  /// The build that wrote it (pipeline/src/build_identity.hpp); empty in checkpoints written
+  /// before the field existed.
+  std::string build;
 };
 
 /// Reads DIR/checkpoint.json; throws ConfigError naming the file when missing or malformed.
