@@ -12,8 +12,10 @@
 // Exported problems: FCLib files with /fracture_rows (pipeline/contact_problem_file.hpp) named
 // by FRACTURE_CONTACT_PROBLEMS (a folder: every *.hdf5 in it, in name order; or files
 // separated by ':') become BM_FileNlgs (to 1e-4 Quad, cap 3000, from the step's warm start) and
-// BM_FileNewton (1e-8, no fallback) cases and BM_FileNlgsVariant/<file>/<variant> (NLGS stopped
-// on the natural-map residual 1e-7, cap 3000: plain, skip open rows, NNCG), labelled with the
+// BM_FileNewton (1e-8, no fallback) cases, BM_FileNlgsVariant/<file>/<variant> (NLGS stopped
+// on the natural-map residual 1e-7, cap 3000: plain, skip open rows, NNCG) and
+// BM_FileFloor/<file>/<operation> (the cost of one sweep, one residual, one Newton iteration, and
+// NLGS to 1e-6: what the 1/20 budget is measured against), labelled with the
 // file name; without the variable,
 // or with no file in it, there are no such cases (nothing fails). Quote ratios from one run: the
 // machine is shared. Run by hand, never by ctest:
@@ -238,6 +240,45 @@ void file_newton(benchmark::State& state, const fracture::pipeline::RowProblem& 
   state.counters["fell_back"] = rep.fell_back;
 }
 
+// What any solver must beat on a warm-started problem, as costs of single operations: one NLGS
+// sweep (with its check), one evaluation of the natural-map residual (the stopping test every
+// method needs at least once), one Newton iteration (pattern analysis, one numeric
+// factorisation, the line search: the least a Newton-type method spends), and NLGS to the
+// natural-map residual 1e-6 checked after every sweep (the reference time, whose 1/20
+// is the budget for reaching 1e-8). range: 0 sweep, 1 residual, 2 Newton iteration, 3 NLGS to 1e-6.
+const char* kFloors[] = {"one_sweep", "one_residual", "one_newton_iteration", "nlgs_to_1e-6"};
+void file_floor(benchmark::State& state, const fracture::pipeline::RowProblem& p, int what) {
+  count_rows(state, p);
+  fracture::pipeline::RowProblem q;
+  if (what == 1) {
+    for (auto _ : state) {
+      ContactResidual r = contact_residual(p.rows, p.v);
+      benchmark::DoNotOptimize(r);
+    }
+    state.counters["residual"] = contact_residual(p.rows, p.v).relative;
+    return;
+  }
+  if (what == 2) {
+    NewtonContactOptions o;
+    o.tolerance = 1e-8;
+    o.max_iterations = 1;
+    o.fall_back_to_nlgs = false;
+    const NewtonContactReport rep = timed_newton(state, p, o, q);
+    state.counters["residual"] = rep.residual;
+    state.counters["factorizations"] = rep.factorizations;
+    return;
+  }
+  NlgsOptions o;
+  o.norm = ConvergenceNorm::residual;
+  o.check_every = 1;
+  o.max_iterations = what == 0 ? 1 : 3000;
+  o.tolerance = what == 0 ? 1e-300 : 1e-6;
+  const NlgsReport rep = timed_nlgs(state, p, o, q);
+  state.counters["residual"] = contact_residual(q.rows, q.v).relative;
+  state.counters["iterations"] = rep.iterations;
+  state.counters["converged"] = rep.converged;
+}
+
 void register_files() {
   // Kept alive for the whole run: the benchmarks hold references.
   static std::vector<fracture::pipeline::RowProblem> problems;
@@ -267,6 +308,12 @@ void register_files() {
                                  [&p](benchmark::State& s) { file_newton(s, p); })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
+    for (int what = 0; what < 4; ++what) {
+      benchmark::RegisterBenchmark(("BM_FileFloor/" + name + "/" + kFloors[what]).c_str(),
+                                   [&p, what](benchmark::State& s) { file_floor(s, p, what); })
+          ->Unit(benchmark::kMicrosecond)
+          ->UseRealTime();
+    }
   }
 }
 
