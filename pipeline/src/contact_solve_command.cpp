@@ -48,6 +48,8 @@ struct ContactSolveOptions {
   double initial_compliance = solver::NewtonContactOptions{}.initial_compliance;
   double compliance = solver::NewtonContactOptions{}.compliance;
   int diverge_iterations = solver::NewtonContactOptions{}.diverge_iterations;
+  int selection_iterations = solver::NewtonContactOptions{}.selection_iterations;
+  double selection_threshold = solver::NewtonContactOptions{}.selection_threshold;
   bool freeze_joints = false;
   bool json = false;
 };
@@ -165,6 +167,8 @@ nlohmann::json run_newton(RowProblem& p, const ContactSolveOptions& o) {
   newton.initial_compliance = o.initial_compliance;
   newton.compliance = o.compliance;
   newton.diverge_iterations = o.diverge_iterations;
+  newton.selection_iterations = o.selection_iterations;
+  newton.selection_threshold = o.selection_threshold;
   newton.fallback.relaxation = o.relaxation;
   newton.fallback.order = order_of(o.order);
   newton.record_history = true;
@@ -219,6 +223,8 @@ void run_contact_solve(const ContactSolveOptions& o) {
                   {"initial_compliance", o.initial_compliance},
                   {"compliance", o.compliance},
                   {"diverge_iterations", o.diverge_iterations},
+                  {"selection_iterations", o.selection_iterations},
+                  {"selection_threshold", o.selection_threshold},
                   {"freeze_joints", o.freeze_joints}};
   std::size_t bodies = 0;
   for (const solver::InverseMass& m : p.inv) bodies += m.mass != 0.0 || m.inertia != 0.0 ? 1 : 0;
@@ -271,6 +277,13 @@ void add_contact_solve_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--diverge-iterations", options->diverge_iterations,
                   "Newton: give up above the start's residual after this many iterations (0: off)")
+      ->capture_default_str();
+  cmd->add_option("--selection-iterations", options->selection_iterations,
+                  "Newton: cap on the least-energy selection's dual Newton iterations")
+      ->capture_default_str();
+  cmd->add_option("--selection-threshold", options->selection_threshold,
+                  "Newton: threshold that classifies rows open / sticking / sliding at the solved "
+                  "velocities, relative to the impulse scale [1]")
       ->capture_default_str();
   cmd->add_flag("--freeze-joints", options->freeze_joints,
                 "Freeze the interface rows at the stored solution (the /fclib_local problem)");

@@ -202,8 +202,12 @@ public:
   }
   // The newton backoff state, mixed only when the backoff is on (hashes of runs without it
   // are those of before it existed).
+  // The counters exist only for a newton run with the backoff on (an NLGS run's hash does not
+  // depend on the backoff setting it never uses).
   void mix_backoff(const NewtonBackoff& b, const WorldOptions& options) {
-    if (options.newton_backoff_steps == 0) return;
+    if (options.newton_backoff_steps == 0 || options.contact_solver != ContactSolverKind::newton) {
+      return;
+    }
     mix(static_cast<std::uint64_t>(b.failures_in_a_row));
     mix(static_cast<std::uint64_t>(b.skip_left));
   }

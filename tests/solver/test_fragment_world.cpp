@@ -938,6 +938,10 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
 // walls; the bricks and defer + rigid, which never met the slack, kept their values. Re-pinned
 // 2026-12-17 (defer + joint only): the selection's damped retry after a line search that found
 // no descent (Levenberg-Marquardt) replaced an undamped step on that wall.
+// Re-pinned 2026-12-17 (session 10): the newton backoff is on by default (64 steps), so the hash
+// covers its counters (defer + rigid, which never falls back, changed by that alone) and the
+// steps after a failed attempt go to NLGS; with newton_backoff_steps = 0 the values pinned
+// before come back.
 TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   const ContactSolverKind n = ContactSolverKind::newton;
   const std::uint64_t bricks = dropped_bricks_hash(n);
@@ -948,10 +952,10 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   EXPECT_EQ(bricks, dropped_bricks_hash(n)) << "not deterministic";
   EXPECT_NE(bricks, dropped_bricks_hash()) << "the solver choice must show in the hash";
   RecordProperty("dropped_bricks_newton", std::to_string(bricks));
-  EXPECT_EQ(bricks, 14632771907796232238u) << "reference hash: " << bricks;
-  EXPECT_EQ(defer_joint, 18302784444172480095u) << "reference hash: " << defer_joint;
-  EXPECT_EQ(resolve_joint, 5662285579610736435u) << "reference hash: " << resolve_joint;
-  EXPECT_EQ(defer_rigid, 13530237728820127995u) << "reference hash: " << defer_rigid;
+  EXPECT_EQ(bricks, 1120085009976422618u) << "reference hash: " << bricks;
+  EXPECT_EQ(defer_joint, 17530725688063272670u) << "reference hash: " << defer_joint;
+  EXPECT_EQ(resolve_joint, 708468179238837270u) << "reference hash: " << resolve_joint;
+  EXPECT_EQ(defer_rigid, 8374037725207211963u) << "reference hash: " << defer_rigid;
 }
 
 // --- Event jump (event_jump.hpp) --------------------------------------------------------------

@@ -388,12 +388,15 @@ TEST(Nscd, FinalStateHashIsBitIdenticalRunAfterRun) {
 // the selection slack (a selected answer kept up to 2 x tolerance) changed it. Re-pinned
 // 2026-12-17: the selection no longer takes a step its line search could not make descend (it
 // damps the Hessian instead, Levenberg-Marquardt), so selections that took such a step change.
+// Re-pinned 2026-12-17 (session 10): the newton backoff is on by default (64 steps): the hash
+// covers its counters, and the steps after a failed attempt go to NLGS (5408607316531733453
+// with newton_backoff_steps = 0, as before).
 TEST(Nscd, FinalStateHashWithNewtonIsBitIdenticalAndFixed) {
   const std::uint64_t a = pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton);
   EXPECT_EQ(a, pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton));
   EXPECT_NE(a, pile_hash(RowOrder::fixed));
   RecordProperty("hash", std::to_string(a));
-  EXPECT_EQ(a, 5408607316531733453u) << "reference hash: " << a;
+  EXPECT_EQ(a, 15174977664861594974u) << "reference hash: " << a;
 }
 
 // The partitioned order is one fixed Gauss–Seidel order whatever the number of threads: the

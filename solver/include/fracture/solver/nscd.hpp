@@ -122,8 +122,11 @@ struct WorldOptions {
   /// After k failed attempts in a row the next min(2^(k-1), newton_backoff_steps) solves go
   /// straight to NLGS (reported as ContactSolveReport::newton_skipped); a converged attempt
   /// resets k. Where Newton fails on most steps (after a collapse) each failed attempt costs
-  /// several NLGS solves (docs/solver.md, "Newton backoff").
-  int newton_backoff_steps = 0;
+  /// several NLGS solves (docs/solver.md, "Newton backoff"). 64 by default: without it newton
+  /// cost 2.1 times NLGS per step after the paper sample's collapse (0 of 1000 attempts
+  /// converged), with it the same as NLGS; on a 20 s run of that sample 8.8 times less wall
+  /// time. What it costs: a skipped step takes NLGS's (order-dependent) impulses.
+  int newton_backoff_steps = 64;
   law::DamageUpdate damage_update = law::DamageUpdate::exact; ///< scheme for d over a step
   BroadPhaseOptions broad_phase;                              ///< tree scaling (broad_phase.hpp)
 };
