@@ -93,7 +93,8 @@ NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVe
   contact.factorizations = r.factorizations;
   contact.selected = r.selected;
   contact.residual = r.residual;
-  contact.failed_attempt_seconds = r.attempt_seconds;
+  // Only a failed attempt's time: a converged attempt (its selection included) is the answer.
+  contact.failed_attempt_seconds = r.fell_back ? r.attempt_seconds : 0.0;
   if (options.newton_backoff_steps > 0) backoff.record(r.fell_back, options.newton_backoff_steps);
   if (r.fell_back) return r.nlgs;
   out.iterations = r.iterations;

@@ -490,6 +490,8 @@ TEST(NewtonBackoff, WhereNewtonConvergesNothingIsSkipped) {
     const StepReport r = world.step();
     EXPECT_FALSE(r.contact.newton_skipped) << s;
     EXPECT_FALSE(r.contact.fell_back) << s << ": " << r.contact.failure;
+    // No failed attempt, so no failed attempt's time (it once counted the converged ones too).
+    EXPECT_EQ(r.contact.failed_attempt_seconds, 0.0) << s;
   }
 }
 
