@@ -161,6 +161,14 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
       "solver.newton_max_iterations", options.world.newton.max_iterations, 1, 1000000));
   options.world.newton.stall_iterations = static_cast<int>(config.integer_in_or(
       "solver.newton_stall_iterations", options.world.newton.stall_iterations, 1, 1000000));
+  // The least-energy selection: its classification threshold follows stage 1's residual by
+  // this factor (0: the fixed threshold alone), and its dual multipliers carry over from one
+  // step to the next (docs/solver.md, "The selection in the hold").
+  options.world.newton.selection_threshold_factor =
+      config.number_in_or("solver.newton_selection_threshold_factor",
+                          options.world.newton.selection_threshold_factor, 0.0, 1e6, "1");
+  options.world.newton.selection_warm_start = config.boolean_or(
+      "solver.newton_selection_warm_start", options.world.newton.selection_warm_start);
   // Backoff after failed attempts: up to this many solves go straight to NLGS (0: off).
   options.world.newton_backoff_steps = static_cast<int>(config.integer_in_or(
       "solver.newton_backoff_steps", options.world.newton_backoff_steps, 0, 1000000));
@@ -232,6 +240,8 @@ nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
       {"solver.newton_diverge_iterations", o.world.newton.diverge_iterations},
       {"solver.newton_max_iterations", o.world.newton.max_iterations},
       {"solver.newton_stall_iterations", o.world.newton.stall_iterations},
+      {"solver.newton_selection_threshold_factor", o.world.newton.selection_threshold_factor},
+      {"solver.newton_selection_warm_start", o.world.newton.selection_warm_start},
       {"solver.newton_backoff_steps", o.world.newton_backoff_steps}};
 }
 

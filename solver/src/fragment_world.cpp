@@ -462,7 +462,7 @@ FragmentStepReport FragmentWorld::step() {
 
     // Stage 6 — iterate: the contact solver (NLGS, or Newton) on fragment bodies.
     report.solve = detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, o,
-                                                 newton_backoff_, report.contact);
+                                                 newton_backoff_, selection_start_, report.contact);
     lap(clock, prof[Stage::iterate]);
 
     // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.
@@ -765,7 +765,7 @@ std::vector<double> FragmentWorld::particle_masses() const {
 }
 
 void FragmentWorld::save_state(StateWriter& out) const {
-  out.tag("fragment world 1");
+  out.tag("fragment world 2"); // 2: the clock holds the selection multipliers
   detail::save_definition(out, kind_, polygon_, particle_masses(), interfaces_, options_.world);
   detail::save_interfaces(out, interfaces_);
   out.tag("particles");
@@ -820,13 +820,13 @@ void FragmentWorld::save_state(StateWriter& out) const {
   }
   out.u64(factorizations_);
   problem_.save_warm_start(out);
-  detail::save_clock(out, newton_backoff_, total_profile_, time_, step_);
+  detail::save_clock(out, newton_backoff_, selection_start_, total_profile_, time_, step_);
 }
 
 void FragmentWorld::restore_state(StateReader& in) {
   const std::size_t n = body_count();
   const std::size_t ni = interfaces_.size();
-  in.tag("fragment world 1");
+  in.tag("fragment world 2");
   detail::restore_definition(in, kind_, polygon_, particle_masses(), interfaces_, options_.world);
   detail::restore_interfaces(in, interfaces_);
   in.tag("particles");
@@ -926,7 +926,7 @@ void FragmentWorld::restore_state(StateReader& in) {
   }
   factorizations_ = in.u64();
   problem_.restore_warm_start(in);
-  detail::restore_clock(in, newton_backoff_, total_profile_, time_, step_);
+  detail::restore_clock(in, newton_backoff_, selection_start_, total_profile_, time_, step_);
   // The force systems, from the configuration each fragment was formed in (make_force_solver's
   // input then), and the cracked systems from the fragment's own frame (local_force_solver's):
   // the same bits as the systems the saved world held.

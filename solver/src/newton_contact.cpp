@@ -45,6 +45,9 @@ void validate(const NewtonContactOptions& o) {
     fail("refinement_steps", o.refinement_steps, "in [0, 10]");
   }
   if (o.nlgs_presweeps < 0) fail("nlgs_presweeps", o.nlgs_presweeps, ">= 0");
+  if (!(o.selection_threshold_factor >= 0.0) || !std::isfinite(o.selection_threshold_factor)) {
+    fail("selection_threshold_factor", o.selection_threshold_factor, ">= 0 and finite");
+  }
   if (!(o.selection_threshold > 0.0 && o.selection_threshold < 1.0)) {
     fail("selection_threshold", o.selection_threshold, "in (0, 1)");
   }
@@ -337,7 +340,12 @@ public:
     const int n = p_.mobile;
     // 1. Admissible sets from v*, thresholds in impulse units (rho U against the scale).
     const ContactResidual res0 = contact_residual(rows_, v_);
-    const double tau = o_.selection_threshold * res0.scale / std::sqrt(static_cast<double>(m));
+    const double relative =
+        o_.selection_threshold_factor > 0.0
+            ? std::min(o_.selection_threshold,
+                       std::max(o_.selection_threshold_factor * res0.relative, 1e-12))
+            : o_.selection_threshold;
+    const double tau = relative * res0.scale / std::sqrt(static_cast<double>(m));
     kind_.assign(m, Admissible::zero);
     dir_.assign(m, Vec2{});
     std::vector<Vec2> fixed(m, Vec2{});
@@ -379,6 +387,13 @@ public:
     const double f_norm = std::max(f.norm(), 1e-300);
     // 3. Newton on psi from lambda = 0.
     Eigen::VectorXd lambda = Eigen::VectorXd::Zero(n);
+    std::vector<double>* carried = o_.selection_multipliers;
+    if (carried && carried->size() == p_.v_free.size()) {
+      for (std::size_t b = 0; b < p_.v_free.size(); ++b) {
+        const int d = p_.dof_of[b];
+        if (d >= 0) lambda[d] = (*carried)[b];
+      }
+    }
     std::vector<Vec2> r(m), x(m);
     auto evaluate = [&](const Eigen::VectorXd& l, Eigen::VectorXd* grad) {
       double psi = -f.dot(l);
@@ -412,9 +427,13 @@ public:
     double psi = evaluate(lambda, &grad);
     double damping = 0.0; // relative to the Hessian's largest diagonal entry
     bool done = false;
+    // From carried multipliers at least one Newton step is taken: the previous step's answer
+    // may already pass the test on |H r - f| while a step still moves r by more (measured: the
+    // event-jump test's stepped hold drifted by 5e-10 m of strain from its jumped twin).
+    const bool carried_start = carried && carried->size() == p_.v_free.size();
     for (int it = 1; it <= o_.selection_iterations; ++it) {
       report.selection_iterations = it;
-      if (grad.norm() <= o_.selection_tolerance * f_norm) {
+      if (!(carried_start && it == 1) && grad.norm() <= o_.selection_tolerance * f_norm) {
         done = true;
         break;
       }
@@ -424,12 +443,24 @@ public:
       if (!step.allFinite()) return "selection: non-finite Newton step";
       double t = 1.0;
       const double slope = grad.dot(step);
+      // Armijo on psi; and, from carried multipliers (near the optimum, where psi's change is
+      // lost in its round-off: without this the box on three tiles refused 9 of 200
+      // selections, "no descent direction"), a step that lowers |grad| instead.
+      const auto accepted = [&](double trial_psi) {
+        if (trial_psi <= psi + 1e-4 * t * slope) return true;
+        if (!carried_start) return false;
+        if (std::abs(trial_psi - psi) > 1e-12 * std::max(1.0, std::abs(psi))) return false;
+        evaluate(lambda + t * step, &trial_grad);
+        return trial_grad.norm() < grad.norm();
+      };
       double trial = evaluate(lambda + step, nullptr);
-      while (trial > psi + 1e-4 * t * slope && t > o_.min_step) {
+      bool ok = accepted(trial);
+      while (!ok && t > o_.min_step) {
         t *= 0.5;
         trial = evaluate(lambda + t * step, nullptr);
+        ok = accepted(trial);
       }
-      if (o_.selection_damping && !(trial <= psi + 1e-4 * t * slope)) {
+      if (o_.selection_damping && !ok) {
         // No decrease even at the shortest step: the generalised Hessian is (nearly) singular
         // along the step (dofs whose rows all project to zero). Do not take it; damp the
         // Hessian (Levenberg-Marquardt) and solve again from the same multipliers.
@@ -441,6 +472,13 @@ public:
       lambda += t * step;
       psi = evaluate(lambda, &grad);
       if (t == 1.0 && damping > 0.0) damping = damping > 1e-8 ? 0.01 * damping : 0.0;
+    }
+    if (carried && lambda.allFinite()) {
+      carried->assign(p_.v_free.size(), 0.0);
+      for (std::size_t b = 0; b < p_.v_free.size(); ++b) {
+        const int d = p_.dof_of[b];
+        if (d >= 0) (*carried)[b] = lambda[d];
+      }
     }
     if (!done && grad.norm() > o_.selection_tolerance * f_norm) {
       return "selection: dual Newton did not converge (|H r - f| / |f| = " +

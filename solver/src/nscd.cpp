@@ -191,7 +191,7 @@ StepReport World::step() {
   // Stage 6 — iterate: the contact solver (NLGS, or Newton) on the Signorini–Coulomb and
   // bilateral rows.
   report.solve = detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, options_,
-                                               newton_backoff_, report.contact);
+                                               newton_backoff_, selection_start_, report.contact);
   lap(clock, prof[Stage::iterate]);
 
   // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on non-finite state.
@@ -323,7 +323,7 @@ std::uint64_t World::state_hash() const {
 }
 
 void World::save_state(StateWriter& out) const {
-  out.tag("world 1");
+  out.tag("world 2"); // 2: the clock holds the selection multipliers
   detail::save_definition(out, kind_, polygon_, mass_, interfaces_, options_);
   detail::save_interfaces(out, interfaces_);
   out.tag("bodies' state");
@@ -339,12 +339,12 @@ void World::save_state(StateWriter& out) const {
   detail::save_velocities(out, velocity_);
   detail::save_indices(out, broken_);
   problem_.save_warm_start(out);
-  detail::save_clock(out, newton_backoff_, total_profile_, time_, step_);
+  detail::save_clock(out, newton_backoff_, selection_start_, total_profile_, time_, step_);
 }
 
 void World::restore_state(StateReader& in) {
   const std::size_t n = body_count();
-  in.tag("world 1");
+  in.tag("world 2");
   detail::restore_definition(in, kind_, polygon_, mass_, interfaces_, options_);
   detail::restore_interfaces(in, interfaces_);
   in.tag("bodies' state");
@@ -360,7 +360,7 @@ void World::restore_state(StateReader& in) {
   velocity_ = detail::restore_velocities(in, n);
   broken_ = detail::restore_indices(in, interfaces_.size(), "broken interface");
   problem_.restore_warm_start(in);
-  detail::restore_clock(in, newton_backoff_, total_profile_, time_, step_);
+  detail::restore_clock(in, newton_backoff_, selection_start_, total_profile_, time_, step_);
 }
 
 } // namespace fracture::solver

@@ -72,7 +72,8 @@ void check_imposed_velocity(std::uint32_t body, bool velocity_driven, Vec2 v, do
 
 NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
                                  std::span<const InverseMass> inv, const WorldOptions& options,
-                                 NewtonBackoff& backoff, ContactSolveReport& contact) {
+                                 NewtonBackoff& backoff, std::vector<double>& selection_start,
+                                 ContactSolveReport& contact) {
   contact = {};
   contact.solver = options.contact_solver;
   NlgsReport out;
@@ -86,6 +87,11 @@ NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVe
   }
   NewtonContactOptions newton = options.newton;
   newton.fallback = options.nlgs;
+  if (newton.selection_warm_start) {
+    newton.selection_multipliers = &selection_start;
+  } else {
+    selection_start.clear();
+  }
   const NewtonContactReport r = solve_newton_contact(rows, v, inv, newton);
   contact.fell_back = r.fell_back;
   contact.failure = r.failure;
@@ -234,20 +240,23 @@ std::vector<BodyVelocity> restore_velocities(StateReader& in, std::size_t count)
   return v;
 }
 
-void save_clock(StateWriter& out, const NewtonBackoff& backoff, const Profile& profile, double time,
+void save_clock(StateWriter& out, const NewtonBackoff& backoff,
+                const std::vector<double>& selection_start, const Profile& profile, double time,
                 std::int64_t step) {
   out.tag("clock");
   out.f64(time);
   out.i64(step);
   out.i64(backoff.failures_in_a_row);
   out.i64(backoff.skip_left);
+  out.size(selection_start.size());
+  for (double x : selection_start) out.f64(x);
   out.size(kStageCount);
   for (double s : profile.seconds) out.f64(s);
   out.f64(profile.total);
 }
 
-void restore_clock(StateReader& in, NewtonBackoff& backoff, Profile& profile, double& time,
-                   std::int64_t& step) {
+void restore_clock(StateReader& in, NewtonBackoff& backoff, std::vector<double>& selection_start,
+                   Profile& profile, double& time, std::int64_t& step) {
   in.tag("clock");
   time = in.f64();
   step = in.i64();
@@ -258,6 +267,15 @@ void restore_clock(StateReader& in, NewtonBackoff& backoff, Profile& profile, do
   }
   backoff.failures_in_a_row = static_cast<int>(failures);
   backoff.skip_left = static_cast<int>(skip);
+  // The selection's multipliers: 3 per body of the last solve's problem, or none. Their size is
+  // not checked against the bodies here (a mismatch only means a cold start of the next
+  // selection); it is bounded by what the bytes can hold.
+  const std::size_t multipliers = in.size(in.left() / 8, "selection multiplier");
+  selection_start.resize(multipliers);
+  for (double& x : selection_start) {
+    x = in.f64();
+    if (!std::isfinite(x)) throw StateError("state: a selection multiplier is not finite");
+  }
   in.expect_size(kStageCount, "profile stage");
   for (double& s : profile.seconds) s = in.f64();
   profile.total = in.f64();

@@ -56,10 +56,11 @@ void save_indices(StateWriter& out, std::span<const std::uint32_t> list);
 std::vector<std::uint32_t> restore_indices(StateReader& in, std::size_t bound, const char* what);
 void save_velocities(StateWriter& out, std::span<const BodyVelocity> v);
 std::vector<BodyVelocity> restore_velocities(StateReader& in, std::size_t count);
-void save_clock(StateWriter& out, const NewtonBackoff& backoff, const Profile& profile, double time,
+void save_clock(StateWriter& out, const NewtonBackoff& backoff,
+                const std::vector<double>& selection_start, const Profile& profile, double time,
                 std::int64_t step);
-void restore_clock(StateReader& in, NewtonBackoff& backoff, Profile& profile, double& time,
-                   std::int64_t& step);
+void restore_clock(StateReader& in, NewtonBackoff& backoff, std::vector<double>& selection_start,
+                   Profile& profile, double& time, std::int64_t& step);
 
 // Throws std::invalid_argument(what).
 [[noreturn]] void bad(const std::string& what);
@@ -133,10 +134,13 @@ void check_applied_force(std::uint32_t body, bool dynamic, Vec2 force, double to
 // Stage 6: the contact solver the options ask for on rows whose warm start is applied to v.
 // Returns the NLGS-shaped report (iterations are Newton's when it converged) and fills
 // `contact`, the natural-map residual included. `backoff` is the world's newton backoff state
-// (WorldOptions::newton_backoff_steps), updated here.
+// (WorldOptions::newton_backoff_steps), `selection_start` the newton selection's dual
+// multipliers from the last attempt (NewtonContactOptions::selection_multipliers); both updated
+// here.
 NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
                                  std::span<const InverseMass> inv, const WorldOptions& options,
-                                 NewtonBackoff& backoff, ContactSolveReport& contact);
+                                 NewtonBackoff& backoff, std::vector<double>& selection_start,
+                                 ContactSolveReport& contact);
 
 // The predicted configuration q_m = q- + h (1 - theta) v- of a body (or fragment) at q-.
 inline Transform predicted_transform(Vec2 position, double angle, const BodyVelocity& v0, double h,

@@ -79,7 +79,8 @@ TEST(BoxEscape, ANonFiniteVelocityIsNamedAsSuch) {
 // solver.newton_selection_slack = 1) it still does, and the escape check stops it; with the
 // defaults the same run stays in the box. The run is the measured one, tried on every step:
 // without the newton backoff (solver.newton_backoff_steps = 0; the default was 0 then, it is 64
-// now), under which the same guard-off run no longer throws anything out.
+// now), with the selection's fixed threshold and cold starts (both changed the same day): under
+// the new defaults the same guard-off run no longer throws anything out.
 ProcessResult run_three_grain_newton(const std::filesystem::path& dir, bool guarded) {
   const std::string scene =
       std::string(FRACTURE_SOURCE_DIR) + "/pipeline/scenes/oedometer_small.toml";
@@ -89,8 +90,8 @@ ProcessResult run_three_grain_newton(const std::filesystem::path& dir, bool guar
         "material.eta=0.2", "loading.hold_stress=300e3", "loading.duration=0.7",
         "solver.hinges=\"joint\"", "output.interval=0.01", "output.frame_interval=0",
         "output.pictures=false", "solver.tolerance=1e-4", "solver.max_iterations=200",
-        "solver.contact_solver=newton", "solver.event_jump=true",
-        "solver.newton_backoff_steps=0"}) {
+        "solver.contact_solver=newton", "solver.event_jump=true", "solver.newton_backoff_steps=0",
+        "solver.newton_selection_threshold_factor=0", "solver.newton_selection_warm_start=false"}) {
     args.push_back("--set");
     args.push_back(kv);
   }

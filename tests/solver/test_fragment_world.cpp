@@ -941,7 +941,10 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
 // Re-pinned 2026-12-17 (session 10): the newton backoff is on by default (64 steps), so the hash
 // covers its counters (defer + rigid, which never falls back, changed by that alone) and the
 // steps after a failed attempt go to NLGS; with newton_backoff_steps = 0 the values pinned
-// before come back.
+// before come back. Re-pinned again the same session (all but defer + rigid, whose rows never
+// reach a selection that changes): the selection's threshold follows stage 1's residual and
+// its dual multipliers carry over from step to step (docs/solver.md, "The selection in the
+// hold").
 TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   const ContactSolverKind n = ContactSolverKind::newton;
   const std::uint64_t bricks = dropped_bricks_hash(n);
@@ -952,9 +955,9 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   EXPECT_EQ(bricks, dropped_bricks_hash(n)) << "not deterministic";
   EXPECT_NE(bricks, dropped_bricks_hash()) << "the solver choice must show in the hash";
   RecordProperty("dropped_bricks_newton", std::to_string(bricks));
-  EXPECT_EQ(bricks, 1120085009976422618u) << "reference hash: " << bricks;
-  EXPECT_EQ(defer_joint, 17530725688063272670u) << "reference hash: " << defer_joint;
-  EXPECT_EQ(resolve_joint, 708468179238837270u) << "reference hash: " << resolve_joint;
+  EXPECT_EQ(bricks, 7886547760925291227u) << "reference hash: " << bricks;
+  EXPECT_EQ(defer_joint, 3424225170283842689u) << "reference hash: " << defer_joint;
+  EXPECT_EQ(resolve_joint, 11834192089830637821u) << "reference hash: " << resolve_joint;
   EXPECT_EQ(defer_rigid, 8374037725207211963u) << "reference hash: " << defer_rigid;
 }
 
@@ -1246,7 +1249,7 @@ TEST(StateRestore, BytesOfAnotherWorldOrTruncatedAreRefusedWithWhatDiffers) {
     PulledWallRun<FragmentWorld> fresh(o);
     StateReader in(w.bytes());
     EXPECT_NE(
-        message([&] { fresh.world.restore_state(in); }).find("expected section 'fragment world 1'"),
+        message([&] { fresh.world.restore_state(in); }).find("expected section 'fragment world 2'"),
         std::string::npos);
   }
 }

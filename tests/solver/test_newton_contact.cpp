@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fracture/solver/contact_residual.hpp"
+#include "fracture/solver/state_archive.hpp"
 #include "solver/contact_problems.hpp"
 
 namespace fracture::solver {
@@ -493,6 +494,37 @@ TEST(NewtonBackoff, WhereNewtonConvergesNothingIsSkipped) {
     // No failed attempt, so no failed attempt's time (it once counted the converged ones too).
     EXPECT_EQ(r.contact.failed_attempt_seconds, 0.0) << s;
   }
+}
+
+// The selection's dual multipliers carry over from step to step (NewtonContactOptions::
+// selection_multipliers) and are part of the saved state: a world restored mid-run steps on to
+// the same bits as the uninterrupted one; one restored from the same bytes but starting every
+// selection from zero parts from it (so the equality above is not vacuous).
+TEST(NewtonSelection, MultipliersCarryOverAndAreRestoredWithTheState) {
+  WorldOptions o = testing::boxes_options(1.0);
+  o.contact_solver = ContactSolverKind::newton;
+  World a = testing::boxes_in_a_box(3, 3, o, 0);
+  World b = testing::boxes_in_a_box(3, 3, o, 0);
+  WorldOptions cold = o;
+  cold.newton.selection_warm_start = false;
+  World c = testing::boxes_in_a_box(3, 3, cold, 0);
+  int selected = 0;
+  for (int s = 0; s < 30; ++s) selected += a.step().contact.selected ? 1 : 0;
+  StateWriter out;
+  a.save_state(out);
+  StateReader in_b(out.bytes()), in_c(out.bytes());
+  b.restore_state(in_b);
+  c.restore_state(in_c);
+  bool parted = false;
+  for (int s = 0; s < 30; ++s) {
+    selected += a.step().contact.selected ? 1 : 0;
+    b.step();
+    c.step();
+    ASSERT_EQ(a.state_hash(), b.state_hash()) << "parted at step " << 30 + s;
+    parted = parted || c.state_hash() != a.state_hash();
+  }
+  EXPECT_GE(selected, 50) << "of 60: the selection must run for the carry to matter";
+  EXPECT_TRUE(parted) << "cold selections gave the carried ones' bits";
 }
 
 TEST(NewtonBackoff, ANegativeCapIsRefused) {

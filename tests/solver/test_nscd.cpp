@@ -390,13 +390,14 @@ TEST(Nscd, FinalStateHashIsBitIdenticalRunAfterRun) {
 // damps the Hessian instead, Levenberg-Marquardt), so selections that took such a step change.
 // Re-pinned 2026-12-17 (session 10): the newton backoff is on by default (64 steps): the hash
 // covers its counters, and the steps after a failed attempt go to NLGS (5408607316531733453
-// with newton_backoff_steps = 0, as before).
+// with newton_backoff_steps = 0, as before). Re-pinned again the same session: the selection's
+// threshold follows stage 1's residual and its multipliers carry over from step to step.
 TEST(Nscd, FinalStateHashWithNewtonIsBitIdenticalAndFixed) {
   const std::uint64_t a = pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton);
   EXPECT_EQ(a, pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton));
   EXPECT_NE(a, pile_hash(RowOrder::fixed));
   RecordProperty("hash", std::to_string(a));
-  EXPECT_EQ(a, 15174977664861594974u) << "reference hash: " << a;
+  EXPECT_EQ(a, 5640466323049625821u) << "reference hash: " << a;
 }
 
 // The partitioned order is one fixed Gauss–Seidel order whatever the number of threads: the

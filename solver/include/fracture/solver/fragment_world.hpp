@@ -292,6 +292,9 @@ private:
   BroadPhase broad_phase_;
   ContactProblem problem_;
   NewtonBackoff newton_backoff_; ///< stage 6's solver choice across steps
+  /// The newton selection's dual multipliers of the last solve, the next one's start
+  /// (NewtonContactOptions::selection_multipliers); part of the saved state, not of the hash.
+  std::vector<double> selection_start_;
   std::vector<Vec2> displacement_;
   std::vector<Transform> predicted_fragment_;
   std::vector<Transform> predicted_particle_;

@@ -138,6 +138,25 @@ struct NewtonContactOptions {
   double selection_slack = 2.0;
   /// Cap on the selection's dual Newton iterations, >= 1.
   int selection_iterations = 50;
+  /// The classification threshold follows stage 1's accuracy: rows are classified with
+  /// min(selection_threshold, max(selection_threshold_factor x stage 1's relative residual,
+  /// 1e-12)), dimensionless, >= 0 (0: selection_threshold alone, the rule before 2026-12-17).
+  /// Why: a fixed 1e-6 misclassifies rows at rest, where stage 1 reaches 1e-16 (the paper
+  /// sample's hold: every selection refused, its residual 3.2e-8 against the 2e-8 allowed), and
+  /// a fixed 1e-9 misclassifies the ramp's rows, solved to ~1e-8 (2 of 47 selected). Measured
+  /// on 200 ramp problems of the paper sample (47 where stage 1 converged): 32 selected with
+  /// 1e-6 fixed; with the factor 3 / 10 / 30 / 100: 14 / 38 / 46 / 42 (docs/solver.md).
+  double selection_threshold_factor = 30.0;
+  /// In/out, optional: the selection's dual multipliers, 3 per body in the order of v (the
+  /// world keeps them from one step to the next). In: the start of the dual Newton when the size
+  /// is 3 x v.size() (else zero, as without it); out: its last iterate (also after a selection
+  /// that did not converge, so that the next step goes on from there). The selected impulses do
+  /// not depend on it beyond selection_tolerance (the QP's answer is unique); the iterations do:
+  /// on the paper sample's hold, 311 dual iterations from zero, 1 from the previous step's.
+  std::vector<double>* selection_multipliers = nullptr;
+  /// For the worlds: pass their kept multipliers as selection_multipliers (true), or start
+  /// every selection from zero (false, the rule before 2026-12-17).
+  bool selection_warm_start = true;
   /// When a selection step finds no descent down to `min_step` (its generalised Hessian nearly
   /// singular along the step), refuse the step and solve again with the Hessian damped by
   /// 1e-8, 1e-6, ... of its largest diagonal entry (Levenberg-Marquardt; the damping falls by
