@@ -16,6 +16,12 @@
 
 namespace fracture::pipeline::detail {
 
+std::string state_format_hint(std::string_view expected) {
+  return "this build reads state format '" + std::string(expected) +
+         "'; a state of format 1 was written by a build before 2026-12-17, which saved no "
+         "selection multipliers";
+}
+
 std::uint64_t checksum(std::string_view bytes) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
   for (char c : bytes) {

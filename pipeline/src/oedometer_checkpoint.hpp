@@ -11,6 +11,8 @@
 #pragma once
 
 #include "fracture/pipeline/oedometer.hpp"
+#include "fracture/pipeline/scene_config.hpp"
+#include "fracture/solver/state_archive.hpp"
 
 #include <cstdint>
 #include <filesystem>
@@ -30,6 +32,24 @@ void write_checkpoint(const std::filesystem::path& dir, Checkpoint checkpoint,
 // The saved state a checkpoint names, its size and checksum checked. Throws ConfigError naming
 // the file and what is wrong (missing, another size, another checksum).
 std::string read_checkpoint_state(const std::filesystem::path& dir, const Checkpoint& checkpoint);
+
+// What a format mismatch means, for the message: an older build's state, or another world's.
+std::string state_format_hint(std::string_view expected);
+
+// Throws ConfigError (prefixed with `prefix`) unless `state` opens with W's format tag
+// (W::kStateTag): a state of another world or of an older format is named as such before any
+// directory is prepared.
+template <class W>
+void check_state_format(const std::filesystem::path& file, std::string_view state,
+                        std::string_view prefix) {
+  solver::StateReader in(state);
+  try {
+    in.tag(W::kStateTag);
+  } catch (const solver::StateError& e) {
+    throw ConfigError(std::string(prefix) + file.string() + ": " + e.what() + " (" +
+                      state_format_hint(W::kStateTag) + ")");
+  }
+}
 
 // FNV-1a 64 of the bytes.
 std::uint64_t checksum(std::string_view bytes);

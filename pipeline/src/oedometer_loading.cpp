@@ -520,7 +520,15 @@ template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view
       throw solver::StateError("state: " + std::to_string(in.left()) + " bytes after the end");
     }
   } catch (const std::runtime_error& e) { // StateError, or a restored series value refused
-    throw ConfigError("--resume: " + file.string() + ": " + e.what() +
+    std::string what = e.what();
+    if (what.find("expected section '" + std::string(W::kStateTag) + "'") != std::string::npos) {
+      what += " (" + state_format_hint(W::kStateTag) + ")";
+    }
+    if (!context_.branch_from.empty()) {
+      throw ConfigError("--branch: " + file.string() + ": " + what +
+                        "; a branch needs a saved state this build can read");
+    }
+    throw ConfigError("--resume: " + file.string() + ": " + what +
                       "; resume by replaying the steps instead: fracture run --resume " +
                       context_.out_dir.string() + " --replay");
   }

@@ -173,7 +173,10 @@ void check_branch_source(const OedometerScene& s, const SceneConfig& config,
       throw ConfigError("--branch: " + (dir / "checkpoint.json").string() +
                         " names no saved state (a checkpoint of an older build)");
     }
-    (void)detail::read_checkpoint_state(dir, c);
+    const std::string state = detail::read_checkpoint_state(dir, c);
+    detail::with_world_type(s.method, [&]<class W>(std::type_identity<W>) {
+      detail::check_state_format<W>(dir / "state.bin", state, "--branch: ");
+    });
     (void)read_prepared_sample(dir / "sample.json");
   } catch (const std::runtime_error& e) {
     // The readers speak of --resume; here the directory is a branch's source.

@@ -765,7 +765,7 @@ std::vector<double> FragmentWorld::particle_masses() const {
 }
 
 void FragmentWorld::save_state(StateWriter& out) const {
-  out.tag("fragment world 2"); // 2: the clock holds the selection multipliers
+  out.tag(kStateTag);
   detail::save_definition(out, kind_, polygon_, particle_masses(), interfaces_, options_.world);
   detail::save_interfaces(out, interfaces_);
   out.tag("particles");
@@ -826,7 +826,7 @@ void FragmentWorld::save_state(StateWriter& out) const {
 void FragmentWorld::restore_state(StateReader& in) {
   const std::size_t n = body_count();
   const std::size_t ni = interfaces_.size();
-  in.tag("fragment world 2");
+  in.tag(kStateTag);
   detail::restore_definition(in, kind_, polygon_, particle_masses(), interfaces_, options_.world);
   detail::restore_interfaces(in, interfaces_);
   in.tag("particles");

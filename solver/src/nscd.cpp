@@ -323,7 +323,7 @@ std::uint64_t World::state_hash() const {
 }
 
 void World::save_state(StateWriter& out) const {
-  out.tag("world 2"); // 2: the clock holds the selection multipliers
+  out.tag(kStateTag);
   detail::save_definition(out, kind_, polygon_, mass_, interfaces_, options_);
   detail::save_interfaces(out, interfaces_);
   out.tag("bodies' state");
@@ -344,7 +344,7 @@ void World::save_state(StateWriter& out) const {
 
 void World::restore_state(StateReader& in) {
   const std::size_t n = body_count();
-  in.tag("world 2");
+  in.tag(kStateTag);
   detail::restore_definition(in, kind_, polygon_, mass_, interfaces_, options_);
   detail::restore_interfaces(in, interfaces_);
   in.tag("bodies' state");

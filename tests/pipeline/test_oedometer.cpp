@@ -9,6 +9,7 @@
 
 #include "child_process.hpp"
 #include "fracture/output/fclib_file.hpp"
+#include "fracture/solver/fragment_world.hpp"
 
 #include <gtest/gtest.h>
 
@@ -558,7 +559,43 @@ TEST_F(OedometerRun, BranchFromASavedStateContinuesWithTheBranchsSettings) {
     EXPECT_NE(std::string(e.what()).find("sample.load"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(std::filesystem::exists(refused / "series.csv"));
-  for (const auto& d : {source, same, other, bare, refused}) std::filesystem::remove_all(d);
+  // A state of the older format (its first section renamed, checkpoint.json's checksum made to
+  // fit): the branch names the format before its directory is prepared; a resume names it too,
+  // with the replay as the way out.
+  const auto old_format = fresh_dir("branch_old_format");
+  std::filesystem::copy(source, old_format, std::filesystem::copy_options::recursive);
+  std::string state = read_text(old_format / "state.bin");
+  const std::string tag(solver::FragmentWorld::kStateTag);
+  const std::size_t at = state.find(tag);
+  ASSERT_NE(at, std::string::npos);
+  state[at + tag.size() - 1] = '1';
+  std::ofstream(old_format / "state.bin", std::ios::binary) << state;
+  std::uint64_t fnv = 0xcbf29ce484222325ULL;
+  for (const char ch : state) fnv = (fnv ^ static_cast<unsigned char>(ch)) * 0x100000001b3ULL;
+  nlohmann::json oc = read_json(old_format / "checkpoint.json");
+  oc["state_checksum"] = std::to_string(fnv);
+  std::ofstream(old_format / "checkpoint.json") << oc.dump(1);
+  const auto old_branch = refused / "from_old_format";
+  try {
+    testing::run_oedometer(kScene, kTiny, old_branch, false, false, old_format);
+    ADD_FAILURE() << "a branch from a state of the older format ran";
+  } catch (const ConfigError& e) {
+    for (const char* part : {"--branch: ", "found 'fragment world 1'", "state format"}) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << part << ": " << e.what();
+    }
+  }
+  EXPECT_FALSE(std::filesystem::exists(old_branch / "sample.json")) << "prepared before the check";
+  try {
+    run(with(kTiny, {"output.stop_at_step=437"}), old_format, /*resume=*/true);
+    ADD_FAILURE() << "a resume from a state of the older format ran";
+  } catch (const ConfigError& e) {
+    for (const char* part : {"--resume: ", "state format", "--replay"}) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << part << ": " << e.what();
+    }
+  }
+  for (const auto& d : {source, same, other, bare, refused, old_format}) {
+    std::filesystem::remove_all(d);
+  }
 }
 
 // A state.bin that is not the one checkpoint.json names (a byte changed, cut short, missing) is

@@ -215,6 +215,8 @@ public:
   /// Until the next step, contacts() and last_local_problem() are empty.
   void save_state(StateWriter& out) const;
   void restore_state(StateReader& in);
+  /// The section that opens the saved state; its number is the format (World::kStateTag).
+  static constexpr std::string_view kStateTag = "fragment world 2";
 
 private:
   struct Particle {

@@ -235,6 +235,9 @@ public:
   /// contacts() is empty.
   void save_state(StateWriter& out) const;
   void restore_state(StateReader& in);
+  /// The section that opens the saved state; its number is the format (2 since the selection's
+  /// multipliers were added, 2026-12-17).
+  static constexpr std::string_view kStateTag = "world 2";
 
 private:
   ParticleState particle_state() const;
