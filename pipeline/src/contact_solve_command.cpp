@@ -50,6 +50,7 @@ struct ContactSolveOptions {
   int diverge_iterations = solver::NewtonContactOptions{}.diverge_iterations;
   int selection_iterations = solver::NewtonContactOptions{}.selection_iterations;
   double selection_threshold = solver::NewtonContactOptions{}.selection_threshold;
+  double selection_threshold_factor = solver::NewtonContactOptions{}.selection_threshold_factor;
   bool freeze_joints = false;
   bool json = false;
 };
@@ -169,6 +170,7 @@ nlohmann::json run_newton(RowProblem& p, const ContactSolveOptions& o) {
   newton.diverge_iterations = o.diverge_iterations;
   newton.selection_iterations = o.selection_iterations;
   newton.selection_threshold = o.selection_threshold;
+  newton.selection_threshold_factor = o.selection_threshold_factor;
   newton.fallback.relaxation = o.relaxation;
   newton.fallback.order = order_of(o.order);
   newton.record_history = true;
@@ -225,6 +227,7 @@ void run_contact_solve(const ContactSolveOptions& o) {
                   {"diverge_iterations", o.diverge_iterations},
                   {"selection_iterations", o.selection_iterations},
                   {"selection_threshold", o.selection_threshold},
+                  {"selection_threshold_factor", o.selection_threshold_factor},
                   {"freeze_joints", o.freeze_joints}};
   std::size_t bodies = 0;
   for (const solver::InverseMass& m : p.inv) bodies += m.mass != 0.0 || m.inertia != 0.0 ? 1 : 0;
@@ -284,6 +287,10 @@ void add_contact_solve_command(CLI::App& app) {
   cmd->add_option("--selection-threshold", options->selection_threshold,
                   "Newton: threshold that classifies rows open / sticking / sliding at the solved "
                   "velocities, relative to the impulse scale [1]")
+      ->capture_default_str();
+  cmd->add_option("--selection-threshold-factor", options->selection_threshold_factor,
+                  "Newton: the threshold follows stage 1's residual by this factor, capped by "
+                  "--selection-threshold (0: the threshold alone) [1]")
       ->capture_default_str();
   cmd->add_flag("--freeze-joints", options->freeze_joints,
                 "Freeze the interface rows at the stored solution (the /fclib_local problem)");
