@@ -385,7 +385,7 @@ public:
       }
     }
     const double f_norm = std::max(f.norm(), 1e-300);
-    // 3. Newton on psi from lambda = 0.
+    // 3. Newton on psi from lambda = 0, or from the multipliers carried over from the last solve.
     Eigen::VectorXd lambda = Eigen::VectorXd::Zero(n);
     std::vector<double>* carried = o_.selection_multipliers;
     if (carried && carried->size() == p_.v_free.size()) {
