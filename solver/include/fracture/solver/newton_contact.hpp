@@ -60,10 +60,12 @@
 //      psi(lambda) = sum_k w_k/2 |P_k(H_k^T lambda)|^2 - f^T lambda (one multiplier per mobile
 //      dof; P_k the projection on C_k; r_k = w_k P_k(H_k^T lambda)) is minimised by Newton with
 //      the generalised Hessian sum_k w_k H_k P'_k H_k^T (LDL^T on the same pattern) and an
-//      Armijo line search: globally convergent, 2–6 iterations measured. C_k is read off v*
-//      with the threshold `selection_threshold` (impulse units). If it fails or the selected
-//      answer's residual exceeds selection_slack x `tolerance`, stage 1's answer is returned with
-//      selected = false and the reason.
+//      Armijo line search: globally convergent, 2–6 iterations measured on ramps (311 from zero
+//      on a hold at rest, 1 from the previous step's multipliers: selection_multipliers). C_k is
+//      read off v* with a threshold that follows stage 1's residual (selection_threshold_factor,
+//      capped by selection_threshold). If it fails or the selected answer's residual exceeds
+//      selection_slack x `tolerance`, stage 1's answer is returned with selected = false and the
+//      reason.
 // Accuracy floor. Recovering r from v through 1/(eps d) loses digits: the residual floor is
 // ~1e-17 / eps (measured on random chains: eps 1e-6 -> 1e-11, 1e-8 -> 1e-9, 1e-10 -> 1e-7).
 // Keep tolerance >= ~10 x that floor (the default 1e-8 with eps 1e-8 leaves a factor 10).
