@@ -388,7 +388,11 @@ public:
     // 3. Newton on psi from lambda = 0, or from the multipliers carried over from the last solve.
     Eigen::VectorXd lambda = Eigen::VectorXd::Zero(n);
     std::vector<double>* carried = o_.selection_multipliers;
-    if (carried && carried->size() == p_.v_free.size()) {
+    // From carried multipliers at least one Newton step is taken: the previous step's answer
+    // may already pass the test on |H r - f| while a step still moves r by more (measured: the
+    // event-jump test's stepped hold drifted by 5e-10 m of strain from its jumped twin).
+    const bool carried_start = carried && carried->size() == p_.v_free.size();
+    if (carried_start) {
       for (std::size_t b = 0; b < p_.v_free.size(); ++b) {
         const int d = p_.dof_of[b];
         if (d >= 0) lambda[d] = (*carried)[b];
@@ -427,10 +431,6 @@ public:
     double psi = evaluate(lambda, &grad);
     double damping = 0.0; // relative to the Hessian's largest diagonal entry
     bool done = false;
-    // From carried multipliers at least one Newton step is taken: the previous step's answer
-    // may already pass the test on |H r - f| while a step still moves r by more (measured: the
-    // event-jump test's stepped hold drifted by 5e-10 m of strain from its jumped twin).
-    const bool carried_start = carried && carried->size() == p_.v_free.size();
     for (int it = 1; it <= o_.selection_iterations; ++it) {
       report.selection_iterations = it;
       if (!(carried_start && it == 1) && grad.norm() <= o_.selection_tolerance * f_norm) {
