@@ -107,7 +107,9 @@ void apply_impulses(std::span<const ConstraintRow> rows, std::span<BodyVelocity>
   }
 }
 
-Vec2 solve_signorini_coulomb(const ConstraintRow& row, double u0n, double u0t) {
+namespace {
+// The local solve, inlined into the sweep (the exported function below calls it).
+inline Vec2 signorini_coulomb(const ConstraintRow& row, double u0n, double u0t) {
   // 1. No contact: the row is open without impulse.
   if (u0n >= 0.0) return {0.0, 0.0};
   const double mu = row.friction;
@@ -128,6 +130,11 @@ Vec2 solve_signorini_coulomb(const ConstraintRow& row, double u0n, double u0t) {
   // 4. Not reached for physical W (|W_nt| small against W_nn / mu); projection as a safe net.
   const double pn = std::max(0.0, -u0n / row.w_nn);
   return {pn, std::clamp(-u0t / row.w_tt, -mu * pn, mu * pn)};
+}
+} // namespace
+
+Vec2 solve_signorini_coulomb(const ConstraintRow& row, double u0n, double u0t) {
+  return signorini_coulomb(row, u0n, u0t);
 }
 
 Vec2 solve_bilateral(const ConstraintRow& row, double u0n, double u0t) {
@@ -187,8 +194,20 @@ inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel, cons
   const Vec2 u = relative_velocity(row, vel);
   const double u0n = u.x - row.w_nn * row.impulse_n - row.w_nt * row.impulse_t + row.bias_n;
   const double u0t = u.y - row.w_nt * row.impulse_n - row.w_tt * row.impulse_t + row.bias_t;
+  // An open contact that stays open (no impulse, separating): the solve would return zero and
+  // change nothing, so only the norms see it. The same bits as the full visit, sooner.
+  if (row.kind == RowKind::contact && u0n >= 0.0 && row.impulse_n == 0.0 && row.impulse_t == 0.0) {
+    if constexpr (Check) {
+      const Vec2 du = u - last_u[index];
+      const double du2 = dot(du, du);
+      norms.sum_du2 += du2;
+      norms.max_du2 = std::max(norms.max_du2, du2);
+    }
+    if constexpr (Record) last_u[index] = u;
+    return;
+  }
   // 2. Exact local solution with the other rows frozen.
-  Vec2 r = row.kind == RowKind::contact ? solve_signorini_coulomb(row, u0n, u0t)
+  Vec2 r = row.kind == RowKind::contact ? signorini_coulomb(row, u0n, u0t)
                                         : solve_bilateral(row, u0n, u0t);
   // 3. Relaxation (a convex combination keeps r in the Coulomb cone for omega <= 1).
   if (omega != 1.0) {

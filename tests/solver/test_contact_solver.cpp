@@ -327,5 +327,106 @@ TEST(Nlgs, NncgAtAResidualFloorSaysSoAndBadCombinationsAreRefused) {
   }
 }
 
+// The sweep against its textbook twin: every row visited in order, U0 = U - W r + b, the exact
+// local solve, the change applied to both bodies, Quad from the drift of each row's velocity
+// since its previous visit (checked after every sweep from the second). The solver visits an
+// open contact that stays open (no impulse, separating) without the solve and the update that
+// would change nothing; the twin does the whole visit. Same bits expected: impulses, velocities,
+// sweep count and Quad, on hot starts with most rows open and on a cold start whose rows close
+// during the iteration.
+struct TextbookNlgs {
+  int iterations = 0;
+  double quad = 0.0;
+  bool converged = false;
+};
+
+TextbookNlgs textbook_nlgs(testing::ContactProblem& p, double tolerance, int cap) {
+  std::vector<Vec2> last(p.rows.size());
+  TextbookNlgs out;
+  for (int iter = 1; iter <= cap; ++iter) {
+    const bool check = iter >= 2;
+    double sum_du2 = 0.0, sum_wr2 = 0.0;
+    for (std::size_t k = 0; k < p.rows.size(); ++k) {
+      ConstraintRow& row = p.rows[k];
+      const Vec2 u = local_velocity(row, p.v);
+      const double u0n = u.x - row.w_nn * row.impulse_n - row.w_nt * row.impulse_t + row.bias_n;
+      const double u0t = u.y - row.w_nt * row.impulse_n - row.w_tt * row.impulse_t + row.bias_t;
+      const Vec2 r = row.kind == RowKind::contact ? solve_signorini_coulomb(row, u0n, u0t)
+                                                  : solve_bilateral(row, u0n, u0t);
+      const double dr_n = r.x - row.impulse_n;
+      const double dr_t = r.y - row.impulse_t;
+      const Vec2 t = perp(row.normal);
+      const double px = dr_n * row.normal.x + dr_t * t.x;
+      const double py = dr_n * row.normal.y + dr_t * t.y;
+      const InverseMass ia = p.inv[row.body_a];
+      const InverseMass ib = p.inv[row.body_b];
+      if (ia.mass != 0.0 || ia.inertia != 0.0) {
+        BodyVelocity& a = p.v[row.body_a];
+        a.vx -= ia.mass * px;
+        a.vy -= ia.mass * py;
+        a.w -= ia.inertia * (row.ra_n * dr_n + row.ra_t * dr_t);
+      }
+      if (ib.mass != 0.0 || ib.inertia != 0.0) {
+        BodyVelocity& b = p.v[row.body_b];
+        b.vx += ib.mass * px;
+        b.vy += ib.mass * py;
+        b.w += ib.inertia * (row.rb_n * dr_n + row.rb_t * dr_t);
+      }
+      row.impulse_n = r.x;
+      row.impulse_t = r.y;
+      if (check) {
+        const Vec2 du = u - last[k];
+        sum_du2 += dot(du, du);
+        const double wrn = row.w_nn * r.x + row.w_nt * r.y;
+        const double wrt = row.w_nt * r.x + row.w_tt * r.y;
+        sum_wr2 += wrn * wrn + wrt * wrt;
+      }
+      last[k] = {u.x + row.w_nn * dr_n + row.w_nt * dr_t, u.y + row.w_nt * dr_n + row.w_tt * dr_t};
+    }
+    out.iterations = iter;
+    if (!check) continue;
+    out.quad = sum_wr2 > 0.0 ? std::sqrt(sum_du2 / sum_wr2) : (sum_du2 > 0.0 ? 1.0 : 0.0);
+    if (out.quad < tolerance) {
+      out.converged = true;
+      break;
+    }
+  }
+  return out;
+}
+
+TEST(Nlgs, TheSweepIsTheTextbookGaussSeidelBitForBit) {
+  const testing::ContactProblem boxes = testing::problem_of(testing::boxes_in_a_box(8, 8, 1.0, 60));
+  const testing::ContactProblem pile = testing::problem_of(testing::settled_pile(60, 10, 1.0, 300));
+  std::size_t open_rows = 0;
+  for (const ConstraintRow& r : boxes.rows) open_rows += r.impulse_n == 0.0 && r.impulse_t == 0.0;
+  ASSERT_GT(open_rows, boxes.rows.size() / 2); // the shortcut is taken on most rows
+  for (const auto& [name, start] : {std::pair{"boxes, hot", boxes}, std::pair{"pile, hot", pile},
+                                    std::pair{"boxes, cold", testing::cold(boxes)}}) {
+    for (const int cap : {7, 400}) {
+      testing::ContactProblem twin = start;
+      const TextbookNlgs expected = textbook_nlgs(twin, 1e-9, cap);
+      testing::ContactProblem p = start;
+      NlgsOptions o;
+      o.norm = ConvergenceNorm::quad;
+      o.tolerance = 1e-9;
+      o.max_iterations = cap;
+      o.check_every = 1;
+      const NlgsReport rep = solve_nlgs(p.rows, p.v, p.inv, o);
+      EXPECT_EQ(rep.iterations, expected.iterations) << name << ", cap " << cap;
+      EXPECT_EQ(rep.converged, expected.converged) << name << ", cap " << cap;
+      EXPECT_EQ(rep.quad, expected.quad) << name << ", cap " << cap;
+      for (std::size_t k = 0; k < p.rows.size(); ++k) {
+        ASSERT_EQ(p.rows[k].impulse_n, twin.rows[k].impulse_n) << name << ", row " << k;
+        ASSERT_EQ(p.rows[k].impulse_t, twin.rows[k].impulse_t) << name << ", row " << k;
+      }
+      for (std::size_t b = 0; b < p.v.size(); ++b) {
+        ASSERT_EQ(p.v[b].vx, twin.v[b].vx) << name << ", body " << b;
+        ASSERT_EQ(p.v[b].vy, twin.v[b].vy) << name << ", body " << b;
+        ASSERT_EQ(p.v[b].w, twin.v[b].w) << name << ", body " << b;
+      }
+    }
+  }
+}
+
 } // namespace
 } // namespace fracture::solver
