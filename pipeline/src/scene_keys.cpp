@@ -81,6 +81,7 @@ void read_time_stepping(const SceneConfig& config, solver::WorldOptions& world) 
   world.dt = config.positive_or("solver.dt", kDefaultDt, "s");
   world.theta = config.number_or("solver.theta", world.theta, "1");
   world.gravity = {0.0, -config.non_negative_or("solver.gravity", kDefaultGravity, "m/s^2")};
+  world.anticipate_motion = config.boolean_or("solver.anticipate_motion", world.anticipate_motion);
 }
 
 void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs) {

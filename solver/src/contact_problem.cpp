@@ -61,7 +61,8 @@ void ContactProblem::update_broad_phase(BroadPhase& broad_phase, const ParticleS
 
 void ContactProblem::find_contacts(const BroadPhase& broad_phase, const ParticleState& particles,
                                    std::span<const GluedInterface> interfaces,
-                                   const InterfacePairs& glued, const WorldOptions& options) {
+                                   const InterfacePairs& glued, const WorldOptions& options,
+                                   std::span<const Vec2> displacement) {
   keys_.clear();
   manifolds_.clear();
   pairs_.clear();
@@ -74,8 +75,21 @@ void ContactProblem::find_contacts(const BroadPhase& broad_phase, const Particle
         particles.kind[p.second] != BodyKind::dynamic) {
       continue;
     }
-    // Tight boxes first: the fat ones overlap far more often than the polygons.
-    if (!overlaps(boxes_[p.first], boxes_[p.second])) continue;
+    // The pair's reach: the anticipation distance, or what the two particles move towards
+    // each other over the step if more (a pair found only once it overlaps stays overlapped:
+    // the velocity-level law does not push it out).
+    const double reach =
+        displacement.empty() ? 0.0 : length(displacement[p.first] - displacement[p.second]);
+    const double extra = std::max(0.0, reach - options.anticipation_distance);
+    mo.anticipation_distance = options.anticipation_distance + extra;
+    // Tight boxes first: the fat ones overlap far more often than the polygons. Each box is
+    // widened by the anticipation distance; one of them by the extra reach too.
+    Aabb first = boxes_[p.first];
+    if (extra > 0.0) {
+      first.lower = first.lower - Vec2{extra, extra};
+      first.upper = first.upper + Vec2{extra, extra};
+    }
+    if (!overlaps(first, boxes_[p.second])) continue;
     const std::int64_t g = glued.find(p.first, p.second);
     if (g >= 0 && interfaces[static_cast<std::size_t>(g)].intact) continue;
     const Manifold m =

@@ -91,7 +91,8 @@ ProcessResult run_three_grain_newton(const std::filesystem::path& dir, bool guar
         "solver.hinges=\"joint\"", "output.interval=0.01", "output.frame_interval=0",
         "output.pictures=false", "solver.tolerance=1e-4", "solver.max_iterations=200",
         "solver.contact_solver=newton", "solver.event_jump=true", "solver.newton_backoff_steps=0",
-        "solver.newton_selection_threshold_factor=0", "solver.newton_selection_warm_start=false"}) {
+        "solver.newton_selection_threshold_factor=0", "solver.newton_selection_warm_start=false",
+        "solver.anticipate_motion=false"}) {
     args.push_back("--set");
     args.push_back(kv);
   }

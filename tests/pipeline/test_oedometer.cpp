@@ -43,8 +43,9 @@ const std::vector<std::string> kTiny = {
     "solver.hinges=\"joint\"", "output.interval=0.01", "output.frame_interval=0.1",
     "output.checkpoint_interval=0.2", "output.pictures=false",
     // The NLGS settings these tests were measured with (the shipped scenes converge to 1e-7;
-    // with that this tiny sample's platen tilts by 0.015 rad, beyond the 0.01 bound below:
-    // noted in docs/oedometer.md, not yet explained).
+    // with that this tiny sample collapses at the end of the ramp, pinned pairs turn into each
+    // other, and the platen tilts beyond the side walls' allowance: docs/oedometer.md, "The
+    // tiny test sample's tilt").
     "solver.tolerance=1e-4", "solver.max_iterations=200"};
 
 std::filesystem::path fresh_dir(const std::string& name) {

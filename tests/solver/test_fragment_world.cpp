@@ -870,6 +870,10 @@ TEST(FragmentWorld, FinalStateHashIsBitIdenticalRunAfterRun) {
 // with a commit that says why the trajectory changed. (2026-12-16: the hash now covers the
 // interfaces and the contact warm start too; the trajectories are those pinned before by
 // positions, angles and velocities alone, unchanged through the stage-list refactor.)
+// (2026-12-17, session 11: resolve + joint re-pinned, 15359868199304887444 before: contacts are
+// anticipated by the step's motion where it exceeds the anticipation distance; with
+// WorldOptions::anticipate_motion off the value pinned before comes back, checked. The other
+// three never move a pair faster than the anticipation distance per step.)
 // (1) Three brick grains dropped on a floor and stacked: contacts between fragments and walls.
 std::uint64_t dropped_bricks_hash(ContactSolverKind solver = ContactSolverKind::nlgs) {
   FragmentWorldOptions o;
@@ -920,7 +924,7 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
   RecordProperty("dropped_bricks", std::to_string(bricks));
   EXPECT_EQ(bricks, 11612631890083523592u) << "reference hash: " << bricks;
   EXPECT_EQ(defer_joint, 13706683411650969866u) << "reference hash: " << defer_joint;
-  EXPECT_EQ(resolve_joint, 15359868199304887444u) << "reference hash: " << resolve_joint;
+  EXPECT_EQ(resolve_joint, 5657501006400316478u) << "reference hash: " << resolve_joint;
   EXPECT_EQ(defer_rigid, 389273543249232242u) << "reference hash: " << defer_rigid;
 }
 
@@ -944,7 +948,9 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
 // before come back. Re-pinned again the same session (all but defer + rigid, whose rows never
 // reach a selection that changes): the selection's threshold follows stage 1's residual and
 // its dual multipliers carry over from step to step (docs/solver.md, "The selection in the
-// hold").
+// hold"). Re-pinned 2026-12-17 (session 11, all but the bricks): contacts are anticipated by
+// the step's motion where it exceeds the anticipation distance (WorldOptions::anticipate_motion);
+// with it off the values pinned before come back (checked).
 TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   const ContactSolverKind n = ContactSolverKind::newton;
   const std::uint64_t bricks = dropped_bricks_hash(n);
@@ -956,9 +962,9 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   EXPECT_NE(bricks, dropped_bricks_hash()) << "the solver choice must show in the hash";
   RecordProperty("dropped_bricks_newton", std::to_string(bricks));
   EXPECT_EQ(bricks, 7886547760925291227u) << "reference hash: " << bricks;
-  EXPECT_EQ(defer_joint, 3424225170283842689u) << "reference hash: " << defer_joint;
-  EXPECT_EQ(resolve_joint, 11834192089830637821u) << "reference hash: " << resolve_joint;
-  EXPECT_EQ(defer_rigid, 8374037725207211963u) << "reference hash: " << defer_rigid;
+  EXPECT_EQ(defer_joint, 5711223183571170212u) << "reference hash: " << defer_joint;
+  EXPECT_EQ(resolve_joint, 10246438079259039583u) << "reference hash: " << resolve_joint;
+  EXPECT_EQ(defer_rigid, 17581557705338026907u) << "reference hash: " << defer_rigid;
 }
 
 // --- Event jump (event_jump.hpp) --------------------------------------------------------------

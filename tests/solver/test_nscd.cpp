@@ -235,6 +235,72 @@ TEST(Nscd, ImpactIsInelasticWithoutBounce) {
   }
 }
 
+// Faster than the anticipation distance per step: a 5 mm square at 10 m/s, 3.2 mm above the
+// floor (h v = 5 mm per step, anticipation 0.5 mm). At the first step's predicted configuration
+// (theta = 0.5) the gap is 0.7 mm: beyond the fixed anticipation, so without the motion's reach
+// the pair enters the problem only once the square is 1.8 mm into the floor, and the
+// velocity-level law keeps that (and the next step's overshoot): 4.3 mm deep. With the reach
+// (the relative displacement h |v| = 5 mm) the row is there at the first step: U_n >= -gap /
+// (h theta) lands the square on the floor at v+ = -2.8 m/s, and the next step's predicted
+// configuration overshoots by h (1 - theta) of that, gap (1 - theta) / theta = 0.7 mm, which
+// stays (the scheme's own overshoot, at most h (1 - theta) |v|: ImpactIsInelasticWithoutBounce).
+double lowest_after_fast_impact(bool anticipate_motion) {
+  WorldOptions o = defaults();
+  o.anticipate_motion = anticipate_motion;
+  World w(o);
+  w.add_body(fixed_box(-0.05, -0.01, 0.05, 0.0));
+  BodyDef d = dynamic_polygon(rectangle(0.0, 0.0032, 0.005, 0.0082));
+  d.velocity = {0.0, -10.0};
+  const auto b = w.add_body(d);
+  double lowest = 1.0;
+  for (int k = 0; k < 40; ++k) {
+    w.step();
+    lowest = std::min(lowest, w.position(b).y - 0.0025);
+  }
+  EXPECT_LT(std::abs(w.velocity(b).y), 1e-6) << "at rest on the floor";
+  return lowest;
+}
+
+TEST(Nscd, AFastApproachIsAnticipatedByTheMotionOfTheStep) {
+  const WorldOptions o = defaults();
+  const double overshoot = o.dt * (1.0 - o.theta) * 10.0; // 2.5 mm
+  const double with_reach = lowest_after_fast_impact(true);
+  const double fixed_only = lowest_after_fast_impact(false);
+  EXPECT_GT(with_reach, -overshoot * 1.001);
+  EXPECT_NEAR(with_reach, -0.0007, 1e-6) << "the landing step's overshoot only";
+  EXPECT_LT(fixed_only, -overshoot) << "found late: deeper than the scheme's overshoot";
+  EXPECT_NEAR(fixed_only, -0.0043, 1e-4);
+}
+
+// Where the reach breaks down: it is the displacement at the start of the step, so a body set in
+// motion by another contact within the step is not anticipated. Without gravity, square A at
+// 10 m/s hits square B at rest, 1 mm from a wall: B's reach is zero, its gap to the wall beyond
+// the anticipation distance, and the impact sends it 0.25 mm into the wall in the same step.
+// The next step has the row (gap < 0): B stops there, and the overlap stays, reported as the
+// contact's negative gap.
+TEST(Nscd, ABodySetInMotionWithinTheStepIsNotAnticipated) {
+  WorldOptions o = defaults();
+  o.gravity = {0.0, 0.0};
+  World w(o);
+  w.add_body(fixed_box(0.011, -0.05, 0.02, 0.05)); // wall, face at x = 0.011
+  BodyDef a = dynamic_polygon(rectangle(-0.0053, 0.0, -0.0003, 0.005));
+  a.velocity = {10.0, 0.0};
+  const auto ia = w.add_body(a);
+  const auto ib = w.add_body(dynamic_polygon(rectangle(0.005, 0.0, 0.010, 0.005)));
+  (void)ia;
+  double deepest = 0.0;
+  for (int k = 0; k < 20; ++k) {
+    w.step();
+    for (const ContactPoint& c : w.contacts()) {
+      if (c.body_a == 0 || c.body_b == 0) deepest = std::max(deepest, -c.gap);
+    }
+  }
+  const double right_face = w.position(ib).x + 0.0025;
+  EXPECT_GT(right_face, 0.011 + 1e-4) << "B went into the wall";
+  EXPECT_GT(deepest, 1e-4) << "and the contact reports the overlap";
+  EXPECT_LT(right_face, 0.011 + o.dt * 10.0) << "by less than one step of A's motion";
+}
+
 // A square that starts 0.2 mm into the floor. The velocity-level law (overlap_correction = 0,
 // the default) keeps the overlap for ever: nothing pushes bodies apart, which is what lets an
 // unconverged NLGS accumulate overlap under a long held load (docs/oedometer.md). With a

@@ -69,9 +69,13 @@ public:
                           std::span<const Vec2> displacement, double margin);
   /// Stage 3 — manifolds of the candidate pairs whose particles lie in different bodies, are
   /// not both immobile, have overlapping tight boxes and are not held by an intact interface.
+  /// Points are kept while their gap at q_m is below the pair's reach: the anticipation
+  /// distance, or the particles' relative displacement over the step (`displacement`, m, per
+  /// particle; empty: none) where that is larger, so that a pair closing faster than the
+  /// anticipation distance per step is in the problem before it overlaps (docs/solver.md).
   void find_contacts(const BroadPhase& broad_phase, const ParticleState& particles,
                      std::span<const GluedInterface> interfaces, const InterfacePairs& glued,
-                     const WorldOptions& options);
+                     const WorldOptions& options, std::span<const Vec2> displacement);
   /// Stage 4 — rows: one per interface of `interface_rows` (in that order), then one per
   /// contact point. A rigid interface closes the fraction `rigid_beta` of its jump per step, a
   /// compliant one all of it (its jump is its elastic opening). Contact friction: that of the
