@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <iostream>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -95,7 +96,10 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
       a2 += u.x * v.y - v.x * u.y;
     }
     mass_initial_ += 0.5 * std::abs(a2) * e * s_.density;
+    mean_particle_diameter_ += std::sqrt(2.0 * std::abs(a2) / std::numbers::pi);
   }
+  mean_particle_diameter_ /=
+      static_cast<double>(std::max<std::size_t>(1, sample_.particles.size()));
   build_time_ = seconds_since(t_build);
 }
 
@@ -338,10 +342,34 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
                                 picture_json(last, stopped ? "stopped" : "end of loading").dump() +
                                     "\n");
   check_inside();
+  warn_of_overlap();
   LoadingOutcome out;
   out.stopped = stopped;
   out.summary = summary(steps, stopped, loop_time, replay_time, seconds_since(t_out));
   return out;
+}
+
+// A contact overlap beyond this fraction of the mean particle diameter is worth a warning: the
+// velocity-level law never pushes bodies apart, so an overlap found is kept, and the forces
+// across it are those of a pair that has already interpenetrated.
+inline constexpr double kOverlapWarningFraction = 0.1;
+
+template <SceneWorld W> void OedometerLoading<W>::warn_of_overlap() {
+  if (!(overlap_max_ > kOverlapWarningFraction * mean_particle_diameter_)) return;
+  char buf[160];
+  std::snprintf(buf, sizeof buf,
+                "the deepest contact overlap of the loading is %.3g m, %.0f %% of the mean "
+                "particle diameter (%.3g m)",
+                overlap_max_, 100.0 * overlap_max_ / mean_particle_diameter_,
+                mean_particle_diameter_);
+  std::string w = std::string(buf) +
+                  ": the contact law did not keep the bodies apart (the velocity-level law keeps "
+                  "an overlap once made). Seen causes: a body set in motion within a step faster "
+                  "than the anticipation distance per step, pinned pairs turning into each other "
+                  "with solver.hinges = \"joint\", an unconverged contact solver; series.csv "
+                  "column max_overlap [m] says when (docs/oedometer.md)";
+  std::cerr << "fracture: warning: " << w << '\n';
+  warnings_.push_back(std::move(w));
 }
 
 template <SceneWorld W>

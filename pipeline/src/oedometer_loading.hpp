@@ -97,7 +97,12 @@ private:
   std::optional<PlatenLoad> load_;
   std::size_t initial_intact_ = 0;
   double mass_initial_ = 0.0; ///< kg, from the sample's polygons (independent of the solver)
-  double build_time_ = 0.0;   ///< s
+  /// m, mean equivalent diameter sqrt(4 A / pi) of the sample's particles (the overlap warning)
+  double mean_particle_diameter_ = 0.0;
+  /// Warns (stderr and warnings_) when the deepest contact overlap of the run exceeds
+  /// kOverlapWarningFraction of the mean particle diameter; called once, at the end.
+  void warn_of_overlap();
+  double build_time_ = 0.0; ///< s
 
   output::CsvSeries series_;
   output::CsvSeries fractures_;      ///< fractures.csv: one row per interface broken in loading

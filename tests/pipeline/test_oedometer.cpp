@@ -480,12 +480,21 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
     EXPECT_EQ(read_text(d / "series.csv"), read_text(*dir_ / "series.csv"));
     EXPECT_EQ(read_text(d / "fractures.csv"), read_text(*dir_ / "fractures.csv"));
     EXPECT_EQ(resumed["vtk_frames"], (*summary_)["vtk_frames"]);
+    // The uninterrupted run's own warnings (this tiny sample at 1e-4 overlaps by most of a
+    // particle: the overlap warning) come back the same from the restored state; a resume by
+    // another build adds its own, first.
     const auto& warnings = resumed["warnings"];
+    const auto& base = (*summary_)["warnings"];
+    ASSERT_EQ(base.size(), 1u) << base.dump();
+    EXPECT_NE(base[0].get<std::string>().find("the deepest contact overlap of the loading is"),
+              std::string::npos)
+        << base.dump();
     if (way < 3) {
-      EXPECT_TRUE(warnings.empty()) << warnings.dump();
+      EXPECT_EQ(warnings, base);
       continue;
     }
-    ASSERT_EQ(warnings.size(), 1u) << warnings.dump();
+    ASSERT_EQ(warnings.size(), 2u) << warnings.dump();
+    EXPECT_EQ(warnings[1], base[0]);
     const std::string w = warnings[0].get<std::string>();
     if (way == 4) {
       EXPECT_NE(w.find("names no build"), std::string::npos) << w;
