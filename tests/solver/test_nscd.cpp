@@ -275,9 +275,10 @@ TEST(Nscd, AFastApproachIsAnticipatedByTheMotionOfTheStep) {
 // Where the reach breaks down: it is the displacement at the start of the step, so a body set in
 // motion by another contact within the step is not anticipated. Without gravity, square A at
 // 10 m/s hits square B at rest, 1 mm from a wall: B's reach is zero, its gap to the wall beyond
-// the anticipation distance, and the impact sends it 0.25 mm into the wall in the same step.
-// The next step has the row (gap < 0): B stops there, and the overlap stays, reported as the
-// contact's negative gap.
+// the anticipation distance, and the impact sets both moving at 5 m/s, which takes B
+// h theta 5 m/s = 1.25 mm on, 0.25 mm into the wall, in the same step. The next step has the row
+// (gap < 0) and stops B, after the scheme's overshoot h (1 - theta) 5 m/s: 1.5 mm deep, by hand.
+// The overlap stays, reported as the contact's negative gap.
 TEST(Nscd, ABodySetInMotionWithinTheStepIsNotAnticipated) {
   WorldOptions o = defaults();
   o.gravity = {0.0, 0.0};
@@ -296,9 +297,8 @@ TEST(Nscd, ABodySetInMotionWithinTheStepIsNotAnticipated) {
     }
   }
   const double right_face = w.position(ib).x + 0.0025;
-  EXPECT_GT(right_face, 0.011 + 1e-4) << "B went into the wall";
-  EXPECT_GT(deepest, 1e-4) << "and the contact reports the overlap";
-  EXPECT_LT(right_face, 0.011 + o.dt * 10.0) << "by less than one step of A's motion";
+  EXPECT_NEAR(right_face - 0.011, 1.5e-3, 1e-6) << "B went into the wall";
+  EXPECT_NEAR(deepest, right_face - 0.011, 1e-9) << "and the contact reports the overlap";
 }
 
 // A square that starts 0.2 mm into the floor. The velocity-level law (overlap_correction = 0,
