@@ -185,6 +185,14 @@ struct SweepNorms {
   double sum_du2 = 0.0, max_du2 = 0.0, sum_wr2 = 0.0;
 };
 
+// Quad's drift of one row: its velocity now against the one it had on leaving its last visit.
+inline void add_drift(SweepNorms& norms, Vec2 u, Vec2 last) {
+  const Vec2 du = u - last;
+  const double du2 = dot(du, du);
+  norms.sum_du2 += du2;
+  norms.max_du2 = std::max(norms.max_du2, du2);
+}
+
 // One row of a Gauss–Seidel sweep. Record: store the row's velocity on leaving it (the sweep
 // before a check needs it); Check: accumulate the norms against the stored value.
 template <bool Record, bool Check>
@@ -197,12 +205,7 @@ inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel, cons
   // An open contact that stays open (no impulse, separating): the solve would return zero and
   // change nothing, so only the norms see it. The same bits as the full visit, sooner.
   if (row.kind == RowKind::contact && u0n >= 0.0 && row.impulse_n == 0.0 && row.impulse_t == 0.0) {
-    if constexpr (Check) {
-      const Vec2 du = u - last_u[index];
-      const double du2 = dot(du, du);
-      norms.sum_du2 += du2;
-      norms.max_du2 = std::max(norms.max_du2, du2);
-    }
+    if constexpr (Check) add_drift(norms, u, last_u[index]);
     if constexpr (Record) last_u[index] = u;
     return;
   }
@@ -227,10 +230,7 @@ inline void visit(ConstraintRow& row, std::size_t index, BodyVelocity* vel, cons
   // 5. Velocity change since this row's previous visit, caused by the other rows: the row
   // satisfied its law after that visit, so du measures how far it is from it now.
   if constexpr (Check) {
-    const Vec2 du = u - last_u[index];
-    const double du2 = dot(du, du);
-    norms.sum_du2 += du2;
-    norms.max_du2 = std::max(norms.max_du2, du2);
+    add_drift(norms, u, last_u[index]);
     const double wrn = row.w_nn * r.x + row.w_nt * r.y;
     const double wrt = row.w_nt * r.x + row.w_tt * r.y;
     norms.sum_wr2 += wrn * wrn + wrt * wrt;

@@ -447,8 +447,7 @@ FragmentStepReport FragmentWorld::step() {
     // Stage 3 — narrow phase: pairs of particles in different fragments, not both immobile,
     // not joined by an intact interface (those are joint rows).
     problem_.find_contacts(broad_phase_, particles, interfaces_, interface_by_pair_, o,
-                           o.anticipate_motion ? std::span<const Vec2>(displacement_)
-                                               : std::span<const Vec2>());
+                           displacement_);
     lap(clock, prof[Stage::narrow_phase]);
 
     // Stage 4 — prepare rows on fragment bodies: joint rows (bilateral, as World's interfaces,

@@ -173,8 +173,7 @@ StepReport World::step() {
 
   // Stage 3 — narrow phase: manifolds of candidate pairs, minus intact glued pairs.
   problem_.find_contacts(broad_phase_, particles, interfaces_, interface_by_pair_, options_,
-                         options_.anticipate_motion ? std::span<const Vec2>(displacement_)
-                                                    : std::span<const Vec2>());
+                         displacement_);
   lap(clock, prof[Stage::narrow_phase]);
 
   // Stage 4 — prepare: rows of every intact interface, then contact points (arms, W, bias).

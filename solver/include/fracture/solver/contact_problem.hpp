@@ -71,8 +71,9 @@ public:
   /// not both immobile, have overlapping tight boxes and are not held by an intact interface.
   /// Points are kept while their gap at q_m is below the pair's reach: the anticipation
   /// distance, or the particles' relative displacement over the step (`displacement`, m, per
-  /// particle; empty: none) where that is larger, so that a pair closing faster than the
-  /// anticipation distance per step is in the problem before it overlaps (docs/solver.md).
+  /// particle; used when options.anticipate_motion, empty: none) where that is larger, so that
+  /// a pair closing faster than the anticipation distance per step is in the problem before it
+  /// overlaps (docs/solver.md).
   void find_contacts(const BroadPhase& broad_phase, const ParticleState& particles,
                      std::span<const GluedInterface> interfaces, const InterfacePairs& glued,
                      const WorldOptions& options, std::span<const Vec2> displacement);
