@@ -170,6 +170,8 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
                           options.world.newton.selection_threshold_factor, 0.0, 1e6, "1");
   options.world.newton.selection_warm_start = config.boolean_or(
       "solver.newton_selection_warm_start", options.world.newton.selection_warm_start);
+  options.world.newton.selection_flat_escape = config.boolean_or(
+      "solver.newton_selection_flat_escape", options.world.newton.selection_flat_escape);
   // Backoff after failed attempts: up to this many solves go straight to NLGS (0: off).
   options.world.newton_backoff_steps = static_cast<int>(config.integer_in_or(
       "solver.newton_backoff_steps", options.world.newton_backoff_steps, 0, 1000000));
@@ -243,6 +245,7 @@ nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
       {"solver.newton_stall_iterations", o.world.newton.stall_iterations},
       {"solver.newton_selection_threshold_factor", o.world.newton.selection_threshold_factor},
       {"solver.newton_selection_warm_start", o.world.newton.selection_warm_start},
+      {"solver.newton_selection_flat_escape", o.world.newton.selection_flat_escape},
       {"solver.newton_backoff_steps", o.world.newton_backoff_steps}};
 }
 

@@ -14,8 +14,10 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "fracture/solver/contact_residual.hpp"
 
@@ -441,6 +443,11 @@ public:
       ++report.factorizations;
       step = -ldlt_.solve(grad);
       if (!step.allFinite()) return "selection: non-finite Newton step";
+      if (o_.selection_flat_escape) {
+        const std::string why = escape_flat_dofs(
+            x, grad, o_.selection_tolerance * f_norm / std::sqrt(static_cast<double>(n)), step);
+        if (!why.empty()) return why;
+      }
       double t = 1.0;
       const double slope = grad.dot(step);
       // Armijo on psi; and, from carried multipliers (near the optimum, where psi's change is
@@ -569,11 +576,16 @@ private:
     }
     double max_diag = 0.0;
     for (const int s : diag_slot_) max_diag = std::max(max_diag, val[s]);
+    const double shift = 1e-12 * std::max(max_diag, 1e-300);
+    flat_.resize(diag_slot_.size());
+    for (std::size_t d = 0; d < diag_slot_.size(); ++d) flat_[d] = !(val[diag_slot_[d]] > shift);
     if (damping > 0.0) {
       for (const int s : diag_slot_) val[s] += damping * std::max(max_diag, 1e-300);
     } else {
-      const double shift = 1e-12 * std::max(max_diag, 1e-300);
-      for (const int s : diag_slot_) val[s] += val[s] > shift ? shift : 1.0 * max_diag;
+      // A flat dof's stand-in diagonal: the largest one (1 where every dof is flat, which the
+      // rule before the flat-dof step left singular: a refused selection).
+      const double stand_in = o_.selection_flat_escape && !(max_diag > 0.0) ? 1.0 : max_diag;
+      for (const int s : diag_slot_) val[s] += val[s] > shift ? shift : stand_in;
     }
     if (!ldlt_analysed_) {
       ldlt_.analyzePattern(a_);
@@ -583,8 +595,102 @@ private:
     return ldlt_.info() == Eigen::Success;
   }
 
+  // A dof is flat where every admissible row it touches projects to zero (x_k in the polar set
+  // of C_k): its Hessian row is empty (a zero diagonal in a PSD matrix empties the row), so it is
+  // decoupled from the others, and psi is linear along it until one of its rows activates.
+  // The Hessian's stand-in diagonal (the largest one) gives it a step of |g| / max_diag, which
+  // left one particle's multiplier 1.2e7 deep in the polar cone of its only contact on the paper
+  // sample's hold, moving by 7.6e-6 per iteration: every selection of the hold refused (39,884
+  // of 40,000 steps). Instead the step of a flat dof with a gradient goes past the first kink
+  // along it (the smallest move that activates one of its rows; psi is convex along the dof, so
+  // its minimum along the dof lies beyond that kink by at least |g| / sum_k w_k |c_k|^2, the
+  // curvature bound of the rows), and where no row can ever activate, psi falls without bound
+  // along the dof: the selection's problem has no solution (H r = f unreachable), said so.
+  std::string escape_flat_dofs(const std::vector<Vec2>& x, const Eigen::VectorXd& grad, double gate,
+                               Eigen::VectorXd& step) {
+    if (dof_rows_start_.empty()) {
+      const int n = p_.mobile;
+      dof_rows_start_.assign(static_cast<std::size_t>(n) + 1, 0);
+      for (const RowJacobian& j : p_.jac) {
+        for (const int d : j.dof) {
+          if (d >= 0) ++dof_rows_start_[static_cast<std::size_t>(d) + 1];
+        }
+      }
+      for (int d = 0; d < n; ++d) dof_rows_start_[d + 1] += dof_rows_start_[d];
+      dof_rows_.assign(dof_rows_start_.back(), {});
+      std::vector<std::size_t> fill(dof_rows_start_.begin(), dof_rows_start_.end() - 1);
+      for (std::size_t k = 0; k < p_.rows; ++k) {
+        for (std::size_t c = 0; c < 6; ++c) {
+          const int d = p_.jac[k].dof[c];
+          if (d >= 0) dof_rows_[fill[static_cast<std::size_t>(d)]++] = {k, c};
+        }
+      }
+    }
+    // Each flat dof with a gradient: its kink and the step past it. Flat dofs sharing a row
+    // are not independent (the first move activates the row for both), so they are moved one
+    // at a time, nearest kink first; the others keep the stand-in step this iteration.
+    struct Escape {
+      double kink;
+      std::size_t dof;
+      double step;
+    };
+    std::vector<Escape> escapes;
+    for (std::size_t d = 0; d < flat_.size(); ++d) {
+      if (!flat_[d] || std::abs(grad[d]) <= gate) continue;
+      const double sigma = grad[d] > 0.0 ? -1.0 : 1.0; // descent along the dof
+      double kink = std::numeric_limits<double>::infinity();
+      double curvature = 0.0;
+      for (std::size_t i = dof_rows_start_[d]; i < dof_rows_start_[d + 1]; ++i) {
+        const auto [k, c] = dof_rows_[i];
+        if (kind_[k] != Admissible::cone && kind_[k] != Admissible::ray) continue;
+        const Vec2 h{sigma * p_.jac[k].coef[0][c], sigma * p_.jac[k].coef[1][c]};
+        // The row activates where a linear piece of its polar-set boundary is crossed:
+        // cone: x_n + mu |x_t| > 0 (two pieces), ray: dot(x, e) > 0.
+        const auto cross = [&](double a, double b) {
+          if (b > 0.0) kink = std::min(kink, std::max(0.0, -a / b));
+        };
+        if (kind_[k] == Admissible::cone) {
+          const double mu = rows_[k].friction;
+          cross(x[k].x + mu * x[k].y, h.x + mu * h.y);
+          cross(x[k].x - mu * x[k].y, h.x - mu * h.y);
+          curvature += weight(k) * dot(h, h);
+        } else {
+          const double b = dot(h, dir_[k]);
+          cross(dot(x[k], dir_[k]), b);
+          curvature += weight(k) * b * b;
+        }
+      }
+      if (!std::isfinite(kink) || !(curvature > 0.0)) {
+        return "selection: no solution (dof " + std::to_string(d) + " of the mobile dofs has " +
+               "|H r - f| = " + sci(std::abs(grad[d])) +
+               " and no admissible row that can carry it)";
+      }
+      escapes.push_back({kink, d, sigma * (kink + std::abs(grad[d]) / curvature)});
+    }
+    std::sort(escapes.begin(), escapes.end(), [](const Escape& a, const Escape& b) {
+      return a.kink != b.kink ? a.kink < b.kink : a.dof < b.dof;
+    });
+    moved_rows_.assign(p_.rows, 0);
+    for (const Escape& e : escapes) {
+      bool shared = false;
+      for (std::size_t i = dof_rows_start_[e.dof]; i < dof_rows_start_[e.dof + 1]; ++i) {
+        shared = shared || moved_rows_[dof_rows_[i].first] != 0;
+      }
+      if (shared) continue;
+      for (std::size_t i = dof_rows_start_[e.dof]; i < dof_rows_start_[e.dof + 1]; ++i) {
+        moved_rows_[dof_rows_[i].first] = 1;
+      }
+      step[static_cast<Eigen::Index>(e.dof)] = e.step;
+    }
+    return {};
+  }
+
   std::vector<Admissible> kind_;
   std::vector<Vec2> dir_;
+  std::vector<char> flat_;                  // per mobile dof, at the last factorisation
+  std::vector<std::size_t> dof_rows_start_; // CSR: rows touching each mobile dof
+  std::vector<std::pair<std::size_t, std::size_t>> dof_rows_; // (row, column of the dof in it)
+  std::vector<char> moved_rows_;                              // rows touched by an escape step
 
 private:
   static std::string sci(double x) {

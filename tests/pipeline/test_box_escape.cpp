@@ -85,14 +85,26 @@ ProcessResult run_three_grain_newton(const std::filesystem::path& dir, bool guar
   const std::string scene =
       std::string(FRACTURE_SOURCE_DIR) + "/pipeline/scenes/oedometer_small.toml";
   std::vector<std::string> args = {FRACTURE_EXE, "run", scene, "--out", (dir / "run").string()};
-  for (const char* kv :
-       {"grains.count=3", "box.width=0.13", "grains.particle_size=0.012", "material.sigma0=0.5e6",
-        "material.eta=0.2", "loading.hold_stress=300e3", "loading.duration=0.7",
-        "solver.hinges=\"joint\"", "output.interval=0.01", "output.frame_interval=0",
-        "output.pictures=false", "solver.tolerance=1e-4", "solver.max_iterations=200",
-        "solver.contact_solver=newton", "solver.event_jump=true", "solver.newton_backoff_steps=0",
-        "solver.newton_selection_threshold_factor=0", "solver.newton_selection_warm_start=false",
-        "solver.anticipate_motion=false"}) {
+  for (const char* kv : {"grains.count=3",
+                         "box.width=0.13",
+                         "grains.particle_size=0.012",
+                         "material.sigma0=0.5e6",
+                         "material.eta=0.2",
+                         "loading.hold_stress=300e3",
+                         "loading.duration=0.7",
+                         "solver.hinges=\"joint\"",
+                         "output.interval=0.01",
+                         "output.frame_interval=0",
+                         "output.pictures=false",
+                         "solver.tolerance=1e-4",
+                         "solver.max_iterations=200",
+                         "solver.contact_solver=newton",
+                         "solver.event_jump=true",
+                         "solver.newton_backoff_steps=0",
+                         "solver.newton_selection_threshold_factor=0",
+                         "solver.newton_selection_warm_start=false",
+                         "solver.newton_selection_flat_escape=false",
+                         "solver.anticipate_motion=false"}) {
     args.push_back("--set");
     args.push_back(kv);
   }

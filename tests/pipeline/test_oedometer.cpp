@@ -847,6 +847,8 @@ TEST(OedometerErrors, ContactSolverEventJumpAndExportKeysRefuseBadValues) {
             "solver.newton_selection_threshold_factor"},
            {"solver.newton_selection_warm_start=2", "solver.newton_selection_warm_start"},
            {"solver.newton_selection_warm_start=\"yes\"", "solver.newton_selection_warm_start"},
+           {"solver.newton_selection_flat_escape=1", "solver.newton_selection_flat_escape"},
+           {"solver.newton_selection_flat_escape=\"no\"", "solver.newton_selection_flat_escape"},
            {"solver.acceleration=\"cg\"", "solver.acceleration"},
            {"solver.skip_open_rows=2", "solver.skip_open_rows"},
            {"solver.relaxation=3", "solver.relaxation"},

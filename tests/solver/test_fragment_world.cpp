@@ -950,7 +950,10 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
 // its dual multipliers carry over from step to step (docs/solver.md, "The selection in the
 // hold"). Re-pinned 2026-12-17 (session 11, all but the bricks): contacts are anticipated by
 // the step's motion where it exceeds the anticipation distance (WorldOptions::anticipate_motion);
-// with it off the values pinned before come back (checked).
+// with it off the values pinned before come back (checked). Re-pinned 2026-12-18 (session 12,
+// the two joint walls): a flat dof of the selection steps past its first kink
+// (NewtonContactOptions::selection_flat_escape); with it off the values before come back
+// (checked).
 TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   const ContactSolverKind n = ContactSolverKind::newton;
   const std::uint64_t bricks = dropped_bricks_hash(n);
@@ -962,8 +965,8 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   EXPECT_NE(bricks, dropped_bricks_hash()) << "the solver choice must show in the hash";
   RecordProperty("dropped_bricks_newton", std::to_string(bricks));
   EXPECT_EQ(bricks, 7886547760925291227u) << "reference hash: " << bricks;
-  EXPECT_EQ(defer_joint, 5711223183571170212u) << "reference hash: " << defer_joint;
-  EXPECT_EQ(resolve_joint, 10246438079259039583u) << "reference hash: " << resolve_joint;
+  EXPECT_EQ(defer_joint, 9075821226664904987u) << "reference hash: " << defer_joint;
+  EXPECT_EQ(resolve_joint, 8863374498304610331u) << "reference hash: " << resolve_joint;
   EXPECT_EQ(defer_rigid, 17581557705338026907u) << "reference hash: " << defer_rigid;
 }
 

@@ -527,6 +527,72 @@ TEST(NewtonSelection, MultipliersCarryOverAndAreRestoredWithTheState) {
   EXPECT_TRUE(parted) << "cold selections gave the carried ones' bits";
 }
 
+// Two blocks resting side by side on a floor at two points each, pushed sideways slowly.
+ContactProblem two_blocks_on_floor() {
+  const double h = 1e-3, g = 9.81;
+  ContactProblem p;
+  p.inv = {{0.0, 0.0}, {1.0, 6.0}, {1.0, 6.0}}; // two 1 kg blocks, side 1 m
+  p.v = {{}, {0.1 * g * h, -g * h, 0.0}, {0.05 * g * h, -g * h, 0.0}};
+  for (const std::uint32_t b : {1u, 2u}) {
+    for (const double x : {-0.5, 0.5}) {
+      ConstraintRow r;
+      r.body_a = 0;
+      r.body_b = b;
+      r.normal = {0.0, 1.0};
+      r.friction = 0.5;
+      prepare_row(r, {}, {x, -0.5}, p.inv);
+      p.rows.push_back(r);
+    }
+  }
+  return p;
+}
+
+// A carried multiplier deep in the polar cone of a body's contacts (the state in which the paper
+// sample's hold refused 39,884 of 40,000 selections: one particle's multiplier at -1.2e7 on its
+// only contact) makes that body's dofs flat: every row touching them projects to zero, and psi
+// is linear along them. The flat-dof step goes past the kink and selects the impulses of a
+// selection from zero in a few iterations. Where it breaks down, the rule before it
+// (selection_flat_escape = false): the stand-in step |g| / (largest diagonal) crawls (7.6e-6
+// per iteration on the hold), the cap refuses the selection, and the rigid answer is kept, as
+// reported. (A flat dof with no row that could ever carry its gradient would mean no solution;
+// the selection then says so and is refused, the same way.)
+TEST(NewtonSelection, AFlatCarriedMultiplierStepsPastTheKink) {
+  const ContactProblem base = two_blocks_on_floor();
+  const NewtonContactOptions o = no_fallback(1e-10);
+  ContactProblem cold = base;
+  const NewtonContactReport from_zero = solve_newton_contact(cold.rows, cold.v, cold.inv, o);
+  ASSERT_TRUE(from_zero.selected) << from_zero.selection_failure;
+  const Eigen::VectorXd reference = impulses(cold, testing::identity(cold.rows.size()));
+  ContactProblem rigid = base;
+  NewtonContactOptions no_selection = o;
+  no_selection.select_least_energy = false;
+  ASSERT_TRUE(solve_newton_contact(rigid.rows, rigid.v, rigid.inv, no_selection).converged);
+  const Eigen::VectorXd unselected = impulses(rigid, testing::identity(rigid.rows.size()));
+  for (const bool escape : {true, false}) {
+    ContactProblem p = base;
+    std::vector<double> carried(3 * p.v.size(), 0.0);
+    carried[3 * 2 + 1] = -1e7; // block 2, y: both its rows' x deep in the polar cone
+    NewtonContactOptions q = o;
+    q.selection_multipliers = &carried;
+    q.selection_flat_escape = escape;
+    const NewtonContactReport rep = solve_newton_contact(p.rows, p.v, p.inv, q);
+    ASSERT_TRUE(rep.converged) << rep.failure;
+    const Eigen::VectorXd r = impulses(p, testing::identity(p.rows.size()));
+    if (escape) {
+      EXPECT_TRUE(rep.selected) << rep.selection_failure;
+      EXPECT_LE(rep.selection_iterations, 5);
+      EXPECT_LT((r - reference).norm(), 1e-9 * reference.norm());
+    } else {
+      EXPECT_FALSE(rep.selected);
+      EXPECT_NE(rep.selection_failure.find("did not converge"), std::string::npos)
+          << rep.selection_failure;
+      EXPECT_EQ(rep.selection_iterations, q.selection_iterations);
+      EXPECT_LT((r - unselected).norm(), 1e-12 * reference.norm()) << "not the rigid answer";
+    }
+    EXPECT_LE(contact_residual(p.rows, p.v).relative, 2e-10);
+  }
+}
+
 TEST(NewtonBackoff, ANegativeCapIsRefused) {
   WorldOptions o;
   o.newton_backoff_steps = -1;

@@ -458,12 +458,15 @@ TEST(Nscd, FinalStateHashIsBitIdenticalRunAfterRun) {
 // covers its counters, and the steps after a failed attempt go to NLGS (5408607316531733453
 // with newton_backoff_steps = 0, as before). Re-pinned again the same session: the selection's
 // threshold follows stage 1's residual and its multipliers carry over from step to step.
+// Re-pinned 2026-12-18 (session 12): a flat dof of the selection (every row touching it projects
+// to zero) steps past its first kink (NewtonContactOptions::selection_flat_escape); with it off
+// the value pinned before comes back (checked).
 TEST(Nscd, FinalStateHashWithNewtonIsBitIdenticalAndFixed) {
   const std::uint64_t a = pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton);
   EXPECT_EQ(a, pile_hash(RowOrder::fixed, 1, 300, ContactSolverKind::newton));
   EXPECT_NE(a, pile_hash(RowOrder::fixed));
   RecordProperty("hash", std::to_string(a));
-  EXPECT_EQ(a, 5640466323049625821u) << "reference hash: " << a;
+  EXPECT_EQ(a, 4255616715980326461u) << "reference hash: " << a;
 }
 
 // The partitioned order is one fixed Gauss–Seidel order whatever the number of threads: the

@@ -166,6 +166,12 @@ struct NewtonContactOptions {
   /// the paper sample's ramp threw the dual iterate away (psi from -13 to 1e11 in one step) and
   /// refused 3 of 24 selections that now converge (docs/solver.md, "Selection damping").
   bool selection_damping = true;
+  /// A dof whose admissible rows all project to zero (psi linear along it) steps past the first
+  /// kink along it instead of by |g| / (largest Hessian diagonal); where none of its rows can
+  /// activate the selection is refused as having no solution. false: the rule before
+  /// 2026-12-18, under which the paper sample's hold refused every selection (docs/solver.md,
+  /// "Flat dofs of the selection").
+  bool selection_flat_escape = true;
   /// Smallest step of the backtracking line search, in (0, 1].
   double min_step = 1.0 / 1024.0;
   /// Give up when the residual has not halved within this many iterations, >= 1.
