@@ -667,6 +667,7 @@ private:
       }
       escapes.push_back({kink, d, sigma * (kink + std::abs(grad[d]) / curvature)});
     }
+    if (escapes.empty()) return {};
     std::sort(escapes.begin(), escapes.end(), [](const Escape& a, const Escape& b) {
       return a.kink != b.kink ? a.kink < b.kink : a.dof < b.dof;
     });
