@@ -33,7 +33,8 @@ struct FragmentForceSolver::Impl {
   std::size_t extras = 0;
   Eigen::SparseMatrix<double> extra_equilibrium; ///< B_e, 3P x 2E
   Eigen::VectorXd extra_weights;                 ///< W_e diagonal
-  Eigen::MatrixXd extra_u, extra_z, extra_g;     ///< U, Z (3P x 2E), G (2E x 2E)
+  Eigen::SparseMatrix<double> extra_u;           ///< U (3P x 2E): at most 6 entries per column
+  Eigen::MatrixXd extra_z, extra_g;              ///< Z (3P x 2E, dense), G (2E x 2E)
   Eigen::LDLT<Eigen::MatrixXd> all_closed;       ///< of I + G: every crack closed
 };
 
@@ -184,9 +185,16 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
   s.extras = extra.size();
   if (s.extras > 0) {
     s.extra_equilibrium = equilibrium(extra, s.extra_weights);
-    s.extra_u = Eigen::MatrixXd(s.extra_equilibrium) * s.extra_weights.cwiseSqrt().asDiagonal();
-    if (s.pinned_path) s.extra_u.middleRows<3>(3 * s.pinned).setZero();
-    s.extra_z = s.factor.solve(s.extra_u);
+    // U stays sparse: the solves take its columns' dot products with a vector at the cost of
+    // their (at most 6) entries, not of 3P.
+    s.extra_u = s.extra_equilibrium * s.extra_weights.cwiseSqrt().asDiagonal();
+    if (s.pinned_path) {
+      const Eigen::Index lo = 3 * s.pinned, hi = lo + 3;
+      s.extra_u.prune(
+          [&](Eigen::Index row, Eigen::Index, double) { return row < lo || row >= hi; });
+    }
+    s.extra_u.makeCompressed();
+    s.extra_z = s.factor.solve(Eigen::MatrixXd(s.extra_u));
     s.extra_g = s.extra_u.transpose() * s.extra_z;
     // The capacitance matrix with every crack closed (the first round of every
     // solve_opening_cracks), built entry by entry as a solve builds it.

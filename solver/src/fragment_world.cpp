@@ -462,8 +462,9 @@ FragmentStepReport FragmentWorld::step() {
     lap(clock, prof[Stage::warm_start]);
 
     // Stage 6 — iterate: the contact solver (NLGS, or Newton) on fragment bodies.
-    report.solve = detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, o,
-                                                 newton_backoff_, selection_start_, report.contact);
+    report.solve =
+        detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, o, newton_backoff_,
+                                      selection_start_, newton_pattern_, report.contact);
     lap(clock, prof[Stage::iterate]);
 
     // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.

@@ -213,6 +213,44 @@ inline State classify_law(const RowLaw& l, Vec2 r, Vec2 u, Vec2 p) {
   return tau_t > 0.0 ? State::slide_neg : State::slide_pos; // s = -sign(tau_t)
 }
 
+// The velocity system's pattern and the factorisations on it; a solver owns one, or borrows
+// the caller's NewtonPatternCache's.
+struct Workspace {
+  std::vector<int> diag_slot, block_slot;
+  Eigen::SparseMatrix<double> a;
+  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  bool lu_analysed = false, ldlt_analysed = false;
+};
+
+} // namespace
+
+struct NewtonPatternCache::Impl {
+  Workspace work;
+  int mobile = -1;                      ///< mobile dofs of the problem the pattern is for
+  std::vector<std::array<int, 6>> dofs; ///< per row, its 6 dofs (-1: immobile)
+  std::size_t builds = 0, reuses = 0;
+};
+
+NewtonPatternCache::NewtonPatternCache() : impl_(std::make_unique<Impl>()) {}
+NewtonPatternCache::~NewtonPatternCache() = default;
+NewtonPatternCache::NewtonPatternCache(const NewtonPatternCache&)
+    : impl_(std::make_unique<Impl>()) {}
+NewtonPatternCache& NewtonPatternCache::operator=(const NewtonPatternCache& other) {
+  if (this != &other) impl_ = std::make_unique<Impl>();
+  return *this;
+}
+NewtonPatternCache::NewtonPatternCache(NewtonPatternCache&&) noexcept = default;
+NewtonPatternCache& NewtonPatternCache::operator=(NewtonPatternCache&&) noexcept = default;
+std::size_t NewtonPatternCache::builds() const {
+  return impl_ ? impl_->builds : 0;
+}
+std::size_t NewtonPatternCache::reuses() const {
+  return impl_ ? impl_->reuses : 0;
+}
+
+namespace {
+
 class NewtonSolver {
 public:
   NewtonSolver(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
@@ -237,7 +275,26 @@ public:
     }
     u_.resize(m);
     for (std::size_t k = 0; k < m; ++k) u_[k] = row_velocity(k, vb_);
-    build_pattern();
+    if (!cache_) {
+      build_pattern();
+    } else if (same_structure_as_cache()) {
+      ++cache_->reuses;
+    } else {
+      build_pattern();
+      cache_->mobile = p_.mobile;
+      cache_->dofs.resize(p_.rows);
+      for (std::size_t k = 0; k < p_.rows; ++k) cache_->dofs[k] = p_.jac[k].dof;
+      ++cache_->builds;
+    }
+  }
+
+  // The cached pattern is this problem's: the same mobile dofs, the same rows on the same dofs.
+  bool same_structure_as_cache() const {
+    if (cache_->mobile != p_.mobile || cache_->dofs.size() != p_.rows) return false;
+    for (std::size_t k = 0; k < p_.rows; ++k) {
+      if (cache_->dofs[k] != p_.jac[k].dof) return false;
+    }
+    return true;
   }
 
   // vb = v_free + M^-1 H r, in row order (deterministic).
@@ -708,6 +765,7 @@ private:
   // The sparsity pattern of M + sum_k H_k K_k H_k^T with every row present, and for each row
   // the positions of its 6x6 block in the value array: numeric assembly is then a scatter.
   void build_pattern() {
+    lu_analysed_ = ldlt_analysed_ = false; // their analyses were of the old pattern
     const int n = p_.mobile;
     std::vector<Eigen::Triplet<double>> tr;
     tr.reserve(static_cast<std::size_t>(n) + 36 * p_.rows);
@@ -896,11 +954,17 @@ private:
   std::vector<Vec2> prox_; // proximal centre p, N s
   std::vector<State> state_, factored_;
   std::vector<Vec2> known_;
-  std::vector<int> diag_slot_, block_slot_;
-  Eigen::SparseMatrix<double> a_;
-  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu_;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt_;
-  bool lu_analysed_ = false, ldlt_analysed_ = false, symmetric_ = true;
+  NewtonPatternCache::Impl* cache_ = o_.pattern_cache ? &o_.pattern_cache->impl() : nullptr;
+  Workspace own_;
+  Workspace& work_ = cache_ ? cache_->work : own_;
+  std::vector<int>& diag_slot_ = work_.diag_slot;
+  std::vector<int>& block_slot_ = work_.block_slot;
+  Eigen::SparseMatrix<double>& a_ = work_.a;
+  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>>& lu_ = work_.lu;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>& ldlt_ = work_.ldlt;
+  bool& lu_analysed_ = work_.lu_analysed;
+  bool& ldlt_analysed_ = work_.ldlt_analysed;
+  bool symmetric_ = true;
   Eigen::VectorXd rhs_, x_;
 };
 

@@ -192,7 +192,8 @@ StepReport World::step() {
   // Stage 6 — iterate: the contact solver (NLGS, or Newton) on the Signorini–Coulomb and
   // bilateral rows.
   report.solve = detail::solve_contact_problem(problem_.rows(), velocity_, inv_mass_, options_,
-                                               newton_backoff_, selection_start_, report.contact);
+                                               newton_backoff_, selection_start_, newton_pattern_,
+                                               report.contact);
   lap(clock, prof[Stage::iterate]);
 
   // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on non-finite state.

@@ -73,7 +73,7 @@ void check_imposed_velocity(std::uint32_t body, bool velocity_driven, Vec2 v, do
 NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
                                  std::span<const InverseMass> inv, const WorldOptions& options,
                                  NewtonBackoff& backoff, std::vector<double>& selection_start,
-                                 ContactSolveReport& contact) {
+                                 NewtonPatternCache& pattern, ContactSolveReport& contact) {
   contact = {};
   contact.solver = options.contact_solver;
   NlgsReport out;
@@ -92,6 +92,7 @@ NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVe
   } else {
     selection_start.clear();
   }
+  newton.pattern_cache = &pattern;
   const NewtonContactReport r = solve_newton_contact(rows, v, inv, newton);
   contact.fell_back = r.fell_back;
   contact.failure = r.failure;

@@ -140,7 +140,7 @@ void check_applied_force(std::uint32_t body, bool dynamic, Vec2 force, double to
 NlgsReport solve_contact_problem(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
                                  std::span<const InverseMass> inv, const WorldOptions& options,
                                  NewtonBackoff& backoff, std::vector<double>& selection_start,
-                                 ContactSolveReport& contact);
+                                 NewtonPatternCache& pattern, ContactSolveReport& contact);
 
 // The predicted configuration q_m = q- + h (1 - theta) v- of a body (or fragment) at q-.
 inline Transform predicted_transform(Vec2 position, double angle, const BodyVelocity& v0, double h,

@@ -593,6 +593,61 @@ TEST(NewtonSelection, AFlatCarriedMultiplierStepsPastTheKink) {
   }
 }
 
+// The pattern cache: a solve that starts from the kept pattern and orderings gives the solve
+// without the cache bit for bit, and a problem on other degrees of freedom (rows in another order,
+// bodies renumbered, another pile) builds its own instead of reusing a stale one.
+TEST(NewtonPatternCache, ASolveFromTheKeptPatternIsTheSolveWithoutItBitForBit) {
+  const ContactProblem boxes = testing::problem_of(testing::boxes_in_a_box(6, 5, 1.0, 60));
+  const ContactProblem pile = testing::problem_of(testing::settled_pile(9, 3, 0.5, 120));
+  const ContactProblem reordered = testing::permuted(boxes, testing::shuffled(boxes.rows.size(), 5),
+                                                     testing::shuffled(boxes.v.size(), 6));
+  const auto same_bits = [](const ContactProblem& a, const ContactProblem& b) {
+    for (std::size_t k = 0; k < a.rows.size(); ++k) {
+      if (std::memcmp(&a.rows[k].impulse_n, &b.rows[k].impulse_n, sizeof(double)) != 0 ||
+          std::memcmp(&a.rows[k].impulse_t, &b.rows[k].impulse_t, sizeof(double)) != 0)
+        return false;
+    }
+    for (std::size_t i = 0; i < a.v.size(); ++i) {
+      if (std::memcmp(&a.v[i], &b.v[i], sizeof(BodyVelocity)) != 0) return false;
+    }
+    return true;
+  };
+  NewtonPatternCache cache;
+  NewtonContactOptions cached = no_fallback(1e-10);
+  cached.pattern_cache = &cache;
+  // (problem, builds and reuses after its solve)
+  const struct {
+    const ContactProblem* problem;
+    std::size_t builds, reuses;
+  } sequence[] = {{&boxes, 1, 0},     {&boxes, 1, 1}, {&reordered, 2, 1},
+                  {&reordered, 2, 2}, {&pile, 3, 2},  {&boxes, 4, 2}};
+  for (const auto& step : sequence) {
+    ContactProblem with = *step.problem, without = *step.problem;
+    const NewtonContactReport a = solve_newton_contact(with.rows, with.v, with.inv, cached);
+    const NewtonContactReport b =
+        solve_newton_contact(without.rows, without.v, without.inv, no_fallback(1e-10));
+    ASSERT_TRUE(b.converged) << b.failure;
+    EXPECT_EQ(a.iterations, b.iterations);
+    EXPECT_EQ(a.selection_iterations, b.selection_iterations);
+    EXPECT_EQ(a.selected, b.selected);
+    EXPECT_TRUE(same_bits(with, without)) << "step with " << step.builds << " builds";
+    EXPECT_EQ(cache.builds(), step.builds);
+    EXPECT_EQ(cache.reuses(), step.reuses);
+  }
+  // The same from a cold start of a problem whose structure is kept: only the numbers differ.
+  ContactProblem with = testing::cold(boxes), without = testing::cold(boxes);
+  const NewtonContactReport a = solve_newton_contact(with.rows, with.v, with.inv, cached);
+  const NewtonContactReport b =
+      solve_newton_contact(without.rows, without.v, without.inv, no_fallback(1e-10));
+  EXPECT_EQ(a.converged, b.converged);
+  EXPECT_EQ(a.factorizations, b.factorizations);
+  EXPECT_TRUE(same_bits(with, without));
+  EXPECT_EQ(cache.reuses(), 3u);
+  // A copy starts empty: it builds its own on first use.
+  NewtonPatternCache copy = cache;
+  EXPECT_EQ(copy.builds() + copy.reuses(), 0u);
+}
+
 TEST(NewtonBackoff, ANegativeCapIsRefused) {
   WorldOptions o;
   o.newton_backoff_steps = -1;

@@ -99,6 +99,7 @@
 //  - Interior point / APGD / ADMM: they solve the associated-friction relaxation, not Coulomb.
 #pragma once
 
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -106,6 +107,30 @@
 #include "fracture/solver/contact_solver.hpp"
 
 namespace fracture::solver {
+
+/// Kept by a caller from one solve to the next (each world keeps one): the sparsity pattern of
+/// the velocity system M + sum_k H_k K_k H_k^T and the symbolic analyses (fill-reducing
+/// orderings, elimination trees) of its LDL^T and LU factorisations. A solve whose rows sit on
+/// the same degrees of freedom, in the same order, as the last one (the same contacts, as through
+/// a quiet hold) starts from them instead of building them again. Pattern and orderings are
+/// functions of the row structure alone, so the answer is the one without the cache, bit for bit.
+/// A copy is an empty cache (it never changes a number, only what is built again).
+class NewtonPatternCache {
+public:
+  NewtonPatternCache();
+  ~NewtonPatternCache();
+  NewtonPatternCache(const NewtonPatternCache&);
+  NewtonPatternCache& operator=(const NewtonPatternCache&);
+  NewtonPatternCache(NewtonPatternCache&&) noexcept;
+  NewtonPatternCache& operator=(NewtonPatternCache&&) noexcept;
+  std::size_t builds() const; ///< solves that built the pattern
+  std::size_t reuses() const; ///< solves that started from the kept one
+  struct Impl;                ///< newton_contact.cpp
+  Impl& impl() { return *impl_; }
+
+private:
+  std::unique_ptr<Impl> impl_;
+};
 
 struct NewtonContactOptions {
   /// Target of contact_residual().relative (natural map, dimensionless), > 0.
@@ -156,6 +181,9 @@ struct NewtonContactOptions {
   /// not depend on it beyond selection_tolerance (the QP's answer is unique); the iterations do:
   /// on the paper sample's hold, 311 dual iterations from zero, 1 from the previous step's.
   std::vector<double>* selection_multipliers = nullptr;
+  /// Optional: the pattern and symbolic analyses kept from the caller's previous solve
+  /// (NewtonPatternCache); the answer does not depend on it.
+  NewtonPatternCache* pattern_cache = nullptr;
   /// For the worlds: pass their kept multipliers as selection_multipliers (true), or start
   /// every selection from zero (false, the rule before 2026-12-17).
   bool selection_warm_start = true;

@@ -276,6 +276,9 @@ private:
   /// The newton selection's dual multipliers of the last solve, the next one's start
   /// (NewtonContactOptions::selection_multipliers); part of the saved state, not of the hash.
   std::vector<double> selection_start_;
+  /// The newton solver's pattern and orderings of the last solve (NewtonPatternCache): time
+  /// only, neither state nor hash.
+  NewtonPatternCache newton_pattern_;
   std::vector<Vec2> displacement_;
   std::vector<Transform> predicted_;
   std::vector<BodyVelocity> v_begin_;
