@@ -1,6 +1,7 @@
 #include "fracture/solver/fragment_forces.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
@@ -12,6 +13,48 @@
 #include <vector>
 
 namespace fracture::solver {
+
+namespace {
+
+// What a deflated solve with closed cracks S needs of N and V_S (= rows S of V = U^T N): the
+// null space of the system in N's coordinates (`free` = null(V_S)), its complement (`fixed`),
+// and two small factors. It depends on S only, so the all-closed one is built once.
+struct NullSplit {
+  Eigen::MatrixXd fixed, free;          ///< |J| x r and |J| x (|J| - r), orthonormal columns
+  Eigen::LDLT<Eigen::MatrixXd> gram;    ///< of free^T N^T N free
+  Eigen::MatrixXd v_fixed;              ///< V_S fixed, |S| x r
+  Eigen::LDLT<Eigen::MatrixXd> reduced; ///< of (V_S fixed)^T (I + G_SS)^-1 (V_S fixed)
+};
+
+// null(V_S) from the eigenvectors of V_S^T V_S: eigenvalues below floor^2 count as zero (the
+// floor is 1e-6 of max |U col| max |N col|, far above the 1e-16 of that scale that rounding
+// leaves on the Gram matrix's eigenvalues).
+NullSplit null_split(const Eigen::MatrixXd& v, const Eigen::MatrixXd& null_gram, double floor,
+                     const std::vector<Eigen::Index>& on, const Eigen::LDLT<Eigen::MatrixXd>& cap) {
+  const Eigen::Index nj = null_gram.rows();
+  const auto m = static_cast<Eigen::Index>(on.size());
+  NullSplit split;
+  Eigen::Index zero = nj;
+  Eigen::MatrixXd basis = Eigen::MatrixXd::Identity(nj, nj);
+  Eigen::MatrixXd vs(m, nj);
+  for (Eigen::Index i = 0; i < m; ++i) vs.row(i) = v.row(on[static_cast<std::size_t>(i)]);
+  if (m > 0) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(vs.transpose() * vs);
+    zero = 0;
+    while (zero < nj && eig.eigenvalues()[zero] < floor * floor) ++zero;
+    basis = eig.eigenvectors();
+  }
+  split.free = basis.leftCols(zero);
+  split.fixed = basis.rightCols(nj - zero);
+  split.gram.compute(split.free.transpose() * null_gram * split.free);
+  if (split.fixed.cols() > 0) {
+    split.v_fixed = vs * split.fixed;
+    split.reduced.compute(split.v_fixed.transpose() * cap.solve(split.v_fixed));
+  }
+  return split;
+}
+
+} // namespace
 
 struct FragmentForceSolver::Impl {
   std::size_t particles = 0;
@@ -25,7 +68,20 @@ struct FragmentForceSolver::Impl {
   /// mean_diagonal x identity, positive definite, factored exactly.
   bool pinned_path = false;
   Eigen::Index pinned = 0;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor; ///< of K' (pinned) or K + eps I
+  /// Deflated path (a mechanism whose null space is found exactly): K with the coordinates J
+  /// of its null space (3 rigid modes and the mechanisms) replaced by mean_diagonal x identity,
+  /// positive definite; N (3P x |J|) the null vectors of K with N_J = I. A solve projects w on
+  /// the range of the system, solves once with that factor and adds the part of N that the
+  /// closed cracks fix (header of solve_deflated below).
+  bool deflated_path = false;
+  std::vector<Eigen::Index> null_coords;      ///< J, ascending
+  Eigen::MatrixXd null_basis;                 ///< N, 3P x |J|
+  Eigen::MatrixXd null_solved;                ///< Y = K_J^-1 N with N's J rows zeroed
+  Eigen::MatrixXd null_gram;                  ///< N^T N
+  Eigen::MatrixXd extra_v;                    ///< V = U^T N (U before its J rows are zeroed)
+  double extra_v_floor = 0.0;                 ///< singular values of V_S below it count as zero
+  NullSplit no_crack_split, all_closed_split; ///< S empty; S every crack (built once)
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor; ///< K' (pinned), K_J, or K + eps I
   Eigen::SparseMatrix<double> stiffness; ///< K = B W B^T, kept for the regularized path only
   // Switchable extra interfaces (closed cracks), pinned path only. U = B_e W_e^1/2 with the
   // pinned rows zeroed; Z = K'^-1 U and G = U^T Z, so that closing a subset S of them solves
@@ -181,6 +237,78 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     const std::size_t null = small_pivots(s.factor.vectorD(), pivot_floor);
     s.mechanisms = null > 3 ? null - 3 : 0;
   }
+  if (!s.pinned_path && s.interfaces > 0) {
+    // Deflated path. The pinned factor met a zero pivot: the elimination found a null direction
+    // of K along that coordinate. Pin it too (replace its row and column by the mean diagonal)
+    // and factor again, until no pivot is below 1e-10 of the mean diagonal (round-off ones are
+    // ~1e-16, those of a near-mechanism 1e-7 and more: measured on the paper sample's
+    // fragments); only the first small pivot of a factor is read, the later ones are polluted by
+    // it. Then n_j = e_j - K_J^-1 K e_j (J rows zeroed) is the null vector with N_J = I. Taken
+    // only if every |K n_j| is round-off (1e-9 of the mean diagonal times |n_j|) and at most 64
+    // coordinates were pinned; otherwise the regularized factor above stays.
+    std::vector<Eigen::Index> coords;
+    for (Eigen::Index i = 0; i < 3; ++i) coords.push_back(3 * s.pinned + i);
+    std::vector<char> in_j(static_cast<std::size_t>(n_rows), 0);
+    const auto zero_j = [&](auto&& m) {
+      for (Eigen::Index c : coords) m.row(c).setZero();
+    };
+    Eigen::SparseMatrix<double> reduced(n_rows, n_rows);
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> deflated;
+    bool ok = false;
+    while (coords.size() <= 64) {
+      for (Eigen::Index c : coords) in_j[static_cast<std::size_t>(c)] = 1;
+      std::vector<Eigen::Triplet<double>> kept;
+      kept.reserve(static_cast<std::size_t>(stiffness.nonZeros()));
+      for (Eigen::Index c = 0; c < stiffness.outerSize(); ++c) {
+        for (Eigen::SparseMatrix<double>::InnerIterator it(stiffness, c); it; ++it) {
+          if (in_j[static_cast<std::size_t>(it.row())] == 0 &&
+              in_j[static_cast<std::size_t>(it.col())] == 0)
+            kept.emplace_back(it.row(), it.col(), it.value());
+        }
+      }
+      for (Eigen::Index c : coords) kept.emplace_back(c, c, mean_diagonal);
+      reduced.setFromTriplets(kept.begin(), kept.end());
+      deflated.compute(reduced);
+      const Eigen::VectorXd& pivots = deflated.vectorD();
+      Eigen::Index first = 0;
+      while (first < pivots.size() && pivots[first] >= 1e-10 * mean_diagonal) ++first;
+      if (first == pivots.size() && deflated.info() == Eigen::Success) {
+        ok = true;
+        break;
+      }
+      if (first == pivots.size()) break; // failed without a small pivot: give up
+      const Eigen::Index c = deflated.permutationPinv().indices()[first];
+      if (in_j[static_cast<std::size_t>(c)] != 0) break;
+      coords.push_back(c);
+    }
+    std::sort(coords.begin(), coords.end());
+    const auto nj = static_cast<Eigen::Index>(coords.size());
+    Eigen::MatrixXd basis(n_rows, nj);
+    if (ok) {
+      Eigen::MatrixXd columns(n_rows, nj);
+      for (Eigen::Index j = 0; j < nj; ++j) columns.col(j) = stiffness.col(coords[j]);
+      zero_j(columns);
+      basis = -deflated.solve(columns);
+      zero_j(basis);
+      for (Eigen::Index j = 0; j < nj; ++j) basis(coords[j], j) = 1.0;
+      const Eigen::MatrixXd k_n = stiffness * basis;
+      for (Eigen::Index j = 0; j < nj && ok; ++j) {
+        ok = k_n.col(j).norm() <= 1e-9 * mean_diagonal * basis.col(j).norm();
+      }
+    }
+    if (ok) {
+      s.factor.compute(reduced);
+      s.deflated_path = true;
+      s.null_coords = coords;
+      s.null_basis = basis;
+      Eigen::MatrixXd rhs = basis;
+      zero_j(rhs);
+      s.null_solved = s.factor.solve(rhs);
+      s.null_gram = basis.transpose() * basis;
+      s.no_crack_split = null_split({}, s.null_gram, 0.0, {}, {});
+      s.stiffness = Eigen::SparseMatrix<double>();
+    }
+  }
 
   s.extras = extra.size();
   if (s.extras > 0) {
@@ -188,6 +316,21 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     // U stays sparse: the solves take its columns' dot products with a vector at the cost of
     // their (at most 6) entries, not of 3P.
     s.extra_u = s.extra_equilibrium * s.extra_weights.cwiseSqrt().asDiagonal();
+    if (s.deflated_path) {
+      s.extra_v = s.extra_u.transpose() * s.null_basis;
+      double u_max = 0.0;
+      for (Eigen::Index c = 0; c < s.extra_u.cols(); ++c)
+        u_max = std::max(u_max, s.extra_u.col(c).norm());
+      double n_max = 0.0;
+      for (Eigen::Index j = 0; j < s.null_basis.cols(); ++j)
+        n_max = std::max(n_max, s.null_basis.col(j).norm());
+      s.extra_v_floor = 1e-6 * u_max * n_max;
+      std::vector<char> in_j(static_cast<std::size_t>(n_rows), 0);
+      for (Eigen::Index c : s.null_coords) in_j[static_cast<std::size_t>(c)] = 1;
+      s.extra_u.prune([&](Eigen::Index row, Eigen::Index, double) {
+        return in_j[static_cast<std::size_t>(row)] == 0;
+      });
+    }
     if (s.pinned_path) {
       const Eigen::Index lo = 3 * s.pinned, hi = lo + 3;
       s.extra_u.prune(
@@ -201,6 +344,9 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     std::vector<Eigen::Index> every(static_cast<std::size_t>(s.extra_g.rows()));
     std::iota(every.begin(), every.end(), Eigen::Index{0});
     s.all_closed = capacitance_factor(s.extra_g, every);
+    if (s.deflated_path) {
+      s.all_closed_split = null_split(s.extra_v, s.null_gram, s.extra_v_floor, every, s.all_closed);
+    }
   }
 
   // Rigid virtual velocities in the scaled space: translations, and the rotation about the mean
@@ -241,6 +387,12 @@ std::size_t FragmentForceSolver::mechanism_modes() const {
   return impl_->mechanisms;
 }
 
+FragmentForceSolver::Path FragmentForceSolver::path() const {
+  return impl_->pinned_path     ? Path::pinned
+         : impl_->deflated_path ? Path::deflated
+                                : Path::regularized;
+}
+
 std::size_t FragmentForceSolver::extra_count() const {
   return impl_->extras;
 }
@@ -257,7 +409,8 @@ struct Prepared {
   double w_norm = 0.0;
   Eigen::VectorXd balanced;
   double imbalance = 0.0;
-  Eigen::VectorXd x; ///< K'^-1 balanced (pinned rows zeroed first)
+  Eigen::VectorXd x;   ///< K'^-1 (or K_J^-1) balanced, pinned (J) rows zeroed first
+  Eigen::VectorXd n_w; ///< N^T balanced (deflated path)
 };
 
 } // namespace
@@ -284,7 +437,9 @@ struct FragmentForceSolver::Solve {
     p.imbalance = net.norm() / p.w_norm;
     Eigen::VectorXd rhs = p.balanced;
     if (s.pinned_path) rhs.segment<3>(3 * s.pinned).setZero();
+    for (Eigen::Index c : s.null_coords) rhs[c] = 0.0;
     p.x = s.factor.solve(rhs);
+    if (s.deflated_path) p.n_w = s.null_basis.transpose() * p.balanced;
     return p;
   }
 
@@ -307,9 +462,53 @@ struct FragmentForceSolver::Solve {
 
   // lambda for the closed columns `on`; empty when there is nothing to solve (no load, or
   // nothing to carry it).
+  // The deflated path. With A = K + U_S U_S^T (S: the closed cracks) write lambda = l0 + N c,
+  // l0_J = 0 (N_J = I makes this unique). K N = 0 turns A lambda = w into
+  //   (1) K_FF l0_F + U_S,F y = w_F,   y = U_S^T lambda = U_S,F^T l0_F + V_S c,
+  //   (2) V_S^T y = N^T w            (N^T times A lambda = w; with (1), all 3P equations),
+  // for w in the range of A. The null space of A is N C, C = null(V_S): w is first projected
+  // orthogonally off it (the load no interface can carry, reported as residual). Then
+  // l0_F = x - Z_S y with x = K_J^-1 w, and (I + G_SS) y = U_S^T x + V_S c; (2) gives
+  // (V_S^T (I + G_SS)^-1 V_S) c = N^T w - V_S^T (I + G_SS)^-1 U_S^T x, solved on the complement
+  // of C (its null space). One sparse solve per call (x, in prepare); the rest is small and
+  // dense. Without cracks, c = 0 and lambda = x.
+  static Eigen::VectorXd deflated_lambda(const Impl& s, const Prepared& p,
+                                         const std::vector<Eigen::Index>& on) {
+    const auto m = static_cast<Eigen::Index>(on.size());
+    const bool all_closed = m == static_cast<Eigen::Index>(2 * s.extras) && m > 0;
+    Eigen::LDLT<Eigen::MatrixXd> capacitance;
+    if (m > 0 && !all_closed) capacitance = capacitance_factor(s.extra_g, on);
+    const Eigen::LDLT<Eigen::MatrixXd>& cap = all_closed ? s.all_closed : capacitance;
+    NullSplit computed;
+    if (m > 0 && !all_closed)
+      computed = null_split(s.extra_v, s.null_gram, s.extra_v_floor, on, cap);
+    const NullSplit& split = m == 0 ? s.no_crack_split : all_closed ? s.all_closed_split : computed;
+    // w's part on the null space N free, in N's coordinates; then x and N^T w without it.
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(s.null_basis.cols());
+    if (split.free.cols() > 0) g = split.free * split.gram.solve(split.free.transpose() * p.n_w);
+    Eigen::VectorXd lambda = p.x - s.null_solved * g;
+    if (m == 0) return lambda;
+    const Eigen::VectorXd n_w = p.n_w - s.null_gram * g;
+    Eigen::VectorXd a(m);
+    for (Eigen::Index i = 0; i < m; ++i)
+      a[i] = s.extra_u.col(on[static_cast<std::size_t>(i)]).dot(lambda);
+    Eigen::VectorXd y = cap.solve(a);
+    Eigen::VectorXd c;
+    if (split.fixed.cols() > 0) {
+      c = split.fixed *
+          split.reduced.solve(split.fixed.transpose() * n_w - split.v_fixed.transpose() * y);
+      y += cap.solve(split.v_fixed * (split.fixed.transpose() * c));
+    }
+    for (Eigen::Index i = 0; i < m; ++i)
+      lambda -= y[i] * s.extra_z.col(on[static_cast<std::size_t>(i)]);
+    if (split.fixed.cols() > 0) lambda += s.null_basis * c;
+    return lambda;
+  }
+
   static Eigen::VectorXd lambda_for(const Impl& s, const Prepared& p,
                                     const std::vector<Eigen::Index>& on) {
     if (p.w_norm == 0.0 || s.interfaces + on.size() == 0) return {};
+    if (s.deflated_path) return deflated_lambda(s, p, on);
 
     // 2. K lambda = w: pinned exact solve, or the regularized factor with iterative refinement;
     // closed cracks enter both by Woodbury, through the small capacitance matrix I + G_SS (with

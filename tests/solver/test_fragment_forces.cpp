@@ -12,6 +12,7 @@
 #include <cmath>
 #include <map>
 #include <random>
+#include <tuple>
 
 namespace fracture::solver {
 namespace {
@@ -357,6 +358,175 @@ TEST(FragmentForces, OpeningCracksMatchesTheRoundByRoundActiveSetBitForBit) {
       }
     }
   }
+}
+
+// The dense twin of a solve with the closed cracks `on`: moment rows scaled by L as the solver
+// does, lambda = pinv(B W B^T) w (the least-squares answer: the part of w along the system's null
+// space, which no interface can carry, left out), F = W B^T lambda; interfaces, then every crack
+// (zero when open), and |B F - w_balanced| / |w|.
+std::pair<std::vector<law::Force>, double>
+pseudo_inverse_twin(const Cluster& c, const std::vector<FragmentInterface>& cracks,
+                    const std::vector<std::uint8_t>& on, const std::vector<Wrench>& load) {
+  double arm = 0.0;
+  for (const FragmentInterface& f : c.interfaces) {
+    arm += length(f.point - c.centroids[f.a]) + length(f.point - c.centroids[f.b]);
+  }
+  const double l = arm / static_cast<double>(2 * c.interfaces.size());
+  Cluster all = c;
+  std::vector<std::size_t> slot(cracks.size(), 0);
+  for (std::size_t j = 0; j < cracks.size(); ++j) {
+    if (on[j] == 0) continue;
+    slot[j] = all.interfaces.size();
+    all.interfaces.push_back(cracks[j]);
+  }
+  Eigen::MatrixXd b = dense_equilibrium(all);
+  const auto n = static_cast<Eigen::Index>(3 * c.centroids.size());
+  for (Eigen::Index r = 2; r < n; r += 3) b.row(r) /= l;
+  double mean_area = 0.0;
+  for (const FragmentInterface& f : c.interfaces) mean_area += f.area;
+  mean_area /= static_cast<double>(c.interfaces.size());
+  Eigen::VectorXd weights(b.cols());
+  for (std::size_t k = 0; k < all.interfaces.size(); ++k) {
+    weights[static_cast<Eigen::Index>(2 * k)] = weights[static_cast<Eigen::Index>(2 * k + 1)] =
+        all.interfaces[k].area / mean_area;
+  }
+  Eigen::VectorXd w(n);
+  for (std::size_t p = 0; p < load.size(); ++p) {
+    const auto r = static_cast<Eigen::Index>(3 * p);
+    w[r] = load[p].force.x;
+    w[r + 1] = load[p].force.y;
+    w[r + 2] = load[p].moment / l;
+  }
+  const Eigen::MatrixXd a = b * weights.asDiagonal() * b.transpose();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const double floor = 1e-10 * svd.singularValues()[0];
+  Eigen::VectorXd lambda = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double sv = svd.singularValues()[i];
+    if (sv > floor) lambda += svd.matrixV().col(i) * (svd.matrixU().col(i).dot(w) / sv);
+  }
+  const Eigen::VectorXd forces = weights.asDiagonal() * (b.transpose() * lambda);
+  // (The loads of the tests are self-balanced, so w is the solver's `balanced` up to round-off.)
+  std::vector<law::Force> out(c.interfaces.size() + cracks.size());
+  for (std::size_t k = 0; k < c.interfaces.size(); ++k) {
+    out[k] = {forces[static_cast<Eigen::Index>(2 * k)],
+              forces[static_cast<Eigen::Index>(2 * k + 1)]};
+  }
+  for (std::size_t j = 0; j < cracks.size(); ++j) {
+    if (on[j] == 0) continue;
+    out[c.interfaces.size() + j] = {forces[static_cast<Eigen::Index>(2 * slot[j])],
+                                    forces[static_cast<Eigen::Index>(2 * slot[j] + 1)]};
+  }
+  return {out, (b * forces - w).norm() / w.norm()};
+}
+
+// A lattice with a crack every fourth interface and two particles hanging below it, each by one
+// interface (two mechanisms), with one more crack between the two: closed, it makes them a
+// three-hinged arch (no mechanism left there). The deflated path gives the dense pseudo-inverse
+// twin's forces for any set of closed cracks, mechanisms loaded or not, in one sparse solve.
+TEST(FragmentForces, MechanismsAreDeflatedAndMatchTheDensePseudoInverseTwin) {
+  auto [base, cracks] = cracked_lattice(true, 4, 1); // particle 30 hangs from particle 0
+  const auto second = static_cast<std::uint32_t>(base.centroids.size());
+  base.centroids.push_back(base.centroids[1] + Vec2{0.0, -0.005});
+  base.interfaces.push_back(
+      {1, second, base.centroids[1] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
+  const std::uint32_t first = second - 1;
+  cracks.push_back({first, second, 0.5 * (base.centroids[first] + base.centroids[second]),
+                    normalized(base.centroids[second] - base.centroids[first]), 0.003});
+  const FragmentForceSolver solver(base.centroids, base.interfaces, cracks);
+  EXPECT_EQ(solver.path(), FragmentForceSolver::Path::deflated);
+  EXPECT_GE(solver.mechanism_modes(), 2u);
+  std::mt19937_64 rng(9);
+  int compared = 0;
+  for (std::uint64_t seed : {4u, 12u}) {
+    // balanced over the whole fragment, so the hanging particles' own moments are loads their
+    // single interfaces cannot carry
+    const std::vector<Wrench> load = balanced_load(base, seed);
+    for (int trial = 0; trial < 5; ++trial) {
+      std::vector<std::uint8_t> on(cracks.size());
+      for (std::size_t j = 0; j < cracks.size(); ++j) {
+        on[j] = trial == 0 ? 0 : trial == 1 ? 1 : static_cast<std::uint8_t>(rng() & 1u);
+      }
+      on.back() = static_cast<std::uint8_t>(trial % 2); // the arch's crack: open, closed, ...
+      const auto got = solver.solve(load, on);
+      const auto [want, want_residual] = pseudo_inverse_twin(base, cracks, on, load);
+      double scale = 0.0;
+      for (const law::Force& f : want) scale = std::max(scale, std::hypot(f.normal, f.tangential));
+      ASSERT_EQ(got.forces.size(), want.size());
+      for (std::size_t k = 0; k < want.size(); ++k) {
+        EXPECT_NEAR(got.forces[k].normal, want[k].normal, 1e-9 * scale)
+            << seed << trial << " " << k;
+        EXPECT_NEAR(got.forces[k].tangential, want[k].tangential, 1e-9 * scale)
+            << seed << trial << " " << k;
+      }
+      EXPECT_NEAR(got.residual, want_residual, 1e-9) << seed << trial;
+      // open arch crack: the hanging particles' moments are left unbalanced; closed: carried
+      if (on.back() == 0) {
+        EXPECT_GT(got.residual, 1e-6) << seed << trial;
+      }
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 10);
+}
+
+// Where the deflation decides, and where it gives up. A particle held by two interfaces whose
+// points are `gap` apart resists rotation with a stiffness ~ (gap / L)^2 of the others: above
+// the 1e-10 pivot threshold (gap 2e-6 m) it is solved exactly and carries its moment with forces
+// of ~2e5 N (the twin's to 1e-8); below it (gap 2e-9 m) it counts as a mechanism, and that
+// moment is left unbalanced and reported as residual, as the twin's pseudo-inverse leaves it (the
+// answer jumps at the threshold: the price of a rank decision). With more than 61 mechanisms in
+// one fragment (here 70 particles hanging by one interface each) the solver gives up the
+// deflation and keeps K + eps I with two refinement steps, at 1e-6 of the twin.
+TEST(FragmentForces, NearMechanismsAreCarriedOrReportedAndManyMechanismsAreRegularized) {
+  const auto hinge_below = [](double gap) {
+    Cluster c = lattice(4, 3);
+    const auto p = static_cast<std::uint32_t>(c.centroids.size());
+    const Vec2 below = 0.5 * (c.centroids[0] + c.centroids[1]) + Vec2{0.0, -0.004};
+    c.centroids.push_back(below);
+    const Vec2 at = below + Vec2{0.0, 0.002};
+    c.interfaces.push_back(
+        {0, p, at + Vec2{-0.5 * gap, 0.0}, normalized(below - c.centroids[0]), 0.003});
+    c.interfaces.push_back(
+        {1, p, at + Vec2{0.5 * gap, 0.0}, normalized(below - c.centroids[1]), 0.003});
+    return c;
+  };
+  const auto compare = [](const Cluster& c, double tolerance) {
+    const FragmentForceSolver solver(c.centroids, c.interfaces);
+    const std::vector<Wrench> load = balanced_load(c, 5);
+    const auto got = solver.solve(load);
+    const auto [want, want_residual] = pseudo_inverse_twin(c, {}, {}, load);
+    double scale = 0.0, worst = 0.0;
+    for (const law::Force& f : want) scale = std::max(scale, std::hypot(f.normal, f.tangential));
+    for (std::size_t k = 0; k < want.size(); ++k) {
+      worst = std::max(worst, std::hypot(got.forces[k].normal - want[k].normal,
+                                         got.forces[k].tangential - want[k].tangential));
+    }
+    EXPECT_LT(worst, tolerance * scale) << c.centroids.size();
+    return std::make_tuple(solver.path(), got.residual, want_residual, scale);
+  };
+  const auto [stiff_path, stiff_residual, stiff_twin, stiff_scale] =
+      compare(hinge_below(2e-6), 1e-8);
+  EXPECT_EQ(stiff_path, FragmentForceSolver::Path::deflated);
+  EXPECT_LT(stiff_residual, 1e-8);
+  EXPECT_GT(stiff_scale, 1e5); // the moment carried by a couple of large forces
+  const auto [loose_path, loose_residual, loose_twin, loose_scale] =
+      compare(hinge_below(2e-9), 1e-4);
+  EXPECT_EQ(loose_path, FragmentForceSolver::Path::deflated);
+  EXPECT_NEAR(loose_residual, loose_twin, 1e-6);
+  EXPECT_GT(loose_residual, 0.1);
+  EXPECT_LT(loose_scale, 1e3);
+
+  Cluster many = lattice(10, 8);
+  for (std::uint32_t a = 0; a < 70; ++a) {
+    const auto p = static_cast<std::uint32_t>(many.centroids.size());
+    const Vec2 at = many.centroids[a] + Vec2{0.0011, -0.0013};
+    many.centroids.push_back(at + Vec2{0.0011, -0.0013});
+    many.interfaces.push_back({a, p, at, normalized(Vec2{0.0011, -0.0013}), 0.002});
+  }
+  const auto [many_path, many_residual, many_twin, many_scale] = compare(many, 1e-6);
+  EXPECT_EQ(many_path, FragmentForceSolver::Path::regularized);
+  EXPECT_NEAR(many_residual, many_twin, 1e-6);
 }
 
 TEST(FragmentForces, RejectsBadGeometry) {

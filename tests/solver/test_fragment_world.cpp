@@ -925,7 +925,11 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
   EXPECT_EQ(bricks, 11612631890083523592u) << "reference hash: " << bricks;
   EXPECT_EQ(defer_joint, 13706683411650969866u) << "reference hash: " << defer_joint;
   EXPECT_EQ(resolve_joint, 5657501006400316478u) << "reference hash: " << resolve_joint;
-  EXPECT_EQ(defer_rigid, 389273543249232242u) << "reference hash: " << defer_rigid;
+  // defer + rigid re-pinned 2026-12-18 (session 13): its pieces carry particles hanging by one
+  // interface (mechanisms), whose forces now come from the deflated solve
+  // (FragmentForceSolver::Path::deflated: exact, where K + eps I with two refinement steps left
+  // ~1e-9 of the force, tests/solver/test_fragment_forces.cpp) instead of the regularized one.
+  EXPECT_EQ(defer_rigid, 13722490631330191686u) << "reference hash: " << defer_rigid;
 }
 
 // The same reference scenes with the newton contact solver (newton_contact.hpp, default
@@ -953,7 +957,8 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
 // with it off the values pinned before come back (checked). Re-pinned 2026-12-18 (session 12,
 // the two joint walls): a flat dof of the selection steps past its first kink
 // (NewtonContactOptions::selection_flat_escape); with it off the values before come back
-// (checked).
+// (checked). Re-pinned 2026-12-18 (session 13, defer + rigid only): mechanisms in its pieces
+// are solved by the deflated force solve (see the NLGS test above).
 TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   const ContactSolverKind n = ContactSolverKind::newton;
   const std::uint64_t bricks = dropped_bricks_hash(n);
@@ -967,7 +972,7 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   EXPECT_EQ(bricks, 7886547760925291227u) << "reference hash: " << bricks;
   EXPECT_EQ(defer_joint, 9075821226664904987u) << "reference hash: " << defer_joint;
   EXPECT_EQ(resolve_joint, 8863374498304610331u) << "reference hash: " << resolve_joint;
-  EXPECT_EQ(defer_rigid, 17581557705338026907u) << "reference hash: " << defer_rigid;
+  EXPECT_EQ(defer_rigid, 17223007950645443810u) << "reference hash: " << defer_rigid;
 }
 
 // --- Event jump (event_jump.hpp) --------------------------------------------------------------

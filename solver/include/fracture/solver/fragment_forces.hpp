@@ -24,8 +24,14 @@
 //     definite when the fragment has no mechanism, and is factored once (Eigen SimplicialLDLT)
 //     and solved exactly, one solve per call. If a pivot of that factor falls below 1e-5 of K's
 //     mean diagonal (a mechanism or near-mechanism), K + eps I (eps = 1e-8 of the mean diagonal)
-//     is factored instead and two steps of iterative refinement remove the regularization's bias
-//     on the consistent part (three solves per call). docs/fragment-solver.md has the timings;
+//     is factored and its pivots at eps locate the null space: the coordinates J where they sit
+//     are pinned too and the null vectors N of K (N_J = I) computed once; a solve then projects
+//     w orthogonally off the null space of the system (the load that no interface can carry,
+//     as the least-squares solution would), solves once, and adds the null-space part that closed
+//     cracks fix (the `deflated` path: fragment_forces.cpp has the algebra). Where that
+//     factorisation fails its checks (a near-mechanism), K + eps I itself is kept and two steps
+//     of iterative refinement remove the regularization's bias on the consistent part (three
+//     solves per call, per round of solve_opening_cracks). docs/fragment-solver.md has the timings;
 //  3. F = W B^T lambda is blind to null-space components of lambda (B^T kills them).
 // A load along a mechanism mode cannot be balanced by pin forces: `residual` reports how much of
 // w is left unbalanced (zero for fragments in which every particle is held by two interfaces
@@ -107,6 +113,14 @@ public:
   /// (every pivot at least 1e-5 of K's mean diagonal); otherwise the number of pivots of the
   /// factor of K + eps I below 1e3 eps, minus 3. Near-mechanisms count too.
   std::size_t mechanism_modes() const;
+
+  /// How solves are done: `pinned` (no mechanism: one exact solve), `deflated` (mechanisms whose
+  /// null vectors were found exactly: one exact solve on the range of the system, the null part
+  /// by small dense algebra), `regularized` (K + eps I with two refinement steps: where the
+  /// deflation's checks fail, e.g. a near-mechanism whose pivot sits between round-off and 1e-7 of
+  /// the mean diagonal).
+  enum class Path { pinned, deflated, regularized };
+  Path path() const;
 
 private:
   struct Impl;
