@@ -15,3 +15,7 @@ target_include_directories(bench_contact PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 # study driver for studies/solver_cluster_rigidity.py (not a benchmark; built alongside them)
 fracture_add_bench(solver_cluster_study SOURCES ${PROJECT_SOURCE_DIR}/studies/solver_cluster_study.cpp LIBS fracture_solver)
 fracture_add_bench(bench_fragment SOURCES bench_fragment.cpp LIBS fracture_pipeline)
+# the fragment force solve's deflated and regularized paths on fragments with mechanisms (shares
+# the tests' clusters and dense twin)
+fracture_add_bench(bench_fragment_forces SOURCES bench_fragment_forces.cpp LIBS fracture_solver)
+target_include_directories(bench_fragment_forces PRIVATE ${PROJECT_SOURCE_DIR}/tests)

@@ -123,7 +123,7 @@ Eigen::LDLT<Eigen::MatrixXd> capacitance_factor(const Eigen::MatrixXd& g,
 
 FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
                                          std::span<const FragmentInterface> interfaces,
-                                         std::span<const FragmentInterface> extra)
+                                         std::span<const FragmentInterface> extra, bool deflate)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.particles = centroids.size();
@@ -237,7 +237,7 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     const std::size_t null = small_pivots(s.factor.vectorD(), pivot_floor);
     s.mechanisms = null > 3 ? null - 3 : 0;
   }
-  if (!s.pinned_path && s.interfaces > 0) {
+  if (!s.pinned_path && s.interfaces > 0 && deflate) {
     // Deflated path. The pinned factor met a zero pivot: the elimination found a null direction
     // of K along that coordinate. Pin it too (replace its row and column by the mean diagonal)
     // and factor again, until no pivot is below 1e-10 of the mean diagonal (round-off ones are

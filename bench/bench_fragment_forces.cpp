@@ -1,0 +1,112 @@
+// The fragment force solve on fragments with mechanisms: the deflated path (the default) against
+// K + eps I with two refinement steps (the rule before 2026-12-18), cost and error. A triangular
+// lattice (columns x rows, 5 mm pitch) with every fourth interface a crack, and one particle
+// hanging by a single interface below every third particle of its bottom row, consecutive
+// hanging particles joined by a crack (closed, it makes each pair a three-hinged arch). The load
+// is self-balanced and random (tests/solver/fragment_clusters.hpp), so the hanging particles'
+// moments are loads that their single interfaces cannot carry. Timed: solve_opening_cracks (the
+// fragment world's call: the crack active set from all closed). Counters: `force_error`, the
+// largest force error against the dense pseudo-inverse twin over the final crack set, relative to
+// the largest force; `path` (0 pinned, 1 deflated, 2 regularized); `rounds` of the active set.
+// Never part of ctest; studies/fragment_force_paths.py charts it.
+//
+//   build/bench/bench_fragment_forces
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "fracture/solver/fragment_forces.hpp"
+#include "solver/fragment_clusters.hpp"
+
+namespace {
+
+using namespace fracture::solver;
+using testing::Cluster;
+
+struct Fragment {
+  Cluster glued;
+  std::vector<FragmentInterface> cracks;
+};
+
+Fragment cracked_with_hinges(int columns, int rows) {
+  const Cluster full = testing::lattice(columns, rows);
+  Fragment f;
+  f.glued.centroids = full.centroids;
+  for (std::size_t k = 0; k < full.interfaces.size(); ++k) {
+    (k % 4 == 1 ? f.cracks : f.glued.interfaces).push_back(full.interfaces[k]);
+  }
+  std::uint32_t previous = 0;
+  bool have_previous = false;
+  for (int i = 0; i < columns; i += 3) {
+    const auto a = static_cast<std::uint32_t>(i);
+    const auto p = static_cast<std::uint32_t>(f.glued.centroids.size());
+    const Vec2 below = f.glued.centroids[a] + Vec2{0.0, -0.005};
+    f.glued.centroids.push_back(below);
+    f.glued.interfaces.push_back({a, p, below + Vec2{0.0, 0.0025}, {0.0, -1.0}, 0.003});
+    if (have_previous) {
+      const Vec2 pa = f.glued.centroids[previous], pb = below;
+      f.cracks.push_back({previous, p, 0.5 * (pa + pb), normalized(pb - pa), 0.003});
+    }
+    previous = p;
+    have_previous = true;
+  }
+  return f;
+}
+
+void ForcePath(benchmark::State& state) {
+  const auto columns = static_cast<int>(state.range(0));
+  const bool deflate = state.range(1) != 0;
+  const Fragment f = cracked_with_hinges(columns, columns * 3 / 4);
+  const FragmentForceSolver solver(f.glued.centroids, f.glued.interfaces, f.cracks, deflate);
+  const std::vector<Wrench> load = testing::balanced_load(f.glued, 7);
+  std::vector<std::uint8_t> closed;
+  FragmentForceSolver::Result result;
+  for (auto _ : state) {
+    result = solver.solve_opening_cracks(load, closed);
+    benchmark::DoNotOptimize(result.forces.data());
+  }
+  int rounds = 1;
+  {
+    // the rounds, counted as the active set runs them
+    std::vector<std::uint8_t> on(f.cracks.size(), 1);
+    for (;;) {
+      const auto r = solver.solve(load, on);
+      bool opened = false;
+      for (std::size_t j = 0; j < on.size(); ++j) {
+        if (on[j] != 0 && r.forces[f.glued.interfaces.size() + j].normal > 0.0) {
+          on[j] = 0;
+          opened = true;
+        }
+      }
+      if (!opened) break;
+      ++rounds;
+    }
+  }
+  const auto [want, want_residual] = testing::pseudo_inverse_twin(f.glued, f.cracks, closed, load);
+  double scale = 0.0, worst = 0.0;
+  for (std::size_t k = 0; k < want.size(); ++k) {
+    scale = std::max(scale, std::hypot(want[k].normal, want[k].tangential));
+    worst = std::max(worst, std::hypot(result.forces[k].normal - want[k].normal,
+                                       result.forces[k].tangential - want[k].tangential));
+  }
+  state.counters["particles"] = static_cast<double>(f.glued.centroids.size());
+  state.counters["mechanisms"] = static_cast<double>(solver.mechanism_modes());
+  state.counters["path"] = static_cast<double>(solver.path());
+  state.counters["rounds"] = rounds;
+  state.counters["force_error"] = worst / scale;
+  state.counters["residual"] = result.residual;
+  state.counters["twin_residual"] = want_residual;
+}
+
+BENCHMARK(ForcePath)
+    ->ArgsProduct({{6, 10, 16}, {1, 0}})
+    ->ArgNames({"columns", "deflate"})
+    ->Unit(benchmark::kMicrosecond);
+
+} // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,162 @@
+// Glued clusters for the fragment force solver's tests and benchmark: a triangular lattice,
+// self-balanced random loads, and the dense brute-force twin of a solve (the pseudo-inverse).
+#pragma once
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <random>
+#include <utility>
+#include <vector>
+
+#include "fracture/solver/fragment_forces.hpp"
+
+namespace fracture::solver::testing {
+
+struct Cluster {
+  std::vector<Vec2> centroids;
+  std::vector<FragmentInterface> interfaces;
+};
+
+// Particles on a triangular lattice (the Voronoi cells are hexagons): every particle is glued to
+// its lattice neighbours at the midpoint, with an area that varies from edge to edge.
+inline Cluster lattice(int columns, int rows, double pitch = 0.005) {
+  Cluster c;
+  std::map<std::pair<int, int>, std::uint32_t> index;
+  for (int j = 0; j < rows; ++j) {
+    for (int i = 0; i < columns; ++i) {
+      index[{i, j}] = static_cast<std::uint32_t>(c.centroids.size());
+      c.centroids.push_back({pitch * (i + 0.5 * (j % 2)), pitch * std::sqrt(3.0) / 2.0 * j});
+    }
+  }
+  auto glue = [&](std::uint32_t a, std::uint32_t b, double area) {
+    const Vec2 pa = c.centroids[a], pb = c.centroids[b];
+    c.interfaces.push_back({a, b, 0.5 * (pa + pb), normalized(pb - pa), area});
+  };
+  int k = 0;
+  for (int j = 0; j < rows; ++j) {
+    for (int i = 0; i < columns; ++i) {
+      const std::uint32_t a = index[{i, j}];
+      const double area = 0.003 * (1.0 + 0.3 * std::sin(1.7 * k++));
+      if (i + 1 < columns) glue(a, index[{i + 1, j}], area);
+      if (j + 1 < rows) {
+        const int shift = j % 2; // odd rows are shifted right by half a pitch
+        if (i + shift < columns) glue(a, index[{i + shift, j + 1}], area * 1.1);
+        if (i + shift - 1 >= 0) glue(a, index[{i + shift - 1, j + 1}], area * 0.9);
+      }
+    }
+  }
+  return c;
+}
+
+// Dense equilibrium matrix with moments in N m (no scaling), for the brute-force twin.
+inline Eigen::MatrixXd dense_equilibrium(const Cluster& c) {
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(3 * c.centroids.size(), 2 * c.interfaces.size());
+  for (std::size_t k = 0; k < c.interfaces.size(); ++k) {
+    const FragmentInterface& f = c.interfaces[k];
+    const Vec2 dirs[2] = {f.normal, perp(f.normal)};
+    for (int d = 0; d < 2; ++d) {
+      const auto col = static_cast<Eigen::Index>(2 * k + d);
+      b(3 * f.a, col) += dirs[d].x;
+      b(3 * f.a + 1, col) += dirs[d].y;
+      b(3 * f.a + 2, col) += cross(f.point - c.centroids[f.a], dirs[d]);
+      b(3 * f.b, col) -= dirs[d].x;
+      b(3 * f.b + 1, col) -= dirs[d].y;
+      b(3 * f.b + 2, col) -= cross(f.point - c.centroids[f.b], dirs[d]);
+    }
+  }
+  return b;
+}
+
+// A random self-balanced load: random wrenches, then the net force and the net moment removed
+// by corrections spread over all particles (so that no single one dominates).
+inline std::vector<Wrench> balanced_load(const Cluster& c, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-100.0, 100.0);
+  std::vector<Wrench> w(c.centroids.size());
+  Vec2 net{};
+  for (auto& x : w) {
+    x.force = {u(rng), u(rng)};
+    x.moment = 0.005 * u(rng);
+    net = net + x.force;
+  }
+  const double n = static_cast<double>(w.size());
+  Vec2 mean{};
+  for (const Vec2& p : c.centroids) mean = mean + (1.0 / n) * p;
+  double moment = 0.0, polar = 0.0;
+  for (std::size_t p = 0; p < w.size(); ++p) {
+    w[p].force = w[p].force - (1.0 / n) * net;
+    moment += w[p].moment + cross(c.centroids[p] - mean, w[p].force);
+    polar += dot(c.centroids[p] - mean, c.centroids[p] - mean);
+  }
+  // Remove the net moment with forces along perp(r) (they add no net force).
+  for (std::size_t p = 0; p < w.size(); ++p) {
+    w[p].force = w[p].force - (moment / polar) * perp(c.centroids[p] - mean);
+  }
+  return w;
+}
+
+// The dense twin of a solve with the closed cracks `on`: moment rows scaled by L as the solver
+// does, lambda = pinv(B W B^T) w (the least-squares answer: the part of w along the system's null
+// space, which no interface can carry, left out), F = W B^T lambda; interfaces, then every crack
+// (zero when open), and |B F - w_balanced| / |w|.
+inline std::pair<std::vector<law::Force>, double>
+pseudo_inverse_twin(const Cluster& c, const std::vector<FragmentInterface>& cracks,
+                    const std::vector<std::uint8_t>& on, const std::vector<Wrench>& load) {
+  double arm = 0.0;
+  for (const FragmentInterface& f : c.interfaces) {
+    arm += length(f.point - c.centroids[f.a]) + length(f.point - c.centroids[f.b]);
+  }
+  const double l = arm / static_cast<double>(2 * c.interfaces.size());
+  Cluster all = c;
+  std::vector<std::size_t> slot(cracks.size(), 0);
+  for (std::size_t j = 0; j < cracks.size(); ++j) {
+    if (on[j] == 0) continue;
+    slot[j] = all.interfaces.size();
+    all.interfaces.push_back(cracks[j]);
+  }
+  Eigen::MatrixXd b = dense_equilibrium(all);
+  const auto n = static_cast<Eigen::Index>(3 * c.centroids.size());
+  for (Eigen::Index r = 2; r < n; r += 3) b.row(r) /= l;
+  double mean_area = 0.0;
+  for (const FragmentInterface& f : c.interfaces) mean_area += f.area;
+  mean_area /= static_cast<double>(c.interfaces.size());
+  Eigen::VectorXd weights(b.cols());
+  for (std::size_t k = 0; k < all.interfaces.size(); ++k) {
+    weights[static_cast<Eigen::Index>(2 * k)] = weights[static_cast<Eigen::Index>(2 * k + 1)] =
+        all.interfaces[k].area / mean_area;
+  }
+  Eigen::VectorXd w(n);
+  for (std::size_t p = 0; p < load.size(); ++p) {
+    const auto r = static_cast<Eigen::Index>(3 * p);
+    w[r] = load[p].force.x;
+    w[r + 1] = load[p].force.y;
+    w[r + 2] = load[p].moment / l;
+  }
+  const Eigen::MatrixXd a = b * weights.asDiagonal() * b.transpose();
+  // a is symmetric positive semi-definite: its eigen-decomposition is its SVD.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(a);
+  const double floor = 1e-10 * eig.eigenvalues().maxCoeff();
+  Eigen::VectorXd lambda = Eigen::VectorXd::Zero(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double ev = eig.eigenvalues()[i];
+    if (ev > floor) lambda += eig.eigenvectors().col(i) * (eig.eigenvectors().col(i).dot(w) / ev);
+  }
+  const Eigen::VectorXd forces = weights.asDiagonal() * (b.transpose() * lambda);
+  // (The loads of the tests are self-balanced, so w is the solver's `balanced` up to round-off.)
+  std::vector<law::Force> out(c.interfaces.size() + cracks.size());
+  for (std::size_t k = 0; k < c.interfaces.size(); ++k) {
+    out[k] = {forces[static_cast<Eigen::Index>(2 * k)],
+              forces[static_cast<Eigen::Index>(2 * k + 1)]};
+  }
+  for (std::size_t j = 0; j < cracks.size(); ++j) {
+    if (on[j] == 0) continue;
+    out[c.interfaces.size() + j] = {forces[static_cast<Eigen::Index>(2 * slot[j])],
+                                    forces[static_cast<Eigen::Index>(2 * slot[j] + 1)]};
+  }
+  return {out, (b * forces - w).norm() / w.norm()};
+}
+
+} // namespace fracture::solver::testing
