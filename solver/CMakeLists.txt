@@ -18,12 +18,15 @@ add_library(fracture_solver
   src/fragment_forces.cpp
   src/fragment_world.cpp
   src/step_common.cpp
+  src/worker_pool.cpp
 )
 target_include_directories(fracture_solver PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(fracture_solver PUBLIC fracture_geometry Eigen3::Eigen PRIVATE box2d::box2d)
+find_package(Threads REQUIRED)
+target_link_libraries(fracture_solver PUBLIC fracture_geometry Eigen3::Eigen PRIVATE box2d::box2d
+                      Threads::Threads)
 fracture_set_warnings(fracture_solver)
-# The partitioned NLGS order and the fragment force stage run on OpenMP threads; without OpenMP
-# they run serially (same results).
+# The partitioned NLGS order runs on OpenMP threads; without OpenMP it runs serially (same
+# results). The fragment force stage has its own sleeping worker pool (src/worker_pool.hpp).
 if(OpenMP_CXX_FOUND)
   target_link_libraries(fracture_solver PRIVATE OpenMP::OpenMP_CXX)
 endif()

@@ -9,6 +9,7 @@
 
 #include "fracture/solver/topology.hpp"
 #include "step_common.hpp"
+#include "worker_pool.hpp"
 
 namespace fracture::solver {
 
@@ -639,24 +640,29 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
   }
   // Per fragment, in its frame (rotated by the predicted angle: the arms above are at q_m).
   // Fragments are independent: each writes only its own interfaces and caches, so they run on
-  // `force_threads` OpenMP threads with results identical for any thread count (the reductions
-  // are a max and a count).
-  const std::vector<Wrench>& wrenches = required; // thread_local: name this thread's copy
-  const auto count = static_cast<std::int64_t>(fragments_.size());
+  // `force_threads` threads (a pool whose waiting threads sleep) with results identical for any
+  // thread count (the reductions, per thread then combined, are a max and a count).
+  if (!force_pool_ || force_pool_->threads() != options_.force_threads) {
+    force_pool_ = std::make_unique<detail::WorkerPool>(options_.force_threads);
+  }
+  struct Partial {
+    double residual = 0.0, imbalance = 0.0;
+    std::size_t new_factors = 0;
+  };
+  std::vector<Partial> partial(static_cast<std::size_t>(force_pool_->threads()));
+  // `required` is thread_local: a worker naming it would get its own (empty) copy.
+  const std::vector<Wrench>& wrenches = required;
+  force_pool_->run(fragments_.size(), [&](std::size_t f, int thread) {
+    Partial& mine = partial[static_cast<std::size_t>(thread)];
+    fragment_forces(f, wrenches, mine.residual, mine.imbalance, mine.new_factors);
+  });
   double residual = report.force_residual, imbalance = report.force_imbalance;
   std::size_t new_factors = 0;
-  std::exception_ptr failure;
-#pragma omp parallel for num_threads(options_.force_threads) schedule(dynamic, 4) \
-    reduction(max : residual, imbalance) reduction(+ : new_factors)
-  for (std::int64_t f = 0; f < count; ++f) {
-    try {
-      fragment_forces(static_cast<std::size_t>(f), wrenches, residual, imbalance, new_factors);
-    } catch (...) {
-#pragma omp critical(fragment_force_failure)
-      if (!failure) failure = std::current_exception();
-    }
+  for (const Partial& p : partial) {
+    residual = std::max(residual, p.residual);
+    imbalance = std::max(imbalance, p.imbalance);
+    new_factors += p.new_factors;
   }
-  if (failure) std::rethrow_exception(failure);
   report.force_residual = residual;
   report.force_imbalance = imbalance;
   factorizations_ += new_factors;

@@ -91,6 +91,10 @@
 
 namespace fracture::solver {
 
+namespace detail {
+class WorkerPool; // solver/src/worker_pool.hpp
+} // namespace detail
+
 enum class FracturePolicy { defer, resolve };
 enum class HingePolicy { joint, rigid };
 
@@ -300,6 +304,7 @@ private:
   /// The newton solver's pattern and orderings of the last solve (NewtonPatternCache): time
   /// only, neither state nor hash.
   NewtonPatternCache newton_pattern_;
+  std::unique_ptr<detail::WorkerPool> force_pool_; ///< the force stage's threads (time only)
   std::vector<Vec2> displacement_;
   std::vector<Transform> predicted_fragment_;
   std::vector<Transform> predicted_particle_;
