@@ -47,9 +47,13 @@ NullSplit null_split(const Eigen::MatrixXd& v, const Eigen::MatrixXd& null_gram,
   split.free = basis.leftCols(zero);
   split.fixed = basis.rightCols(nj - zero);
   split.gram.compute(split.free.transpose() * null_gram * split.free);
+  // Both factors are always computed (0 x 0 where there is nothing): a default-constructed
+  // Eigen::LDLT leaves its status unset, and copying or moving it reads that (UBSan).
+  split.v_fixed = vs * split.fixed;
   if (split.fixed.cols() > 0) {
-    split.v_fixed = vs * split.fixed;
     split.reduced.compute(split.v_fixed.transpose() * cap.solve(split.v_fixed));
+  } else {
+    split.reduced.compute(Eigen::MatrixXd(0, 0));
   }
   return split;
 }

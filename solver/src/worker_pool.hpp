@@ -32,8 +32,8 @@ public:
   void run(std::size_t count, const std::function<void(std::size_t, int)>& job);
 
 private:
-  void work(int thread);            // a worker's loop
-  void take_indices(int thread);    // runs indices until none is left
+  void work(int thread);         // a worker's loop
+  void take_indices(int thread); // runs indices until none is left
 
   std::vector<std::thread> workers_;
   std::mutex mutex_;

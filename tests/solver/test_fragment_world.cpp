@@ -817,7 +817,7 @@ TEST(FragmentWorld, LocalProblemOfAStepThatSplitsFragmentsIsTheSolvedOne) {
   EXPECT_GE(checked, 1) << "no step split fragments while it had contact rows";
 }
 
-// The interface-force stage runs fragments on force_threads OpenMP threads; each fragment is
+// The interface-force stage runs fragments on force_threads threads; each fragment is
 // solved alone, so one and two threads give the same fracture sequence and the same final bits
 // on a wall that splits into many fragments (which is when several run at once).
 TEST(FragmentWorld, OneAndTwoForceThreadsGiveTheSameFracturesAndBits) {

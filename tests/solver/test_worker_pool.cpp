@@ -55,7 +55,9 @@ TEST(WorkerPool, ManyShortRunsInARowComplete) {
   long sum = 0;
   for (int r = 0; r < 20000; ++r) {
     std::vector<long> part(2, 0);
-    pool.run(3, [&](std::size_t i, int t) { part[static_cast<std::size_t>(t)] += static_cast<long>(i); });
+    pool.run(3, [&](std::size_t i, int t) {
+      part[static_cast<std::size_t>(t)] += static_cast<long>(i);
+    });
     sum += part[0] + part[1];
   }
   EXPECT_EQ(sum, 20000L * 3);

@@ -105,8 +105,8 @@ struct FragmentWorldOptions {
   FracturePolicy fracture = FracturePolicy::defer; ///< several breaks in one step
   HingePolicy hinges = HingePolicy::joint;         ///< particles held by one interface
   int max_resolves = 100;                          ///< cap of restarts per step (resolve), >= 1
-  /// OpenMP threads for the per-fragment interface force solves, in [1, 256]; the results are
-  /// bit-identical for any count (each fragment is solved alone).
+  /// Threads for the per-fragment interface force solves (a pool whose waiting threads sleep),
+  /// in [1, 256]; the results are bit-identical for any count (each fragment is solved alone).
   int force_threads = 1;
 };
 
