@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 
 namespace fracture::pipeline::detail {
@@ -119,6 +120,10 @@ void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs) {
   }
 }
 
+int default_force_threads() {
+  return std::thread::hardware_concurrency() >= 2 ? 2 : 1;
+}
+
 void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOptions& options) {
   try {
     options.world.damage_update =
@@ -137,10 +142,12 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
   } catch (const std::invalid_argument& e) {
     config.fail("solver.hinges", e.what());
   }
-  // One thread by default: the results are the same bits for any count, but with another job
-  // on the two cores a second (busy-waiting) OpenMP thread made runs several times slower
-  // (docs/fragment-solver.md, "Threads").
-  options.force_threads = static_cast<int>(config.integer_in_or("solver.force_threads", 1, 1, 256));
+  // Two threads by default where the machine has two cores (one where it has one): the results
+  // are the same bits for any count, and since the pool's waiting threads sleep a second one
+  // did not lose with one or two other jobs on the two cores (docs/fragment-solver.md,
+  // "Threads"; the busy-waiting OpenMP team it replaced made runs 5x slower there).
+  options.force_threads = static_cast<int>(
+      config.integer_in_or("solver.force_threads", default_force_threads(), 1, 256));
   // Stage 6's contact solver: NLGS (the default) or the Newton solver with least-energy
   // impulses, which falls back to NLGS (same NLGS keys) where it does not converge.
   options.world.contact_solver = solver::parse_contact_solver(

@@ -60,9 +60,12 @@ void read_time_stepping(const SceneConfig& config, solver::WorldOptions& world);
 void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs);
 
 // solver.damage_update ("exact"), solver.fracture_policy ("defer"), solver.hinges ("joint") and
-// solver.force_threads (1; threads of the fragment method's interface-force stage, same bits
-// for any count; why 1: docs/fragment-solver.md) into `options`.
+// solver.force_threads (default_force_threads(); threads of the fragment method's interface-force
+// stage, same bits for any count; why 2: docs/fragment-solver.md) into `options`.
 void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOptions& options);
+
+/// The default of solver.force_threads: 2, or 1 on a machine with one hardware thread.
+int default_force_threads();
 
 // solver.compliance (m^3/N, >= 0, default 0): glue compliance, a particle-method option (the
 // fragment method's interfaces are rigid by construction; asked of it, it fails).

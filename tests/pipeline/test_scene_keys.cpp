@@ -9,6 +9,7 @@
 
 #include <fstream>
 #include <map>
+#include <thread>
 
 #include <unistd.h>
 
@@ -71,30 +72,31 @@ const std::string kInterfaceScene = "kind = \"interface\"\n" + kMaterial +
                                     "[interface]\narea = 5.5e-3\n[loading]\nstress_rate = 2.3e6\n";
 
 // The shared defaults, as documented (docs/oedometer.md, docs/fragment-solver.md).
-const std::map<std::string, nlohmann::json> kDefaults = {{"material.thickness", 1.0},
-                                                         {"material.density", 2600.0},
-                                                         {"contact.friction", 0.5},
-                                                         {"material.m", 1.0},
-                                                         {"material.mu", 1.0},
-                                                         {"solver.dt", 5e-4},
-                                                         {"solver.theta", 0.5},
-                                                         {"solver.gravity", 9.81},
-                                                         {"solver.max_iterations", 500},
-                                                         {"solver.tolerance", 1e-4},
-                                                         {"solver.check_every", 1},
-                                                         {"solver.relaxation", 1.0},
-                                                         {"solver.order", "fixed"},
-                                                         {"solver.norm", "quad"},
-                                                         {"solver.acceleration", "none"},
-                                                         {"solver.skip_open_rows", false},
-                                                         {"solver.force_threads", 1},
-                                                         {"solver.damage_update", "exact"},
-                                                         {"solver.fracture_policy", "defer"},
-                                                         {"solver.hinges", "joint"},
-                                                         {"platen.gap", 1e-4},
-                                                         {"grains.particle_size", 0.0055},
-                                                         {"grains.mesh_seed", 1},
-                                                         {"solver.compliance", 0.0}};
+const std::map<std::string, nlohmann::json> kDefaults = {
+    {"material.thickness", 1.0},
+    {"material.density", 2600.0},
+    {"contact.friction", 0.5},
+    {"material.m", 1.0},
+    {"material.mu", 1.0},
+    {"solver.dt", 5e-4},
+    {"solver.theta", 0.5},
+    {"solver.gravity", 9.81},
+    {"solver.max_iterations", 500},
+    {"solver.tolerance", 1e-4},
+    {"solver.check_every", 1},
+    {"solver.relaxation", 1.0},
+    {"solver.order", "fixed"},
+    {"solver.norm", "quad"},
+    {"solver.acceleration", "none"},
+    {"solver.skip_open_rows", false},
+    {"solver.force_threads", std::thread::hardware_concurrency() >= 2 ? 2 : 1},
+    {"solver.damage_update", "exact"},
+    {"solver.fracture_policy", "defer"},
+    {"solver.hinges", "joint"},
+    {"platen.gap", 1e-4},
+    {"grains.particle_size", 0.0055},
+    {"grains.mesh_seed", 1},
+    {"solver.compliance", 0.0}};
 
 TEST(SharedKeys, EveryKindReadsTheSameKeyForTheSameQuantityWithOneDefault) {
   const std::map<std::string, nlohmann::json> kinds = {
@@ -170,12 +172,14 @@ TEST(SharedKeys, ADtLongerThanTheDurationIsRefusedByBothPlatenKinds) {
   }
 }
 
-// With another job on the two cores a second, busy-waiting OpenMP thread made runs about 5x
-// slower (docs/fragment-solver.md); the same bits come out of any count, so the default is 1.
-TEST(SharedKeys, ForceThreadsDefaultToOneThread) {
+// Two force threads by default on a machine with two cores or more (one on a single core): the
+// pool's waiting threads sleep, and a second thread did not lose idle or with one or two other
+// jobs on the two cores (docs/fragment-solver.md, "Threads"); the same bits for any count.
+TEST(SharedKeys, ForceThreadsDefaultToTwoWhereThereAreTwoCores) {
+  const int expected = std::thread::hardware_concurrency() >= 2 ? 2 : 1;
   EXPECT_EQ(run_text("threads", grain_crush_scene(),
                      run_grain_crush_scene)["keys"]["solver.force_threads"],
-            1);
+            expected);
 }
 
 } // namespace
