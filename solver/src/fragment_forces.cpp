@@ -58,6 +58,27 @@ NullSplit null_split(const Eigen::MatrixXd& v, const Eigen::MatrixXd& null_gram,
   return split;
 }
 
+// K with the coordinates `pinned` replaced by `diagonal` x identity (their rows and columns
+// dropped, the diagonal entry set): positive definite when they hold K's null space.
+Eigen::SparseMatrix<double> pinned_copy(const Eigen::SparseMatrix<double>& k,
+                                        const std::vector<Eigen::Index>& pinned, double diagonal) {
+  std::vector<char> is_pinned(static_cast<std::size_t>(k.rows()), 0);
+  for (Eigen::Index c : pinned) is_pinned[static_cast<std::size_t>(c)] = 1;
+  std::vector<Eigen::Triplet<double>> kept;
+  kept.reserve(static_cast<std::size_t>(k.nonZeros()));
+  for (Eigen::Index c = 0; c < k.outerSize(); ++c) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(k, c); it; ++it) {
+      if (is_pinned[static_cast<std::size_t>(it.row())] == 0 &&
+          is_pinned[static_cast<std::size_t>(it.col())] == 0)
+        kept.emplace_back(it.row(), it.col(), it.value());
+    }
+  }
+  for (Eigen::Index c : pinned) kept.emplace_back(c, c, diagonal);
+  Eigen::SparseMatrix<double> out(k.rows(), k.cols());
+  out.setFromTriplets(kept.begin(), kept.end());
+  return out;
+}
+
 } // namespace
 
 struct FragmentForceSolver::Impl {
@@ -76,9 +97,11 @@ struct FragmentForceSolver::Impl {
   /// of its null space (3 rigid modes and the mechanisms) replaced by mean_diagonal x identity,
   /// positive definite; N (3P x |J|) the null vectors of K with N_J = I. A solve projects w on
   /// the range of the system, solves once with that factor and adds the part of N that the
-  /// closed cracks fix (header of solve_deflated below).
+  /// closed cracks fix (Solve::deflated_lambda below).
   bool deflated_path = false;
-  std::vector<Eigen::Index> null_coords;      ///< J, ascending
+  /// Coordinates zeroed in every right-hand side and in U: the pinned particle's three (pinned
+  /// path), J ascending (deflated path), none (regularized path).
+  std::vector<Eigen::Index> pinned_coords;
   Eigen::MatrixXd null_basis;                 ///< N, 3P x |J|
   Eigen::MatrixXd null_solved;                ///< Y = K_J^-1 N with N's J rows zeroed
   Eigen::MatrixXd null_gram;                  ///< N^T N
@@ -87,9 +110,10 @@ struct FragmentForceSolver::Impl {
   NullSplit no_crack_split, all_closed_split; ///< S empty; S every crack (built once)
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor; ///< K' (pinned), K_J, or K + eps I
   Eigen::SparseMatrix<double> stiffness; ///< K = B W B^T, kept for the regularized path only
-  // Switchable extra interfaces (closed cracks), pinned path only. U = B_e W_e^1/2 with the
-  // pinned rows zeroed; Z = K'^-1 U and G = U^T Z, so that closing a subset S of them solves
-  // (K' + U_S U_S^T) lambda = b by Woodbury: lambda = x - Z_S (I + G_SS)^-1 U_S^T x, x = K'^-1 b.
+  // Switchable extra interfaces (closed cracks). U = B_e W_e^1/2 with the pinned rows zeroed;
+  // Z = K'^-1 U (K_J^-1 U, (K + eps I)^-1 U) and G = U^T Z, so that closing a subset S of them
+  // solves (K' + U_S U_S^T) lambda = b by Woodbury: lambda = x - Z_S (I + G_SS)^-1 U_S^T x, x =
+  // K'^-1 b.
   std::size_t extras = 0;
   Eigen::SparseMatrix<double> extra_equilibrium; ///< B_e, 3P x 2E
   Eigen::VectorXd extra_weights;                 ///< W_e diagonal
@@ -210,22 +234,11 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     }
     s.pinned =
         static_cast<Eigen::Index>(std::max_element(degree.begin(), degree.end()) - degree.begin());
-    const Eigen::Index lo = 3 * s.pinned, hi = lo + 3;
-    std::vector<Eigen::Triplet<double>> kept;
-    kept.reserve(static_cast<std::size_t>(stiffness.nonZeros()));
-    for (Eigen::Index c = 0; c < stiffness.outerSize(); ++c) {
-      for (Eigen::SparseMatrix<double>::InnerIterator it(stiffness, c); it; ++it) {
-        const bool pinned_row = it.row() >= lo && it.row() < hi;
-        const bool pinned_col = it.col() >= lo && it.col() < hi;
-        if (!pinned_row && !pinned_col) kept.emplace_back(it.row(), it.col(), it.value());
-      }
-    }
-    for (Eigen::Index i = lo; i < hi; ++i) kept.emplace_back(i, i, mean_diagonal);
-    Eigen::SparseMatrix<double> reduced(n_rows, n_rows);
-    reduced.setFromTriplets(kept.begin(), kept.end());
-    s.factor.compute(reduced);
+    s.pinned_coords = {3 * s.pinned, 3 * s.pinned + 1, 3 * s.pinned + 2};
+    s.factor.compute(pinned_copy(stiffness, s.pinned_coords, mean_diagonal));
     s.pinned_path =
         s.factor.info() == Eigen::Success && small_pivots(s.factor.vectorD(), pivot_floor) == 0;
+    if (!s.pinned_path) s.pinned_coords.clear();
   }
   if (!s.pinned_path) {
     // Regularized path (a mechanism, or no interfaces): K + eps I, eps = 1e-8 mean diagonal.
@@ -250,28 +263,15 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     // it. Then n_j = e_j - K_J^-1 K e_j (J rows zeroed) is the null vector with N_J = I. Taken
     // only if every |K n_j| is round-off (1e-9 of the mean diagonal times |n_j|) and at most 64
     // coordinates were pinned; otherwise the regularized factor above stays.
-    std::vector<Eigen::Index> coords;
-    for (Eigen::Index i = 0; i < 3; ++i) coords.push_back(3 * s.pinned + i);
-    std::vector<char> in_j(static_cast<std::size_t>(n_rows), 0);
+    std::vector<Eigen::Index> coords = {3 * s.pinned, 3 * s.pinned + 1, 3 * s.pinned + 2};
     const auto zero_j = [&](auto&& m) {
       for (Eigen::Index c : coords) m.row(c).setZero();
     };
-    Eigen::SparseMatrix<double> reduced(n_rows, n_rows);
+    Eigen::SparseMatrix<double> reduced;
     Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> deflated;
     bool ok = false;
     while (coords.size() <= 64) {
-      for (Eigen::Index c : coords) in_j[static_cast<std::size_t>(c)] = 1;
-      std::vector<Eigen::Triplet<double>> kept;
-      kept.reserve(static_cast<std::size_t>(stiffness.nonZeros()));
-      for (Eigen::Index c = 0; c < stiffness.outerSize(); ++c) {
-        for (Eigen::SparseMatrix<double>::InnerIterator it(stiffness, c); it; ++it) {
-          if (in_j[static_cast<std::size_t>(it.row())] == 0 &&
-              in_j[static_cast<std::size_t>(it.col())] == 0)
-            kept.emplace_back(it.row(), it.col(), it.value());
-        }
-      }
-      for (Eigen::Index c : coords) kept.emplace_back(c, c, mean_diagonal);
-      reduced.setFromTriplets(kept.begin(), kept.end());
+      reduced = pinned_copy(stiffness, coords, mean_diagonal);
       deflated.compute(reduced);
       const Eigen::VectorXd& pivots = deflated.vectorD();
       Eigen::Index first = 0;
@@ -282,7 +282,7 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
       }
       if (first == pivots.size()) break; // failed without a small pivot: give up
       const Eigen::Index c = deflated.permutationPinv().indices()[first];
-      if (in_j[static_cast<std::size_t>(c)] != 0) break;
+      if (std::find(coords.begin(), coords.end(), c) != coords.end()) break;
       coords.push_back(c);
     }
     std::sort(coords.begin(), coords.end());
@@ -303,7 +303,7 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     if (ok) {
       s.factor.compute(reduced);
       s.deflated_path = true;
-      s.null_coords = coords;
+      s.pinned_coords = coords;
       s.null_basis = basis;
       Eigen::MatrixXd rhs = basis;
       zero_j(rhs);
@@ -329,17 +329,12 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
       for (Eigen::Index j = 0; j < s.null_basis.cols(); ++j)
         n_max = std::max(n_max, s.null_basis.col(j).norm());
       s.extra_v_floor = 1e-6 * u_max * n_max;
-      std::vector<char> in_j(static_cast<std::size_t>(n_rows), 0);
-      for (Eigen::Index c : s.null_coords) in_j[static_cast<std::size_t>(c)] = 1;
-      s.extra_u.prune([&](Eigen::Index row, Eigen::Index, double) {
-        return in_j[static_cast<std::size_t>(row)] == 0;
-      });
     }
-    if (s.pinned_path) {
-      const Eigen::Index lo = 3 * s.pinned, hi = lo + 3;
-      s.extra_u.prune(
-          [&](Eigen::Index row, Eigen::Index, double) { return row < lo || row >= hi; });
-    }
+    std::vector<char> is_pinned(static_cast<std::size_t>(n_rows), 0);
+    for (Eigen::Index c : s.pinned_coords) is_pinned[static_cast<std::size_t>(c)] = 1;
+    s.extra_u.prune([&](Eigen::Index row, Eigen::Index, double) {
+      return is_pinned[static_cast<std::size_t>(row)] == 0;
+    });
     s.extra_u.makeCompressed();
     s.extra_z = s.factor.solve(Eigen::MatrixXd(s.extra_u));
     s.extra_g = s.extra_u.transpose() * s.extra_z;
@@ -440,8 +435,7 @@ struct FragmentForceSolver::Solve {
     p.balanced = w - s.rigid_modes * net;
     p.imbalance = net.norm() / p.w_norm;
     Eigen::VectorXd rhs = p.balanced;
-    if (s.pinned_path) rhs.segment<3>(3 * s.pinned).setZero();
-    for (Eigen::Index c : s.null_coords) rhs[c] = 0.0;
+    for (Eigen::Index c : s.pinned_coords) rhs[c] = 0.0;
     p.x = s.factor.solve(rhs);
     if (s.deflated_path) p.n_w = s.null_basis.transpose() * p.balanced;
     return p;
@@ -464,8 +458,6 @@ struct FragmentForceSolver::Solve {
     return on;
   }
 
-  // lambda for the closed columns `on`; empty when there is nothing to solve (no load, or
-  // nothing to carry it).
   // The deflated path. With A = K + U_S U_S^T (S: the closed cracks) write lambda = l0 + N c,
   // l0_J = 0 (N_J = I makes this unique). K N = 0 turns A lambda = w into
   //   (1) K_FF l0_F + U_S,F y = w_F,   y = U_S^T lambda = U_S,F^T l0_F + V_S c,
@@ -509,6 +501,8 @@ struct FragmentForceSolver::Solve {
     return lambda;
   }
 
+  // lambda for the closed columns `on`; empty when there is nothing to solve (no load, or
+  // nothing to carry it).
   static Eigen::VectorXd lambda_for(const Impl& s, const Prepared& p,
                                     const std::vector<Eigen::Index>& on) {
     if (p.w_norm == 0.0 || s.interfaces + on.size() == 0) return {};
@@ -533,10 +527,7 @@ struct FragmentForceSolver::Solve {
       }
       return x;
     };
-    const auto inverse = [&](Eigen::VectorXd rhs) {
-      if (s.pinned_path) rhs.segment<3>(3 * s.pinned).setZero();
-      return woodbury(s.factor.solve(rhs));
-    };
+    const auto inverse = [&](const Eigen::VectorXd& rhs) { return woodbury(s.factor.solve(rhs)); };
     Eigen::VectorXd lambda = woodbury(p.x);
     if (!s.pinned_path) {
       for (int pass = 0; pass < 2; ++pass) {
