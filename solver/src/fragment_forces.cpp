@@ -6,8 +6,10 @@
 #include <Eigen/SparseCholesky>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -82,6 +84,7 @@ Eigen::SparseMatrix<double> pinned_copy(const Eigen::SparseMatrix<double>& k,
 } // namespace
 
 struct FragmentForceSolver::Impl {
+  std::uint64_t serial = 0; ///< unique per solver built: what a CrackSets is tied to
   std::size_t particles = 0;
   std::size_t interfaces = 0;
   double length_scale = 1.0;               ///< L, metres: moment rows are divided by it
@@ -147,13 +150,62 @@ Eigen::LDLT<Eigen::MatrixXd> capacitance_factor(const Eigen::MatrixXd& g,
   return Eigen::LDLT<Eigen::MatrixXd>(c);
 }
 
+// A split with no null space to share out (pinned and regularized paths): its factors are
+// computed on empty matrices, so that copying or moving it reads no unset status.
+NullSplit empty_split() {
+  NullSplit split;
+  split.gram.compute(Eigen::MatrixXd(0, 0));
+  split.reduced.compute(Eigen::MatrixXd(0, 0));
+  return split;
+}
+
+std::atomic<std::uint64_t> next_serial{1};
+
 } // namespace
+
+// The factors of one set of closed extra columns (on: ascending, never empty, never all).
+struct SetFactors {
+  std::vector<Eigen::Index> on;
+  Eigen::LDLT<Eigen::MatrixXd> capacitance;
+  NullSplit split; ///< deflated path only; empty otherwise
+};
+
+struct FragmentForceSolver::CrackSets::Store {
+  static constexpr std::size_t capacity = 8;
+  std::uint64_t owner = 0;         ///< Impl::serial of the solver the entries belong to
+  std::vector<SetFactors> entries; ///< most recently used first
+  std::size_t hits = 0;
+};
+
+FragmentForceSolver::CrackSets::CrackSets() : store_(std::make_unique<Store>()) {}
+FragmentForceSolver::CrackSets::~CrackSets() = default;
+FragmentForceSolver::CrackSets::CrackSets(const CrackSets&) : CrackSets() {}
+FragmentForceSolver::CrackSets& FragmentForceSolver::CrackSets::operator=(const CrackSets& other) {
+  if (this != &other) store_ = std::make_unique<Store>();
+  return *this;
+}
+FragmentForceSolver::CrackSets::CrackSets(CrackSets&& other) noexcept
+    : store_(std::move(other.store_)) {
+  other.store_ = nullptr;
+}
+FragmentForceSolver::CrackSets&
+FragmentForceSolver::CrackSets::operator=(CrackSets&& other) noexcept {
+  store_ = std::move(other.store_);
+  return *this;
+}
+std::size_t FragmentForceSolver::CrackSets::kept() const {
+  return store_ ? store_->entries.size() : 0;
+}
+std::size_t FragmentForceSolver::CrackSets::hits() const {
+  return store_ ? store_->hits : 0;
+}
 
 FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
                                          std::span<const FragmentInterface> interfaces,
                                          std::span<const FragmentInterface> extra, bool deflate)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
+  s.serial = next_serial.fetch_add(1, std::memory_order_relaxed);
   s.particles = centroids.size();
   s.interfaces = interfaces.size();
   const auto n_rows = static_cast<Eigen::Index>(3 * s.particles);
@@ -441,6 +493,39 @@ struct FragmentForceSolver::Solve {
     return p;
   }
 
+  // The factors of the closed columns `on` (neither none nor all): found in `kept` when it
+  // holds them, else computed, and kept there when a cache is given. The reference lives until
+  // the next call with the same cache.
+  static const SetFactors& set_factors(const Impl& s, const std::vector<Eigen::Index>& on,
+                                       CrackSets* kept, std::optional<SetFactors>& scratch) {
+    const auto compute = [&] {
+      SetFactors f;
+      f.on = on;
+      f.capacitance = capacitance_factor(s.extra_g, on);
+      f.split = s.deflated_path
+                    ? null_split(s.extra_v, s.null_gram, s.extra_v_floor, on, f.capacitance)
+                    : empty_split();
+      return f;
+    };
+    if (!kept) return scratch.emplace(compute());
+    if (!kept->store_) kept->store_ = std::make_unique<CrackSets::Store>();
+    CrackSets::Store& store = *kept->store_;
+    if (store.owner != s.serial) {
+      store.entries.clear();
+      store.owner = s.serial;
+    }
+    for (std::size_t i = 0; i < store.entries.size(); ++i) {
+      if (store.entries[i].on != on) continue;
+      ++store.hits;
+      const auto at = store.entries.begin() + static_cast<std::ptrdiff_t>(i);
+      std::rotate(store.entries.begin(), at, at + 1);
+      return store.entries.front();
+    }
+    if (store.entries.size() == CrackSets::Store::capacity) store.entries.pop_back();
+    store.entries.insert(store.entries.begin(), compute());
+    return store.entries.front();
+  }
+
   // Columns of the closed extras, in order.
   static std::vector<Eigen::Index> closed_columns(const Impl& s,
                                                   std::span<const std::uint8_t> closed) {
@@ -469,16 +554,13 @@ struct FragmentForceSolver::Solve {
   // of C (its null space). One sparse solve per call (x, in prepare); the rest is small and
   // dense. Without cracks, c = 0 and lambda = x.
   static Eigen::VectorXd deflated_lambda(const Impl& s, const Prepared& p,
-                                         const std::vector<Eigen::Index>& on) {
+                                         const std::vector<Eigen::Index>& on, CrackSets* kept) {
     const auto m = static_cast<Eigen::Index>(on.size());
     const bool all_closed = m == static_cast<Eigen::Index>(2 * s.extras) && m > 0;
-    Eigen::LDLT<Eigen::MatrixXd> capacitance;
-    if (m > 0 && !all_closed) capacitance = capacitance_factor(s.extra_g, on);
-    const Eigen::LDLT<Eigen::MatrixXd>& cap = all_closed ? s.all_closed : capacitance;
-    NullSplit computed;
-    if (m > 0 && !all_closed)
-      computed = null_split(s.extra_v, s.null_gram, s.extra_v_floor, on, cap);
-    const NullSplit& split = m == 0 ? s.no_crack_split : all_closed ? s.all_closed_split : computed;
+    std::optional<SetFactors> scratch;
+    const SetFactors* set = m > 0 && !all_closed ? &set_factors(s, on, kept, scratch) : nullptr;
+    const Eigen::LDLT<Eigen::MatrixXd>& cap = set ? set->capacitance : s.all_closed;
+    const NullSplit& split = m == 0 ? s.no_crack_split : set ? set->split : s.all_closed_split;
     // w's part on the null space N free, in N's coordinates; then x and N^T w without it.
     Eigen::VectorXd g = Eigen::VectorXd::Zero(s.null_basis.cols());
     if (split.free.cols() > 0) g = split.free * split.gram.solve(split.free.transpose() * p.n_w);
@@ -504,18 +586,18 @@ struct FragmentForceSolver::Solve {
   // lambda for the closed columns `on`; empty when there is nothing to solve (no load, or
   // nothing to carry it).
   static Eigen::VectorXd lambda_for(const Impl& s, const Prepared& p,
-                                    const std::vector<Eigen::Index>& on) {
+                                    const std::vector<Eigen::Index>& on, CrackSets* kept) {
     if (p.w_norm == 0.0 || s.interfaces + on.size() == 0) return {};
-    if (s.deflated_path) return deflated_lambda(s, p, on);
+    if (s.deflated_path) return deflated_lambda(s, p, on, kept);
 
     // 2. K lambda = w: pinned exact solve, or the regularized factor with iterative refinement;
     // closed cracks enter both by Woodbury, through the small capacitance matrix I + G_SS (with
     // every crack closed, the one factored when the solver was built).
     const auto m = static_cast<Eigen::Index>(on.size());
     const bool all_closed = m == static_cast<Eigen::Index>(2 * s.extras) && m > 0;
-    Eigen::LDLT<Eigen::MatrixXd> capacitance;
-    if (m > 0 && !all_closed) capacitance = capacitance_factor(s.extra_g, on);
-    const Eigen::LDLT<Eigen::MatrixXd>& cap = all_closed ? s.all_closed : capacitance;
+    std::optional<SetFactors> scratch;
+    const SetFactors* set = m > 0 && !all_closed ? &set_factors(s, on, kept, scratch) : nullptr;
+    const Eigen::LDLT<Eigen::MatrixXd>& cap = set ? set->capacitance : s.all_closed;
     const auto woodbury = [&](Eigen::VectorXd x) {
       if (m > 0) {
         Eigen::VectorXd y(m);
@@ -577,18 +659,17 @@ FragmentForceSolver::Result FragmentForceSolver::solve(std::span<const Wrench> r
   const Impl& s = *impl_;
   const Prepared p = Solve::prepare(s, required);
   const std::vector<Eigen::Index> on = Solve::closed_columns(s, closed);
-  return Solve::result_from(s, p, on, Solve::lambda_for(s, p, on));
+  return Solve::result_from(s, p, on, Solve::lambda_for(s, p, on, nullptr));
 }
 
-FragmentForceSolver::Result
-FragmentForceSolver::solve_opening_cracks(std::span<const Wrench> required,
-                                          std::vector<std::uint8_t>& closed) const {
+FragmentForceSolver::Result FragmentForceSolver::solve_opening_cracks(
+    std::span<const Wrench> required, std::vector<std::uint8_t>& closed, CrackSets* kept) const {
   const Impl& s = *impl_;
   const Prepared p = Solve::prepare(s, required);
   closed.assign(s.extras, 1);
   for (;;) {
     const std::vector<Eigen::Index> on = Solve::closed_columns(s, closed);
-    const Eigen::VectorXd lambda = Solve::lambda_for(s, p, on);
+    const Eigen::VectorXd lambda = Solve::lambda_for(s, p, on, kept);
     bool opened = false;
     for (std::size_t j = 0; j < s.extras && lambda.size() > 0; ++j) {
       // The normal force of closed crack j, as result_from computes it.

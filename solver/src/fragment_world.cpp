@@ -694,7 +694,7 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
         ++new_factors;
       }
       thread_local std::vector<std::uint8_t> closed;
-      res = mf.cracked->solve_opening_cracks(local, closed);
+      res = mf.cracked->solve_opening_cracks(local, closed, &mf.crack_sets);
     }
     residual = std::max(residual, res.residual);
     imbalance = std::max(imbalance, res.imbalance);

@@ -285,6 +285,60 @@ TEST(FragmentForces, OpeningCracksMatchesTheRoundByRoundActiveSetBitForBit) {
   }
 }
 
+// The crack sets' factors kept between calls (FragmentForceSolver::CrackSets, what the fragment
+// world passes for each fragment) change no bit: on the pinned and the deflated path, a call
+// that finds every set kept gives the forces of a call without the cache, and computes nothing
+// new. Used with another solver the cache empties itself; a copy starts empty; a moved-from cache
+// is usable again.
+TEST(FragmentForces, CrackSetsKeptBetweenCallsChangeNoBit) {
+  for (bool hinged : {false, true}) {
+    const auto [base, cracks] = hinged ? cracked_lattice(true, 4, 1) : cracked_lattice(false, 5, 2);
+    const FragmentForceSolver solver(base.centroids, base.interfaces, cracks);
+    EXPECT_EQ(solver.path(),
+              hinged ? FragmentForceSolver::Path::deflated : FragmentForceSolver::Path::pinned);
+    FragmentForceSolver::CrackSets kept;
+    const auto same_bits = [&](const FragmentForceSolver::Result& a,
+                               const FragmentForceSolver::Result& b, const char* what) {
+      ASSERT_EQ(a.forces.size(), b.forces.size());
+      for (std::size_t k = 0; k < a.forces.size(); ++k) {
+        EXPECT_EQ(a.forces[k].normal, b.forces[k].normal) << what << hinged << " " << k;
+        EXPECT_EQ(a.forces[k].tangential, b.forces[k].tangential) << what << hinged << " " << k;
+      }
+      EXPECT_EQ(a.residual, b.residual) << what << hinged;
+    };
+    for (std::uint64_t seed : {3u, 11u, 19u}) {
+      const std::vector<Wrench> load = balanced_load(base, seed);
+      std::vector<std::uint8_t> plain_closed, first_closed, again_closed;
+      const auto plain = solver.solve_opening_cracks(load, plain_closed);
+      const auto first = solver.solve_opening_cracks(load, first_closed, &kept);
+      const std::size_t sets = kept.kept(), hits = kept.hits();
+      const auto again = solver.solve_opening_cracks(load, again_closed, &kept);
+      same_bits(plain, first, "first ");
+      same_bits(plain, again, "again ");
+      EXPECT_EQ(first_closed, plain_closed);
+      EXPECT_EQ(again_closed, plain_closed);
+      EXPECT_GE(sets, 1u) << "no set was kept: the test would not see a hit";
+      EXPECT_LE(sets, 8u);
+      EXPECT_EQ(kept.kept(), sets) << "the second call computed a set again";
+      EXPECT_GT(kept.hits(), hits) << seed;
+    }
+    // Another solver (same geometry, its own factors): the cache starts over for it.
+    const FragmentForceSolver other(base.centroids, base.interfaces, cracks);
+    const std::vector<Wrench> load = balanced_load(base, 3);
+    std::vector<std::uint8_t> closed, plain_closed;
+    const std::size_t hits = kept.hits();
+    same_bits(other.solve_opening_cracks(load, plain_closed),
+              other.solve_opening_cracks(load, closed, &kept), "other ");
+    EXPECT_EQ(kept.hits(), hits) << "sets of another solver were taken for this one's";
+    const FragmentForceSolver::CrackSets copy(kept);
+    EXPECT_EQ(copy.kept(), 0u);
+    FragmentForceSolver::CrackSets moved(std::move(kept));
+    EXPECT_GE(moved.kept(), 1u);
+    same_bits(other.solve_opening_cracks(load, plain_closed),
+              other.solve_opening_cracks(load, closed, &kept), "moved-from ");
+  }
+}
+
 // A lattice with a crack every fourth interface and two particles hanging below it, each by one
 // interface (two mechanisms), with one more crack between the two: closed, it makes them a
 // three-hinged arch (no mechanism left there). The deflated path gives the dense pseudo-inverse

@@ -70,6 +70,8 @@ struct FragmentInterface {
 };
 
 class FragmentForceSolver {
+  struct Solve; // the steps of a solve (fragment_forces.cpp)
+
 public:
   /// Builds and factors K for particles with the given centroids (metres, fragment frame).
   /// Throws std::invalid_argument for an index out of range, a != b violated, area <= 0, or a
@@ -105,8 +107,31 @@ public:
   /// does; `closed` receives the final flags. The same result, bit for bit, as calling
   /// solve(required, closed) round by round, but w's projection and the sparse solve are done
   /// once, and the all-closed round reuses a factor kept from construction.
-  Result solve_opening_cracks(std::span<const Wrench> required,
-                              std::vector<std::uint8_t>& closed) const;
+  /// What a round of the active set needs that depends only on which extras are closed: the
+  /// LDL^T of the capacitance matrix I + G_SS and, on the deflated path, the split of the null
+  /// space by V_S (an eigen-decomposition). A quiet fragment meets the same sets step after step;
+  /// kept here, the last few are not computed again. The caller owns one per solver and uses it
+  /// from one thread at a time (the oedometer's fragments: one each). Results are the same bits
+  /// with or without it; it empties itself when used with another solver, and a copy starts
+  /// empty (it is a cache, not state).
+  class CrackSets {
+  public:
+    CrackSets();
+    ~CrackSets();
+    CrackSets(const CrackSets&);
+    CrackSets& operator=(const CrackSets&);
+    CrackSets(CrackSets&&) noexcept;
+    CrackSets& operator=(CrackSets&&) noexcept;
+    std::size_t kept() const; ///< sets held now (at most 8)
+    std::size_t hits() const; ///< rounds that found their set here, since construction
+
+  private:
+    friend struct FragmentForceSolver::Solve;
+    struct Store;
+    std::unique_ptr<Store> store_;
+  };
+  Result solve_opening_cracks(std::span<const Wrench> required, std::vector<std::uint8_t>& closed,
+                              CrackSets* kept = nullptr) const;
   std::size_t extra_count() const;
 
   std::size_t particle_count() const;
@@ -127,7 +152,6 @@ public:
 
 private:
   struct Impl;
-  struct Solve; // the steps of a solve (fragment_forces.cpp)
   std::unique_ptr<Impl> impl_;
 };
 

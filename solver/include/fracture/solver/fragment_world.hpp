@@ -243,6 +243,8 @@ private:
     /// The force system with every crack switchable (Woodbury), built for `cracked_for`.
     std::shared_ptr<const FragmentForceSolver> cracked;
     std::vector<std::uint32_t> cracked_for;
+    /// `cracked`'s factors of the crack sets its active set met last (a cache: same bits).
+    FragmentForceSolver::CrackSets crack_sets;
   };
   struct Snapshot;
 
