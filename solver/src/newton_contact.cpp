@@ -311,6 +311,9 @@ public:
     }
   }
 
+  // The natural-map residual of the iterate run() last wrote to rows and v.
+  const ContactResidual& last_residual() const { return last_residual_; }
+
   // Returns an empty string on success, else the reason. Writes the iterate to rows and v.
   std::string run(NewtonContactReport& report) {
     const std::size_t m = p_.rows;
@@ -356,7 +359,8 @@ public:
       if (t == 1.0) eps = std::max(o_.compliance, eps * o_.compliance_decrease);
       // 7. Judge by the rigid problem's natural-map residual only.
       write_back();
-      const double res = contact_residual(rows_, v_).relative;
+      last_residual_ = contact_residual(rows_, v_);
+      const double res = last_residual_.relative;
       if (o_.record_history) report.residual_history.push_back(res);
       if (!std::isfinite(res)) return "non-finite residual at iteration " + std::to_string(it);
       if (res <= o_.tolerance) return {};
@@ -398,7 +402,7 @@ public:
     const std::size_t m = p_.rows;
     const int n = p_.mobile;
     // 1. Admissible sets from v*, thresholds in impulse units (rho U against the scale).
-    const ContactResidual res0 = contact_residual(rows_, v_);
+    const ContactResidual& res0 = last_residual_; // of v*, the iterate run() returned
     const double relative =
         o_.selection_threshold_factor > 0.0
             ? std::min(o_.selection_threshold,
@@ -965,6 +969,7 @@ private:
   bool& lu_analysed_ = work_.lu_analysed;
   bool& ldlt_analysed_ = work_.ldlt_analysed;
   bool symmetric_ = true;
+  ContactResidual last_residual_; ///< of the iterate in rows_ and v_ (run() keeps it)
   Eigen::VectorXd rhs_, x_;
 };
 
@@ -1034,9 +1039,11 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
     solve_nlgs(rows, v, inv, pre);
   }
   std::string failure;
+  ContactResidual answer; // of the rows and v returned on success (computed once, kept)
   {
     NewtonSolver solver(rows, v, inv, options);
     failure = solver.run(report);
+    answer = solver.last_residual();
     if (failure.empty() && options.select_least_energy) {
       // Keep the rigid solution in case the selection fails or loses accuracy.
       std::vector<Vec2> solved_r(rows.size());
@@ -1044,8 +1051,10 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
         solved_r[k] = {rows[k].impulse_n, rows[k].impulse_t};
       const std::vector<BodyVelocity> solved_v(v.begin(), v.end());
       std::string why = solver.select(report);
+      ContactResidual selected;
       if (why.empty()) {
-        const double res = contact_residual(rows, v).relative;
+        selected = contact_residual(rows, v);
+        const double res = selected.relative;
         if (res > options.selection_slack * options.tolerance) {
           char buf[32];
           std::snprintf(buf, sizeof buf, "%.3e", res);
@@ -1054,6 +1063,7 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
       }
       report.selected = why.empty();
       report.selection_failure = why;
+      if (why.empty()) answer = selected;
       if (!why.empty()) {
         for (std::size_t k = 0; k < rows.size(); ++k) {
           rows[k].impulse_n = solved_r[k].x;
@@ -1073,10 +1083,9 @@ NewtonContactReport solve_newton_contact(std::span<ConstraintRow> rows, std::spa
     }
   }
   if (failure.empty()) {
-    const ContactResidual res = contact_residual(rows, v);
     report.converged = true;
-    report.residual = res.relative;
-    report.max_residual = res.max_relative;
+    report.residual = answer.relative;
+    report.max_residual = answer.max_relative;
     report.attempt_seconds = attempt_seconds();
     return report;
   }
