@@ -288,8 +288,9 @@ TEST(FragmentForces, OpeningCracksMatchesTheRoundByRoundActiveSetBitForBit) {
 // The crack sets' factors kept between calls (FragmentForceSolver::CrackSets, what the fragment
 // world passes for each fragment) change no bit: on the pinned and the deflated path, a call
 // that finds every set kept gives the forces of a call without the cache, and computes nothing
-// new. Used with another solver the cache empties itself; a copy starts empty; a moved-from cache
-// is usable again.
+// new. Where it breaks down, more sets than the 8 it keeps, it computes the lost ones again: the
+// same bits. Used with another solver the cache empties itself; a copy starts empty; a moved-from
+// cache is usable again.
 TEST(FragmentForces, CrackSetsKeptBetweenCallsChangeNoBit) {
   for (bool hinged : {false, true}) {
     const auto [base, cracks] = hinged ? cracked_lattice(true, 4, 1) : cracked_lattice(false, 5, 2);
@@ -322,6 +323,22 @@ TEST(FragmentForces, CrackSetsKeptBetweenCallsChangeNoBit) {
       EXPECT_EQ(kept.kept(), sets) << "the second call computed a set again";
       EXPECT_GT(kept.hits(), hits) << seed;
     }
+    // Where it breaks down: more sets than it keeps (40 loads, each its own sequence of sets).
+    // It then computes the sets it lost again, as without it: the same bits, at most 8 kept.
+    FragmentForceSolver::CrackSets small;
+    std::size_t distinct_calls = 0;
+    for (std::uint64_t seed = 100; seed < 140; ++seed) {
+      const std::vector<Wrench> load = balanced_load(base, seed);
+      std::vector<std::uint8_t> plain_closed, kept_closed;
+      const std::size_t hits = small.hits();
+      same_bits(solver.solve_opening_cracks(load, plain_closed),
+                solver.solve_opening_cracks(load, kept_closed, &small), "many ");
+      EXPECT_EQ(kept_closed, plain_closed);
+      EXPECT_LE(small.kept(), 8u);
+      if (small.hits() == hits) ++distinct_calls;
+    }
+    EXPECT_EQ(small.kept(), 8u) << "fewer than 8 sets met: the eviction is not exercised";
+    EXPECT_GT(distinct_calls, 0u);
     // Another solver (same geometry, its own factors): the cache starts over for it.
     const FragmentForceSolver other(base.centroids, base.interfaces, cracks);
     const std::vector<Wrench> load = balanced_load(base, 3);
