@@ -8,7 +8,8 @@
 // fragment world's call: the crack active set from all closed). Counters: `force_error`, the
 // largest force error against the dense pseudo-inverse twin over the final crack set, relative to
 // the largest force; `path` (0 pinned, 1 deflated, 2 regularized); `rounds` of the active set.
-// Never part of ctest; studies/fragment_force_paths.py charts it.
+// ForcePathKept: the same call with the crack sets kept between calls. Never part of ctest;
+// studies/fragment_force_paths.py charts ForcePath.
 //
 //   build/bench/bench_fragment_forces
 #include <benchmark/benchmark.h>
@@ -105,6 +106,33 @@ void ForcePath(benchmark::State& state) {
 BENCHMARK(ForcePath)
     ->ArgsProduct({{6, 10, 16}, {1, 0}})
     ->ArgNames({"columns", "deflate"})
+    ->Unit(benchmark::kMicrosecond);
+
+// The same call with the crack sets' factors kept between calls (FragmentForceSolver::CrackSets,
+// as the fragment world passes one per fragment): the same load every iteration, the case of a
+// quiet hold, where every round but the all-closed one finds its set kept. Same bits as
+// ForcePath; `kept_sets`: the sets held at the end.
+void ForcePathKept(benchmark::State& state) {
+  const auto columns = static_cast<int>(state.range(0));
+  const Fragment f = cracked_with_hinges(columns, columns * 3 / 4);
+  const FragmentForceSolver solver(f.glued.centroids, f.glued.interfaces, f.cracks);
+  const std::vector<Wrench> load = testing::balanced_load(f.glued, 7);
+  std::vector<std::uint8_t> closed;
+  FragmentForceSolver::CrackSets kept;
+  FragmentForceSolver::Result result;
+  for (auto _ : state) {
+    result = solver.solve_opening_cracks(load, closed, &kept);
+    benchmark::DoNotOptimize(result.forces.data());
+  }
+  state.counters["particles"] = static_cast<double>(f.glued.centroids.size());
+  state.counters["kept_sets"] = static_cast<double>(kept.kept());
+}
+
+BENCHMARK(ForcePathKept)
+    ->Arg(6)
+    ->Arg(10)
+    ->Arg(16)
+    ->ArgName("columns")
     ->Unit(benchmark::kMicrosecond);
 
 } // namespace

@@ -31,7 +31,8 @@ def main():
     ap.add_argument("--note", default="", help="what else ran on the machine, for the table")
     args = ap.parse_args()
     start = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    out = subprocess.run([args.bench, "--benchmark_format=json", "--benchmark_min_time=0.5"],
+    out = subprocess.run([args.bench, "--benchmark_format=json", "--benchmark_min_time=0.5",
+                          "--benchmark_filter=^ForcePath/"],
                          capture_output=True, text=True, check=True)
     rows = []
     for b in json.loads(out.stdout)["benchmarks"]:
