@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <random>
 #include <tuple>
@@ -283,6 +284,76 @@ TEST(FragmentForces, OpeningCracksMatchesTheRoundByRoundActiveSetBitForBit) {
       }
     }
   }
+}
+
+// Where the crack active set breaks down (docs/fragment-solver.md, "Closed cracks"): it only
+// opens, so a crack opened in an early round is never tested again. The brute-force twin
+// enumerates every set of closed cracks of a small fragment, keeps the feasible ones (each closed
+// crack in compression, N <= 0) and takes the one of least complementary energy sum |F|^2 / S:
+// the least-energy answer with compression-only cracks. The opening-only answer is feasible and
+// never below it; on some loads it is above it (a crack left open would carry compression and
+// lower the energy). The test requires such a load among 60 to exist, so that the limitation it
+// documents is real, and that the twin's set then closes a crack the active set left open.
+TEST(FragmentForces, OpeningOnlyActiveSetCanMissTheLeastEnergySetOfClosedCracks) {
+  const Cluster full = lattice(5, 4);
+  Cluster base;
+  base.centroids = full.centroids;
+  std::vector<FragmentInterface> cracks;
+  for (std::size_t k = 0; k < full.interfaces.size(); ++k) {
+    (k % 5 == 3 ? cracks : base.interfaces).push_back(full.interfaces[k]); // 8 cracks
+  }
+  const FragmentForceSolver solver(base.centroids, base.interfaces, cracks);
+  ASSERT_EQ(solver.path(), FragmentForceSolver::Path::pinned);
+  ASSERT_LE(cracks.size(), 12u);
+  const auto energy = [&](const FragmentForceSolver::Result& r) {
+    double e = 0.0;
+    for (std::size_t k = 0; k < r.forces.size(); ++k) {
+      const double area = k < base.interfaces.size() ? base.interfaces[k].area
+                                                     : cracks[k - base.interfaces.size()].area;
+      e += (r.forces[k].normal * r.forces[k].normal +
+            r.forces[k].tangential * r.forces[k].tangential) /
+           area;
+    }
+    return e;
+  };
+  int missed = 0;
+  double worst_gap = 0.0;
+  for (std::uint64_t seed = 1; seed <= 60; ++seed) {
+    const std::vector<Wrench> load = balanced_load(base, seed);
+    std::vector<std::uint8_t> closed;
+    const auto got = solver.solve_opening_cracks(load, closed);
+    double best = HUGE_VAL;
+    std::vector<std::uint8_t> best_set;
+    for (std::uint32_t mask = 0; mask < (1u << cracks.size()); ++mask) {
+      std::vector<std::uint8_t> on(cracks.size());
+      for (std::size_t j = 0; j < cracks.size(); ++j) on[j] = (mask >> j) & 1u;
+      const auto r = solver.solve(load, on);
+      bool feasible = true;
+      for (std::size_t j = 0; j < cracks.size(); ++j) {
+        feasible = feasible && (on[j] == 0 || r.forces[base.interfaces.size() + j].normal <= 0.0);
+      }
+      if (feasible && energy(r) < best) {
+        best = energy(r);
+        best_set = on;
+      }
+    }
+    const double e = energy(got);
+    EXPECT_LE(best, e * (1.0 + 1e-12)) << seed; // the active set's answer is one of the feasible
+    if (e > best * (1.0 + 1e-9)) {
+      ++missed;
+      worst_gap = std::max(worst_gap, e / best - 1.0);
+      bool closes_an_open_one = false;
+      for (std::size_t j = 0; j < cracks.size(); ++j) {
+        closes_an_open_one = closes_an_open_one || (closed[j] == 0 && best_set[j] != 0);
+      }
+      EXPECT_TRUE(closes_an_open_one) << seed;
+    }
+  }
+  EXPECT_GT(missed, 0) << "no load showed the limitation: the test documents nothing";
+  std::printf(
+      "opening-only set above the least-energy feasible set on %d of 60 loads, energy up to "
+      "%.3g above it\n",
+      missed, worst_gap);
 }
 
 // The crack sets' factors kept between calls (FragmentForceSolver::CrackSets, what the fragment
