@@ -244,6 +244,8 @@ void run_grain_crush_scene(const SceneConfig& config, const RunContext& context)
       {"fracture_policy",
        scene.options.fracture == solver::FracturePolicy::defer ? "defer" : "resolve"},
       {"hinges", scene.options.hinges == solver::HingePolicy::joint ? "joint" : "rigid"},
+      {"crack_forces",
+       scene.options.cracks == solver::CrackForces::coulomb ? "coulomb" : "opening"},
       {"max_iterations", scene.options.world.nlgs.max_iterations},
       {"tolerance", scene.options.world.nlgs.tolerance},
       {"compliance_m3_per_N", scene.compliance}};

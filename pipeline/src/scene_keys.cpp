@@ -142,6 +142,11 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
   } catch (const std::invalid_argument& e) {
     config.fail("solver.hinges", e.what());
   }
+  try {
+    options.cracks = solver::parse_crack_forces(config.string_or("solver.crack_forces", "coulomb"));
+  } catch (const std::invalid_argument& e) {
+    config.fail("solver.crack_forces", e.what());
+  }
   // Two threads by default where the machine has two cores (one where it has one): the results
   // are the same bits for any count, and since the pool's waiting threads sleep a second one
   // did not lose with one or two other jobs on the two cores (docs/fragment-solver.md,
@@ -242,6 +247,7 @@ nlohmann::json policy_keys(const solver::FragmentWorldOptions& o) {
       {"solver.damage_update", std::string(law::to_string(o.world.damage_update))},
       {"solver.fracture_policy", o.fracture == solver::FracturePolicy::defer ? "defer" : "resolve"},
       {"solver.hinges", o.hinges == solver::HingePolicy::joint ? "joint" : "rigid"},
+      {"solver.crack_forces", o.cracks == solver::CrackForces::coulomb ? "coulomb" : "opening"},
       {"solver.contact_solver",
        o.world.contact_solver == solver::ContactSolverKind::nlgs ? "nlgs" : "newton"},
       {"solver.newton_tolerance", o.world.newton.tolerance},

@@ -59,7 +59,8 @@ void read_time_stepping(const SceneConfig& config, solver::WorldOptions& world);
 // ("none" | "nncg"), solver.skip_open_rows (false). The defaults are the solver's own.
 void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs);
 
-// solver.damage_update ("exact"), solver.fracture_policy ("defer"), solver.hinges ("joint") and
+// solver.damage_update ("exact"), solver.fracture_policy ("defer"), solver.hinges ("joint"),
+// solver.crack_forces ("coulomb": docs/fragment-solver.md, "Closed cracks") and
 // solver.force_threads (default_force_threads(); threads of the fragment method's interface-force
 // stage, same bits for any count; why 2: docs/fragment-solver.md) into `options`.
 void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOptions& options);

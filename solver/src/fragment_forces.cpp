@@ -123,6 +123,14 @@ struct FragmentForceSolver::Impl {
   Eigen::SparseMatrix<double> extra_u;           ///< U (3P x 2E): at most 6 entries per column
   Eigen::MatrixXd extra_z, extra_g;              ///< Z (3P x 2E, dense), G (2E x 2E)
   Eigen::LDLT<Eigen::MatrixXd> all_closed;       ///< of I + G: every crack closed
+  // The cracks' Coulomb cones (solve_coulomb_cracks). A crack force in the scaled space
+  // g_j = W_e^-1/2 (N, T) lies in its cone when g_j = sum of z_r d_r over its rays r, z_r >= 0:
+  // d = (-1, +-mu)/sqrt(1 + mu^2) (one ray, (-1, 0), when mu = 0). D (2E x R) holds the d_r.
+  std::vector<std::uint32_t> ray_crack;         ///< crack of each ray
+  Eigen::MatrixXd rays;                         ///< D
+  Eigen::MatrixXd ray_h;                        ///< D^T (I + G) D: the energy's Hessian in z
+  Eigen::MatrixXd ray_v;                        ///< D^T V (deflated path): the rays' work on N
+  Eigen::LLT<Eigen::MatrixXd> null_gram_factor; ///< of N^T N (deflated path)
 };
 
 namespace {
@@ -227,7 +235,12 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     if (!(std::abs(length(f.normal) - 1.0) < 1e-9)) {
       throw std::invalid_argument(where + ": normal is not a unit vector");
     }
-    if (is_extra) continue;
+    if (is_extra) {
+      if (!(f.friction >= 0.0) || !std::isfinite(f.friction)) {
+        throw std::invalid_argument(where + ": friction must be a finite number >= 0");
+      }
+      continue;
+    }
     mean_area += f.area;
     mean_arm += length(f.point - centroids[f.a]) + length(f.point - centroids[f.b]);
   }
@@ -398,6 +411,28 @@ FragmentForceSolver::FragmentForceSolver(std::span<const Vec2> centroids,
     if (s.deflated_path) {
       s.all_closed_split = null_split(s.extra_v, s.null_gram, s.extra_v_floor, every, s.all_closed);
     }
+    for (std::size_t j = 0; j < s.extras; ++j) {
+      s.ray_crack.push_back(static_cast<std::uint32_t>(j));
+      if (extra[j].friction > 0.0) s.ray_crack.push_back(static_cast<std::uint32_t>(j));
+    }
+    s.rays.setZero(static_cast<Eigen::Index>(2 * s.extras),
+                   static_cast<Eigen::Index>(s.ray_crack.size()));
+    for (std::size_t r = 0; r < s.ray_crack.size(); ++r) {
+      const std::uint32_t j = s.ray_crack[r];
+      const double mu = extra[j].friction;
+      const double side = r + 1 < s.ray_crack.size() && s.ray_crack[r + 1] == j ? 1.0 : -1.0;
+      const double norm = std::sqrt(1.0 + mu * mu);
+      s.rays(static_cast<Eigen::Index>(2 * j), static_cast<Eigen::Index>(r)) = -1.0 / norm;
+      s.rays(static_cast<Eigen::Index>(2 * j + 1), static_cast<Eigen::Index>(r)) =
+          mu > 0.0 ? side * mu / norm : 0.0;
+    }
+    Eigen::MatrixXd i_plus_g = s.extra_g;
+    i_plus_g.diagonal().array() += 1.0;
+    s.ray_h = s.rays.transpose() * i_plus_g * s.rays;
+    if (s.deflated_path) {
+      s.ray_v = s.rays.transpose() * s.extra_v;
+      s.null_gram_factor.compute(s.null_gram);
+    }
   }
 
   // Rigid virtual velocities in the scaled space: translations, and the rotation about the mean
@@ -464,6 +499,201 @@ struct Prepared {
   Eigen::VectorXd n_w; ///< N^T balanced (deflated path)
 };
 
+// min |m z - b| over z >= 0, Lawson and Hanson's active set: the passive set P grows by the
+// column of largest gradient; each round solves the least-squares problem on P (complete
+// orthogonal decomposition, so a rank-deficient P is allowed) and, where that solution leaves
+// z >= 0, steps back to the first bound met and drops it. m z is unique even where z is not.
+// `rounds` counts the least-squares solves; false when its cap (3 n + 10) stopped it.
+bool nonnegative_least_squares(const Eigen::MatrixXd& m, const Eigen::VectorXd& b,
+                               Eigen::VectorXd& z, std::size_t& rounds) {
+  const Eigen::Index n = m.cols();
+  z.setZero(n);
+  std::vector<char> passive(static_cast<std::size_t>(n), 0);
+  const double tol = 1e-12 * m.norm() * b.norm();
+  const auto cap = static_cast<std::size_t>(3 * n + 10);
+  for (;;) {
+    const Eigen::VectorXd gradient = m.transpose() * (b - m * z);
+    Eigen::Index best = -1;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (passive[static_cast<std::size_t>(i)] == 0 && gradient[i] > tol &&
+          (best < 0 || gradient[i] > gradient[best]))
+        best = i;
+    }
+    if (best < 0) return true;
+    passive[static_cast<std::size_t>(best)] = 1;
+    for (;;) {
+      if (++rounds > cap) return false;
+      std::vector<Eigen::Index> on;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        if (passive[static_cast<std::size_t>(i)] != 0) on.push_back(i);
+      }
+      Eigen::MatrixXd m_on(m.rows(), static_cast<Eigen::Index>(on.size()));
+      for (std::size_t k = 0; k < on.size(); ++k) {
+        m_on.col(static_cast<Eigen::Index>(k)) = m.col(on[k]);
+      }
+      const Eigen::VectorXd sol = m_on.completeOrthogonalDecomposition().solve(b);
+      double step = 1.0;
+      std::size_t first = on.size();
+      for (std::size_t k = 0; k < on.size(); ++k) {
+        const double si = sol[static_cast<Eigen::Index>(k)], zi = z[on[k]];
+        if (si <= 0.0 && zi / (zi - si) < step) {
+          step = zi / (zi - si);
+          first = k;
+        }
+      }
+      for (std::size_t k = 0; k < on.size(); ++k) {
+        z[on[k]] += step * (sol[static_cast<Eigen::Index>(k)] - z[on[k]]);
+      }
+      if (first == on.size()) break; // the least-squares solution is inside: next column
+      for (std::size_t k = 0; k < on.size(); ++k) {
+        if (k == first || z[on[k]] <= 0.0) {
+          z[on[k]] = 0.0;
+          passive[static_cast<std::size_t>(on[k])] = 0;
+        }
+      }
+      if (passive[static_cast<std::size_t>(best)] == 0 && step == 0.0) return true; // no move
+    }
+  }
+}
+
+struct BoundedQp {
+  Eigen::VectorXd z;
+  std::size_t rounds = 0;
+  bool stalled = false;
+};
+
+// min 1/2 z^T h z - c^T z over z >= 0 with h positive definite and, when `eq` has columns,
+// eq^T z held at its value at the start `z` (which must satisfy z >= 0). A primal active set:
+// the free variables F (z > 0) move to the minimiser of the reduced problem on F (on eq^T p = 0:
+// its null-space basis from an SVD), stopping at the first bound met, which is then fixed; at a
+// reduced minimiser the fixed variable of most negative multiplier (h z - c + eq nu, nu the
+// least-norm one) is freed. Every move lowers the energy, so no set returns and the method ends
+// (exactly, in exact arithmetic) at the unique minimiser. Degenerate points, where freeing a
+// variable does not move it (a constraint of eq holds it at 0), set it aside until the next
+// move; if only such variables are left with negative multipliers, or after 4 n + 20 rounds,
+// `stalled` says the minimum was not proven. An empty `z` starts from the unconstrained
+// minimiser clipped to z >= 0 (eq must then be empty).
+BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const Eigen::MatrixXd& eq,
+                     double eq_floor, Eigen::VectorXd z) {
+  const Eigen::Index n = h.rows();
+  BoundedQp out;
+  if (z.size() == 0) z = h.ldlt().solve(c).cwiseMax(0.0);
+  std::vector<char> free(static_cast<std::size_t>(n), 0), aside(static_cast<std::size_t>(n), 0);
+  for (Eigen::Index i = 0; i < n; ++i) free[static_cast<std::size_t>(i)] = z[i] > 0.0 ? 1 : 0;
+  const bool has_eq = eq.cols() > 0;
+  const double tol = 1e-12 * std::max(c.cwiseAbs().maxCoeff(), (h * z).cwiseAbs().maxCoeff());
+  const auto cap = static_cast<std::size_t>(4 * n + 20);
+  bool at_minimum = false;
+  Eigen::Index freed = -1;
+  while (out.rounds < cap) {
+    std::vector<Eigen::Index> on;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (free[static_cast<std::size_t>(i)] != 0) on.push_back(i);
+    }
+    const auto nf = static_cast<Eigen::Index>(on.size());
+    const Eigen::VectorXd gradient = h * z - c;
+    Eigen::MatrixXd a(nf, eq.cols());
+    for (Eigen::Index k = 0; k < nf; ++k) {
+      if (has_eq) a.row(k) = eq.row(on[static_cast<std::size_t>(k)]);
+    }
+    // eq_F's singular values at or below eq_floor count as zero (an absolute floor: a crack
+    // that does not touch the mechanism has a row of round-off).
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd;
+    Eigen::Index rank = 0;
+    if (has_eq && nf > 0) {
+      svd.compute(a, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      while (rank < svd.singularValues().size() && svd.singularValues()[rank] > eq_floor) ++rank;
+    }
+    if (!at_minimum && nf > 0) {
+      ++out.rounds;
+      Eigen::MatrixXd h_ff(nf, nf);
+      Eigen::VectorXd g_f(nf);
+      for (Eigen::Index k = 0; k < nf; ++k) {
+        g_f[k] = gradient[on[static_cast<std::size_t>(k)]];
+        for (Eigen::Index l = 0; l < nf; ++l) {
+          h_ff(k, l) = h(on[static_cast<std::size_t>(k)], on[static_cast<std::size_t>(l)]);
+        }
+      }
+      Eigen::VectorXd p_f = Eigen::VectorXd::Zero(nf);
+      if (!has_eq) {
+        p_f = -h_ff.ldlt().solve(g_f);
+      } else {
+        const Eigen::MatrixXd q = svd.matrixU().rightCols(nf - rank);
+        if (q.cols() > 0) p_f = q * (q.transpose() * h_ff * q).ldlt().solve(-q.transpose() * g_f);
+      }
+      if (freed >= 0) {
+        const auto k =
+            static_cast<Eigen::Index>(std::find(on.begin(), on.end(), freed) - on.begin());
+        if (!(p_f[k] > 0.0)) { // freeing it does not move it: a degenerate point
+          free[static_cast<std::size_t>(freed)] = 0;
+          aside[static_cast<std::size_t>(freed)] = 1;
+          freed = -1;
+          at_minimum = true;
+          continue;
+        }
+      }
+      double step = 1.0;
+      Eigen::Index blocking = -1;
+      for (Eigen::Index k = 0; k < nf; ++k) {
+        const double zk = z[on[static_cast<std::size_t>(k)]];
+        if (p_f[k] < 0.0 && -zk / p_f[k] < step) {
+          step = -zk / p_f[k];
+          blocking = on[static_cast<std::size_t>(k)];
+        }
+      }
+      for (Eigen::Index k = 0; k < nf; ++k) {
+        const Eigen::Index i = on[static_cast<std::size_t>(k)];
+        z[i] = std::max(z[i] + step * p_f[k], 0.0);
+      }
+      freed = -1;
+      std::fill(aside.begin(), aside.end(), 0);
+      if (blocking >= 0) {
+        z[blocking] = 0.0;
+        free[static_cast<std::size_t>(blocking)] = 0;
+        continue;
+      }
+      at_minimum = true;
+      continue;
+    }
+    // At the minimiser on F: the multipliers of the fixed variables.
+    Eigen::VectorXd work = Eigen::VectorXd::Zero(n);
+    if (has_eq && nf > 0) {
+      Eigen::VectorXd g_f(nf);
+      for (Eigen::Index k = 0; k < nf; ++k) g_f[k] = gradient[on[static_cast<std::size_t>(k)]];
+      // the least-norm nu with eq_F nu = -g_F
+      const Eigen::VectorXd coeff = svd.matrixU().leftCols(rank).transpose() * -g_f;
+      const Eigen::VectorXd nu =
+          svd.matrixV().leftCols(rank) * coeff.cwiseQuotient(svd.singularValues().head(rank));
+      work = eq * nu;
+    }
+    Eigen::Index release = -1;
+    double most = -tol;
+    bool negative_aside = false;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (free[static_cast<std::size_t>(i)] != 0) continue;
+      const double multiplier = gradient[i] + work[i];
+      if (aside[static_cast<std::size_t>(i)] != 0) {
+        negative_aside = negative_aside || multiplier < -tol;
+        continue;
+      }
+      if (multiplier < most) {
+        most = multiplier;
+        release = i;
+      }
+    }
+    if (release < 0) {
+      out.stalled = negative_aside;
+      out.z = std::move(z);
+      return out;
+    }
+    free[static_cast<std::size_t>(release)] = 1;
+    freed = release;
+    at_minimum = false;
+  }
+  out.stalled = true;
+  out.z = std::move(z);
+  return out;
+}
 } // namespace
 
 struct FragmentForceSolver::Solve {
@@ -628,6 +858,16 @@ struct FragmentForceSolver::Solve {
 
   static Result result_from(const Impl& s, const Prepared& p, const std::vector<Eigen::Index>& on,
                             const Eigen::VectorXd& lambda) {
+    if (on.empty() || lambda.size() == 0) return result_with(s, p, lambda, {});
+    Eigen::VectorXd crack = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(2 * s.extras));
+    for (Eigen::Index c : on) crack[c] = crack_force(s, c, lambda);
+    return result_with(s, p, lambda, crack);
+  }
+
+  // The result for lambda and the cracks' forces `crack` (N, T per crack, newtons; empty: none
+  // carry any).
+  static Result result_with(const Impl& s, const Prepared& p, const Eigen::VectorXd& lambda,
+                            const Eigen::VectorXd& crack) {
     Result result;
     result.forces.assign(s.interfaces + s.extras, law::Force{});
     if (lambda.size() == 0) return result;
@@ -639,10 +879,7 @@ struct FragmentForceSolver::Solve {
                                     forces[static_cast<Eigen::Index>(2 * k + 1)]};
     }
     Eigen::VectorXd carried = s.equilibrium * forces;
-    if (!on.empty()) {
-      Eigen::VectorXd crack(static_cast<Eigen::Index>(2 * s.extras));
-      crack.setZero();
-      for (Eigen::Index c : on) crack[c] = crack_force(s, c, lambda);
+    if (crack.size() > 0) {
       for (std::size_t j = 0; j < s.extras; ++j) {
         result.forces[s.interfaces + j] = law::Force{crack[static_cast<Eigen::Index>(2 * j)],
                                                      crack[static_cast<Eigen::Index>(2 * j + 1)]};
@@ -681,6 +918,70 @@ FragmentForceSolver::Result FragmentForceSolver::solve_opening_cracks(
     // Only the last round's interface forces and residual are needed.
     if (!opened) return Solve::result_from(s, p, on, lambda);
   }
+}
+
+FragmentForceSolver::Result
+FragmentForceSolver::solve_coulomb_cracks(std::span<const Wrench> required,
+                                          std::vector<std::uint8_t>& closed) const {
+  const Impl& s = *impl_;
+  const Prepared p = Solve::prepare(s, required);
+  closed.assign(s.extras, 0);
+  if (s.extras == 0) return Solve::result_from(s, p, {}, Solve::lambda_for(s, p, {}, nullptr));
+  Result none;
+  none.forces.assign(s.interfaces + s.extras, law::Force{});
+  if (p.w_norm == 0.0) return none;
+  const auto columns = static_cast<Eigen::Index>(2 * s.extras);
+  // The energy as a function of the scaled crack forces g (open cracks: 0; lambda the intact
+  // interfaces' multipliers for the load w - U g): 1/2 g^T (I + G) g - g^T U^T x + constant,
+  // x = K^-1 w. With a mechanism (deflated path) only the load's part off the null space N is
+  // carried: N^T (w - U g) = n - V^T g must be as small as the cones let it be, and what is left,
+  // N e with e = (N^T N)^-1 (n - V^T g), is taken off x (x - Y e, Y = K_J^-1 N).
+  Eigen::VectorXd e_left;
+  Eigen::VectorXd z_start;
+  Eigen::MatrixXd eq;
+  Result out;
+  Eigen::VectorXd x = p.x;
+  if (s.deflated_path) {
+    // 1. What the cones can carry of the mechanism's load: min |L^-1 (n - V_r^T z)| over
+    // z >= 0, with N^T N = L L^T (the orthogonal projection's metric).
+    const Eigen::MatrixXd m = s.null_gram_factor.matrixL().solve(s.ray_v.transpose());
+    const Eigen::VectorXd b = s.null_gram_factor.matrixL().solve(p.n_w);
+    std::size_t rounds = 0;
+    const bool done = nonnegative_least_squares(m, b, z_start, rounds);
+    out.crack_rounds += rounds;
+    out.crack_stalled = !done;
+    e_left = s.null_gram_factor.solve(p.n_w - s.ray_v.transpose() * z_start);
+    x -= s.null_solved * e_left;
+    eq = s.ray_v; // 2. then the least energy with V_r^T z held there
+  }
+  Eigen::VectorXd ux(columns);
+  for (Eigen::Index c = 0; c < columns; ++c) ux[c] = s.extra_u.col(c).dot(x);
+  const BoundedQp qp = bounded_qp(s.ray_h, s.rays.transpose() * ux, eq, s.extra_v_floor, z_start);
+  out.crack_rounds += qp.rounds;
+  out.crack_stalled = out.crack_stalled || qp.stalled;
+  // Round-off left on a ray (1e-15 of the forces, from a least-squares solve) is no force: a
+  // crack carries force only above 1e-12 of the largest ray coefficient.
+  Eigen::VectorXd z = qp.z;
+  const double z_floor = 1e-12 * (z.size() > 0 ? z.maxCoeff() : 0.0);
+  for (Eigen::Index r = 0; r < z.size(); ++r) {
+    if (z[r] <= z_floor) z[r] = 0.0;
+  }
+  const Eigen::VectorXd g = s.rays * z;
+  Eigen::VectorXd lambda = x - s.extra_z * g;
+  if (!s.pinned_path && !s.deflated_path) {
+    // K + eps I: refine the intact interfaces' part for these crack forces, as lambda_for does.
+    const Eigen::VectorXd load = p.balanced - s.extra_u * g;
+    for (int pass = 0; pass < 2; ++pass) lambda += s.factor.solve(load - s.stiffness * lambda);
+  }
+  Eigen::VectorXd crack(columns);
+  for (Eigen::Index c = 0; c < columns; ++c) crack[c] = std::sqrt(s.extra_weights[c]) * g[c];
+  for (std::size_t r = 0; r < s.ray_crack.size(); ++r) {
+    if (z[static_cast<Eigen::Index>(r)] > 0.0) closed[s.ray_crack[r]] = 1;
+  }
+  Result result = Solve::result_with(s, p, lambda, crack);
+  result.crack_rounds = out.crack_rounds;
+  result.crack_stalled = out.crack_stalled;
+  return result;
 }
 
 } // namespace fracture::solver

@@ -38,6 +38,12 @@ HingePolicy parse_hinge_policy(std::string_view name) {
   bad("hinge policy must be 'joint' or 'rigid', got '" + std::string(name) + "'");
 }
 
+CrackForces parse_crack_forces(std::string_view name) {
+  if (name == "coulomb") return CrackForces::coulomb;
+  if (name == "opening") return CrackForces::opening;
+  bad("crack forces must be 'coulomb' or 'opening', got '" + std::string(name) + "'");
+}
+
 FragmentWorld::FragmentWorld(const FragmentWorldOptions& options)
     : options_(options), broad_phase_(options.world.broad_phase) {
   validate(options_);
@@ -254,9 +260,9 @@ FragmentWorld::local_force_solver(const Fragment& f, const std::vector<std::uint
     const GluedInterface& g = interfaces_[k];
     const Particle& pa = particles_[g.body_a];
     const Rotation qa = Rotation::from_angle(pa.local_angle);
-    return FragmentInterface{local(g.body_a), local(g.body_b),
-                             pa.local_position + rotate(qa, g.anchor_a), rotate(qa, g.normal_a),
-                             g.area};
+    return FragmentInterface{
+        local(g.body_a),        local(g.body_b), pa.local_position + rotate(qa, g.anchor_a),
+        rotate(qa, g.normal_a), g.area,          g.material.mu};
   };
   for (std::uint32_t k : glue) fi.push_back(describe(k));
   std::vector<FragmentInterface> fe;
@@ -685,8 +691,9 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
     if (fr.cracks.empty()) {
       res = fr.forces->solve(local);
     } else {
-      // Active set on the closed cracks (header): open those in tension, re-solve; every set
-      // is solved from the one factorisation of `cracked` (Woodbury on the cracks).
+      // The cracks' forces (header): in their Coulomb cones with the least energy, or the
+      // opening rule; every set is solved from the one factorisation of `cracked` (Woodbury
+      // on the cracks).
       Fragment& mf = fragments_[f];
       if (!mf.cracked || mf.cracked_for != mf.cracks) {
         mf.cracked = local_force_solver(mf, mf.interfaces, mf.cracks);
@@ -694,7 +701,11 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
         ++new_factors;
       }
       thread_local std::vector<std::uint8_t> closed;
-      res = mf.cracked->solve_opening_cracks(local, closed, &mf.crack_sets);
+      if (options_.cracks == CrackForces::coulomb) {
+        res = mf.cracked->solve_coulomb_cracks(local, closed);
+      } else {
+        res = mf.cracked->solve_opening_cracks(local, closed, &mf.crack_sets);
+      }
     }
     residual = std::max(residual, res.residual);
     imbalance = std::max(imbalance, res.imbalance);

@@ -125,16 +125,17 @@ TEST(BoxEscape, ANewtonRunThatThrowsAParticleOutStopsWithStatusOneNamingIt) {
   EXPECT_EQ(r.exit_code, 1) << log;
   // Which particle leaves, and when, is the path's (re-pinned 2026-12-18: the fragment force
   // solver's crack columns became sparse, which moved the last bits of this chaotic run; before,
-  // particle 30 left at step 1239).
-  for (const char* part : {"fracture: error: particle 22 (body 25) left the box at step 1007",
-                           "(t = 0.5035 s): centre (", "series and fractures so far"}) {
+  // particle 30 left at step 1239; re-pinned again the same day, session 15: the cracks' forces
+  // held in their Coulomb cones; before, particle 22 left at step 1007).
+  for (const char* part : {"fracture: error: particle 35 (body 38) left the box at step 690",
+                           "(t = 0.345 s): centre (", "series and fractures so far"}) {
     EXPECT_NE(log.find(part), std::string::npos) << part << " not in: " << log;
   }
-  // the series so far, complete (written atomically): rows up to t = 0.50 s
+  // the series so far, complete (written atomically): rows up to t = 0.34 s
   const std::string series = test_support::slurp(dir / "run" / "series.csv");
   ASSERT_FALSE(series.empty());
   const std::size_t last = series.rfind('\n', series.size() - 2) + 1;
-  EXPECT_NEAR(std::stod(series.substr(last)), 0.50, 1e-6) << series.substr(last);
+  EXPECT_NEAR(std::stod(series.substr(last)), 0.34, 1e-6) << series.substr(last);
   EXPECT_FALSE(std::filesystem::exists(dir / "run" / "summary.json"));
   // the fractures so far, with their header
   EXPECT_EQ(test_support::slurp(dir / "run" / "fractures.csv").rfind("time [s]", 0), 0u);

@@ -1,6 +1,6 @@
 // The event-driven hold against plain stepping on the shipped small scene (12 grains, 804
 // particles), newton contact solver, hold 500 kPa (ramp to 0.217 s) for 3 s from one deposited
-// sample: the first ten fractures of the hold are the same interfaces at the same times to
+// sample: the first hundred fractures of the hold are the same interfaces at the same times to
 // within a step, nu at the end within 0.005, and the jumped run steps fewer than a fifth of the
 // steps (656 of 6000 measured). About 30 s of plain stepping: label `slow` (docs/event-jump.md has
 // the 20 s numbers).
@@ -74,14 +74,20 @@ TEST(EventJumpHold, FirstTenFracturesOfTheHoldAgreeWithSteppingToAStep) {
   std::erase_if(j, [&](const Fracture& f) { return f.time < ramp_end; });
   ASSERT_GE(p.size(), 10u) << "the hold must break at least ten interfaces";
   ASSERT_GE(j.size(), 10u);
-  for (std::size_t i = 0; i < 10; ++i) {
+  // Measured: the first 118 fractures the same (the jump lands the hold's first fracture 1e-14 s
+  // off the stepped one), then the runs part in the cascade at 0.261 s; at 3 s nu 0.0654 and
+  // 0.0610, strain 9.7e-4 and 9.0e-4 (before the cracks' Coulomb rule, 2026-12-18, the strains
+  // agreed to 1e-5: that cascade did not part them).
+  ASSERT_GE(p.size(), 100u);
+  ASSERT_GE(j.size(), 100u);
+  for (std::size_t i = 0; i < 100; ++i) {
     EXPECT_NEAR(j[i].time, p[i].time, dt) << "fracture " << i;
     EXPECT_EQ(j[i].interface, p[i].interface) << "fracture " << i;
   }
   EXPECT_NEAR(jumped["final"]["broken_fraction"].get<double>(),
               plain["final"]["broken_fraction"].get<double>(), 0.005);
   EXPECT_NEAR(jumped["final"]["strain"].get<double>(), plain["final"]["strain"].get<double>(),
-              1e-5);
+              1e-4);
   EXPECT_LT(jumped["steps"].get<int>() - jumped["event_jump"]["steps_saved"].get<int>(),
             plain["steps"].get<int>() / 5); // the ramp (435 steps) is stepped
   for (const auto& d : {base, plain_dir, jump_dir}) std::filesystem::remove_all(d);

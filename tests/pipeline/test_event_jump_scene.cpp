@@ -132,12 +132,16 @@ TEST_F(EventJumpScene, ASampleThatNeverComesToRestNeverJumpsAndIsTheSteppedRun) 
 // test while it moves. With the slip bound removed (quiet_max_slip = 1 m) the jumps freeze
 // bodies moving at up to ~0.8 m/s; with the default bound (1e-6 m) every chain of jumps between
 // two steps freezes the fastest body by at most 1 um, and the fastest body at any jump is still
-// below quiet_speed (the guard at the jump instant).
+// below quiet_speed (the guard at the jump instant). The collapse needs the cracks' opening rule
+// (solver.crack_forces = "opening"): with the default Coulomb rule this tiny sample settles at
+// every hold tried (150-300 kPa, sigma0 0.15-0.3 MPa; the fastest body at a jump 7e-5 m/s), and
+// the test would not reach the bound.
 TEST_F(EventJumpScene, ALooseThresholdFreezesMovingBodiesOnlyUpToTheSlipBound) {
-  const auto common = from_sample(
-      {"material.sigma0=0.2e6", "loading.hold_stress=150e3", "loading.duration=0.3",
-       "solver.contact_solver=\"nlgs\"", "solver.tolerance=1e-4", "solver.max_iterations=200",
-       "solver.event_jump=true", "solver.quiet_speed=1", "solver.quiet_force_tolerance=1"});
+  const auto common =
+      from_sample({"material.sigma0=0.2e6", "loading.hold_stress=150e3", "loading.duration=0.3",
+                   "solver.crack_forces=\"opening\"", "solver.contact_solver=\"nlgs\"",
+                   "solver.tolerance=1e-4", "solver.max_iterations=200", "solver.event_jump=true",
+                   "solver.quiet_speed=1", "solver.quiet_force_tolerance=1"});
   const auto loose_dir = fresh_dir("jump_loose"), bound_dir = fresh_dir("jump_bound");
   const nlohmann::json loose = run(with(common, {"solver.quiet_max_slip=1"}), loose_dir);
   const nlohmann::json bound = run(common, bound_dir);

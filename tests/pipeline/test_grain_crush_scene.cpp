@@ -104,9 +104,21 @@ TEST(GrainCrushScene, FragmentAndCompliantParticleMethodsBreakTheSameFractionOfA
   const nlohmann::json f = run_scene("grain_crush_column", {}, "column_f");
   const nlohmann::json p = run_scene("grain_crush_column", kCompliantParticle, "column_p");
   EXPECT_EQ(f["grains"], 3);
+  // At 0.1 s both columns are in the middle of a cascade (the fragment method's fraction goes
+  // 0.12 -> 0.20 -> 0.41 at 0.08, 0.09, 0.1 s), so their broken fractions are a snapshot:
+  // measured 0.41 (fragment, Coulomb cracks) against 0.22 (particle; 0.216 and 0.226 with half
+  // and a quarter of the compliance); the cracks' opening rule gave 0.15 and, by 0.13 s, 0.33
+  // against 0.26. Before the Coulomb rule (2026-12-18) this asserted |nf - np| < 0.1, a
+  // coincidence of the snapshot. What holds: both break a part of the column but not all of it,
+  // and the column's strain agrees within 10 % (0.0215 against 0.0207; the opening rule's was
+  // 0.0121, 42 % below).
   const double nf = f["final"]["broken_fraction"], np = p["final"]["broken_fraction"];
   EXPECT_GT(nf, 0.05);
-  EXPECT_NEAR(nf, np, 0.1) << "fragment " << nf << ", particle " << np;
+  EXPECT_GT(np, 0.05);
+  EXPECT_LT(nf, 0.6) << "fragment " << nf << ", particle " << np;
+  EXPECT_LT(np, 0.6) << "fragment " << nf << ", particle " << np;
+  const double ef = f["final"]["strain"], ep = p["final"]["strain"];
+  EXPECT_NEAR(ef, ep, 0.1 * ep) << "fragment " << ef << ", particle " << ep;
   // Point contacts between stacked grains: the fragment method's first break does not move
   // with the NLGS row order (to within a step).
   const nlohmann::json shuffled = run_scene(

@@ -93,6 +93,7 @@ const std::map<std::string, nlohmann::json> kDefaults = {
     {"solver.damage_update", "exact"},
     {"solver.fracture_policy", "defer"},
     {"solver.hinges", "joint"},
+    {"solver.crack_forces", "coulomb"},
     {"platen.gap", 1e-4},
     {"grains.particle_size", 0.0055},
     {"grains.mesh_seed", 1},

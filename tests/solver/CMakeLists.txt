@@ -6,6 +6,7 @@ fracture_add_test(test_contact_solver SOURCES test_contact_solver.cpp LIBS fract
 fracture_add_test(test_nscd SOURCES test_nscd.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_interface SOURCES test_interface.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_fragment_forces SOURCES test_fragment_forces.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_coulomb_cracks SOURCES test_coulomb_cracks.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_fragment_world SOURCES test_fragment_world.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_topology SOURCES test_topology.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_local_problem SOURCES test_local_problem.cpp LIBS fracture_solver LABELS solver)

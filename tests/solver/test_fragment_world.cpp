@@ -118,6 +118,9 @@ TEST(FragmentWorld, RefusesBadOptionsAndPolicies) {
   EXPECT_EQ(parse_hinge_policy("rigid"), HingePolicy::rigid);
   EXPECT_THROW(parse_fracture_policy("later"), std::invalid_argument);
   EXPECT_THROW(parse_hinge_policy("hinge"), std::invalid_argument);
+  EXPECT_EQ(parse_crack_forces("opening"), CrackForces::opening);
+  EXPECT_EQ(parse_crack_forces("coulomb"), CrackForces::coulomb);
+  EXPECT_THROW(parse_crack_forces("cone"), std::invalid_argument);
 }
 
 TEST(FragmentWorld, GluedParticlesFormOneFragmentWithTheirMassCentroidAndInertia) {
@@ -894,9 +897,11 @@ std::uint64_t dropped_bricks_hash(ContactSolverKind solver = ContactSolverKind::
 // (2) The pulled wall under a ramped pull, with each fracture and hinge policy: cascades
 // (resolve restarts), hinges between pieces (joint rows) or pinned pieces carried rigidly.
 std::uint64_t pulled_wall_hash(FracturePolicy fracture, HingePolicy hinges,
-                               ContactSolverKind solver = ContactSolverKind::nlgs) {
+                               ContactSolverKind solver = ContactSolverKind::nlgs,
+                               CrackForces cracks = CrackForces::coulomb) {
   const PulledWall w = pulled_wall(4, 3, 1.0, weak(), 1.15);
   FragmentWorldOptions o;
+  o.cracks = cracks;
   o.world.contact_solver = solver;
   o.fracture = fracture;
   o.hinges = hinges;
@@ -929,7 +934,13 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
   // interface (mechanisms), whose forces now come from the deflated solve
   // (FragmentForceSolver::Path::deflated: exact, where K + eps I with two refinement steps left
   // ~1e-9 of the force, tests/solver/test_fragment_forces.cpp) instead of the regularized one.
-  EXPECT_EQ(defer_rigid, 13722490631330191686u) << "reference hash: " << defer_rigid;
+  // Re-pinned 2026-12-18 (session 15, defer + rigid only, the one wall with cracks inside its
+  // fragments): the cracks' forces are held in their Coulomb cones (CrackForces::coulomb);
+  // with the opening rule the value pinned before comes back.
+  EXPECT_EQ(defer_rigid, 1431596933738759407u) << "reference hash: " << defer_rigid;
+  const std::uint64_t opening = pulled_wall_hash(FracturePolicy::defer, HingePolicy::rigid,
+                                                 ContactSolverKind::nlgs, CrackForces::opening);
+  EXPECT_EQ(opening, 13722490631330191686u) << "reference hash: " << opening;
 }
 
 // The same reference scenes with the newton contact solver (newton_contact.hpp, default
@@ -958,7 +969,9 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
 // the two joint walls): a flat dof of the selection steps past its first kink
 // (NewtonContactOptions::selection_flat_escape); with it off the values before come back
 // (checked). Re-pinned 2026-12-18 (session 13, defer + rigid only): mechanisms in its pieces
-// are solved by the deflated force solve (see the NLGS test above).
+// are solved by the deflated force solve (see the NLGS test above). Re-pinned 2026-12-18
+// (session 15, defer + rigid only): the cracks' Coulomb cones (see the NLGS test above); the
+// opening rule gives the value before.
 TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   const ContactSolverKind n = ContactSolverKind::newton;
   const std::uint64_t bricks = dropped_bricks_hash(n);
@@ -972,7 +985,10 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   EXPECT_EQ(bricks, 7886547760925291227u) << "reference hash: " << bricks;
   EXPECT_EQ(defer_joint, 9075821226664904987u) << "reference hash: " << defer_joint;
   EXPECT_EQ(resolve_joint, 8863374498304610331u) << "reference hash: " << resolve_joint;
-  EXPECT_EQ(defer_rigid, 17223007950645443810u) << "reference hash: " << defer_rigid;
+  EXPECT_EQ(defer_rigid, 14407095013442733585u) << "reference hash: " << defer_rigid;
+  const std::uint64_t opening =
+      pulled_wall_hash(FracturePolicy::defer, HingePolicy::rigid, n, CrackForces::opening);
+  EXPECT_EQ(opening, 17223007950645443810u) << "reference hash: " << opening;
 }
 
 // --- Event jump (event_jump.hpp) --------------------------------------------------------------

@@ -67,6 +67,9 @@ struct FragmentInterface {
   Vec2 point;                 ///< centre of the shared edge, metres
   Vec2 normal;                ///< unit normal from a to b
   double area = 0.0;          ///< S = length x thickness, m^2, > 0
+  /// Extras (cracks) only, read by solve_coulomb_cracks: the Coulomb coefficient of the crack's
+  /// faces, >= 0 (its force stays in the cone |T| <= friction (-N)). Ignored for interfaces.
+  double friction = 0.0;
 };
 
 class FragmentForceSolver {
@@ -94,6 +97,11 @@ public:
     std::vector<law::Force> forces; ///< per interface: N (tension positive), T, newtons
     double imbalance = 0.0;         ///< |net wrench of w| / |w| (should be round-off)
     double residual = 0.0;          ///< |B F - w_balanced| / |w| (0 unless a mechanism is loaded)
+    /// solve_coulomb_cracks only: rounds of its active set (solves of a reduced problem), and
+    /// whether it stopped at its cap or at a degenerate point without proving the optimum (the
+    /// forces are then admissible, in equilibrium as far as they can be, but not shown least).
+    std::size_t crack_rounds = 0;
+    bool crack_stalled = false;
   };
   /// `required[p]`: the wrench particle p must receive from its interfaces, fragment frame.
   /// The extras are all open (carry nothing).
@@ -132,6 +140,19 @@ public:
   };
   Result solve_opening_cracks(std::span<const Wrench> required, std::vector<std::uint8_t>& closed,
                               CrackSets* kept = nullptr) const;
+  /// The least-energy forces with every crack's force admissible for a crack that does not
+  /// slide: in its Coulomb cone, |T| <= friction (-N), zero when it opens (docs/model.md §5;
+  /// docs/fragment-solver.md, "Closed cracks"). The energy is strictly convex and the cones
+  /// convex, so the answer is unique. In each cone's edge rays (N, T) ~ (-1, +-friction), the
+  /// cone is the nonnegative combinations z >= 0, and the crack forces minimise a small dense
+  /// strictly convex quadratic over z >= 0: a primal active set solves it exactly (each round one
+  /// reduced solve; the energy never rises). With a mechanism (deflated path) the cracks first
+  /// carry as much of the mechanism's load as their cones allow (a nonnegative least-squares
+  /// problem; the rest is `residual`), then the least energy among the forces that do. `closed`
+  /// receives 1 for each crack that carries force. Unlike solve_opening_cracks this re-tests
+  /// open cracks: one opened early closes again when its would-be force points into its cone.
+  Result solve_coulomb_cracks(std::span<const Wrench> required,
+                              std::vector<std::uint8_t>& closed) const;
   std::size_t extra_count() const;
 
   std::size_t particle_count() const;

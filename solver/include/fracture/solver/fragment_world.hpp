@@ -97,6 +97,12 @@ class WorkerPool; // solver/src/worker_pool.hpp
 
 enum class FracturePolicy { defer, resolve };
 enum class HingePolicy { joint, rigid };
+/// Forces of the cracks inside a fragment (docs/fragment-solver.md, "Closed cracks"):
+/// `coulomb` (the default) keeps each crack's force in its Coulomb cone, |T| <= mu (-N), and
+/// takes the least-energy forces with that constraint (FragmentForceSolver::solve_coulomb_cracks);
+/// `opening` is the rule before 2026-12-18 (closed cracks carry any T, an active set that only
+/// opens: solve_opening_cracks), kept for comparisons.
+enum class CrackForces { coulomb, opening };
 
 /// Options: WorldOptions (dt, theta, gravity, friction, NLGS, damage update...) plus the two
 /// fragment-level choices.
@@ -104,6 +110,7 @@ struct FragmentWorldOptions {
   WorldOptions world;                              ///< same meaning as for the particle World
   FracturePolicy fracture = FracturePolicy::defer; ///< several breaks in one step
   HingePolicy hinges = HingePolicy::joint;         ///< particles held by one interface
+  CrackForces cracks = CrackForces::coulomb;       ///< forces of closed cracks in a fragment
   int max_resolves = 100;                          ///< cap of restarts per step (resolve), >= 1
   /// Threads for the per-fragment interface force solves (a pool whose waiting threads sleep),
   /// in [1, 256]; the results are bit-identical for any count (each fragment is solved alone).
@@ -326,5 +333,6 @@ void validate(const FragmentWorldOptions& options);
 /// "defer" | "resolve", "joint" | "rigid"; throw std::invalid_argument otherwise.
 FracturePolicy parse_fracture_policy(std::string_view name);
 HingePolicy parse_hinge_policy(std::string_view name);
+CrackForces parse_crack_forces(std::string_view name);
 
 } // namespace fracture::solver

@@ -1,0 +1,134 @@
+// Crack forces inside a rigid fragment held in their Coulomb cones
+// (FragmentForceSolver::solve_coulomb_cracks), against a dense brute-force twin that enumerates
+// every open / edge / inside combination of the cracks (fragment_clusters.hpp, coulomb_twin).
+#include "fracture/solver/fragment_forces.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <vector>
+
+#include "solver/fragment_clusters.hpp"
+
+namespace fracture::solver {
+namespace {
+
+using testing::balanced_load;
+using testing::Cluster;
+using testing::coulomb_twin;
+using testing::lattice;
+
+// A 5 x 4 lattice whose interfaces k with k % 7 == 3 are cracks (7 of them), with friction
+// coefficients 1, 0.5, 2, 0 (a ray: compression without shear), 1, 0.3, 1.
+std::pair<Cluster, std::vector<FragmentInterface>> cracked_block() {
+  const Cluster full = lattice(5, 4);
+  Cluster base;
+  base.centroids = full.centroids;
+  std::vector<FragmentInterface> cracks;
+  const double friction[] = {1.0, 0.5, 2.0, 0.0, 1.0, 0.3, 1.0};
+  for (std::size_t k = 0; k < full.interfaces.size(); ++k) {
+    if (k % 7 == 3) {
+      cracks.push_back(full.interfaces[k]);
+      cracks.back().friction = friction[(cracks.size() - 1) % 7];
+    } else {
+      base.interfaces.push_back(full.interfaces[k]);
+    }
+  }
+  return {base, cracks};
+}
+
+// A 4 x 3 lattice with two particles hanging from particles 0 and 1 by one interface each (two
+// mechanisms) and a crack between them (closed, it makes them a three-hinged arch), and three
+// of the lattice's interfaces cracks.
+std::pair<Cluster, std::vector<FragmentInterface>> hinged_block() {
+  const Cluster full = lattice(4, 3);
+  Cluster base;
+  base.centroids = full.centroids;
+  std::vector<FragmentInterface> cracks;
+  for (std::size_t k = 0; k < full.interfaces.size(); ++k) {
+    (k % 9 == 4 ? cracks : base.interfaces).push_back(full.interfaces[k]);
+  }
+  for (FragmentInterface& f : cracks) f.friction = 0.8;
+  const auto first = static_cast<std::uint32_t>(base.centroids.size());
+  for (std::uint32_t a : {0u, 1u}) {
+    const auto p = static_cast<std::uint32_t>(base.centroids.size());
+    base.centroids.push_back(base.centroids[a] + Vec2{0.0, -0.005});
+    base.interfaces.push_back(
+        {a, p, base.centroids[a] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
+  }
+  const std::uint32_t second = first + 1;
+  cracks.push_back({first, second, 0.5 * (base.centroids[first] + base.centroids[second]),
+                    normalized(base.centroids[second] - base.centroids[first]), 0.003, 0.6});
+  return {base, cracks};
+}
+
+double largest(const std::vector<law::Force>& forces) {
+  double m = 0.0;
+  for (const law::Force& f : forces) m = std::max(m, std::hypot(f.normal, f.tangential));
+  return m;
+}
+
+// On a fragment without mechanism, and on one whose two hanging particles only the cracks can
+// hold, the active set's forces are the twin's (to 1e-8 of the largest force) on 24 random
+// self-balanced loads, with the same cracks carrying force and the twin's residual. The loads
+// are harsher than a scene's (large particle moments), so that every state occurs: the test
+// requires cracks open, on an edge of their cone and inside it, and loads on which the opening
+// rule (solve_opening_cracks, the rule before) leaves the cone or leaves open a crack the twin
+// closes; otherwise it would not tell the two apart.
+TEST(CoulombCracks, MatchTheBruteForceTwinOnPinnedAndDeflatedFragments) {
+  for (bool hinged : {false, true}) {
+    const auto [base, cracks] = hinged ? hinged_block() : cracked_block();
+    const FragmentForceSolver solver(base.centroids, base.interfaces, cracks);
+    ASSERT_EQ(solver.path(), hinged ? FragmentForceSolver::Path::deflated
+                                    : FragmentForceSolver::Path::pinned);
+    int seen[4] = {0, 0, 0, 0};
+    int opening_rule_differs = 0, carried_residual = 0;
+    std::size_t rounds = 0;
+    for (std::uint64_t seed = 1; seed <= 24; ++seed) {
+      const std::vector<Wrench> load = balanced_load(base, seed);
+      std::vector<std::uint8_t> closed;
+      const auto got = solver.solve_coulomb_cracks(load, closed);
+      const auto twin = coulomb_twin(base, cracks, load);
+      ASSERT_EQ(twin.forces.size(), got.forces.size());
+      EXPECT_FALSE(got.crack_stalled) << hinged << " " << seed;
+      rounds += got.crack_rounds;
+      const double scale = largest(twin.forces);
+      for (std::size_t k = 0; k < got.forces.size(); ++k) {
+        EXPECT_NEAR(got.forces[k].normal, twin.forces[k].normal, 1e-8 * scale)
+            << hinged << " " << seed << " " << k;
+        EXPECT_NEAR(got.forces[k].tangential, twin.forces[k].tangential, 1e-8 * scale)
+            << hinged << " " << seed << " " << k;
+      }
+      EXPECT_NEAR(got.residual, twin.residual, 1e-9) << hinged << " " << seed;
+      if (twin.residual > 1e-6) ++carried_residual;
+      for (std::size_t j = 0; j < cracks.size(); ++j) {
+        ++seen[twin.state[j]];
+        EXPECT_EQ(closed[j] != 0, twin.state[j] != 0) << hinged << " " << seed << " " << j;
+      }
+      std::vector<std::uint8_t> opened;
+      const auto before = solver.solve_opening_cracks(load, opened);
+      bool differs = false;
+      for (std::size_t j = 0; j < cracks.size(); ++j) {
+        const law::Force& f = before.forces[base.interfaces.size() + j];
+        differs = differs || (opened[j] == 0 && twin.state[j] != 0) ||
+                  std::abs(f.tangential) > cracks[j].friction * -f.normal + 1e-9 * scale;
+      }
+      if (differs) ++opening_rule_differs;
+    }
+    EXPECT_GT(seen[0], 0) << hinged << ": no crack open";
+    EXPECT_GT(seen[1] + seen[2], 0) << hinged << ": no crack on an edge of its cone";
+    EXPECT_GT(seen[3], 0) << hinged << ": no crack inside its cone";
+    EXPECT_GT(opening_rule_differs, 0) << hinged;
+    if (hinged) EXPECT_GT(carried_residual, 0) << "no load the cones could not hold";
+    std::printf("%s: crack states open %d, edge %d, inside %d; the opening rule differs on %d of "
+                "24 loads; %.1f active-set rounds per call\n",
+                hinged ? "deflated" : "pinned", seen[0], seen[1] + seen[2], seen[3],
+                opening_rule_differs, static_cast<double>(rounds) / 24.0);
+  }
+}
+
+} // namespace
+} // namespace fracture::solver
