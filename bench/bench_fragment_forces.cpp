@@ -8,7 +8,8 @@
 // fragment world's call: the crack active set from all closed). Counters: `force_error`, the
 // largest force error against the dense pseudo-inverse twin over the final crack set, relative to
 // the largest force; `path` (0 pinned, 1 deflated, 2 regularized); `rounds` of the active set.
-// ForcePathKept: the same call with the crack sets kept between calls. Never part of ctest;
+// ForcePathKept: the same call with the crack sets kept between calls. CrackRule: the Coulomb
+// cones' solve against the opening rule on the same fragments. Never part of ctest;
 // studies/fragment_force_paths.py charts ForcePath.
 //
 //   build/bench/bench_fragment_forces
@@ -133,6 +134,40 @@ BENCHMARK(ForcePathKept)
     ->Arg(10)
     ->Arg(16)
     ->ArgName("columns")
+    ->Unit(benchmark::kMicrosecond);
+
+// The cracks' two rules on the same fragments, the cracks' friction 1: the Coulomb cones
+// (solve_coulomb_cracks, the default since 2026-12-18: a primal active set on the cones' edge
+// rays, on the deflated path after a nonnegative least-squares phase) against the opening rule
+// (solve_opening_cracks with its crack sets kept, as the fragment world called it). Counters:
+// `cracks`, `carrying` (cracks that carry force in the answer), `rounds` (the Coulomb active set's
+// reduced solves; 0 for the opening rule), `stalled`.
+void CrackRule(benchmark::State& state) {
+  const auto columns = static_cast<int>(state.range(0));
+  const bool coulomb = state.range(1) != 0;
+  Fragment f = cracked_with_hinges(columns, columns * 3 / 4);
+  for (FragmentInterface& c : f.cracks) c.friction = 1.0;
+  const FragmentForceSolver solver(f.glued.centroids, f.glued.interfaces, f.cracks);
+  const std::vector<Wrench> load = testing::balanced_load(f.glued, 7);
+  std::vector<std::uint8_t> closed;
+  FragmentForceSolver::CrackSets kept;
+  FragmentForceSolver::Result result;
+  for (auto _ : state) {
+    result = coulomb ? solver.solve_coulomb_cracks(load, closed)
+                     : solver.solve_opening_cracks(load, closed, &kept);
+    benchmark::DoNotOptimize(result.forces.data());
+  }
+  state.counters["particles"] = static_cast<double>(f.glued.centroids.size());
+  state.counters["cracks"] = static_cast<double>(f.cracks.size());
+  state.counters["carrying"] = static_cast<double>(std::count(closed.begin(), closed.end(), 1));
+  state.counters["rounds"] = static_cast<double>(result.crack_rounds);
+  state.counters["stalled"] = result.crack_stalled ? 1.0 : 0.0;
+  state.counters["residual"] = result.residual;
+}
+
+BENCHMARK(CrackRule)
+    ->ArgsProduct({{6, 10, 16}, {0, 1}})
+    ->ArgNames({"columns", "coulomb"})
     ->Unit(benchmark::kMicrosecond);
 
 } // namespace

@@ -291,6 +291,9 @@ template <SceneWorld W> LoadingOutcome OedometerLoading<W>::run() {
     if (report.contact.newton_skipped) ++newton_skipped_;
     if (report.contact_points > 0 && !report.contact.selected) ++unselected_steps_;
     if (!report.solve.converged) ++capped_steps_;
+    if constexpr (requires { report.crack_stalls; }) {
+      crack_stalls_ += static_cast<std::int64_t>(report.crack_stalls);
+    }
     newton_failed_seconds_ += report.contact.failed_attempt_seconds;
     chain_frozen_ = 0.0;
     if (quiet_) {
@@ -458,7 +461,7 @@ std::uint64_t sample_fingerprint(const PreparedSample& sample) {
 template <SceneWorld W> std::string OedometerLoading<W>::save_state() const {
   solver::StateWriter out;
   world_.save_state(out);
-  out.tag("oedometer loading 1");
+  out.tag("oedometer loading 2");
   out.u64(sample_fingerprint(sample_));
   out.size(fragments_);
   out.f64(outside_max_);
@@ -474,6 +477,7 @@ template <SceneWorld W> std::string OedometerLoading<W>::save_state() const {
   out.f64(newton_failed_seconds_);
   out.i64(unselected_steps_);
   out.i64(capped_steps_);
+  out.i64(crack_stalls_);
   out.i64(contact_problems_written_);
   out.i64(jumps_);
   out.i64(steps_jumped_);
@@ -500,7 +504,7 @@ template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view
   try {
     solver::StateReader in(bytes);
     world_.restore_state(in);
-    in.tag("oedometer loading 1");
+    in.tag("oedometer loading 2");
     if (in.u64() != sample_fingerprint(sample_)) {
       throw solver::StateError("the run's sample.json differs from the checkpoint's sample "
                                "(edited after the checkpoint?)");
@@ -519,6 +523,7 @@ template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view
     newton_failed_seconds_ = in.f64();
     unselected_steps_ = in.i64();
     capped_steps_ = in.i64();
+    crack_stalls_ = in.i64();
     contact_problems_written_ = in.i64();
     jumps_ = in.i64();
     steps_jumped_ = in.i64();
@@ -706,6 +711,9 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
       {"steps_without_selection", unselected_steps_},
       {"capped_steps", capped_steps_}};
   j["contact_problems_written"] = contact_problems_written_;
+  // Fragment method: solves whose cracks' Coulomb active set stopped without proving the least
+  // energy (docs/fragment-solver.md, "Closed cracks"); 0 for the particle method.
+  j["crack_stalled_solves"] = crack_stalls_;
   j["event_jump"] = {{"enabled", s_.event_jump},
                      {"jumps", jumps_},
                      {"steps_saved", steps_jumped_},

@@ -124,6 +124,8 @@ private:
   /// `steps_without_selection`.
   std::int64_t unselected_steps_ = 0;
   std::int64_t capped_steps_ = 0; ///< the answering solver stopped above its tolerance
+  /// Fragment solves whose cracks' active set stalled (FragmentStepReport::crack_stalls).
+  std::int64_t crack_stalls_ = 0;
   std::int64_t contact_problems_written_ = 0;
   void export_contact_problem(std::int64_t step, const solver::ContactSolveReport& contact);
   double max_speed() const; ///< fastest particle or platen, m/s

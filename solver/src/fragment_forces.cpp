@@ -564,14 +564,16 @@ struct BoundedQp {
 
 // min 1/2 z^T h z - c^T z over z >= 0 with h positive definite and, when `eq` has columns,
 // eq^T z held at its value at the start `z` (which must satisfy z >= 0). A primal active set:
-// the free variables F (z > 0) move to the minimiser of the reduced problem on F (on eq^T p = 0:
-// its null-space basis from an SVD), stopping at the first bound met, which is then fixed; at a
-// reduced minimiser the fixed variable of most negative multiplier (h z - c + eq nu, nu the
+// the free variables F (z > 0) move to the minimiser of the reduced problem on F (with eq^T p = 0
+// by its multipliers, a Schur complement), stopping at the first bound met, which is then fixed; at
+// a reduced minimiser the fixed variable of most negative multiplier (h z - c + eq nu, nu the
 // least-norm one) is freed. Every move lowers the energy, so no set returns and the method ends
 // (exactly, in exact arithmetic) at the unique minimiser. Degenerate points, where freeing a
 // variable does not move it (a constraint of eq holds it at 0), set it aside until the next
-// move; if only such variables are left with negative multipliers, or after 4 n + 20 rounds,
-// `stalled` says the minimum was not proven. An empty `z` starts from the unconstrained
+// move; if only such variables are left with negative multipliers, they are freed together, and
+// if that does not move them either the point is the minimum (nu is not unique there: another
+// nu makes their multipliers >= 0). After 4 n + 20 rounds `stalled` says the minimum was not
+// proven. An empty `z` starts from the unconstrained
 // minimiser clipped to z >= 0 (eq must then be empty).
 BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const Eigen::MatrixXd& eq,
                      double eq_floor, Eigen::VectorXd z) {
@@ -584,26 +586,18 @@ BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const E
   const double tol = 1e-12 * std::max(c.cwiseAbs().maxCoeff(), (h * z).cwiseAbs().maxCoeff());
   const auto cap = static_cast<std::size_t>(4 * n + 20);
   bool at_minimum = false;
-  Eigen::Index freed = -1;
+  // Variables just freed: one at a reduced minimiser, or (`joint`) every set-aside one with a
+  // negative multiplier at once, the last test before the minimum is taken as proven.
+  std::vector<Eigen::Index> freed;
+  bool joint = false;
+  std::vector<Eigen::Index> on;
   while (out.rounds < cap) {
-    std::vector<Eigen::Index> on;
+    on.clear();
     for (Eigen::Index i = 0; i < n; ++i) {
       if (free[static_cast<std::size_t>(i)] != 0) on.push_back(i);
     }
     const auto nf = static_cast<Eigen::Index>(on.size());
     const Eigen::VectorXd gradient = h * z - c;
-    Eigen::MatrixXd a(nf, eq.cols());
-    for (Eigen::Index k = 0; k < nf; ++k) {
-      if (has_eq) a.row(k) = eq.row(on[static_cast<std::size_t>(k)]);
-    }
-    // eq_F's singular values at or below eq_floor count as zero (an absolute floor: a crack
-    // that does not touch the mechanism has a row of round-off).
-    Eigen::JacobiSVD<Eigen::MatrixXd> svd;
-    Eigen::Index rank = 0;
-    if (has_eq && nf > 0) {
-      svd.compute(a, Eigen::ComputeFullU | Eigen::ComputeFullV);
-      while (rank < svd.singularValues().size() && svd.singularValues()[rank] > eq_floor) ++rank;
-    }
     if (!at_minimum && nf > 0) {
       ++out.rounds;
       Eigen::MatrixXd h_ff(nf, nf);
@@ -614,23 +608,51 @@ BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const E
           h_ff(k, l) = h(on[static_cast<std::size_t>(k)], on[static_cast<std::size_t>(l)]);
         }
       }
-      Eigen::VectorXd p_f = Eigen::VectorXd::Zero(nf);
-      if (!has_eq) {
-        p_f = -h_ff.ldlt().solve(g_f);
-      } else {
-        const Eigen::MatrixXd q = svd.matrixU().rightCols(nf - rank);
-        if (q.cols() > 0) p_f = q * (q.transpose() * h_ff * q).ldlt().solve(-q.transpose() * g_f);
+      const Eigen::LDLT<Eigen::MatrixXd> h_factor(h_ff);
+      Eigen::VectorXd p_f = -h_factor.solve(g_f);
+      if (has_eq) {
+        // The step keeps eq^T z: min over p of 1/2 p^T H p + g^T p with A^T p = 0, A = eq's rows
+        // F restricted to independent columns (a column-pivoted QR; |R_ii| at or below eq_floor
+        // counts as zero: a crack that does not touch the mechanism has a row of round-off).
+        // With the multipliers nu of A^T p = 0: p = -H^-1 (g + A nu), (A^T H^-1 A) nu = -A^T H^-1
+        // g.
+        Eigen::MatrixXd a(nf, eq.cols());
+        for (Eigen::Index k = 0; k < nf; ++k) a.row(k) = eq.row(on[static_cast<std::size_t>(k)]);
+        const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+        Eigen::Index rank = 0;
+        const Eigen::Index diagonal = std::min(nf, a.cols());
+        while (rank < diagonal && std::abs(qr.matrixQR()(rank, rank)) > eq_floor) ++rank;
+        if (rank > 0) {
+          Eigen::MatrixXd a_r(nf, rank);
+          for (Eigen::Index k = 0; k < rank; ++k) {
+            a_r.col(k) = a.col(qr.colsPermutation().indices()[k]);
+          }
+          const Eigen::MatrixXd h_a = h_factor.solve(a_r);
+          p_f -= h_a * (a_r.transpose() * h_a).ldlt().solve(a_r.transpose() * p_f);
+        }
       }
-      if (freed >= 0) {
-        const auto k =
-            static_cast<Eigen::Index>(std::find(on.begin(), on.end(), freed) - on.begin());
-        if (!(p_f[k] > 0.0)) { // freeing it does not move it: a degenerate point
-          free[static_cast<std::size_t>(freed)] = 0;
-          aside[static_cast<std::size_t>(freed)] = 1;
-          freed = -1;
+      if (!freed.empty()) {
+        // Freeing them moves none (a constraint of eq holds them at 0: a degenerate point)?
+        const double moves = 1e-12 * std::max(z.cwiseAbs().maxCoeff(), p_f.cwiseAbs().maxCoeff());
+        bool any = false;
+        for (Eigen::Index v : freed) {
+          const auto k = static_cast<Eigen::Index>(std::find(on.begin(), on.end(), v) - on.begin());
+          any = any || p_f[k] > moves;
+        }
+        if (!any) {
+          for (Eigen::Index v : freed) {
+            free[static_cast<std::size_t>(v)] = 0;
+            aside[static_cast<std::size_t>(v)] = 1;
+          }
+          freed.clear();
+          if (joint) { // not even together: no descent from here, the minimum
+            out.z = std::move(z);
+            return out;
+          }
           at_minimum = true;
           continue;
         }
+        joint = false;
       }
       double step = 1.0;
       Eigen::Index blocking = -1;
@@ -645,7 +667,7 @@ BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const E
         const Eigen::Index i = on[static_cast<std::size_t>(k)];
         z[i] = std::max(z[i] + step * p_f[k], 0.0);
       }
-      freed = -1;
+      freed.clear();
       std::fill(aside.begin(), aside.end(), 0);
       if (blocking >= 0) {
         z[blocking] = 0.0;
@@ -655,25 +677,33 @@ BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const E
       at_minimum = true;
       continue;
     }
-    // At the minimiser on F: the multipliers of the fixed variables.
+    // At the minimiser on F: the multipliers of the fixed variables, h z - c + eq nu, with the
+    // least-norm nu solving eq_F nu = -(h z - c)_F (a thin SVD; singular values at or below
+    // eq_floor count as zero). Where eq_F has dependent columns nu is not unique; the least-norm
+    // one is the choice that measured no stall on the tests' degenerate points.
     Eigen::VectorXd work = Eigen::VectorXd::Zero(n);
     if (has_eq && nf > 0) {
+      Eigen::MatrixXd a(nf, eq.cols());
       Eigen::VectorXd g_f(nf);
-      for (Eigen::Index k = 0; k < nf; ++k) g_f[k] = gradient[on[static_cast<std::size_t>(k)]];
-      // the least-norm nu with eq_F nu = -g_F
+      for (Eigen::Index k = 0; k < nf; ++k) {
+        a.row(k) = eq.row(on[static_cast<std::size_t>(k)]);
+        g_f[k] = gradient[on[static_cast<std::size_t>(k)]];
+      }
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+      Eigen::Index rank = 0;
+      while (rank < svd.singularValues().size() && svd.singularValues()[rank] > eq_floor) ++rank;
       const Eigen::VectorXd coeff = svd.matrixU().leftCols(rank).transpose() * -g_f;
-      const Eigen::VectorXd nu =
-          svd.matrixV().leftCols(rank) * coeff.cwiseQuotient(svd.singularValues().head(rank));
-      work = eq * nu;
+      work = eq *
+             (svd.matrixV().leftCols(rank) * coeff.cwiseQuotient(svd.singularValues().head(rank)));
     }
     Eigen::Index release = -1;
     double most = -tol;
-    bool negative_aside = false;
+    std::vector<Eigen::Index> negative_aside;
     for (Eigen::Index i = 0; i < n; ++i) {
       if (free[static_cast<std::size_t>(i)] != 0) continue;
       const double multiplier = gradient[i] + work[i];
       if (aside[static_cast<std::size_t>(i)] != 0) {
-        negative_aside = negative_aside || multiplier < -tol;
+        if (multiplier < -tol) negative_aside.push_back(i);
         continue;
       }
       if (multiplier < most) {
@@ -681,13 +711,17 @@ BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const E
         release = i;
       }
     }
-    if (release < 0) {
-      out.stalled = negative_aside;
+    if (release < 0 && negative_aside.empty()) { // every multiplier >= 0: the minimum
       out.z = std::move(z);
       return out;
     }
-    free[static_cast<std::size_t>(release)] = 1;
-    freed = release;
+    if (release >= 0) {
+      freed = {release};
+    } else { // only set-aside ones are negative: free them all at once
+      freed = negative_aside;
+      joint = true;
+    }
+    for (Eigen::Index v : freed) free[static_cast<std::size_t>(v)] = 1;
     at_minimum = false;
   }
   out.stalled = true;

@@ -654,13 +654,15 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
   struct Partial {
     double residual = 0.0, imbalance = 0.0;
     std::size_t new_factors = 0;
+    std::size_t crack_stalls = 0;
   };
   std::vector<Partial> partial(static_cast<std::size_t>(force_pool_->threads()));
   // `required` is thread_local: a worker naming it would get its own (empty) copy.
   const std::vector<Wrench>& wrenches = required;
   force_pool_->run(fragments_.size(), [&](std::size_t f, int thread) {
     Partial& mine = partial[static_cast<std::size_t>(thread)];
-    fragment_forces(f, wrenches, mine.residual, mine.imbalance, mine.new_factors);
+    fragment_forces(f, wrenches, mine.residual, mine.imbalance, mine.new_factors,
+                    mine.crack_stalls);
   });
   double residual = report.force_residual, imbalance = report.force_imbalance;
   std::size_t new_factors = 0;
@@ -668,6 +670,7 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
     residual = std::max(residual, p.residual);
     imbalance = std::max(imbalance, p.imbalance);
     new_factors += p.new_factors;
+    report.crack_stalls += p.crack_stalls;
   }
   report.force_residual = residual;
   report.force_imbalance = imbalance;
@@ -675,7 +678,8 @@ void FragmentWorld::interface_force_stage(FragmentStepReport& report) {
 }
 
 void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& required,
-                                    double& residual, double& imbalance, std::size_t& new_factors) {
+                                    double& residual, double& imbalance, std::size_t& new_factors,
+                                    std::size_t& crack_stalls) {
   const double h = options_.world.dt;
   thread_local std::vector<Wrench> local;
   {
@@ -703,6 +707,7 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
       thread_local std::vector<std::uint8_t> closed;
       if (options_.cracks == CrackForces::coulomb) {
         res = mf.cracked->solve_coulomb_cracks(local, closed);
+        if (res.crack_stalled) ++crack_stalls;
       } else {
         res = mf.cracked->solve_opening_cracks(local, closed, &mf.crack_sets);
       }

@@ -1,9 +1,14 @@
 // The event-driven hold against plain stepping on the shipped small scene (12 grains, 804
-// particles), newton contact solver, hold 500 kPa (ramp to 0.217 s) for 3 s from one deposited
-// sample: the first hundred fractures of the hold are the same interfaces at the same times to
-// within a step, nu at the end within 0.005, and the jumped run steps fewer than a fifth of the
-// steps (656 of 6000 measured). About 30 s of plain stepping: label `slow` (docs/event-jump.md has
-// the 20 s numbers).
+// particles), newton contact solver, hold 300 kPa (ramp to 0.130 s) for 3 s from one deposited
+// sample: the first fifty fractures of the hold are the same interfaces at the same times to
+// within a step, nu at the end within 0.005 and the strain within 1e-5, and the jumped run steps
+// fewer than a fifth of the steps (527 of 6000 measured). Measured 2026-12-18 (session 15): the
+// first 80 fractures agree (a burst of ~70 at 0.619 s among them), then the order of later ones
+// differs; at 3 s nu 0.0424 and strain 8.9138e-4 in both (3e-10 apart). Until then the test
+// held 500 kPa; with the cracks' Coulomb rule this sample sits at a collapse there (one run
+// collapsed to nu 0.41 and strain 0.10 after a round-off change of the crack solve, its twin did
+// not), which would measure that bifurcation, not the jumps. About 30 s of plain stepping: label
+// `slow` (docs/event-jump.md has the 20 s numbers).
 #include "fracture/pipeline/oedometer.hpp"
 #include "fracture/pipeline/scenes.hpp"
 
@@ -53,7 +58,7 @@ TEST(EventJumpHold, FirstTenFracturesOfTheHoldAgreeWithSteppingToAStep) {
   const std::vector<std::string> common = {
       "output.pictures=false",     "output.frame_interval=0",
       "output.interval=0.05",      "output.checkpoint_interval=0",
-      "loading.hold_stress=0.5e6", "solver.contact_solver=\"newton\""};
+      "loading.hold_stress=0.3e6", "solver.contact_solver=\"newton\""};
   const auto base = fresh_dir("hold_sample");
   auto deposit = common;
   deposit.push_back("loading.duration=0.001");
@@ -67,29 +72,23 @@ TEST(EventJumpHold, FirstTenFracturesOfTheHoldAgreeWithSteppingToAStep) {
   jump_args.push_back("solver.event_jump=true");
   const nlohmann::json plain = run(plain_args, plain_dir);
   const nlohmann::json jumped = run(jump_args, jump_dir);
-  const double dt = 5e-4, ramp_end = 0.5e6 / 2.3e6;
+  const double dt = 5e-4, ramp_end = 0.3e6 / 2.3e6;
   std::vector<Fracture> p = fractures(plain_dir / "fractures.csv");
   std::vector<Fracture> j = fractures(jump_dir / "fractures.csv");
   std::erase_if(p, [&](const Fracture& f) { return f.time < ramp_end; });
   std::erase_if(j, [&](const Fracture& f) { return f.time < ramp_end; });
-  ASSERT_GE(p.size(), 10u) << "the hold must break at least ten interfaces";
-  ASSERT_GE(j.size(), 10u);
-  // Measured: the first 118 fractures the same (the jump lands the hold's first fracture 1e-14 s
-  // off the stepped one), then the runs part in the cascade at 0.261 s; at 3 s nu 0.0654 and
-  // 0.0610, strain 9.7e-4 and 9.0e-4 (before the cracks' Coulomb rule, 2026-12-18, the strains
-  // agreed to 1e-5: that cascade did not part them).
-  ASSERT_GE(p.size(), 100u);
-  ASSERT_GE(j.size(), 100u);
-  for (std::size_t i = 0; i < 100; ++i) {
+  ASSERT_GE(p.size(), 50u) << "the hold must break at least fifty interfaces";
+  ASSERT_GE(j.size(), 50u);
+  for (std::size_t i = 0; i < 50; ++i) {
     EXPECT_NEAR(j[i].time, p[i].time, dt) << "fracture " << i;
     EXPECT_EQ(j[i].interface, p[i].interface) << "fracture " << i;
   }
   EXPECT_NEAR(jumped["final"]["broken_fraction"].get<double>(),
               plain["final"]["broken_fraction"].get<double>(), 0.005);
   EXPECT_NEAR(jumped["final"]["strain"].get<double>(), plain["final"]["strain"].get<double>(),
-              1e-4);
+              1e-5);
   EXPECT_LT(jumped["steps"].get<int>() - jumped["event_jump"]["steps_saved"].get<int>(),
-            plain["steps"].get<int>() / 5); // the ramp (435 steps) is stepped
+            plain["steps"].get<int>() / 5); // the ramp (261 steps) is stepped
   for (const auto& d : {base, plain_dir, jump_dir}) std::filesystem::remove_all(d);
 }
 

@@ -56,8 +56,7 @@ std::pair<Cluster, std::vector<FragmentInterface>> hinged_block() {
   for (std::uint32_t a : {0u, 1u}) {
     const auto p = static_cast<std::uint32_t>(base.centroids.size());
     base.centroids.push_back(base.centroids[a] + Vec2{0.0, -0.005});
-    base.interfaces.push_back(
-        {a, p, base.centroids[a] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
+    base.interfaces.push_back({a, p, base.centroids[a] + Vec2{0.0, -0.0025}, {0.0, -1.0}, 0.003});
   }
   const std::uint32_t second = first + 1;
   cracks.push_back({first, second, 0.5 * (base.centroids[first] + base.centroids[second]),
@@ -82,8 +81,8 @@ TEST(CoulombCracks, MatchTheBruteForceTwinOnPinnedAndDeflatedFragments) {
   for (bool hinged : {false, true}) {
     const auto [base, cracks] = hinged ? hinged_block() : cracked_block();
     const FragmentForceSolver solver(base.centroids, base.interfaces, cracks);
-    ASSERT_EQ(solver.path(), hinged ? FragmentForceSolver::Path::deflated
-                                    : FragmentForceSolver::Path::pinned);
+    ASSERT_EQ(solver.path(),
+              hinged ? FragmentForceSolver::Path::deflated : FragmentForceSolver::Path::pinned);
     int seen[4] = {0, 0, 0, 0};
     int opening_rule_differs = 0, carried_residual = 0;
     std::size_t rounds = 0;
@@ -128,6 +127,85 @@ TEST(CoulombCracks, MatchTheBruteForceTwinOnPinnedAndDeflatedFragments) {
                 hinged ? "deflated" : "pinned", seen[0], seen[1] + seen[2], seen[3],
                 opening_rule_differs, static_cast<double>(rounds) / 24.0);
   }
+}
+
+// The answer is a property of the fragment, not of how its cracks are listed: the cracks in
+// reverse order give the same forces (to 1e-12 of the largest), on both paths.
+TEST(CoulombCracks, TheAnswerDoesNotDependOnTheCracksOrder) {
+  for (bool hinged : {false, true}) {
+    const auto [base, cracks] = hinged ? hinged_block() : cracked_block();
+    std::vector<FragmentInterface> reversed(cracks.rbegin(), cracks.rend());
+    const FragmentForceSolver a(base.centroids, base.interfaces, cracks);
+    const FragmentForceSolver b(base.centroids, base.interfaces, reversed);
+    for (std::uint64_t seed : {2u, 7u, 13u}) {
+      const std::vector<Wrench> load = balanced_load(base, seed);
+      std::vector<std::uint8_t> ca, cb;
+      const auto ra = a.solve_coulomb_cracks(load, ca);
+      const auto rb = b.solve_coulomb_cracks(load, cb);
+      const double scale = largest(ra.forces);
+      const std::size_t k0 = base.interfaces.size(), e = cracks.size();
+      for (std::size_t k = 0; k < k0 + e; ++k) {
+        const std::size_t kb = k < k0 ? k : k0 + (e - 1 - (k - k0));
+        EXPECT_NEAR(ra.forces[k].normal, rb.forces[kb].normal, 1e-12 * scale) << hinged << k;
+        EXPECT_NEAR(ra.forces[k].tangential, rb.forces[kb].tangential, 1e-12 * scale)
+            << hinged << k;
+      }
+      for (std::size_t j = 0; j < e; ++j) EXPECT_EQ(ca[j], cb[e - 1 - j]) << hinged << j;
+    }
+  }
+}
+
+// Where it breaks down. The cone's two edge rays (-1, +-mu) / sqrt(1 + mu^2) close up as the
+// friction goes to 0, and the energy's Hessian in the ray coefficients gets an eigenvalue
+// ~ mu^2: at mu = 1e-2 the forces are the twin's to 1e-13 of the largest, at mu = 1e-6 only to
+// ~1e-6 (measured 4e-7; 1e-8 at mu = 1e-8, where the ray coefficients no longer resolve T).
+// What the code then does: the forces stay admissible (in their cones to round-off) and in
+// equilibrium; only their split between the cracks and the glue loses digits. (mu = 0 exactly is
+// one ray, N <= 0 and T = 0: no breakdown.) Its other way out, a stall (the active set's cap,
+// or a degenerate point on the deflated path), is flagged in Result::crack_stalled and counted
+// by the fragment world; it did not occur on 300 random loads of the deflated fragment here.
+TEST(CoulombCracks, WhereItBreaksDownTinyFrictionLosesDigitsButStaysAdmissible) {
+  for (double mu : {1e-2, 1e-6}) {
+    auto [base, cracks] = cracked_block();
+    for (FragmentInterface& f : cracks) f.friction = mu;
+    const FragmentForceSolver solver(base.centroids, base.interfaces, cracks);
+    double worst = 0.0, excess = 0.0, residual = 0.0;
+    for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+      const std::vector<Wrench> load = balanced_load(base, seed);
+      std::vector<std::uint8_t> closed;
+      const auto got = solver.solve_coulomb_cracks(load, closed);
+      const auto twin = coulomb_twin(base, cracks, load);
+      const double scale = largest(twin.forces);
+      for (std::size_t k = 0; k < got.forces.size(); ++k) {
+        worst = std::max(worst, std::hypot(got.forces[k].normal - twin.forces[k].normal,
+                                           got.forces[k].tangential - twin.forces[k].tangential) /
+                                    scale);
+      }
+      for (std::size_t j = 0; j < cracks.size(); ++j) {
+        const law::Force& f = got.forces[base.interfaces.size() + j];
+        excess = std::max(excess, (std::abs(f.tangential) - mu * -f.normal) / scale);
+        excess = std::max(excess, f.normal / scale);
+      }
+      residual = std::max(residual, got.residual);
+      EXPECT_FALSE(got.crack_stalled);
+    }
+    EXPECT_LT(excess, 1e-15) << mu;
+    EXPECT_LT(residual, 1e-12) << mu;
+    if (mu > 1e-3) {
+      EXPECT_LT(worst, 1e-12) << mu;
+    } else {
+      EXPECT_LT(worst, 1e-5) << mu;
+      EXPECT_GT(worst, 1e-10) << mu << ": no loss at tiny friction; update the comment";
+    }
+  }
+  const auto [base, cracks] = hinged_block();
+  const FragmentForceSolver hinged(base.centroids, base.interfaces, cracks);
+  int stalls = 0;
+  for (std::uint64_t seed = 1; seed <= 300; ++seed) {
+    std::vector<std::uint8_t> closed;
+    stalls += hinged.solve_coulomb_cracks(balanced_load(base, seed), closed).crack_stalled ? 1 : 0;
+  }
+  EXPECT_EQ(stalls, 0);
 }
 
 } // namespace

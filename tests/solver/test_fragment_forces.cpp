@@ -286,8 +286,10 @@ TEST(FragmentForces, OpeningCracksMatchesTheRoundByRoundActiveSetBitForBit) {
   }
 }
 
-// Where the crack active set breaks down (docs/fragment-solver.md, "Closed cracks"): it only
-// opens, so a crack opened in an early round is never tested again. The brute-force twin
+// Where the opening rule's crack active set (solve_opening_cracks, solver.crack_forces =
+// "opening", the rule before the Coulomb cones of tests/solver/test_coulomb_cracks.cpp) breaks
+// down (docs/fragment-solver.md, "Closed cracks"): it only opens, so a crack opened in an early
+// round is never tested again. The brute-force twin
 // enumerates every set of closed cracks of a small fragment, keeps the feasible ones (each closed
 // crack in compression, N <= 0) and takes the one of least complementary energy sum |F|^2 / S:
 // the least-energy answer with compression-only cracks. The opening-only answer is feasible and

@@ -937,7 +937,7 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesAreFixed) {
   // Re-pinned 2026-12-18 (session 15, defer + rigid only, the one wall with cracks inside its
   // fragments): the cracks' forces are held in their Coulomb cones (CrackForces::coulomb);
   // with the opening rule the value pinned before comes back.
-  EXPECT_EQ(defer_rigid, 1431596933738759407u) << "reference hash: " << defer_rigid;
+  EXPECT_EQ(defer_rigid, 2937147504869232353u) << "reference hash: " << defer_rigid;
   const std::uint64_t opening = pulled_wall_hash(FracturePolicy::defer, HingePolicy::rigid,
                                                  ContactSolverKind::nlgs, CrackForces::opening);
   EXPECT_EQ(opening, 13722490631330191686u) << "reference hash: " << opening;
@@ -985,7 +985,7 @@ TEST(FragmentWorld, FinalStateHashesOfTheReferenceScenesWithNewtonAreFixed) {
   EXPECT_EQ(bricks, 7886547760925291227u) << "reference hash: " << bricks;
   EXPECT_EQ(defer_joint, 9075821226664904987u) << "reference hash: " << defer_joint;
   EXPECT_EQ(resolve_joint, 8863374498304610331u) << "reference hash: " << resolve_joint;
-  EXPECT_EQ(defer_rigid, 14407095013442733585u) << "reference hash: " << defer_rigid;
+  EXPECT_EQ(defer_rigid, 12712821459458377222u) << "reference hash: " << defer_rigid;
   const std::uint64_t opening =
       pulled_wall_hash(FracturePolicy::defer, HingePolicy::rigid, n, CrackForces::opening);
   EXPECT_EQ(opening, 17223007950645443810u) << "reference hash: " << opening;

@@ -128,7 +128,11 @@ struct FragmentStepReport {
   int passes = 1;                   ///< solves of this step (> 1 only with resolve)
   double force_residual = 0.0;      ///< max over fragments of FragmentForceSolver residual, 1
   double force_imbalance = 0.0;     ///< max over fragments of the wrenches' net part, 1
-  Profile profile;                  ///< seconds per stage (step_profile.hpp)
+  /// Fragment solves whose cracks' active set (CrackForces::coulomb) stopped without proving
+  /// the least energy (FragmentForceSolver::Result::crack_stalled; all passes of the step):
+  /// their forces are admissible but maybe not the least.
+  std::size_t crack_stalls = 0;
+  Profile profile; ///< seconds per stage (step_profile.hpp)
 };
 
 class FragmentWorld {
@@ -275,7 +279,7 @@ private:
   // One fragment's least-energy solve (and its closed-crack active set) into interfaces_ and
   // forces_; safe to run concurrently for different fragments.
   void fragment_forces(std::size_t fragment, const std::vector<Wrench>& required, double& residual,
-                       double& imbalance, std::size_t& new_factors);
+                       double& imbalance, std::size_t& new_factors, std::size_t& crack_stalls);
   Transform particle_transform(std::uint32_t b, const Transform& fragment) const;
   Transform fragment_transform(std::uint32_t f) const;
   std::int64_t interface_of(std::uint32_t a, std::uint32_t b) const;
