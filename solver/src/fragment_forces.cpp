@@ -570,10 +570,12 @@ struct BoundedQp {
 // least-norm one) is freed. Every move lowers the energy, so no set returns and the method ends
 // (exactly, in exact arithmetic) at the unique minimiser. Degenerate points, where freeing a
 // variable does not move it (a constraint of eq holds it at 0), set it aside until the next
-// move; if only such variables are left with negative multipliers, they are freed together, and
-// if that does not move them either the point is the minimum (nu is not unique there: another
-// nu makes their multipliers >= 0). After 4 n + 20 rounds `stalled` says the minimum was not
-// proven. An empty `z` starts from the unconstrained
+// move (a freed variable that the step would not move up is fixed again before the step is
+// taken); if only such variables are left with negative multipliers, they are freed together,
+// and if that does not move them either the point is the minimum (nu is not unique there:
+// another nu makes their multipliers >= 0). After a move that lowers the energy by no more than
+// round-off the releases follow Bland's rule (lowest index), which cannot cycle. After 4 n + 20
+// rounds `stalled` says the minimum was not proven. An empty `z` starts from the unconstrained
 // minimiser clipped to z >= 0 (eq must then be empty).
 BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const Eigen::MatrixXd& eq,
                      double eq_floor, Eigen::VectorXd z) {
@@ -590,6 +592,7 @@ BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const E
   // negative multiplier at once, the last test before the minimum is taken as proven.
   std::vector<Eigen::Index> freed;
   bool joint = false;
+  bool bland = false; // the last move made no progress: release by Bland's rule
   std::vector<Eigen::Index> on;
   while (out.rounds < cap) {
     on.clear();
@@ -632,24 +635,28 @@ BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const E
         }
       }
       if (!freed.empty()) {
-        // Freeing them moves none (a constraint of eq holds them at 0: a degenerate point)?
+        // A freed variable that this step would not move up (a constraint of eq holds it at 0:
+        // a degenerate point) is fixed again and set aside, and the step is solved again
+        // without it; only a step that moves every freed variable up is taken.
         const double moves = 1e-12 * std::max(z.cwiseAbs().maxCoeff(), p_f.cwiseAbs().maxCoeff());
-        bool any = false;
+        std::vector<Eigen::Index> stuck;
         for (Eigen::Index v : freed) {
           const auto k = static_cast<Eigen::Index>(std::find(on.begin(), on.end(), v) - on.begin());
-          any = any || p_f[k] > moves;
+          if (!(p_f[k] > moves)) stuck.push_back(v);
         }
-        if (!any) {
-          for (Eigen::Index v : freed) {
+        if (!stuck.empty()) {
+          for (Eigen::Index v : stuck) {
             free[static_cast<std::size_t>(v)] = 0;
             aside[static_cast<std::size_t>(v)] = 1;
+            freed.erase(std::find(freed.begin(), freed.end(), v));
           }
-          freed.clear();
-          if (joint) { // not even together: no descent from here, the minimum
-            out.z = std::move(z);
-            return out;
+          if (freed.empty()) {
+            if (joint) { // not even together: no descent from here, the minimum
+              out.z = std::move(z);
+              return out;
+            }
+            at_minimum = true;
           }
-          at_minimum = true;
           continue;
         }
         joint = false;
@@ -663,12 +670,20 @@ BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const E
           blocking = on[static_cast<std::size_t>(k)];
         }
       }
+      const double before = 0.5 * z.dot(h * z) - c.dot(z);
       for (Eigen::Index k = 0; k < nf; ++k) {
         const Eigen::Index i = on[static_cast<std::size_t>(k)];
         z[i] = std::max(z[i] + step * p_f[k], 0.0);
       }
+      if (blocking >= 0) z[blocking] = 0.0;
+      const double after = 0.5 * z.dot(h * z) - c.dot(z);
+      // A move that lowers the energy by no more than round-off is degenerate: from there the
+      // releases follow Bland's rule (the lowest index with a negative multiplier), which cannot
+      // cycle, until a move makes progress again.
+      const bool progress = before - after > 1e-13 * (std::abs(before) + std::abs(after)) + 1e-300;
+      bland = !progress;
       freed.clear();
-      std::fill(aside.begin(), aside.end(), 0);
+      if (progress) std::fill(aside.begin(), aside.end(), 0);
       if (blocking >= 0) {
         z[blocking] = 0.0;
         free[static_cast<std::size_t>(blocking)] = 0;
@@ -706,7 +721,7 @@ BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const E
         if (multiplier < -tol) negative_aside.push_back(i);
         continue;
       }
-      if (multiplier < most) {
+      if (multiplier < most && !(bland && release >= 0)) {
         most = multiplier;
         release = i;
       }
