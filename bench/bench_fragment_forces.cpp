@@ -141,11 +141,23 @@ BENCHMARK(ForcePathKept)
 // rays, on the deflated path after a nonnegative least-squares phase) against the opening rule
 // (solve_opening_cracks with its crack sets kept, as the fragment world called it). Counters:
 // `cracks`, `carrying` (cracks that carry force in the answer), `rounds` (the Coulomb active set's
-// reduced solves; 0 for the opening rule), `stalled`.
+// reduced solves; 0 for the opening rule), `stalled`, `force_gap` (the largest force difference
+// from the Coulomb answer, relative to its largest force). Both on a pinned fragment (no hanging
+// particles, `hinged` 0) and on the deflated one.
 void CrackRule(benchmark::State& state) {
   const auto columns = static_cast<int>(state.range(0));
   const bool coulomb = state.range(1) != 0;
+  const bool hinged = state.range(2) != 0;
   Fragment f = cracked_with_hinges(columns, columns * 3 / 4);
+  if (!hinged) { // the lattice alone: drop the hanging particles, their interfaces and cracks
+    const Cluster full = testing::lattice(columns, columns * 3 / 4);
+    f.glued.centroids = full.centroids;
+    const auto keep = [&](const FragmentInterface& i) {
+      return i.a < full.centroids.size() && i.b < full.centroids.size();
+    };
+    std::erase_if(f.glued.interfaces, [&](const FragmentInterface& i) { return !keep(i); });
+    std::erase_if(f.cracks, [&](const FragmentInterface& i) { return !keep(i); });
+  }
   for (FragmentInterface& c : f.cracks) c.friction = 1.0;
   const FragmentForceSolver solver(f.glued.centroids, f.glued.interfaces, f.cracks);
   const std::vector<Wrench> load = testing::balanced_load(f.glued, 7);
@@ -157,6 +169,18 @@ void CrackRule(benchmark::State& state) {
                      : solver.solve_opening_cracks(load, closed, &kept);
     benchmark::DoNotOptimize(result.forces.data());
   }
+  // How far the answer is from the Coulomb least-energy forces (solve_coulomb_cracks, checked
+  // against the brute-force twin in tests/solver/test_coulomb_cracks.cpp): 0 for the Coulomb
+  // rule itself; for the opening rule, its error as a model of sticking cracks.
+  std::vector<std::uint8_t> reference_closed;
+  const auto reference = solver.solve_coulomb_cracks(load, reference_closed);
+  double scale = 0.0, gap = 0.0;
+  for (std::size_t k = 0; k < reference.forces.size(); ++k) {
+    scale = std::max(scale, std::hypot(reference.forces[k].normal, reference.forces[k].tangential));
+    gap = std::max(gap, std::hypot(result.forces[k].normal - reference.forces[k].normal,
+                                   result.forces[k].tangential - reference.forces[k].tangential));
+  }
+  state.counters["force_gap"] = gap / scale;
   state.counters["particles"] = static_cast<double>(f.glued.centroids.size());
   state.counters["cracks"] = static_cast<double>(f.cracks.size());
   state.counters["carrying"] = static_cast<double>(std::count(closed.begin(), closed.end(), 1));
@@ -166,8 +190,8 @@ void CrackRule(benchmark::State& state) {
 }
 
 BENCHMARK(CrackRule)
-    ->ArgsProduct({{6, 10, 16}, {0, 1}})
-    ->ArgNames({"columns", "coulomb"})
+    ->ArgsProduct({{6, 10, 16}, {0, 1}, {0, 1}})
+    ->ArgNames({"columns", "coulomb", "hinged"})
     ->Unit(benchmark::kMicrosecond);
 
 } // namespace
