@@ -40,6 +40,15 @@ def run_scene(scene, out, overrides=(), check=True, extra=()):
         return json.load(f), wall, proc.stderr
 
 
+def run_benchmarks(exe, pattern, min_time=0.5):
+    """Runs a Google Benchmark executable (an argument vector) on the benchmarks matching
+    `pattern`; returns the JSON report's list of benchmarks."""
+    out = subprocess.run([exe, "--benchmark_format=json", f"--benchmark_min_time={min_time}",
+                          f"--benchmark_filter={pattern}"],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)["benchmarks"]
+
+
 def read_series(path):
     """CSV series -> dict of column name (without unit) -> list of floats."""
     with open(path) as f:

@@ -14,13 +14,11 @@ Usage: /usr/bin/python3 studies/crack_rules.py [--bench build/bench/bench_fragme
        [--note ", beside ..."]
 """
 import argparse
-import json
 import os
 import platform
-import subprocess
 import time
 
-from common import FIGURES, ROOT, pyplot
+from common import FIGURES, ROOT, pyplot, run_benchmarks
 
 FLOOR = 1e-16  # the Coulomb rule's own gap is 0: drawn at this floor
 
@@ -31,11 +29,8 @@ def main():
     ap.add_argument("--note", default="", help="what else ran on the machine, for the table")
     args = ap.parse_args()
     start = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    out = subprocess.run([args.bench, "--benchmark_format=json", "--benchmark_min_time=0.3",
-                          "--benchmark_filter=^CrackRule/"],
-                         capture_output=True, text=True, check=True)
     rows = []
-    for b in json.loads(out.stdout)["benchmarks"]:
+    for b in run_benchmarks(args.bench, "^CrackRule/", 0.3):
         name = b["name"]
         rows.append({"particles": int(b["particles"]), "cracks": int(b["cracks"]),
                      "rule": "coulomb" if "coulomb:1" in name else "opening",

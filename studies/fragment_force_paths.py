@@ -13,14 +13,11 @@ Usage: /usr/bin/python3 studies/fragment_force_paths.py [--bench build/bench/ben
        [--note ", beside ..."]
 """
 import argparse
-import json
 import os
 import platform
-import subprocess
 import time
-from pathlib import Path
 
-from common import FIGURES, ROOT, pyplot
+from common import FIGURES, ROOT, pyplot, run_benchmarks
 
 PATHS = {1.0: "deflated", 2.0: "regularized"}
 
@@ -31,11 +28,8 @@ def main():
     ap.add_argument("--note", default="", help="what else ran on the machine, for the table")
     args = ap.parse_args()
     start = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    out = subprocess.run([args.bench, "--benchmark_format=json", "--benchmark_min_time=0.5",
-                          "--benchmark_filter=^ForcePath/"],
-                         capture_output=True, text=True, check=True)
     rows = []
-    for b in json.loads(out.stdout)["benchmarks"]:
+    for b in run_benchmarks(args.bench, "^ForcePath/", 0.5):
         rows.append({"particles": int(b["particles"]), "mechanisms": int(b["mechanisms"]),
                      "path": PATHS.get(b["path"], f"path {b['path']}"),
                      "cpu_us": b["cpu_time"], "error": b["force_error"],

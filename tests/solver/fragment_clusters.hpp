@@ -98,6 +98,27 @@ inline std::vector<Wrench> balanced_load(const Cluster& c, std::uint64_t seed) {
   return w;
 }
 
+// The solver's length scale L (mean distance from particle centroids to their interfaces) and
+// the load with its moment rows divided by it, as FragmentForceSolver scales them.
+inline double mean_arm(const Cluster& c) {
+  double arm = 0.0;
+  for (const FragmentInterface& f : c.interfaces) {
+    arm += length(f.point - c.centroids[f.a]) + length(f.point - c.centroids[f.b]);
+  }
+  return arm / static_cast<double>(2 * c.interfaces.size());
+}
+
+inline Eigen::VectorXd scaled_load(const std::vector<Wrench>& load, double l) {
+  Eigen::VectorXd w(static_cast<Eigen::Index>(3 * load.size()));
+  for (std::size_t p = 0; p < load.size(); ++p) {
+    const auto r = static_cast<Eigen::Index>(3 * p);
+    w[r] = load[p].force.x;
+    w[r + 1] = load[p].force.y;
+    w[r + 2] = load[p].moment / l;
+  }
+  return w;
+}
+
 // The dense twin of a solve with the closed cracks `on`: moment rows scaled by L as the solver
 // does, lambda = pinv(B W B^T) w (the least-squares answer: the part of w along the system's null
 // space, which no interface can carry, left out), F = W B^T lambda; interfaces, then every crack
@@ -105,11 +126,7 @@ inline std::vector<Wrench> balanced_load(const Cluster& c, std::uint64_t seed) {
 inline std::pair<std::vector<law::Force>, double>
 pseudo_inverse_twin(const Cluster& c, const std::vector<FragmentInterface>& cracks,
                     const std::vector<std::uint8_t>& on, const std::vector<Wrench>& load) {
-  double arm = 0.0;
-  for (const FragmentInterface& f : c.interfaces) {
-    arm += length(f.point - c.centroids[f.a]) + length(f.point - c.centroids[f.b]);
-  }
-  const double l = arm / static_cast<double>(2 * c.interfaces.size());
+  const double l = mean_arm(c);
   Cluster all = c;
   std::vector<std::size_t> slot(cracks.size(), 0);
   for (std::size_t j = 0; j < cracks.size(); ++j) {
@@ -128,13 +145,7 @@ pseudo_inverse_twin(const Cluster& c, const std::vector<FragmentInterface>& crac
     weights[static_cast<Eigen::Index>(2 * k)] = weights[static_cast<Eigen::Index>(2 * k + 1)] =
         all.interfaces[k].area / mean_area;
   }
-  Eigen::VectorXd w(n);
-  for (std::size_t p = 0; p < load.size(); ++p) {
-    const auto r = static_cast<Eigen::Index>(3 * p);
-    w[r] = load[p].force.x;
-    w[r + 1] = load[p].force.y;
-    w[r + 2] = load[p].moment / l;
-  }
+  const Eigen::VectorXd w = scaled_load(load, l);
   const Eigen::MatrixXd a = b * weights.asDiagonal() * b.transpose();
   // a is symmetric positive semi-definite: its eigen-decomposition is its SVD.
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(a);
@@ -176,11 +187,7 @@ struct CoulombTwin {
 
 inline CoulombTwin coulomb_twin(const Cluster& c, const std::vector<FragmentInterface>& cracks,
                                 const std::vector<Wrench>& load) {
-  double arm = 0.0;
-  for (const FragmentInterface& f : c.interfaces) {
-    arm += length(f.point - c.centroids[f.a]) + length(f.point - c.centroids[f.b]);
-  }
-  const double l = arm / static_cast<double>(2 * c.interfaces.size());
+  const double l = mean_arm(c);
   const auto n = static_cast<Eigen::Index>(3 * c.centroids.size());
   const auto scaled = [&](const Cluster& part) {
     Eigen::MatrixXd b = dense_equilibrium(part);
@@ -199,13 +206,7 @@ inline CoulombTwin coulomb_twin(const Cluster& c, const std::vector<FragmentInte
     crack_area[static_cast<Eigen::Index>(2 * j)] =
         crack_area[static_cast<Eigen::Index>(2 * j + 1)] = cracks[j].area;
   }
-  Eigen::VectorXd w(n);
-  for (std::size_t p = 0; p < load.size(); ++p) {
-    const auto r = static_cast<Eigen::Index>(3 * p);
-    w[r] = load[p].force.x;
-    w[r + 1] = load[p].force.y;
-    w[r + 2] = load[p].moment / l;
-  }
+  const Eigen::VectorXd w = scaled_load(load, l);
   const Eigen::MatrixXd k = b * area.asDiagonal() * b.transpose();
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(k);
   const double floor = 1e-10 * eig.eigenvalues().maxCoeff();

@@ -121,7 +121,9 @@ TEST(CoulombCracks, MatchTheBruteForceTwinOnPinnedAndDeflatedFragments) {
     EXPECT_GT(seen[1] + seen[2], 0) << hinged << ": no crack on an edge of its cone";
     EXPECT_GT(seen[3], 0) << hinged << ": no crack inside its cone";
     EXPECT_GT(opening_rule_differs, 0) << hinged;
-    if (hinged) EXPECT_GT(carried_residual, 0) << "no load the cones could not hold";
+    if (hinged) {
+      EXPECT_GT(carried_residual, 0) << "no load the cones could not hold";
+    }
     std::printf("%s: crack states open %d, edge %d, inside %d; the opening rule differs on %d of "
                 "24 loads; %.1f active-set rounds per call\n",
                 hinged ? "deflated" : "pinned", seen[0], seen[1] + seen[2], seen[3],
