@@ -38,15 +38,14 @@
 // docs/fragment-solver.md compares both against dt.
 //
 // Closed cracks. An interface that broke while its two particles stay in one fragment (held by
-// other paths) is a crack inside a rigid body: its faces cannot move apart or slide, but it still
-// carries compression (the particle-level solver makes it a frictional contact). Its force joins
-// the least-energy problem as a unilateral unknown, by a small active set each step: all cracks
-// start closed (carrying N and T like an interface); those that come out in tension open, and
-// the problem is solved again until none changes (at most once per crack, since a crack never
-// re-closes within the step). Every set is solved from one factorisation per fragment and crack
-// list, the cracks switched on by Woodbury (FragmentForceSolver extras). A closed crack whose |T|
-// exceeds mu |N| is kept closed: sliding would be a relative motion, which the rigid fragment
-// excludes as it excludes mechanisms (documented approximation).
+// other paths) is a crack inside a rigid body: a contact whose faces cannot move apart or slide.
+// As a sticking Coulomb contact (the particle-level solver makes it a frictional contact) its
+// force must lie in its cone, |T| <= mu (-N), zero when it opens; it joins the least-energy
+// problem with that constraint (CrackForces::coulomb, FragmentForceSolver::solve_coulomb_cracks:
+// unique, an exact active set on the cones' edge rays). CrackForces::opening keeps the rule
+// before 2026-12-18 (any T; all cracks closed, the tensile ones opened until none is, never
+// re-closed). Both solve every set from one factorisation per fragment and crack list, the
+// cracks switched on by Woodbury (FragmentForceSolver extras).
 //
 // Hinges and mechanisms (HingePolicy). The paper's interface carries no moment (docs/model.md):
 // it is a pin. A particle held by a single intact interface, or two parts of a grain held
