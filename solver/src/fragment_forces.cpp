@@ -976,38 +976,33 @@ FragmentForceSolver::solve_coulomb_cracks(std::span<const Wrench> required,
   const Prepared p = Solve::prepare(s, required);
   closed.assign(s.extras, 0);
   if (s.extras == 0) return Solve::result_from(s, p, {}, Solve::lambda_for(s, p, {}, nullptr));
-  Result none;
-  none.forces.assign(s.interfaces + s.extras, law::Force{});
-  if (p.w_norm == 0.0) return none;
+  if (p.w_norm == 0.0) return Solve::result_with(s, p, {}, {}); // no load: no force
   const auto columns = static_cast<Eigen::Index>(2 * s.extras);
   // The energy as a function of the scaled crack forces g (open cracks: 0; lambda the intact
   // interfaces' multipliers for the load w - U g): 1/2 g^T (I + G) g - g^T U^T x + constant,
   // x = K^-1 w. With a mechanism (deflated path) only the load's part off the null space N is
   // carried: N^T (w - U g) = n - V^T g must be as small as the cones let it be, and what is left,
   // N e with e = (N^T N)^-1 (n - V^T g), is taken off x (x - Y e, Y = K_J^-1 N).
-  Eigen::VectorXd e_left;
   Eigen::VectorXd z_start;
   Eigen::MatrixXd eq;
-  Result out;
+  std::size_t rounds = 0;
+  bool stalled = false;
   Eigen::VectorXd x = p.x;
   if (s.deflated_path) {
     // 1. What the cones can carry of the mechanism's load: min |L^-1 (n - V_r^T z)| over
     // z >= 0, with N^T N = L L^T (the orthogonal projection's metric).
     const Eigen::MatrixXd m = s.null_gram_factor.matrixL().solve(s.ray_v.transpose());
     const Eigen::VectorXd b = s.null_gram_factor.matrixL().solve(p.n_w);
-    std::size_t rounds = 0;
-    const bool done = nonnegative_least_squares(m, b, z_start, rounds);
-    out.crack_rounds += rounds;
-    out.crack_stalled = !done;
-    e_left = s.null_gram_factor.solve(p.n_w - s.ray_v.transpose() * z_start);
+    stalled = !nonnegative_least_squares(m, b, z_start, rounds);
+    const Eigen::VectorXd e_left = s.null_gram_factor.solve(p.n_w - s.ray_v.transpose() * z_start);
     x -= s.null_solved * e_left;
     eq = s.ray_v; // 2. then the least energy with V_r^T z held there
   }
   Eigen::VectorXd ux(columns);
   for (Eigen::Index c = 0; c < columns; ++c) ux[c] = s.extra_u.col(c).dot(x);
   const BoundedQp qp = bounded_qp(s.ray_h, s.rays.transpose() * ux, eq, s.extra_v_floor, z_start);
-  out.crack_rounds += qp.rounds;
-  out.crack_stalled = out.crack_stalled || qp.stalled;
+  rounds += qp.rounds;
+  stalled = stalled || qp.stalled;
   // Round-off left on a ray (1e-15 of the forces, from a least-squares solve) is no force: a
   // crack carries force only above 1e-12 of the largest ray coefficient.
   Eigen::VectorXd z = qp.z;
@@ -1028,8 +1023,8 @@ FragmentForceSolver::solve_coulomb_cracks(std::span<const Wrench> required,
     if (z[static_cast<Eigen::Index>(r)] > 0.0) closed[s.ray_crack[r]] = 1;
   }
   Result result = Solve::result_with(s, p, lambda, crack);
-  result.crack_rounds = out.crack_rounds;
-  result.crack_stalled = out.crack_stalled;
+  result.crack_rounds = rounds;
+  result.crack_stalled = stalled;
   return result;
 }
 
