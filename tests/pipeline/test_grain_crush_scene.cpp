@@ -85,6 +85,8 @@ TEST(GrainCrushScene, RefusesUnknownMethodAndComplianceWithTheFragmentMethod) {
   EXPECT_THROW(run_scene("grain_crush", {"solver.compliance=1e-9"}, "bad2"), ConfigError);
   EXPECT_THROW(run_scene("grain_crush", {"grains.count=2"}, "bad3"), ConfigError); // 1 outline
   EXPECT_THROW(run_scene("grain_crush", {"solver.misspelt=1"}, "bad4"), ConfigError);
+  EXPECT_THROW(run_scene("grain_crush", {"solver.crack_forces=\"cone\""}, "bad5"), ConfigError);
+  EXPECT_THROW(run_scene("grain_crush", {"solver.crack_forces=1"}, "bad6"), ConfigError);
 }
 
 TEST(GrainCrushScene, FragmentAndCompliantParticleMethodsBreakTheGrainAtTheSameTime) {
