@@ -1,5 +1,7 @@
 // The oedometer's deposit: outlines placed without overlap in the box (place_grains), meshed,
-// and dropped under gravity by the same solver, glue on, until every particle is at rest.
+// and dropped under gravity, glue on, until every particle is at rest. The caller picks the
+// world: the fragment world for an unbreakable deposit whatever the scene's method (its grains
+// are rigid bodies), the scene's own for a breakable one (oedometer_scene.cpp).
 //
 // The deposit only prepares a packing, so it has its own NLGS settings (deposit.tolerance,
 // deposit.max_iterations) and, unless deposit.breakable, unbreakable glue: grains dropped from

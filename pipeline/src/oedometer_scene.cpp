@@ -83,8 +83,17 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
     write_prepared_sample(sample_path, sample);
     sample_source = s.sample_file.string();
   } else {
+    // With unbreakable glue every grain is one rigid body for the whole deposit: the fragment
+    // world solves exactly that, so it deposits for both methods (the particle world's NLGS at
+    // the deposit's 200 sweeps leaves glued grains deforming, and the small scene's deposit
+    // never came to rest in 5 s at glue compliance 0 or 1e-11: docs/oedometer.md, "Stages of a
+    // run"). Both methods then load the same packing. A breakable deposit needs the method's own
+    // glue law.
     const detail::DepositOutcome deposited =
-        detail::deposit_sample<W>(s, config, stop, context.interactive, timing, context.out_dir);
+        s.deposit_breakable ? detail::deposit_sample<W>(s, config, stop, context.interactive,
+                                                        timing, context.out_dir)
+                            : detail::deposit_sample<solver::FragmentWorld>(
+                                  s, config, stop, context.interactive, timing, context.out_dir);
     if (deposited.stopped) {
       summary["completed"] = false;
       summary["stopped_in"] = "deposit";

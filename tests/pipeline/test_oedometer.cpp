@@ -314,6 +314,27 @@ TEST_F(OedometerRun, TheLoadingsSolverSettingsLeaveTheDepositAsItIs) {
   EXPECT_EQ(read_text(nncg / "sample.json"), read_text(*dir_ / "sample.json"));
 }
 
+// With unbreakable glue each grain is one rigid body through the deposit, which the fragment
+// world solves exactly, so the particle method deposits with it: both methods load the very same
+// packing, byte for byte (before, the particle world's NLGS at the deposit's 200 sweeps left
+// the glued grains deforming, and the 12-grain scene's deposit never came to rest in 5 s). A
+// breakable deposit needs the method's own glue law and stays the particle world's, whose
+// packing differs.
+TEST_F(OedometerRun, TheParticleMethodLoadsTheSampleTheFragmentMethodDeposits) {
+  const auto dir = fresh_dir("deposit_particle");
+  const nlohmann::json s =
+      run(with(kTiny, {"loading.duration=0.001", "solver.method=\"particle\""}), dir);
+  EXPECT_EQ(s["method"], "particle");
+  EXPECT_EQ(read_text(dir / "sample.json"), read_text(*dir_ / "sample.json"));
+  const auto breakable = fresh_dir("deposit_particle_breakable");
+  const auto fragment_breakable = fresh_dir("deposit_fragment_breakable");
+  run(with(kTiny,
+           {"loading.duration=0.001", "solver.method=\"particle\"", "deposit.breakable=true"}),
+      breakable);
+  run(with(kTiny, {"loading.duration=0.001", "deposit.breakable=true"}), fragment_breakable);
+  EXPECT_NE(read_text(breakable / "sample.json"), read_text(fragment_breakable / "sample.json"));
+}
+
 TEST_F(OedometerRun, NewtonBackoffSkipsStepsAndTheSummaryCountsThem) {
   const auto run_with = [&](const std::filesystem::path& dir, int backoff) {
     return run(with(kTiny, {"sample.load=\"" + (*dir_ / "sample.json").string() + "\"",
