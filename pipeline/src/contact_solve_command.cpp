@@ -41,6 +41,8 @@ struct ContactSolveOptions {
   int max_iterations = 0; // 0: 10000 sweeps (nlgs), 60 iterations (newton)
   double relaxation = 1.0;
   std::string order = "fixed";
+  int partitions = solver::NlgsOptions{}.partitions; // partitioned order only
+  int threads = solver::NlgsOptions{}.threads;       // partitioned order only
   std::string acceleration = "none";
   bool skip_open_rows = false;
   std::string start = "warm";
@@ -65,7 +67,9 @@ solver::RowOrder order_of(const std::string& name) {
   if (name == "fixed") return solver::RowOrder::fixed;
   if (name == "symmetric") return solver::RowOrder::symmetric;
   if (name == "shuffled") return solver::RowOrder::shuffled;
-  throw std::invalid_argument("--order: '" + name + "' is not fixed, symmetric or shuffled");
+  if (name == "partitioned") return solver::RowOrder::partitioned;
+  throw std::invalid_argument("--order: '" + name +
+                              "' is not fixed, symmetric, shuffled or partitioned");
 }
 
 // The problem to solve, from the file, as the options say.
@@ -116,6 +120,8 @@ nlohmann::json run_nlgs(RowProblem& p, const ContactSolveOptions& o) {
   solver::NlgsOptions nlgs;
   nlgs.relaxation = o.relaxation;
   nlgs.order = order_of(o.order);
+  nlgs.partitions = o.partitions;
+  nlgs.threads = o.threads;
   nlgs.skip_open_rows = o.skip_open_rows;
   nlgs.acceleration = acceleration_of(o.acceleration);
   // NNCG carries a search direction from sweep to sweep, which a new call would restart: its
@@ -175,6 +181,8 @@ nlohmann::json run_newton(RowProblem& p, const ContactSolveOptions& o) {
   newton.selection_flat_escape = !o.no_flat_escape;
   newton.fallback.relaxation = o.relaxation;
   newton.fallback.order = order_of(o.order);
+  newton.fallback.partitions = o.partitions;
+  newton.fallback.threads = o.threads;
   newton.record_history = true;
   solver::validate(newton);
   const double start = solver::contact_residual(p.rows, p.v).relative;
@@ -210,6 +218,13 @@ void run_contact_solve(const ContactSolveOptions& o) {
     throw std::invalid_argument("--relaxation must be in (0, 2)");
   order_of(o.order);
   acceleration_of(o.acceleration);
+  if (o.partitions < 1 || o.partitions > 256) {
+    throw std::invalid_argument("--partitions must be in [1, 256], got " +
+                                std::to_string(o.partitions));
+  }
+  if (o.threads < 1 || o.threads > 256) {
+    throw std::invalid_argument("--threads must be in [1, 256], got " + std::to_string(o.threads));
+  }
   RowProblem p = load(o);
   // The exporting solver's answer, judged by the same residual.
   const RowProblem exported = at_solution(p);
@@ -220,6 +235,8 @@ void run_contact_solve(const ContactSolveOptions& o) {
                   {"max_iterations", o.max_iterations},
                   {"relaxation", o.relaxation},
                   {"order", o.order},
+                  {"partitions", o.partitions},
+                  {"threads", o.threads},
                   {"acceleration", o.acceleration},
                   {"skip_open_rows", o.skip_open_rows},
                   {"start", o.start},
@@ -266,7 +283,14 @@ void add_contact_solve_command(CLI::App& app) {
                   "Sweep cap (nlgs, default 10000) or iteration cap (newton, default 60)");
   cmd->add_option("--relaxation", options->relaxation, "NLGS relaxation (also the fallback's)")
       ->capture_default_str();
-  cmd->add_option("--order", options->order, "NLGS row order: fixed, symmetric, shuffled")
+  cmd->add_option("--order", options->order,
+                  "NLGS row order: fixed, symmetric, shuffled, partitioned")
+      ->capture_default_str();
+  cmd->add_option("--partitions", options->partitions,
+                  "NLGS, partitioned order: body ranges swept side by side")
+      ->capture_default_str();
+  cmd->add_option("--threads", options->threads,
+                  "NLGS, partitioned order: OpenMP threads (the same bits for any count)")
       ->capture_default_str();
   cmd->add_option("--acceleration", options->acceleration, "NLGS acceleration: none or nncg")
       ->capture_default_str();

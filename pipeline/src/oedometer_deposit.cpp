@@ -79,6 +79,12 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
   options.world.nlgs.check_every = 1;
   options.world.nlgs.skip_open_rows = false;
   options.world.nlgs.acceleration = solver::Acceleration::none;
+  // The partitioned order is offered for its speed on two idle cores: like the settings above it
+  // does not reach the deposit.
+  if (options.world.nlgs.order == solver::RowOrder::partitioned) {
+    options.world.nlgs.order = solver::RowOrder::fixed;
+  }
+  options.world.nlgs.threads = 1;
   GlueMaterial glue{s.density, s.material, s.compliance};
   if (!s.deposit_breakable) glue.law.sigma0 = 1e30; // Pa: g_d < 0 for any force
   W world = make_world<W>(options);

@@ -98,8 +98,21 @@ void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs) {
               : norm == "maxm"     ? solver::ConvergenceNorm::maxm
               : norm == "residual" ? solver::ConvergenceNorm::residual
                                    : solver::ConvergenceNorm::both;
-  const std::string order = config.choice_or("solver.order", "fixed", {"fixed", "shuffled"});
-  nlgs.order = order == "fixed" ? solver::RowOrder::fixed : solver::RowOrder::shuffled;
+  const std::string order =
+      config.choice_or("solver.order", "fixed", {"fixed", "shuffled", "partitioned"});
+  nlgs.order = order == "fixed"      ? solver::RowOrder::fixed
+               : order == "shuffled" ? solver::RowOrder::shuffled
+                                     : solver::RowOrder::partitioned;
+  // Threads of the partitioned order (its bits do not depend on them). Measured on the collapsed
+  // paper sample's 12.7k-contact problems: 1.4x on two idle cores, 2x slower with the other
+  // core busy (docs/solver.md, "Two cores"), hence 1.
+  nlgs.threads =
+      static_cast<int>(config.integer_in_or("solver.nlgs_threads", defaults.threads, 1, 256));
+  if (nlgs.threads > 1 && nlgs.order != solver::RowOrder::partitioned) {
+    config.fail("solver.nlgs_threads", "runs only the partitioned order (solver.order = "
+                                       "\"partitioned\"), got solver.order = \"" +
+                                           order + "\"");
+  }
   nlgs.shuffle_seed = config.seed_or("solver.shuffle_seed", defaults.shuffle_seed);
   nlgs.relaxation = config.number_or("solver.relaxation", defaults.relaxation, "1");
   const std::string acceleration =
@@ -117,6 +130,13 @@ void read_nlgs(const SceneConfig& config, solver::NlgsOptions& nlgs) {
   }
   if (nlgs.acceleration == solver::Acceleration::nncg && nlgs.skip_open_rows) {
     config.fail("solver.skip_open_rows", "cannot be combined with solver.acceleration = \"nncg\"");
+  }
+  if (nlgs.order == solver::RowOrder::partitioned && nlgs.skip_open_rows) {
+    config.fail("solver.skip_open_rows", "is not implemented for solver.order = \"partitioned\"");
+  }
+  if (nlgs.order == solver::RowOrder::partitioned &&
+      nlgs.acceleration == solver::Acceleration::nncg) {
+    config.fail("solver.acceleration", "\"nncg\" needs solver.order \"fixed\" or \"shuffled\"");
   }
 }
 
@@ -232,7 +252,10 @@ nlohmann::json nlgs_keys(const solver::NlgsOptions& n) {
           {"solver.tolerance", n.tolerance},
           {"solver.check_every", n.check_every},
           {"solver.relaxation", n.relaxation},
-          {"solver.order", n.order == solver::RowOrder::fixed ? "fixed" : "shuffled"},
+          {"solver.order", n.order == solver::RowOrder::fixed      ? "fixed"
+                           : n.order == solver::RowOrder::shuffled ? "shuffled"
+                                                                   : "partitioned"},
+          {"solver.nlgs_threads", n.threads},
           {"solver.norm", n.norm == solver::ConvergenceNorm::quad       ? "quad"
                           : n.norm == solver::ConvergenceNorm::maxm     ? "maxm"
                           : n.norm == solver::ConvergenceNorm::residual ? "residual"

@@ -188,5 +188,38 @@ TEST(FclibRows, ContactSolveCommandReportsAndRefusesByName) {
   }
 }
 
+// The partitioned order (two body ranges swept side by side, then the rows joining them) from
+// the command line: the same residual, bit for bit, on one and two threads, another method than
+// the fixed order (a different residual after the same sweeps), and a bad thread count refused
+// by name.
+TEST(FclibRows, ContactSolvePartitionedOrderGivesTheSameBitsOnOneAndTwoThreads) {
+  const auto file = scratch("cli_partitioned.hdf5");
+  output::write_fclib_local(file, fclib_of(pile().last_local_problem()));
+  const auto log = scratch("cli_partitioned.log"), err = scratch("cli_partitioned.err");
+  const auto solve = [&](const std::string& order, const std::string& threads) {
+    const auto r = detail::run_process({FRACTURE_EXE, "contact-solve", file.string(), "--order",
+                                        order, "--threads", threads, "--tolerance", "1e-300",
+                                        "--max-iterations", "40", "--json"},
+                                       log, err);
+    EXPECT_TRUE(r.ok()) << r.describe() << ": " << slurp(err);
+    return nlohmann::json::parse(slurp(log));
+  };
+  const nlohmann::json one = solve("partitioned", "1");
+  const nlohmann::json two = solve("partitioned", "2");
+  const nlohmann::json fixed = solve("fixed", "1");
+  EXPECT_EQ(one["options"]["threads"], 1);
+  EXPECT_EQ(two["options"]["threads"], 2);
+  EXPECT_EQ(one["iterations"], 40);
+  EXPECT_EQ(one["residual"].get<double>(), two["residual"].get<double>());
+  EXPECT_EQ(one["iterations"], two["iterations"]);
+  EXPECT_NE(one["residual"].get<double>(), fixed["residual"].get<double>());
+  EXPECT_LT(one["residual"].get<double>(), one["start_residual"].get<double>());
+  const auto bad = detail::run_process(
+      {FRACTURE_EXE, "contact-solve", file.string(), "--order", "partitioned", "--threads", "0"},
+      log, err);
+  EXPECT_EQ(bad.exit_code, 1) << bad.describe();
+  EXPECT_NE(slurp(err).find("--threads"), std::string::npos) << slurp(err);
+}
+
 } // namespace
 } // namespace fracture::pipeline

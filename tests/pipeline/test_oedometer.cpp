@@ -335,6 +335,26 @@ TEST_F(OedometerRun, TheParticleMethodLoadsTheSampleTheFragmentMethodDeposits) {
   EXPECT_NE(read_text(breakable / "sample.json"), read_text(fragment_breakable / "sample.json"));
 }
 
+// The partitioned NLGS order on one and two threads: the same run, bit for bit (the two body
+// ranges share no body, so the threads never touch the same velocity), another Gauss–Seidel
+// method than the fixed order, and, offered for speed, kept out of the deposit.
+TEST_F(OedometerRun, ThePartitionedOrderGivesTheSameRunOnOneAndTwoThreads) {
+  std::vector<nlohmann::json> runs;
+  for (const char* threads : {"1", "2"}) {
+    const auto dir = fresh_dir(std::string("partitioned_") + threads);
+    runs.push_back(run(with(kTiny, {"loading.duration=0.05", "solver.order=\"partitioned\"",
+                                    std::string("solver.nlgs_threads=") + threads}),
+                       dir));
+    EXPECT_EQ(read_text(dir / "sample.json"), read_text(*dir_ / "sample.json"));
+  }
+  EXPECT_EQ(runs[0]["keys"]["solver.order"], "partitioned");
+  EXPECT_EQ(runs[1]["keys"]["solver.nlgs_threads"], 2);
+  EXPECT_EQ(runs[0]["final"]["state_hash"], runs[1]["final"]["state_hash"]);
+  const nlohmann::json fixed =
+      run(with(kTiny, {"loading.duration=0.05"}), fresh_dir("partitioned_fixed"));
+  EXPECT_NE(runs[0]["final"]["state_hash"], fixed["final"]["state_hash"]);
+}
+
 TEST_F(OedometerRun, NewtonBackoffSkipsStepsAndTheSummaryCountsThem) {
   const auto run_with = [&](const std::filesystem::path& dir, int backoff) {
     return run(with(kTiny, {"sample.load=\"" + (*dir_ / "sample.json").string() + "\"",
@@ -899,6 +919,22 @@ TEST(OedometerErrors, NncgWithRelaxationOrRowSkippingIsRefusedNamingTheKey) {
             std::string::npos);
   EXPECT_NE(error_of(with(kTiny, {"solver.acceleration=\"nncg\"", "solver.skip_open_rows=true"}))
                 .find("solver.skip_open_rows"),
+            std::string::npos);
+}
+
+// The partitioned order runs on threads; the other orders do not, and it takes neither row
+// skipping nor NNCG (solver::validate refuses them): each refused naming the key to change.
+TEST(OedometerErrors, PartitionedOrderCombinationsAreRefusedNamingTheKey) {
+  EXPECT_NE(error_of(with(kTiny, {"solver.nlgs_threads=2"})).find("solver.nlgs_threads"),
+            std::string::npos);
+  EXPECT_NE(error_of(with(kTiny, {"solver.order=\"partitioned\"", "solver.nlgs_threads=0"}))
+                .find("solver.nlgs_threads"),
+            std::string::npos);
+  EXPECT_NE(error_of(with(kTiny, {"solver.order=\"partitioned\"", "solver.skip_open_rows=true"}))
+                .find("solver.skip_open_rows"),
+            std::string::npos);
+  EXPECT_NE(error_of(with(kTiny, {"solver.order=\"partitioned\"", "solver.acceleration=\"nncg\""}))
+                .find("solver.acceleration"),
             std::string::npos);
 }
 

@@ -89,6 +89,7 @@ const std::map<std::string, nlohmann::json> kDefaults = {
     {"solver.norm", "quad"},
     {"solver.acceleration", "none"},
     {"solver.skip_open_rows", false},
+    {"solver.nlgs_threads", 1},
     {"solver.force_threads", std::thread::hardware_concurrency() >= 2 ? 2 : 1},
     {"solver.damage_update", "exact"},
     {"solver.fracture_policy", "defer"},
