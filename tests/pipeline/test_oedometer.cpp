@@ -927,8 +927,14 @@ TEST(OedometerErrors, NncgWithRelaxationOrRowSkippingIsRefusedNamingTheKey) {
 TEST(OedometerErrors, PartitionedOrderCombinationsAreRefusedNamingTheKey) {
   EXPECT_NE(error_of(with(kTiny, {"solver.nlgs_threads=2"})).find("solver.nlgs_threads"),
             std::string::npos);
-  EXPECT_NE(error_of(with(kTiny, {"solver.order=\"partitioned\"", "solver.nlgs_threads=0"}))
-                .find("solver.nlgs_threads"),
+  for (const char* threads : {"0", "257", "1e300", "1.5", "nan", "\"two\""}) {
+    EXPECT_NE(error_of(with(kTiny, {"solver.order=\"partitioned\"",
+                                    std::string("solver.nlgs_threads=") + threads}))
+                  .find("solver.nlgs_threads"),
+              std::string::npos)
+        << threads;
+  }
+  EXPECT_NE(error_of(with(kTiny, {"solver.order=\"diagonal\""})).find("solver.order"),
             std::string::npos);
   EXPECT_NE(error_of(with(kTiny, {"solver.order=\"partitioned\"", "solver.skip_open_rows=true"}))
                 .find("solver.skip_open_rows"),
