@@ -8,10 +8,16 @@ list), then draws docs/figures/oedometer_creep.png and writes docs/figures/oedom
 nu is drawn from fractures.csv (every fracture at its own time), the strain from series.csv.
 Usage: /usr/bin/python3 studies/oedometer_creep.py [--exe build/pipeline/fracture]
        [--scene pipeline/scenes/oedometer_creep.toml] [--runs runs/oedometer_creep]
-       [--fit-from 1] [--name oedometer_creep --label TEXT]
+       [--fit-from 1] [--failure-rate 0.01] [--name oedometer_creep --label TEXT]
 The small sample's hold: --scene pipeline/scenes/oedometer_creep_small.toml --runs
 runs/oedometer_creep_small --name oedometer_creep_small. --runs may name any completed oedometer
 run with a hold; --name sets the figure's file names and --label what the table says the run was.
+
+A hold can end in a delayed failure (the sample collapses under the constant load). A straight
+line in log t through a collapse describes neither the creep before it nor the rest after it, so
+the fits stop at the failure: the first series row of the hold (after the ramp and after
+--fit-from) whose strain rate, over the interval from the row before, exceeds --failure-rate
+(1/s; the creep of these samples is below 1e-6 per decade of t). The table and chart say where.
 """
 import argparse
 import csv
@@ -45,6 +51,18 @@ def completed(run):
         return bool(json.load(f).get("completed"))
 
 
+def delayed_failure(t, eps, after, failure_rate):
+    """(t_fail, fit_to): the first series row later than `after` (s) whose strain rate since the
+    row before exceeds failure_rate (1/s), and the time of the row before it, where the fits
+    stop; (None, last time) when the hold has no such row."""
+    rate = np.diff(eps) / np.maximum(np.diff(t), 1e-300)
+    late = (t[1:] > after) & (rate > failure_rate)
+    if not late.any():
+        return None, float(t[-1])
+    first = int(late.argmax())
+    return float(t[first + 1]), float(t[first])
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--exe", default=str(ROOT / "build" / "pipeline" / "fracture"))
@@ -52,6 +70,8 @@ def main():
     p.add_argument("--runs", default=str(ROOT / "runs" / "oedometer_creep"))
     p.add_argument("--figures", default=str(ROOT / "docs" / "figures"))
     p.add_argument("--fit-from", type=float, default=1.0, help="s: the fit's first time")
+    p.add_argument("--failure-rate", type=float, default=0.01,
+                   help="1/s: a strain rate above it in the hold is a delayed failure; the fits stop there")
     p.add_argument("--name", default="oedometer_creep", help="file names of the chart and table")
     p.add_argument("--label", default=None,
                    help="what the run was, for the table's first line")
@@ -71,10 +91,14 @@ def main():
     ramp_end = s["loading"]["ramp_end_time"]
     nu0 = float(series["broken_fraction"][0])
 
-    # Fits over the hold from fit_from to the end, on 200 log-spaced instants (each decade
+    t_fail, fit_to = delayed_failure(t, eps, max(ramp_end, a.fit_from), a.failure_rate)
+    if fit_to <= a.fit_from:
+        raise SystemExit(f"the hold fails at {t_fail:g} s, before --fit-from {a.fit_from:g} s: nothing to fit")
+
+    # Fits over the hold from fit_from to fit_to, on 200 log-spaced instants (each decade
     # weighs the same): the strain interpolated in series.csv, nu the staircase of fractures.csv.
     tf, nuf = fr.get("time", np.array([])), fr.get("broken_fraction", np.array([]))
-    grid = np.logspace(math.log10(a.fit_from), math.log10(t[-1]), 200)
+    grid = np.logspace(math.log10(a.fit_from), math.log10(fit_to), 200)
     eps_grid = np.interp(grid, t, eps)
     idx = np.searchsorted(tf, grid, side="right")
     nu_grid = np.where(idx > 0, nuf[np.maximum(idx - 1, 0)] if len(nuf) else nu0, nu0)
@@ -82,8 +106,8 @@ def main():
     slope_nu, icpt_nu = np.polyfit(np.log10(grid), nu_grid, 1)
     decades = {}
     for lo in range(int(math.floor(math.log10(a.fit_from))), int(math.ceil(math.log10(t[-1])))):
-        sel = (grid >= 10.0**lo) & (grid <= 10.0 ** (lo + 1))
-        if sel.sum() >= 2:
+        # Every decade of the hold, the failure's included (the fits stop before it).
+        if 10.0 ** (lo + 1) <= t[-1] * (1 + 1e-9):
             decades[f"{10.0**lo:g}-{10.0**(lo + 1):g} s"] = (
                 float(np.interp(10.0 ** (lo + 1), t, eps) - np.interp(10.0**lo, t, eps)),
                 int(((tf >= 10.0**lo) & (tf < 10.0 ** (lo + 1))).sum()))
@@ -91,10 +115,15 @@ def main():
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     hold = t > 0
     ax[0].plot(t[hold], eps[hold], "k-", lw=1, label="strain (series.csv)")
-    xs = np.logspace(math.log10(a.fit_from), math.log10(t[-1]), 50)
+    xs = np.logspace(math.log10(a.fit_from), math.log10(fit_to), 50)
+    span = f"{a.fit_from:g} to {fit_to:.3g} s"
     ax[0].plot(xs, icpt_eps + slope_eps * np.log10(xs), "r--",
-               label=f"fit from {a.fit_from:g} s: {slope_eps:.3g} per decade")
+               label=f"fit {span}: {slope_eps:.3g} per decade")
     ax[0].axvline(ramp_end, color="0.6", lw=0.8, ls=":", label="end of ramp")
+    if t_fail is not None:
+        for axis in ax:
+            axis.axvline(t_fail, color="m", lw=0.8, ls="-.",
+                         label=f"delayed failure, {t_fail:.3g} s" if axis is ax[0] else None)
     ax[0].set_xscale("log")
     ax[0].set_xlabel("t (s)  (eta = 1 s: t / eta)")
     ax[0].set_ylabel("strain")
@@ -106,9 +135,8 @@ def main():
     ts = np.concatenate([[t_first], tf, [t[-1]]])
     ns = np.concatenate([[nu0], nuf, [nuf[-1] if len(nuf) else nu0]])
     ax[1].step(ts, ns, "b-", where="post", lw=1, label="nu (fractures.csv)")
-    if True:
-        ax[1].plot(xs, icpt_nu + slope_nu * np.log10(xs), "r--",
-                   label=f"fit from {a.fit_from:g} s: {slope_nu:.3g} per decade")
+    ax[1].plot(xs, icpt_nu + slope_nu * np.log10(xs), "r--",
+               label=f"fit {span}: {slope_nu:.3g} per decade")
     ax[1].axvline(ramp_end, color="0.6", lw=0.8, ls=":")
     ax[1].set_xscale("log")
     ax[1].set_xlabel("t (s)")
@@ -127,8 +155,11 @@ def main():
         f"{s['loading']['hold_stress'] / 1e3:g} kPa, {s['particles']} particles; written by "
         "studies/oedometer_creep.py.", "",
         "| quantity | value |", "|---|---|",
-        f"| d strain / d log10 t (fit from {a.fit_from:g} s) | {slope_eps:.4g} |",
-        f"| d nu / d log10 t (fit from {a.fit_from:g} s) | {slope_nu:.4g} |",
+        f"| delayed failure (strain rate above {a.failure_rate:g} /s) | "
+        + (f"at {t_fail:.4g} s: strain {np.interp(t_fail, t, eps):.4g}" if t_fail is not None else "none")
+        + " |",
+        f"| d strain / d log10 t (fit {span}) | {slope_eps:.4g} |",
+        f"| d nu / d log10 t (fit {span}) | {slope_nu:.4g} |",
     ] + [f"| decade {k}: strain change, fractures | {v[0]:.3g}, {v[1]} |" for k, v in decades.items()] + [
         f"| strain at the end of the ramp / at the end | {np.interp(ramp_end, t, eps):.6g} / {eps[-1]:.6g} |",
         f"| nu at the start / at the end | {nu0:.5f} / {s['final']['broken_fraction']:.5f} |",

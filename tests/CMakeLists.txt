@@ -33,3 +33,8 @@ add_subdirectory(pipeline)
 add_test(NAME workflow.run_fracture
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/workflow/test_run_fracture.py)
 set_tests_properties(workflow.run_fracture PROPERTIES LABELS workflow)
+
+# The creep study's delayed-failure detection and fit window, on synthetic runs.
+add_test(NAME studies.oedometer_creep
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/studies/test_oedometer_creep.py)
+set_tests_properties(studies.oedometer_creep PROPERTIES LABELS studies)
