@@ -1,11 +1,31 @@
 #include "glued_particles.hpp"
 
+#include <cstdio>
+#include <string>
+
+#include "scene_keys.hpp"
+
 namespace fracture::pipeline::detail {
 
 std::size_t GluedBodies::intact() const {
   std::size_t n = 0;
   for (std::int64_t k : interface_index) n += k >= 0 ? 1 : 0;
   return n;
+}
+
+void check_glue_damping(const solver::WorldOptions& options, double compliance,
+                        const GluedBodies& glued) {
+  if (options.theta >= kCompliantGlueMinTheta || glued.max_glue_omega_h <= 1.0) return;
+  char text[480];
+  std::snprintf(text, sizeof text,
+                "key 'solver.theta': %.6g with compliant glue (solver.compliance = %.6g m^3/N) "
+                "whose stiffest interface vibrates at omega h = %.3g against solver.dt: theta = "
+                "1/2 does not damp that vibration, and on a glued cluster it grows until the run "
+                "breaks (docs/solver.md, \"Theta with compliant glue\"); give solver.theta >= %.2g "
+                "(without the key, compliant glue runs at %.2g) or a compliance with omega h <= 1",
+                options.theta, compliance, glued.max_glue_omega_h, kCompliantGlueMinTheta,
+                kCompliantGlueTheta);
+  throw ConfigError(text);
 }
 
 PreparedSample sample_of(const mesher::Assembly& assembly) {

@@ -76,7 +76,7 @@ CrushScene read_scene(const SceneConfig& config) {
   detail::read_time_stepping(config, s.options.world);
   detail::read_nlgs(config, s.options.world.nlgs);
   detail::read_solver_policies(config, s.options);
-  s.compliance = detail::read_compliance(config, s.method);
+  s.compliance = detail::read_compliance(config, s.method, s.options.world);
   s.output_interval = detail::read_interval(config, "output.interval", s.options.world.dt);
   detail::check_solver_setup(config, s.material, s.options, s.loading.duration, "loading.duration");
   return s;
@@ -133,6 +133,7 @@ Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::C
                                   solver::BodyDef{}.density));
   const detail::GluedBodies glued = detail::add_glued_particles(
       world, detail::sample_of(col.assembly), {scene.density, scene.material, scene.compliance});
+  detail::check_glue_damping(world.options(), scene.compliance, glued);
   const double platen_bottom = col.height + scene.platen_gap;
   const std::uint32_t platen_body = world.add_body(detail::box_body(
       -half, platen_bottom, half, platen_bottom + 0.02, solver::BodyKind::dynamic, scene.density));

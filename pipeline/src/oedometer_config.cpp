@@ -55,7 +55,8 @@ OedometerScene read_oedometer_scene(const SceneConfig& config) {
   s.options.world.overlap_slop =
       config.non_negative_or("solver.overlap_slop", s.options.world.overlap_slop, "m");
   read_solver_policies(config, s.options);
-  s.compliance = read_compliance(config, s.method);
+  s.rigid_deposit_theta = s.options.world.theta;
+  s.compliance = read_compliance(config, s.method, s.options.world);
 
   // --- output --------------------------------------------------------------------------------
   const double duration = s.loading.duration;

@@ -39,6 +39,10 @@ struct OedometerScene {
   law::Material material;
   double density = kDefaultDensity; ///< kg/m^3
   double compliance = 0.0;          ///< m^3/N, particle method only
+  /// theta of an unbreakable deposit: the scene's solver.theta, or the default 0.5 when the key
+  /// is absent (the compliant-glue default of options.world.theta is the loading's: with
+  /// unbreakable glue the deposit's grains are rigid, so every method deposits the same sample).
+  double rigid_deposit_theta = 0.5;
   RampHold loading;
   // deposit
   double rest_speed = 1e-3;         ///< m/s

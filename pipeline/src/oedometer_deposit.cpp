@@ -86,10 +86,15 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
   }
   options.world.nlgs.threads = 1;
   GlueMaterial glue{s.density, s.material, s.compliance};
-  if (!s.deposit_breakable) glue.law.sigma0 = 1e30; // Pa: g_d < 0 for any force
+  if (!s.deposit_breakable) {
+    glue.law.sigma0 = 1e30; // Pa: g_d < 0 for any force
+    glue.compliance = 0.0;  // rigid grains (the fragment world's)
+    options.world.theta = s.rigid_deposit_theta;
+  }
   W world = make_world<W>(options);
   add_box(world, raw.box_width, placed.top * 1.5 + s.wall_thickness, s.wall_thickness);
   const GluedBodies glued = add_glued_particles(world, raw, glue);
+  check_glue_damping(options.world, glue.compliance, glued);
   const std::size_t n = raw.particles.size();
   const double dt = s.options.world.dt;
   const auto rest_steps = static_cast<std::int64_t>(std::ceil(s.rest_duration / dt - 1e-9));

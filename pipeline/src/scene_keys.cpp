@@ -209,12 +209,14 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
       "solver.newton_backoff_steps", options.world.newton_backoff_steps, 0, 1000000));
 }
 
-double read_compliance(const SceneConfig& config, SolverMethod method) {
+double read_compliance(const SceneConfig& config, SolverMethod method,
+                       solver::WorldOptions& world) {
   const double compliance = config.non_negative_or("solver.compliance", 0.0, "m^3/N");
   if (compliance > 0.0 && method == SolverMethod::fragment) {
     config.fail("solver.compliance", "the fragment method has rigid interfaces by construction; "
                                      "glue compliance is a particle-method option");
   }
+  if (compliance > 0.0 && !config.has("solver.theta")) world.theta = kCompliantGlueTheta;
   return compliance;
 }
 

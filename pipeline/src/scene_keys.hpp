@@ -49,8 +49,8 @@ law::Material read_material(const SceneConfig& config);
 // Coulomb, grain-grain and grain-wall) into `world`; returns material.density (kg/m^3).
 double read_bodies(const SceneConfig& config, solver::WorldOptions& world);
 
-// Time stepping: solver.dt (s, > 0), solver.theta (1, Moreau-Jean, 0.5), solver.gravity (m/s^2,
-// downwards, >= 0, 9.81).
+// Time stepping: solver.dt (s, > 0), solver.theta (1, Moreau-Jean, 0.5; 0.55 with compliant
+// glue: read_compliance), solver.gravity (m/s^2, downwards, >= 0, 9.81).
 void read_time_stepping(const SceneConfig& config, solver::WorldOptions& world);
 
 // NLGS: solver.max_iterations (500), solver.tolerance (1e-4, on solver.norm), solver.check_every
@@ -68,9 +68,18 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
 /// The default of solver.force_threads: 2, or 1 on a machine with one hardware thread.
 int default_force_threads();
 
+// Theta with compliant glue. theta = 1/2 has no numerical damping, and glue that is stiff
+// against the step (omega h > 1, GluedBodies::max_glue_omega_h) then lets a glued cluster's
+// vibration grow until the run breaks: measured on a 3 x 3 cluster (c = 1e-10 m^3/N, omega h ~ 10)
+// and on oedometer_small.toml (c = 1e-11: a particle thrown out at 0.39 s); 0.51 already
+// damps it there, 0.55 is the default (docs/solver.md, "Theta with compliant glue").
+inline constexpr double kCompliantGlueTheta = 0.55;
+inline constexpr double kCompliantGlueMinTheta = 0.51;
+
 // solver.compliance (m^3/N, >= 0, default 0): glue compliance, a particle-method option (the
-// fragment method's interfaces are rigid by construction; asked of it, it fails).
-double read_compliance(const SceneConfig& config, SolverMethod method);
+// fragment method's interfaces are rigid by construction; asked of it, it fails). With compliant
+// glue and no solver.theta in the scene, world.theta becomes kCompliantGlueTheta.
+double read_compliance(const SceneConfig& config, SolverMethod method, solver::WorldOptions& world);
 
 // An output interval in s (>= 0; 0 keeps the kind's meaning, e.g. every step). Longer than the
 // longest possible run (1e8 steps of `dt`, check_solver_setup) it is a mistake, and its step

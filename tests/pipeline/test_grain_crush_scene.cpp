@@ -89,6 +89,30 @@ TEST(GrainCrushScene, RefusesUnknownMethodAndComplianceWithTheFragmentMethod) {
   EXPECT_THROW(run_scene("grain_crush", {"solver.crack_forces=1"}, "bad6"), ConfigError);
 }
 
+// Compliant glue runs at theta = 0.55 unless solver.theta is given; theta = 1/2 is refused where
+// the glue is stiff against the step (its vibration grows there: Interface.ThetaHalfLets...) and
+// kept where it is soft, naming the key and the omega h found.
+TEST(GrainCrushScene, CompliantGlueDefaultsToADampedThetaAndRefusesOneHalfOnStiffGlue) {
+  const std::vector<std::string> brief = {"solver.method=particle", "loading.duration=0.005"};
+  std::vector<std::string> stiff = brief;
+  stiff.push_back("solver.compliance=1e-11"); // m^3/N: omega h ~ 30 on the 11 mm particles
+  EXPECT_EQ(run_scene("grain_crush", stiff, "theta_default")["keys"]["solver.theta"], 0.55);
+  stiff.push_back("solver.theta=0.5");
+  try {
+    run_scene("grain_crush", stiff, "theta_half");
+    ADD_FAILURE() << "theta = 1/2 with stiff compliant glue was accepted";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("key 'solver.theta'"), std::string::npos) << what;
+    EXPECT_NE(what.find("omega h = "), std::string::npos) << what;
+  }
+  std::vector<std::string> soft = brief;
+  soft.insert(soft.end(), {"solver.compliance=1e-6", "solver.theta=0.5"}); // omega h ~ 0.1
+  EXPECT_EQ(run_scene("grain_crush", soft, "theta_soft")["keys"]["solver.theta"], 0.5);
+  // Rigid glue keeps the scene's theta (0.5).
+  EXPECT_EQ(run_scene("grain_crush", brief, "theta_rigid")["keys"]["solver.theta"], 0.5);
+}
+
 TEST(GrainCrushScene, FragmentAndCompliantParticleMethodsBreakTheGrainAtTheSameTime) {
   const nlohmann::json f = run_scene("grain_crush", {}, "grain_f");
   const nlohmann::json p = run_scene("grain_crush", kCompliantParticle, "grain_p");
@@ -108,12 +132,12 @@ TEST(GrainCrushScene, FragmentAndCompliantParticleMethodsBreakTheSameFractionOfA
   EXPECT_EQ(f["grains"], 3);
   // At 0.1 s both columns are in the middle of a cascade (the fragment method's fraction goes
   // 0.12 -> 0.20 -> 0.41 at 0.08, 0.09, 0.1 s), so their broken fractions are a snapshot:
-  // measured 0.41 (fragment, Coulomb cracks) against 0.22 (particle; 0.216 and 0.226 with half
-  // and a quarter of the compliance); the cracks' opening rule gave 0.15 and, by 0.13 s, 0.33
-  // against 0.26. Before the Coulomb rule (2026-12-18) this asserted |nf - np| < 0.1, a
-  // coincidence of the snapshot. What holds: both break a part of the column but not all of it,
-  // and the column's strain agrees within 10 % (0.0215 against 0.0207; the opening rule's was
-  // 0.0121, 42 % below).
+  // measured 0.41 (fragment, Coulomb cracks) against 0.20 (particle at theta = 0.55, the
+  // compliant-glue default; 0.22 at theta = 1/2, where stiff glue vibrates); the cracks' opening
+  // rule gave 0.15 and, by 0.13 s, 0.33 against 0.26. Before the Coulomb rule (2026-12-18) this
+  // asserted |nf - np| < 0.1, a coincidence of the snapshot. What holds: both break a part of the
+  // column but not all of it, and the column's strain agrees within 10 % (0.0215 against 0.0211;
+  // the opening rule's was 0.0121, 42 % below).
   const double nf = f["final"]["broken_fraction"], np = p["final"]["broken_fraction"];
   EXPECT_GT(nf, 0.05);
   EXPECT_GT(np, 0.05);

@@ -326,6 +326,14 @@ TEST_F(OedometerRun, TheParticleMethodLoadsTheSampleTheFragmentMethodDeposits) {
       run(with(kTiny, {"loading.duration=0.001", "solver.method=\"particle\""}), dir);
   EXPECT_EQ(s["method"], "particle");
   EXPECT_EQ(read_text(dir / "sample.json"), read_text(*dir_ / "sample.json"));
+  // Compliant glue loads at theta = 0.55 (docs/solver.md, "Theta with compliant glue"); the
+  // rigid deposit keeps the scene's theta, so the sample is the same again.
+  const auto compliant = fresh_dir("deposit_particle_compliant");
+  const nlohmann::json c = run(with(kTiny, {"loading.duration=0.001", "solver.method=\"particle\"",
+                                            "solver.compliance=1e-11"}),
+                               compliant);
+  EXPECT_EQ(c["keys"]["solver.theta"], 0.55);
+  EXPECT_EQ(read_text(compliant / "sample.json"), read_text(*dir_ / "sample.json"));
   const auto breakable = fresh_dir("deposit_particle_breakable");
   const auto fragment_breakable = fresh_dir("deposit_fragment_breakable");
   run(with(kTiny,

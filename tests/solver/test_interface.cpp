@@ -83,6 +83,68 @@ TEST(Interface, CompliantInterfaceSettlesAtTheElasticOpening) {
   EXPECT_NEAR(w.position(hanging).x, 0.5 * kSide, 1e-12);
 }
 
+// Where theta = 1/2 breaks down: glue that is stiff against the step. A 3 x 3 cluster of 5.5 mm
+// particles glued with c = 1e-10 m^3/N (omega h ~ 10 at dt = 5e-4 s), resting on a floor and
+// pressed from above. The linear spring alone is damped by the scheme for any theta >= 1/2 (the
+// force acts at the end-of-step position), but with the contacts and the turning particles a
+// mode grows at theta = 1/2: the kinetic energy rises by decades from a near rest, and a tighter
+// NLGS does not change that (1e-13 measured the same growth). theta = 0.55 brings the cluster to
+// rest. The scenes therefore default to 0.55 with compliant glue and refuse theta below 0.51
+// when omega h > 1 (pipeline: check_glue_damping).
+double glued_cluster_kinetic_energy(double theta, int steps, double* at_200) {
+  WorldOptions o;
+  o.theta = theta;
+  o.nlgs.max_iterations = 3000;
+  o.nlgs.tolerance = 1e-7;
+  World w(o);
+  w.add_body(fixed_box(-0.05, -0.01, 0.05, 0));
+  const int n = 3;
+  const double s = 0.0055;
+  law::Material m;
+  m.sigma0 = 1e12; // never breaks
+  std::vector<std::uint32_t> id(n * n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      id[i * n + j] =
+          w.add_body(dynamic_polygon(rectangle(i * s, j * s, (i + 1) * s, (j + 1) * s)));
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (i + 1 < n) {
+        InterfaceDef x =
+            glue(id[i * n + j], id[(i + 1) * n + j], {(i + 1) * s, (j + 0.5) * s}, {1, 0}, s, m);
+        x.compliance = 1e-10; // m^3/N
+        w.add_interface(x);
+      }
+      if (j + 1 < n) {
+        InterfaceDef y =
+            glue(id[i * n + j], id[i * n + j + 1], {(i + 0.5) * s, (j + 1) * s}, {0, 1}, s, m);
+        y.compliance = 1e-10;
+        w.add_interface(y);
+      }
+    }
+  }
+  for (int i = 0; i < n; ++i) w.set_applied_force(id[i * n + n - 1], {0, -3000.0}, 0); // N
+  for (int k = 0; k < steps; ++k) {
+    w.step();
+    if (k == 199) *at_200 = w.kinetic_energy();
+  }
+  return w.kinetic_energy();
+}
+
+TEST(Interface, ThetaHalfLetsStiffGlueVibrateAndThetaAboveItDampsIt) {
+  double half_200 = 0.0, damped_200 = 0.0;
+  const double half = glued_cluster_kinetic_energy(0.5, 1000, &half_200);
+  const double damped = glued_cluster_kinetic_energy(0.55, 1000, &damped_200);
+  // J per metre of thickness. The press alone puts ~2e-2 J in on the first step.
+  EXPECT_GT(half, 1e-6) << "theta = 1/2: the cluster should still be vibrating";
+  EXPECT_GT(half, 100.0 * half_200) << "theta = 1/2: the vibration should grow, " << half_200
+                                    << " J at step 200, " << half << " J at step 1000";
+  EXPECT_LT(damped, 1e-9) << "theta = 0.55: the cluster should be at rest";
+  EXPECT_LT(damped, 1e-4 * half);
+}
+
 TEST(Interface, RefusesBadDefinitions) {
   World w(WorldOptions{});
   const auto a = w.add_body(fixed_box(0, 0, kSide, kSide));
