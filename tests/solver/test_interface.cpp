@@ -83,6 +83,45 @@ TEST(Interface, CompliantInterfaceSettlesAtTheElasticOpening) {
   EXPECT_NEAR(w.position(hanging).x, 0.5 * kSide, 1e-12);
 }
 
+// One step of a particle hanging on a compliant interface, no gravity, set moving along the
+// normal at v0 from the unstretched position: the compliant row puts the spring force at the
+// end-of-step opening, so the step is the map delta+ = h v0 / (1 + theta a^2), v+ = v0 - h omega^2
+// delta+ (a = omega h, omega^2 = S / (c m)), whose determinant 1 / (1 + theta a^2) < 1: the spring
+// alone is damped at every theta >= 1/2, soft or stiff.
+TEST(Interface, CompliantInterfaceStepIsTheImplicitSpringMap) {
+  for (const double theta : {0.5, 0.75, 1.0}) {
+    for (const double compliance : {2e-7, 1e-10}) { // m^3/N: a ~ 0.3 and ~ 14 at dt = 5e-4 s
+      WorldOptions o;
+      o.theta = theta;
+      o.gravity = {0.0, 0.0};
+      o.nlgs.tolerance = 1e-14;
+      o.nlgs.max_iterations = 100;
+      World w(o);
+      const auto top = w.add_body(fixed_box(0, 0, kSide, kSide));
+      BodyDef body = dynamic_polygon(rectangle(0, -kSide, kSide, 0));
+      const double v0 = -0.01; // m/s, downwards: opening
+      body.velocity = {0.0, v0};
+      const auto hanging = w.add_body(body);
+      law::Material strong;
+      strong.sigma0 = 1e12;
+      InterfaceDef d = glue(top, hanging, {0.5 * kSide, 0}, {0, -1}, kSide, strong);
+      d.compliance = compliance;
+      w.add_interface(d);
+      const double h = o.dt;
+      const double omega2 = kSide * o.thickness / (compliance * w.mass(hanging));
+      const double a2 = omega2 * h * h;
+      const double y0 = w.position(hanging).y;
+      w.step();
+      const double opening = h * v0 / (1.0 + theta * a2); // signed like v0 (downwards)
+      EXPECT_NEAR((w.position(hanging).y - y0) / opening, 1.0, 1e-9)
+          << "theta " << theta << ", a " << std::sqrt(a2);
+      EXPECT_NEAR(w.velocity(hanging).y / (v0 - h * omega2 * opening), 1.0, 1e-9)
+          << "theta " << theta << ", a " << std::sqrt(a2);
+      EXPECT_NEAR(w.angular_velocity(hanging), 0.0, 1e-12);
+    }
+  }
+}
+
 // Where theta = 1/2 breaks down: glue that is stiff against the step. A 3 x 3 cluster of 5.5 mm
 // particles glued with c = 1e-10 m^3/N (omega h ~ 10 at dt = 5e-4 s), resting on a floor and
 // pressed from above. The linear spring alone is damped by the scheme for any theta >= 1/2 (the
