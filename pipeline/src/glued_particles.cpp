@@ -1,7 +1,11 @@
 #include "glued_particles.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
-#include <string>
+#include <vector>
+
+#include "fracture/solver/body.hpp"
 
 #include "scene_keys.hpp"
 
@@ -13,18 +17,34 @@ std::size_t GluedBodies::intact() const {
   return n;
 }
 
-void check_glue_damping(const solver::WorldOptions& options, double compliance,
-                        const GluedBodies& glued) {
-  if (options.theta >= kCompliantGlueMinTheta || glued.max_glue_omega_h <= 1.0) return;
+double max_glue_omega_h(const PreparedSample& sample, double density, double thickness,
+                        double compliance, double dt) {
+  if (!(compliance > 0.0)) return 0.0;
+  std::vector<double> mass;
+  mass.reserve(sample.particles.size());
+  for (const PreparedSample::Particle& p : sample.particles) {
+    mass.push_back(density * solver::polygon_mass_properties(p.vertices).area * thickness);
+  }
+  double worst = 0.0;
+  for (const PreparedSample::Interface& f : sample.interfaces) {
+    if (f.broken) continue;
+    const double stiffness = f.length * thickness / compliance; // N/m
+    const double omega = std::sqrt(stiffness * (1.0 / mass[f.a] + 1.0 / mass[f.b]));
+    worst = std::max(worst, omega * dt);
+  }
+  return worst;
+}
+
+void check_glue_damping(const solver::WorldOptions& options, double compliance, double omega_h) {
+  if (options.theta >= kCompliantGlueMinTheta || omega_h <= 1.0) return;
   char text[480];
   std::snprintf(text, sizeof text,
                 "key 'solver.theta': %.6g with compliant glue (solver.compliance = %.6g m^3/N) "
                 "whose stiffest interface vibrates at omega h = %.3g against solver.dt: theta = "
-                "1/2 does not damp that vibration, and on a glued cluster it grows until the run "
-                "breaks (docs/solver.md, \"Theta with compliant glue\"); give solver.theta >= %.2g "
+                "1/2 does not damp that vibration, and under load it grows until the run breaks "
+                "(docs/solver.md, \"Theta with compliant glue\"); give solver.theta >= %.2g "
                 "(without the key, compliant glue runs at %.2g) or a compliance with omega h <= 1",
-                options.theta, compliance, glued.max_glue_omega_h, kCompliantGlueMinTheta,
-                kCompliantGlueTheta);
+                options.theta, compliance, omega_h, kCompliantGlueMinTheta, kCompliantGlueTheta);
   throw ConfigError(text);
 }
 

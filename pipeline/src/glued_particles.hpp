@@ -11,9 +11,7 @@
 // Internal to pipeline/src.
 #pragma once
 
-#include <algorithm>
 #include <array>
-#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -44,20 +42,20 @@ struct GluedBodies {
   std::vector<std::int64_t> interface_index;
   /// Per sample interface: the shared edge's end points in the frame of body a.
   std::vector<std::array<solver::Vec2, 2>> edge_local;
-  /// With compliant glue: the largest omega h over the glued interfaces, omega^2 = (S / c)
-  /// (1/m_a + 1/m_b) the axial vibration of the pair on its glue (S = length x thickness, h =
-  /// solver.dt); 0 with rigid glue. Above 1 the glue is stiff against the step and theta = 1/2
-  /// does not damp its vibration (check_glue_damping).
-  double max_glue_omega_h = 0.0;
   std::size_t intact() const;
 };
 
-// Refuses (ConfigError naming solver.theta) a theta below kCompliantGlueMinTheta when `glued`
-// has compliant glue that is stiff against the step (max_glue_omega_h > 1): theta = 1/2 lets a
-// glued cluster's vibration grow until the run breaks (docs/solver.md, "Theta with compliant
-// glue"). Soft glue (omega h <= 1) keeps theta = 1/2, the second-order choice.
-void check_glue_damping(const solver::WorldOptions& options, double compliance,
-                        const GluedBodies& glued);
+// How stiff compliant glue is against the step: the largest omega h over the sample's intact
+// interfaces, omega^2 = (S / c) (1/m_a + 1/m_b) the axial vibration of the pair on its glue
+// (S = length x thickness, m = density x area x thickness, h = dt); 0 with rigid glue (c = 0).
+double max_glue_omega_h(const PreparedSample& sample, double density, double thickness,
+                        double compliance, double dt);
+
+// Refuses (ConfigError naming solver.theta) a theta below kCompliantGlueMinTheta with glue stiff
+// against the step (omega_h > 1, max_glue_omega_h): theta = 1/2 lets a loaded glued cluster's
+// vibration grow until the run breaks (docs/solver.md, "Theta with compliant glue"). Soft glue
+// (omega h <= 1) keeps theta = 1/2, the second-order choice. Called before a run steps or writes.
+void check_glue_damping(const solver::WorldOptions& options, double compliance, double omega_h);
 
 // A mesh as an undeposited sample: particles, interfaces (undamaged), grains; the box fields
 // (width, thickness, heights) are left for the caller.
@@ -95,12 +93,6 @@ GluedBodies add_glued_particles(W& world, const PreparedSample& sample, const Gl
     d.damage = f.damage;
     d.compliance = m.compliance;
     out.interface_index[k] = static_cast<std::int64_t>(world.add_interface(d));
-    if (m.compliance > 0.0) {
-      const double stiffness = d.length * world.options().thickness / m.compliance; // N/m
-      const double omega =
-          std::sqrt(stiffness * (1.0 / world.mass(d.body_a) + 1.0 / world.mass(d.body_b)));
-      out.max_glue_omega_h = std::max(out.max_glue_omega_h, omega * world.options().dt);
-    }
   }
   return out;
 }

@@ -131,9 +131,12 @@ Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::C
   const double half = col.max_width;
   world.add_body(detail::box_body(-2.0 * half, -0.02, 2.0 * half, 0.0, solver::BodyKind::fixed,
                                   solver::BodyDef{}.density));
-  const detail::GluedBodies glued = detail::add_glued_particles(
-      world, detail::sample_of(col.assembly), {scene.density, scene.material, scene.compliance});
-  detail::check_glue_damping(world.options(), scene.compliance, glued);
+  const PreparedSample sample = detail::sample_of(col.assembly);
+  detail::check_glue_damping(
+      w, scene.compliance,
+      detail::max_glue_omega_h(sample, scene.density, e, scene.compliance, w.dt));
+  const detail::GluedBodies glued =
+      detail::add_glued_particles(world, sample, {scene.density, scene.material, scene.compliance});
   const double platen_bottom = col.height + scene.platen_gap;
   const std::uint32_t platen_body = world.add_body(detail::box_body(
       -half, platen_bottom, half, platen_bottom + 0.02, solver::BodyKind::dynamic, scene.density));

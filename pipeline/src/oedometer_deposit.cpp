@@ -63,6 +63,10 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
   raw.box_width = s.placement.box_width;
   raw.thickness = s.options.world.thickness;
   timing["mesh_s"] = seconds_since(t0);
+  // The loading's glue, checked before an hour of deposit (a breakable deposit runs with it).
+  check_glue_damping(
+      s.options.world, s.compliance,
+      max_glue_omega_h(raw, s.density, raw.thickness, s.compliance, s.options.world.dt));
 
   const auto t1 = Clock::now();
   solver::FragmentWorldOptions options = s.options;
@@ -94,7 +98,6 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
   W world = make_world<W>(options);
   add_box(world, raw.box_width, placed.top * 1.5 + s.wall_thickness, s.wall_thickness);
   const GluedBodies glued = add_glued_particles(world, raw, glue);
-  check_glue_damping(options.world, glue.compliance, glued);
   const std::size_t n = raw.particles.size();
   const double dt = s.options.world.dt;
   const auto rest_steps = static_cast<std::int64_t>(std::ceil(s.rest_duration / dt - 1e-9));

@@ -79,7 +79,6 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
   const double wall_top = platen_bottom + s_.platen_thickness + 0.5 * H + s_.wall_thickness;
   add_box(world_, width, wall_top, s_.wall_thickness);
   glued_ = add_glued_particles(world_, sample_, {s_.density, s_.material, s_.compliance});
-  check_glue_damping(world_.options(), s_.compliance, glued_);
   platen_ = world_.add_body(
       box_body(s_.platen_clearance, platen_bottom, width - s_.platen_clearance,
                platen_bottom + s_.platen_thickness, solver::BodyKind::dynamic, s_.platen_density));

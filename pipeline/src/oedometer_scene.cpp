@@ -13,6 +13,7 @@
 #include "fracture/pipeline/run_control.hpp"
 #include "fracture/pipeline/scenes.hpp"
 
+#include "glued_particles.hpp"
 #include "oedometer_checkpoint.hpp"
 #include "oedometer_config.hpp"
 #include "oedometer_deposit.hpp"
@@ -80,6 +81,9 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
                                      std::to_string(sample.box_width) + " m and thickness " +
                                      std::to_string(sample.thickness) + " m");
     }
+    detail::check_glue_damping(s.options.world, s.compliance,
+                               detail::max_glue_omega_h(sample, s.density, sample.thickness,
+                                                        s.compliance, s.options.world.dt));
     write_prepared_sample(sample_path, sample);
     sample_source = s.sample_file.string();
   } else {

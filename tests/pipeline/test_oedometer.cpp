@@ -334,6 +334,21 @@ TEST_F(OedometerRun, TheParticleMethodLoadsTheSampleTheFragmentMethodDeposits) {
                                compliant);
   EXPECT_EQ(c["keys"]["solver.theta"], 0.55);
   EXPECT_EQ(read_text(compliant / "sample.json"), read_text(*dir_ / "sample.json"));
+  // theta = 1/2 with that glue is refused before the deposit and before anything is written,
+  // from a fresh deposit and from a saved sample alike.
+  for (const bool from_sample : {false, true}) {
+    const auto refused = fresh_dir(from_sample ? "theta_half_sample" : "theta_half_deposit");
+    std::vector<std::string> o = {"loading.duration=0.001", "solver.method=\"particle\"",
+                                  "solver.compliance=1e-11", "solver.theta=0.5"};
+    if (from_sample) o.push_back("sample.load=\"" + (*dir_ / "sample.json").string() + "\"");
+    try {
+      run(with(kTiny, o), refused);
+      ADD_FAILURE() << "theta = 1/2 with stiff compliant glue ran";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("key 'solver.theta'"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(std::filesystem::exists(refused / "sample.json"));
+  }
   const auto breakable = fresh_dir("deposit_particle_breakable");
   const auto fragment_breakable = fresh_dir("deposit_fragment_breakable");
   run(with(kTiny,
