@@ -16,6 +16,7 @@ import argparse
 import csv
 import json
 import sys
+import time
 from pathlib import Path
 
 import matplotlib
@@ -69,6 +70,7 @@ def main():
              " | wall time (s), min–max |",
              "|---|---|---|---|---|---|---|" + "---|" * (len(TABLE_TIMES) + 1)]
     wall = {}  # run directory -> wall time (s); a run shared by two panels counts once
+    crack_rules = set()  # solver.crack_forces of the runs (the Coulomb rule since 2026-12-18)
     for panel in a.panels.split(","):
         fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=150)
         rows_out = []
@@ -100,6 +102,8 @@ def main():
             firsts = [f for f in firsts if f is not None]
             reached = min(cols["time"][-1] for cols, _ in realisations)
             walls = [s["wall_time_s"] for _, s in realisations]
+            crack_rules.update(s["keys"].get("solver.crack_forces", "opening (before the key)")
+                               for _, s in realisations)
             for k, w in enumerate(walls, start=1):
                 wall[f"{run}_r{k}"] = w
             table.append(f"| {panel} | {label} | {len(realisations)} | {reached:.2f} | "
@@ -122,7 +126,9 @@ def main():
             w.writerows(rows_out[::8] + rows_out[-1:])
     total = sum(wall.values())
     (figures / "fig2_table.md").write_text(
-        "Medians over realisations with (min–max); strain / nu.\n\n" + "\n".join(table) + "\n\n"
+        "Medians over realisations with (min–max); strain / nu. Closed cracks: "
+        + ", ".join(sorted(crack_rules)) + " (summary key solver.crack_forces); drawn "
+        + time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()) + ".\n\n" + "\n".join(table) + "\n\n"
         f"Wall time of the {len(wall)} runs: {total:.0f} s in all (each run's `wall_time_s`; "
         "two run at a time on 2 cores).\n")
     return 0
