@@ -1,4 +1,4 @@
-# A Fig. 2 in about 2.5 hours on 2 cores (docs/workflow.md; 1.5 h before the Coulomb crack rule): every curve run
+# A Fig. 2 in about 2.2 hours on 2 cores (docs/workflow.md; 1.5 h before the Coulomb crack rule): every curve run
 # to the end of its ramp and some way into the hold, 3 realisations. Use it with
 #   snakemake -s workflow/Snakefile -j2 --configfile workflow/config_short.yaml fig2
 # The paper's length (20 s, config.yaml) costs 1-2 h per curve with NLGS on this machine.
