@@ -122,23 +122,10 @@ TEST(Interface, CompliantInterfaceStepIsTheImplicitSpringMap) {
   }
 }
 
-// Where theta = 1/2 breaks down: glue that is stiff against the step. A 3 x 3 cluster of 5.5 mm
-// particles glued with c = 1e-10 m^3/N (omega h ~ 10 at dt = 5e-4 s), resting on a floor and
-// pressed from above. The linear spring alone is damped by the scheme for any theta >= 1/2 (the
-// force acts at the end-of-step position), but with the contacts and the turning particles a
-// mode grows at theta = 1/2: the kinetic energy rises by decades from a near rest, and a tighter
-// NLGS does not change that (1e-13 measured the same growth). theta = 0.55 brings the cluster to
-// rest. The scenes therefore default to 0.55 with compliant glue and refuse theta below 0.51
-// when omega h > 1 (pipeline: check_glue_damping).
-double glued_cluster_kinetic_energy(double theta, int steps, double* at_200) {
-  WorldOptions o;
-  o.theta = theta;
-  o.nlgs.max_iterations = 3000;
-  o.nlgs.tolerance = 1e-7;
-  World w(o);
+// An n x n grid of s x s squares glued to all their neighbours (interfaces of compliance c, never
+// breaking), its bottom row on a fixed floor at y = 0. Returns the particles, row-major in x.
+std::vector<std::uint32_t> add_glued_grid(World& w, int n, double s, double compliance) {
   w.add_body(fixed_box(-0.05, -0.01, 0.05, 0));
-  const int n = 3;
-  const double s = 0.0055;
   law::Material m;
   m.sigma0 = 1e12; // never breaks
   std::vector<std::uint32_t> id(n * n);
@@ -153,17 +140,36 @@ double glued_cluster_kinetic_energy(double theta, int steps, double* at_200) {
       if (i + 1 < n) {
         InterfaceDef x =
             glue(id[i * n + j], id[(i + 1) * n + j], {(i + 1) * s, (j + 0.5) * s}, {1, 0}, s, m);
-        x.compliance = 1e-10; // m^3/N
+        x.compliance = compliance;
         w.add_interface(x);
       }
       if (j + 1 < n) {
         InterfaceDef y =
             glue(id[i * n + j], id[i * n + j + 1], {(i + 0.5) * s, (j + 1) * s}, {0, 1}, s, m);
-        y.compliance = 1e-10;
+        y.compliance = compliance;
         w.add_interface(y);
       }
     }
   }
+  return id;
+}
+
+// Where theta = 1/2 breaks down: glue that is stiff against the step. A 3 x 3 cluster of 5.5 mm
+// particles glued with c = 1e-10 m^3/N (omega h ~ 10 at dt = 5e-4 s), resting on a floor and
+// pressed from above. The linear spring alone is damped by the scheme for any theta >= 1/2 (the
+// force acts at the end-of-step position), but with the contacts and the turning particles a
+// mode grows at theta = 1/2: the kinetic energy rises by decades from a near rest, and a tighter
+// NLGS does not change that (1e-13 measured the same growth). theta = 0.55 brings the cluster to
+// rest. The scenes therefore default to 0.55 with compliant glue and refuse theta below 0.51
+// when omega h > 1 (pipeline: check_glue_damping).
+double glued_cluster_kinetic_energy(double theta, int steps, double* at_200) {
+  WorldOptions o;
+  o.theta = theta;
+  o.nlgs.max_iterations = 3000;
+  o.nlgs.tolerance = 1e-7;
+  World w(o);
+  const int n = 3;
+  const std::vector<std::uint32_t> id = add_glued_grid(w, n, 0.0055, 1e-10);           // m, m^3/N
   for (int i = 0; i < n; ++i) w.set_applied_force(id[i * n + n - 1], {0, -3000.0}, 0); // N
   for (int k = 0; k < steps; ++k) {
     w.step();
@@ -353,30 +359,8 @@ ClusterRun glued_cluster(int cap, int steps, bool warm_start) {
   o.nlgs.max_iterations = cap;
   o.nlgs.tolerance = 1e-300; // run to the cap
   World w(o);
-  w.add_body(fixed_box(-0.05, -0.01, 0.05, 0));
   const int n = 6;
-  const double s = 0.002;
-  law::Material m;
-  m.sigma0 = 1e12; // never breaks
-  std::vector<std::uint32_t> id(n * n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      id[i * n + j] =
-          w.add_body(dynamic_polygon(rectangle(i * s, j * s, (i + 1) * s, (j + 1) * s)));
-    }
-  }
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) {
-      if (i + 1 < n) {
-        w.add_interface(
-            glue(id[i * n + j], id[(i + 1) * n + j], {(i + 1) * s, (j + 0.5) * s}, {1, 0}, s, m));
-      }
-      if (j + 1 < n) {
-        w.add_interface(
-            glue(id[i * n + j], id[i * n + j + 1], {(i + 0.5) * s, (j + 1) * s}, {0, 1}, s, m));
-      }
-    }
-  }
+  const std::vector<std::uint32_t> id = add_glued_grid(w, n, 0.002, 0.0);            // rigid glue
   for (int i = 0; i < n; ++i) w.set_applied_force(id[i * n + n - 1], {0, -50.0}, 0); // press
   const double top0 = w.position(id[n - 1]).y;
   ClusterRun r;
