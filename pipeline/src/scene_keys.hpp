@@ -68,11 +68,11 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
 /// The default of solver.force_threads: 2, or 1 on a machine with one hardware thread.
 int default_force_threads();
 
-// Theta with compliant glue. theta = 1/2 has no numerical damping, and glue that is stiff
-// against the step (omega h > 1, GluedBodies::max_glue_omega_h) then lets a glued cluster's
-// vibration grow until the run breaks: measured on a 3 x 3 cluster (c = 1e-10 m^3/N, omega h ~ 10)
-// and on oedometer_small.toml (c = 1e-11: a particle thrown out at 0.39 s); 0.51 already
-// damps it there, 0.55 is the default (docs/solver.md, "Theta with compliant glue").
+// Theta with compliant glue. With glue that is stiff against the step (omega h > 1, see
+// max_glue_omega_h in glued_particles.hpp) and loaded, theta = 1/2 lets a glued cluster's
+// vibration grow until the run breaks: measured on a 3 x 3 cluster (c = 1e-10 m^3/N, omega h ~ 19)
+// and on oedometer_small.toml (c = 1e-11: a particle thrown out at 0.39 s); 0.51 already damps it
+// there, 0.55 is the default (docs/solver.md, "Theta with compliant glue").
 inline constexpr double kCompliantGlueTheta = 0.55;
 inline constexpr double kCompliantGlueMinTheta = 0.51;
 

@@ -155,7 +155,7 @@ std::vector<std::uint32_t> add_glued_grid(World& w, int n, double s, double comp
 }
 
 // Where theta = 1/2 breaks down: glue that is stiff against the step. A 3 x 3 cluster of 5.5 mm
-// particles glued with c = 1e-10 m^3/N (omega h ~ 10 at dt = 5e-4 s), resting on a floor and
+// particles glued with c = 1e-10 m^3/N (omega h ~ 19 at dt = 5e-4 s), resting on a floor and
 // pressed from above. The linear spring alone is damped by the scheme for any theta >= 1/2 (the
 // force acts at the end-of-step position), but with the contacts and the turning particles a
 // mode grows at theta = 1/2: the kinetic energy rises by decades from a near rest, and a tighter
