@@ -174,10 +174,13 @@ def main():
 
     figures.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.4))
-    floors = {"mean_ref": 1e-8, "gap_ref": 1e-7}  # an error of 0 drawn there (log axes)
-    titles = {"mean_ref": "time mean of |nu(t) - nu_ref(t)|", "gap_ref": "largest fracture-time gap to ref (s)"}
+    # The largest |nu(t) - nu_ref(t)| rather than the fracture-time gap: the gap needs the same
+    # fracture count as the reference, which a sample at a collapse threshold seldom keeps (the
+    # table still gives it).
+    floors = {"mean_ref": 1e-8, "err_ref": 1e-8}  # an error of 0 drawn there (log axes)
+    titles = {"mean_ref": "time mean of |nu(t) - nu_ref(t)|", "err_ref": "max of |nu(t) - nu_ref(t)|"}
     plain = [r for r in rows if r["key"][0] == "plain" and r["key"][1] != REF_DT]
-    for panel, metric in enumerate(["mean_ref", "gap_ref"]):
+    for panel, metric in enumerate(["mean_ref", "err_ref"]):
         f = floors[metric]
 
         def y(r):
@@ -189,8 +192,10 @@ def main():
             ax[panel].annotate(f"dt={r['key'][1]:g}", (r["wall"], y(r)), fontsize=7)
         for w, marker in zip(WINDOWS, ["s", "^", "v"]):
             js = [r for r in rows if r["key"][0] == "jump" and r["key"][3] == w]
-            ax[panel].plot([r["wall"] for r in js], [y(r) for r in js], marker + "--",
+            ax[panel].plot([r["wall"] for r in js], [y(r) for r in js], marker, ls="none",
                            label=f"event jump, dt=5e-4, window {w:g} s")
+            for r in js:  # which quiet_speed (m/s) each point is
+                ax[panel].annotate(f"{r['key'][2]:g}", (r["wall"], y(r)), fontsize=6)
         jd = [r for r in rows if r["key"][0] == "jump_dt"]
         ax[panel].plot([r["wall"] for r in jd], [y(r) for r in jd], "D", color="m",
                        label="event jump at dt = 2.5e-4, 1e-3 (defaults)")
@@ -204,7 +209,7 @@ def main():
         ax[panel].set_yscale("log")
         ax[panel].set_xlabel("loading wall time (s), 2 shared cores")
         ax[panel].set_ylabel(titles[metric] + f"; {f:g} = 0")
-        ax[panel].set_title(f"vs plain dt={REF_DT:g} (quiet_speed 1e-7 .. 0.1 m/s: the same points)", fontsize=9)
+        ax[panel].set_title(f"vs plain dt={REF_DT:g} (point labels: quiet_speed, m/s)", fontsize=9)
     ax[0].legend(fontsize=6, loc="upper left")
     for key, style in [(("plain", REF_DT, None, None), "k-"), (("plain", JUMP_DT, None, None), "b--")]:
         r = results[key]
