@@ -17,9 +17,11 @@ std::size_t GluedBodies::intact() const {
   return n;
 }
 
+namespace {
+
+// How stiff the glue is against the step: the largest omega h (check_glue_damping).
 double max_glue_omega_h(const PreparedSample& sample, double density, double thickness,
                         double compliance, double dt) {
-  if (!(compliance > 0.0)) return 0.0;
   std::vector<double> mass;
   mass.reserve(sample.particles.size());
   for (const PreparedSample::Particle& p : sample.particles) {
@@ -35,8 +37,14 @@ double max_glue_omega_h(const PreparedSample& sample, double density, double thi
   return worst;
 }
 
-void check_glue_damping(const solver::WorldOptions& options, double compliance, double omega_h) {
-  if (options.theta >= kCompliantGlueMinTheta || omega_h <= 1.0) return;
+} // namespace
+
+void check_glue_damping(const solver::WorldOptions& options, const PreparedSample& sample,
+                        double density, double compliance) {
+  if (!(compliance > 0.0) || options.theta >= kCompliantGlueMinTheta) return;
+  const double omega_h =
+      max_glue_omega_h(sample, density, options.thickness, compliance, options.dt);
+  if (omega_h <= 1.0) return;
   char text[480];
   std::snprintf(text, sizeof text,
                 "key 'solver.theta': %.6g with compliant glue (solver.compliance = %.6g m^3/N) "

@@ -45,17 +45,16 @@ struct GluedBodies {
   std::size_t intact() const;
 };
 
-// How stiff compliant glue is against the step: the largest omega h over the sample's intact
-// interfaces, omega^2 = (S / c) (1/m_a + 1/m_b) the axial vibration of the pair on its glue
-// (S = length x thickness, m = density x area x thickness, h = dt); 0 with rigid glue (c = 0).
-double max_glue_omega_h(const PreparedSample& sample, double density, double thickness,
-                        double compliance, double dt);
-
-// Refuses (ConfigError naming solver.theta) a theta below kCompliantGlueMinTheta with glue stiff
-// against the step (omega_h > 1, max_glue_omega_h): theta = 1/2 lets a loaded glued cluster's
-// vibration grow until the run breaks (docs/solver.md, "Theta with compliant glue"). Soft glue
-// (omega h <= 1) keeps theta = 1/2, the second-order choice. Called before a run steps or writes.
-void check_glue_damping(const solver::WorldOptions& options, double compliance, double omega_h);
+// Refuses (ConfigError naming solver.theta) a theta below kCompliantGlueMinTheta when `sample`,
+// glued with `compliance` (m^3/N) and made of `density` (kg/m^3), has glue stiff against the
+// step: omega h > 1, the largest over its intact interfaces of omega^2 = (S / c) (1/m_a + 1/m_b),
+// the axial vibration of the pair on its glue (S = length x thickness, m = density x area x
+// thickness, h = dt; thickness and dt from `options`). theta = 1/2 lets a loaded glued
+// cluster's vibration grow until the run breaks (docs/solver.md, "Theta with compliant glue");
+// soft glue (omega h <= 1) keeps theta = 1/2, the second-order choice. Rigid glue (c = 0)
+// passes. Called before a run steps or writes.
+void check_glue_damping(const solver::WorldOptions& options, const PreparedSample& sample,
+                        double density, double compliance);
 
 // A mesh as an undeposited sample: particles, interfaces (undamaged), grains; the box fields
 // (width, thickness, heights) are left for the caller.

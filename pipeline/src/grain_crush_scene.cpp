@@ -132,9 +132,7 @@ Outcome simulate(W& world, const CrushScene& scene, const Column& col, output::C
   world.add_body(detail::box_body(-2.0 * half, -0.02, 2.0 * half, 0.0, solver::BodyKind::fixed,
                                   solver::BodyDef{}.density));
   const PreparedSample sample = detail::sample_of(col.assembly);
-  detail::check_glue_damping(
-      w, scene.compliance,
-      detail::max_glue_omega_h(sample, scene.density, e, scene.compliance, w.dt));
+  detail::check_glue_damping(w, sample, scene.density, scene.compliance);
   const detail::GluedBodies glued =
       detail::add_glued_particles(world, sample, {scene.density, scene.material, scene.compliance});
   const double platen_bottom = col.height + scene.platen_gap;

@@ -64,9 +64,7 @@ DepositOutcome deposit_sample(const OedometerScene& s, const SceneConfig& config
   raw.thickness = s.options.world.thickness;
   timing["mesh_s"] = seconds_since(t0);
   // The loading's glue, checked before an hour of deposit (a breakable deposit runs with it).
-  check_glue_damping(
-      s.options.world, s.compliance,
-      max_glue_omega_h(raw, s.density, raw.thickness, s.compliance, s.options.world.dt));
+  check_glue_damping(s.options.world, raw, s.density, s.compliance);
 
   const auto t1 = Clock::now();
   solver::FragmentWorldOptions options = s.options;

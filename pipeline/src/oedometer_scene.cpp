@@ -81,9 +81,7 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
                                      std::to_string(sample.box_width) + " m and thickness " +
                                      std::to_string(sample.thickness) + " m");
     }
-    detail::check_glue_damping(s.options.world, s.compliance,
-                               detail::max_glue_omega_h(sample, s.density, sample.thickness,
-                                                        s.compliance, s.options.world.dt));
+    detail::check_glue_damping(s.options.world, sample, s.density, s.compliance);
     write_prepared_sample(sample_path, sample);
     sample_source = s.sample_file.string();
   } else {

@@ -69,7 +69,7 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
 int default_force_threads();
 
 // Theta with compliant glue. With glue that is stiff against the step (omega h > 1, see
-// max_glue_omega_h in glued_particles.hpp) and loaded, theta = 1/2 lets a glued cluster's
+// check_glue_damping in glued_particles.hpp) and loaded, theta = 1/2 lets a glued cluster's
 // vibration grow until the run breaks: measured on a 3 x 3 cluster (c = 1e-10 m^3/N, omega h ~ 19)
 // and on oedometer_small.toml (c = 1e-11: a particle thrown out at 0.39 s); 0.51 already damps it
 // there, 0.55 is the default (docs/solver.md, "Theta with compliant glue").
