@@ -76,6 +76,10 @@ def main():
     p.add_argument("--label", default=None,
                    help="what the run was, for the table's first line")
     a = p.parse_args()
+    if not (a.failure_rate > 0.0 and math.isfinite(a.failure_rate)):
+        p.error(f"--failure-rate: expected a positive finite strain rate in 1/s, got {a.failure_rate}")
+    if not (a.fit_from > 0.0 and math.isfinite(a.fit_from)):
+        p.error(f"--fit-from: expected a positive finite time in s, got {a.fit_from}")
     if a.label is None:
         scene = Path(a.scene).resolve()
         a.label = str(scene.relative_to(ROOT)) if scene.is_relative_to(ROOT) else str(scene)

@@ -79,5 +79,19 @@ class Chart(unittest.TestCase):
         self.assertAlmostEqual(float(row.split("|")[2]), slope, delta=1e-3 * slope)
 
 
+class BadArguments(unittest.TestCase):
+    def test_a_failure_rate_or_fit_start_that_is_not_positive_is_refused_naming_the_option(self):
+        for option, value in [("--failure-rate", "0"), ("--failure-rate", "-1"),
+                              ("--failure-rate", "nan"), ("--failure-rate", "inf"),
+                              ("--fit-from", "0"), ("--fit-from", "nan")]:
+            with tempfile.TemporaryDirectory() as d:
+                r = subprocess.run([sys.executable, str(ROOT / "studies" / "oedometer_creep.py"),
+                                    "--runs", str(Path(d) / "none"), "--figures", d, option, value],
+                                   capture_output=True, text=True)
+                self.assertEqual(r.returncode, 2, (option, value, r.stderr))
+                self.assertIn(option, r.stderr)
+                self.assertEqual(list(Path(d).iterdir()), [], "nothing written")
+
+
 if __name__ == "__main__":
     unittest.main()
