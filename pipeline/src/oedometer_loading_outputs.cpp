@@ -272,7 +272,7 @@ template <SceneWorld W> nlohmann::json OedometerLoading<W>::invariants(double ma
   const double weight_height =
       mass_initial_ * length(s_.options.world.gravity) * sample_.settled_height;
   check("energy_gain", energy_gain_max_,
-        kEnergyGainWorkFraction * load_work_ + kEnergyGainRoundOff * weight_height, "J",
+        kEnergyGainWorkFraction * std::abs(load_work_) + kEnergyGainRoundOff * weight_height, "J",
         "largest rise of the energy balance (kinetic + gravity potential energy - initial - "
         "work of the platen load) above its lowest value so far, at the series rows, <= 1e-3 "
         "of the load's work: the scheme may only dissipate");

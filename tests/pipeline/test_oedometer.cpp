@@ -415,6 +415,21 @@ TEST_F(OedometerRun, FragmentIdsAreStableFromFrameToFrame) {
   std::cerr << whole << " of " << ids_of_grain.size() << " grains unbroken\n";
 }
 
+// The energy bound is a fraction of the load's work whatever its sign: in the first step the
+// platen set on the deposited sample rises (negative work), and a balance that did not rise
+// (gain 0 up to round-off) holds, with a bound that is not below zero.
+TEST(OedometerEnergyBound, ARunWhosePlatenRoseHoldsTheEnergyCheckWithAPositiveBound) {
+  const auto dir = fresh_dir("energy_bound");
+  const nlohmann::json s = run({"loading.duration=0.0005", "output.pictures=false"}, dir);
+  const nlohmann::json& gain = s["invariants"]["checks"]["energy_gain"];
+  const double work = s["load_work_J"];
+  ASSERT_LT(work, 0.0) << "the case this test is about: the platen rose in the one step";
+  EXPECT_GE(gain["bound"].get<double>(), 1e-3 * std::abs(work));
+  EXPECT_LT(gain["value"].get<double>(), 1e-3 * std::abs(work));
+  EXPECT_TRUE(gain["held"].get<bool>());
+  std::filesystem::remove_all(dir);
+}
+
 TEST_F(OedometerRun, ASavedSampleReusedSkipsTheDepositAndGivesTheSameRun) {
   const auto dir = fresh_dir("reuse");
   const nlohmann::json s =
