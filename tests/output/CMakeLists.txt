@@ -6,7 +6,8 @@ fracture_add_test(test_assembly_frames SOURCES test_assembly_frames.cpp
                   LIBS fracture_output VTK::CommonCore VTK::CommonDataModel VTK::IOXML LABELS output)
 fracture_add_test(test_fclib_file SOURCES test_fclib_file.cpp LIBS fracture_output FCLIB::fclib LABELS output)
 fracture_add_test(test_atomic_file SOURCES test_atomic_file.cpp LIBS fracture_output LABELS output)
-fracture_add_test(test_fclib_rows SOURCES test_fclib_rows.cpp LIBS fracture_pipeline LABELS output)
+fracture_add_test(test_fclib_rows SOURCES test_fclib_rows.cpp LIBS fracture_pipeline LABELS output
+                  LONG FclibRows.ContactSolveRefusesEachHostileFileByName)
 target_include_directories(test_fclib_rows PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_include_directories(test_fclib_rows PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
 target_compile_definitions(test_fclib_rows PRIVATE FRACTURE_EXE="$<TARGET_FILE:fracture>")
