@@ -156,23 +156,11 @@ void FragmentWorld::adopt_split(std::vector<Fragment> next,
     }
     const Fragment& was = old[previous[fi]];
     if (was.bodies == f.bodies && (f.bodies.size() == 1 || f.forces == was.forces)) {
-      f.position = was.position; // (not reached: a cut fragment loses an interface)
-      f.angle = was.angle;
-      f.mass = was.mass;
-      f.inertia = was.inertia;
-      f.kind = was.kind;
-      core_.velocity[fi] = old_velocity[previous[fi]];
-      core_.inv_mass[fi] = old_inv[previous[fi]];
+      // (not reached: a cut fragment loses an interface)
+      keep_frame_and_state(fi, was, old_velocity[previous[fi]], old_inv[previous[fi]]);
       continue;
     }
-    const BodyStates& s = split_states_;
-    form_fragment(f, s.pos, s.ang, s.vel, f.bodies.size() == 1 ? s.ang[f.bodies.front()] : 0.0);
-    if (f.forces) {
-      for (std::uint32_t b : f.bodies) {
-        formed_position_[b] = s.pos[b];
-        formed_angle_[b] = s.ang[b];
-      }
-    }
+    form_from_bodies(f, split_states_);
   }
   const auto count = static_cast<std::uint32_t>(fragments_.size());
   for (std::uint32_t fi = std::min(first_changed, count); fi < count; ++fi) {

@@ -215,12 +215,37 @@ std::vector<FragmentWorld::Fragment> FragmentWorld::rigid_components(std::vector
   return next;
 }
 
+// Fragment fi has the bodies and force system of `was`: it keeps was's frame, mass and kind,
+// and the velocity and inverse mass it had under was's index.
+void FragmentWorld::keep_frame_and_state(std::uint32_t fi, const Fragment& was,
+                                         const BodyVelocity& velocity,
+                                         const InverseMass& inv_mass) {
+  Fragment& f = fragments_[fi];
+  f.position = was.position;
+  f.angle = was.angle;
+  f.mass = was.mass;
+  f.inertia = was.inertia;
+  f.kind = was.kind;
+  core_.velocity[fi] = velocity;
+  core_.inv_mass[fi] = inv_mass;
+}
+
+// A new fragment formed from its bodies' states (frame angle 0 for several bodies: their force
+// system is built in the world frame); a glued one records where its bodies were formed.
+void FragmentWorld::form_from_bodies(Fragment& f, const BodyStates& bodies) {
+  form_fragment(f, bodies.pos, bodies.ang, bodies.vel,
+                f.bodies.size() == 1 ? bodies.ang[f.bodies.front()] : 0.0);
+  if (f.forces) {
+    for (std::uint32_t b : f.bodies) {
+      formed_position_[b] = bodies.pos[b];
+      formed_angle_[b] = bodies.ang[b];
+    }
+  }
+}
+
 // The fragments `next` become the world's: an unchanged one keeps its frame and state, the
-// others are formed (frame angle 0: their force system was built in the world frame).
+// others are formed.
 void FragmentWorld::adopt_fragments(std::vector<Fragment> next, const BodyStates& bodies) {
-  const std::vector<Vec2>& pos = bodies.pos;
-  const std::vector<double>& ang = bodies.ang;
-  const std::vector<BodyVelocity>& vel = bodies.vel;
   std::vector<Fragment> old = std::move(fragments_);
   const std::vector<BodyVelocity> old_velocity = core_.velocity;
   const std::vector<InverseMass> old_inv = core_.inv_mass;
@@ -234,21 +259,9 @@ void FragmentWorld::adopt_fragments(std::vector<Fragment> next, const BodyStates
     if (was.bodies == f.bodies && (f.bodies.size() == 1 || f.forces == was.forces)) {
       f.cracked = std::move(was.cracked);
       f.cracked_for = std::move(was.cracked_for);
-      f.position = was.position;
-      f.angle = was.angle;
-      f.mass = was.mass;
-      f.inertia = was.inertia;
-      f.kind = was.kind;
-      core_.velocity[fi] = old_velocity[previous];
-      core_.inv_mass[fi] = old_inv[previous];
+      keep_frame_and_state(fi, was, old_velocity[previous], old_inv[previous]);
     } else {
-      form_fragment(f, pos, ang, vel, f.bodies.size() == 1 ? ang[f.bodies.front()] : 0.0);
-      if (f.forces) {
-        for (std::uint32_t b : f.bodies) {
-          formed_position_[b] = pos[b];
-          formed_angle_[b] = ang[b];
-        }
-      }
+      form_from_bodies(f, bodies);
     }
   }
   for (std::uint32_t fi = 0; fi < fragments_.size(); ++fi) {

@@ -287,6 +287,9 @@ private:
   void rebuild_fragments();
   std::vector<Fragment> rigid_components(std::vector<char>& rigid, const BodyStates& bodies);
   void adopt_fragments(std::vector<Fragment> next, const BodyStates& bodies);
+  void keep_frame_and_state(std::uint32_t fi, const Fragment& was, const BodyVelocity& velocity,
+                            const InverseMass& inv_mass);
+  void form_from_bodies(Fragment& f, const BodyStates& bodies);
   void find_cracks_and_joints(const std::vector<char>& rigid);
   // --- the regrouping of the fragments cut by fractures alone (fragment_world_split.cpp) -----
   bool can_split_incrementally() const;
