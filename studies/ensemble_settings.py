@@ -91,6 +91,12 @@ SETTINGS = {
     "candidate_event_jump": (["deposit.overlap_correction=1.0", "solver.check_every=10",
                               "solver.skip_open_rows=true", "solver.event_jump=true"],
                              "deposit correction 1 + 1e-7, check_every 10 + skip + event jumps"),
+    "candidate_cap1000": (["deposit.overlap_correction=1.0", "solver.check_every=10",
+                           "solver.skip_open_rows=true", "solver.max_iterations=1000"],
+                          "deposit correction 1 + 1e-7 / 1000, check_every 10 + skip"),
+    "candidate_nncg": (["deposit.overlap_correction=1.0", "solver.check_every=10",
+                        'experimental.acceleration="nncg"'],
+                       "deposit correction 1 + 1e-7, check_every 10 + NNCG"),
 }
 
 
