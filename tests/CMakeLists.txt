@@ -100,3 +100,9 @@ set_tests_properties(cluster.local_slurm PROPERTIES LABELS "cluster;long" SKIP_R
 add_test(NAME tools.repin_hashes
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/tools/test_repin_hashes.py)
 set_tests_properties(tools.repin_hashes PROPERTIES LABELS tools)
+
+# Every LONG pattern of fracture_add_test names a test of its executable (a pattern that matches
+# nothing would leave a long test in the quick suite without a word).
+add_test(NAME tools.long_labels
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/tools/test_long_labels.py)
+set_tests_properties(tools.long_labels PROPERTIES LABELS tools)
