@@ -210,8 +210,10 @@ def chart(args, names):
         mark(ax, p, p["p"])
     ax.axhline(0.05, color="k", ls="--", lw=0.8, label="alpha = 0.05 (below: different)")
     ax.set_yscale("log")
+    # Room below the smallest p and above 1, so that no point sits on the frame.
+    ax.set_ylim(min([0.01] + [0.5 * p["p"] for p in points if p["p"] > 0]), 1.5)
     ax.set_ylabel("smallest min-P-adjusted p\nover the observables (vs reference)")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="lower right")
     ax = axes[1, 1]
     for p in points:
         mark(ax, p, p["held"] / max(1, p["n"]))
