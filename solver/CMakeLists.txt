@@ -23,6 +23,7 @@ add_library(fracture_solver
   src/contact/newton_pattern.cpp
   src/contact/newton_contact.cpp
   src/contact/contact_problem.cpp
+  src/contact/overlap_projection.cpp
   src/worlds/step_profile.cpp
   src/worlds/checks.cpp
   src/worlds/world_options.cpp

@@ -97,6 +97,9 @@ SETTINGS = {
     "candidate_nncg": (["deposit.overlap_correction=1.0", "solver.check_every=10",
                         'experimental.acceleration="nncg"'],
                        "deposit correction 1 + 1e-7, check_every 10 + NNCG"),
+    "candidate_projection": (["deposit.overlap_correction=1.0", "solver.check_every=10",
+                              "solver.skip_open_rows=true", "experimental.overlap_projection=1.0"],
+                             "deposit correction 1 + 1e-7, check_every 10 + skip + projection"),
 }
 
 

@@ -370,6 +370,16 @@ const KeySpec overlap_correction{
     "",
     "[0, 1]",
     "fraction of a contact overlap beyond the slop removed per step (0: velocity-level law)"};
+const KeySpec overlap_projection{
+    "experimental.overlap_projection",
+    kNumber,
+    "1",
+    "0",
+    "",
+    "[0, 1]",
+    "fraction of a contact overlap beyond the slop at a step's end removed by moving the bodies, "
+    "velocities untouched (0: off; docs/ensembles.md)",
+    kExperimental};
 const KeySpec event_jump{"solver.event_jump",
                          kBoolean,
                          "-",
@@ -494,6 +504,7 @@ const KeySpec* const kOedometer[] = {&oedometer_kind,
                                      FRACTURE_CRUSHING_EXPERIMENTAL_KEYS,
                                      &deposit_glue_forces,
                                      &overlap_slop,
+                                     &overlap_projection,
                                      &quiet_speed,
                                      &quiet_window,
                                      &quiet_force_tolerance,

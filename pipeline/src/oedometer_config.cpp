@@ -106,6 +106,8 @@ void read_oedometer_solver(const SceneConfig& config, OedometerScene& s) {
       config.number_in_or("solver.overlap_correction", 0.0, 0.0, 1.0, "1");
   s.options.world.overlap_slop =
       config.non_negative_or("experimental.overlap_slop", s.options.world.overlap_slop, "m");
+  s.options.world.overlap_projection =
+      config.number_in_or("experimental.overlap_projection", 0.0, 0.0, 1.0, "1");
   // The deposit's overlap correction, by default the loading's: a deposit that removes the
   // overlaps its falling grains make hands an overlap-free sample to a loading that need not
   // correct (docs/ensembles.md, "Invariants").

@@ -310,6 +310,13 @@ typename OedometerLoading<W>::StepReport OedometerLoading<W>::step_once(std::int
   if (report.contact.newton_skipped) ++newton_skipped_;
   if (report.contact_points > 0 && !report.contact.selected) ++unselected_steps_;
   if (!report.solve.converged) ++capped_steps_;
+  if (report.projection.ran) {
+    ++projected_steps_;
+    if (!report.projection.converged) ++projection_capped_;
+    projection_sweeps_max_ =
+        std::max<std::int64_t>(projection_sweeps_max_, report.projection.sweeps);
+    overlap_unprojected_max_ = std::max(overlap_unprojected_max_, report.projection.deepest_before);
+  }
   if constexpr (requires { report.crack_stalls; }) {
     crack_stalls_ += static_cast<std::int64_t>(report.crack_stalls);
   }

@@ -174,6 +174,12 @@ private:
   /// `steps_without_selection`.
   std::int64_t unselected_steps_ = 0;
   std::int64_t capped_steps_ = 0; ///< the answering solver stopped above its tolerance
+  /// The overlap projection (solver.overlap_projection): steps it moved bodies in, those whose
+  /// sweeps ran out, its most sweeps in a step, and the deepest end-of-step overlap it found, m.
+  std::int64_t projected_steps_ = 0;
+  std::int64_t projection_capped_ = 0;
+  std::int64_t projection_sweeps_max_ = 0;
+  double overlap_unprojected_max_ = 0.0;
   /// Fragment solves whose cracks' active set stalled (FragmentStepReport::crack_stalls).
   std::int64_t crack_stalls_ = 0;
   std::int64_t contact_problems_written_ = 0;

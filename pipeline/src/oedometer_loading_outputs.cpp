@@ -225,6 +225,11 @@ void OedometerLoading<W>::add_solver_summary(nlohmann::json& j, std::int64_t ste
       {"newton_failed_attempts_s", newton_failed_seconds_},
       {"steps_without_selection", unselected_steps_},
       {"capped_steps", capped_steps_}};
+  j["overlap_projection"] = {{"fraction", s_.options.world.overlap_projection},
+                             {"projected_steps", projected_steps_},
+                             {"capped_steps", projection_capped_},
+                             {"sweeps_max", projection_sweeps_max_},
+                             {"deepest_unprojected_m", overlap_unprojected_max_}};
   j["contact_problems_written"] = contact_problems_written_;
   // Fragment method: solves whose cracks' Coulomb active set stopped without proving the least
   // energy (docs/fragment-solver.md, "Closed cracks"); 0 for the particle method.

@@ -100,7 +100,7 @@ std::uint64_t sample_fingerprint(const PreparedSample& sample) {
 template <SceneWorld W> std::string OedometerLoading<W>::save_state() const {
   solver::StateWriter out;
   world_.save_state(out);
-  out.tag("oedometer loading 3");
+  out.tag("oedometer loading 4");
   out.u64(sample_fingerprint(sample_));
   out.size(fragments_);
   out.f64(outside_max_);
@@ -121,6 +121,10 @@ template <SceneWorld W> std::string OedometerLoading<W>::save_state() const {
   out.i64(unselected_steps_);
   out.i64(capped_steps_);
   out.i64(crack_stalls_);
+  out.i64(projected_steps_);
+  out.i64(projection_capped_);
+  out.i64(projection_sweeps_max_);
+  out.f64(overlap_unprojected_max_);
   out.i64(contact_problems_written_);
   out.i64(jumps_);
   out.i64(steps_jumped_);
@@ -147,7 +151,7 @@ template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view
   try {
     solver::StateReader in(bytes);
     world_.restore_state(in);
-    in.tag("oedometer loading 3");
+    in.tag("oedometer loading 4");
     if (in.u64() != sample_fingerprint(sample_)) {
       throw solver::StateError("the run's sample.json differs from the checkpoint's sample "
                                "(edited after the checkpoint?)");
@@ -171,6 +175,10 @@ template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view
     unselected_steps_ = in.i64();
     capped_steps_ = in.i64();
     crack_stalls_ = in.i64();
+    projected_steps_ = in.i64();
+    projection_capped_ = in.i64();
+    projection_sweeps_max_ = in.i64();
+    overlap_unprojected_max_ = in.f64();
     contact_problems_written_ = in.i64();
     jumps_ = in.i64();
     steps_jumped_ = in.i64();

@@ -1101,6 +1101,9 @@ TEST(OedometerErrors, ContactSolverEventJumpAndExportKeysRefuseBadValues) {
            {"deposit.overlap_correction=-0.1", "deposit.overlap_correction"},
            {"deposit.overlap_correction=nan", "deposit.overlap_correction"},
            {"deposit.overlap_correction=\"on\"", "deposit.overlap_correction"},
+           {"experimental.overlap_projection=1.5", "experimental.overlap_projection"},
+           {"experimental.overlap_projection=-0.1", "experimental.overlap_projection"},
+           {"experimental.overlap_projection=\"on\"", "experimental.overlap_projection"},
            {"deposit.contact_problems_every=1e300", "deposit.contact_problems_every"},
            {"solver.event_jump=3", "solver.event_jump"},
            {"experimental.quiet_speed=-1e-5", "experimental.quiet_speed"},
@@ -1133,6 +1136,34 @@ TEST(OedometerDeposit, ItsOverlapCorrectionHandsTheLoadingAnOverlapFreeSample) {
   const nlohmann::json without = deposit(0.0), with_correction = deposit(1.0);
   EXPECT_LT(with_correction["value"].get<double>(), 0.25 * without["value"].get<double>());
   EXPECT_TRUE(with_correction["held"].get<bool>()) << with_correction.dump();
+}
+
+// The loading's overlap projection removes what the velocity-level law keeps: the same
+// uncorrected deposit loaded for ten steps keeps its overlaps without it and is down to the
+// slop with it, every later row of series.csv; the summary says how deep it found them.
+TEST(OedometerLoading, ItsOverlapProjectionRemovesTheOverlapsTheVelocityLawKeeps) {
+  const auto load = [](double fraction) {
+    const std::filesystem::path dir = fresh_dir("projection_" + std::to_string(fraction));
+    const nlohmann::json s = testing::run_oedometer(
+        kScene,
+        {"loading.duration=5e-3", "output.interval=1e-3", "output.pictures=false",
+         "output.frame_interval=0", "deposit.overlap_correction=0.0",
+         "experimental.overlap_projection=" + std::to_string(fraction)},
+        dir);
+    const Series series = read_series(dir / "series.csv");
+    std::filesystem::remove_all(dir);
+    return std::make_pair(s, series.rows.back()[series.column("max_overlap")]);
+  };
+  const auto [plain, plain_last] = load(0.0);
+  const auto [projected, projected_last] = load(1.0);
+  EXPECT_GT(plain_last, 2e-5) << "the uncorrected deposit's overlaps stay";
+  EXPECT_LT(projected_last, 2e-5) << "the projection brought them down to the slop (1e-5 m)";
+  const nlohmann::json& p = projected["overlap_projection"];
+  EXPECT_EQ(p["fraction"].get<double>(), 1.0);
+  EXPECT_GE(p["projected_steps"].get<int>(), 1);
+  EXPECT_EQ(p["capped_steps"].get<int>(), 0);
+  EXPECT_GT(p["deepest_unprojected_m"].get<double>(), plain_last * 0.5);
+  EXPECT_EQ(plain["overlap_projection"]["projected_steps"].get<int>(), 0);
 }
 
 TEST(OedometerErrors, NncgWithRelaxationOrRowSkippingIsRefusedNamingTheKey) {

@@ -5,6 +5,7 @@ fracture_add_test(test_broad_phase SOURCES test_broad_phase.cpp LIBS fracture_so
 fracture_add_test(test_manifold SOURCES test_manifold.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_contact_solver SOURCES test_contact_solver.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_particle_world SOURCES test_particle_world.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_overlap_projection SOURCES test_overlap_projection.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_interface SOURCES test_interface.cpp LIBS fracture_solver LABELS solver
                   LONG Interface.TwoParticleRampReproducesTheTwelveFig1CriticalDamages)
 fracture_add_test(test_fragment_forces SOURCES test_fragment_forces.cpp LIBS fracture_solver LABELS solver)

@@ -220,6 +220,14 @@ struct FragmentWorld::StepHooks {
   std::span<const std::uint32_t> interface_rows() const { return w.joint_interfaces_; }
   double rigid_beta() const { return 1.0; }
   void integrate() { w.integrate_stage(); }
+  void displace(std::span<const BodyVelocity> dq) {
+    for (std::size_t f = 0; f < w.fragments_.size(); ++f) {
+      Fragment& fr = w.fragments_[f];
+      if (fr.kind != BodyKind::dynamic) continue;
+      fr.position = fr.position + Vec2{dq[f].vx, dq[f].vy};
+      fr.angle += dq[f].w;
+    }
+  }
   // Stage 8 — interface forces: particle balances, least complementary energy per fragment.
   void interface_forces(FragmentStepReport& report) { w.interface_force_stage(report); }
   // Stage 9 — a broken interface carries no force; its fragment is regrouped (stage 10). With

@@ -104,6 +104,13 @@ struct World::StepHooks {
   }
   double rigid_beta() const { return w.options_.interface_drift_correction; }
   void integrate() { w.integrate_stage(); }
+  void displace(std::span<const BodyVelocity> dq) {
+    for (std::size_t i = 0; i < w.body_count(); ++i) {
+      if (w.kind_[i] != BodyKind::dynamic) continue;
+      w.position_[i] = w.position_[i] + Vec2{dq[i].vx, dq[i].vy};
+      w.angle_[i] += dq[i].w;
+    }
+  }
   // Stage 8 — interface forces: each intact interface's row impulse.
   void interface_forces(StepReport&) {
     const ContactProblem& problem = w.core_.problem;

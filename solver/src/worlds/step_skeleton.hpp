@@ -11,6 +11,7 @@
 //   interface_rows()              stage 4: the intact interfaces that enter as bilateral rows,
 //   rigid_beta()                  and the fraction of a rigid one's jump that a step closes
 //   integrate()                   stage 7: q+ from v- and v+
+//   displace(dq)                  stage 7, with an overlap projection: q+ += dq per body
 //   interface_forces(report)      stage 8: each intact interface's force over the step
 //   after_damage(broken, report)  stage 9, what the fractures change; true: restart the step
 //   restart(report)               stage 10 of a restarted step (FragmentWorld's `resolve`)
@@ -32,6 +33,18 @@
 #include "step_common.hpp"
 
 namespace fracture::solver::detail {
+
+// Stage 7's overlap projection (WorldOptions::overlap_projection): contacts still deeper than
+// the slop at q+ are pushed apart by moving the bodies, v+ untouched (overlap_projection.hpp).
+template <class Hooks>
+void project_step_overlaps(Hooks& world, StepCore& core, const WorldOptions& o,
+                           OverlapProjectionReport& report) {
+  const OverlapProjectionSettings settings{
+      .fraction = o.overlap_projection, .slop = o.overlap_slop, .dt = o.dt, .theta = o.theta};
+  report = project_overlaps(core.problem.rows(), core.problem.sites(), core.velocity, core.inv_mass,
+                            settings, core.projection);
+  if (report.ran) world.displace(core.projection.moved);
+}
 
 // One step of a world whose shared part is `core`, with its options `o`, into `report`
 // (StepReport or FragmentStepReport: step, solve, contact, contact_points, interface_rows,
@@ -88,6 +101,7 @@ void run_step(Hooks& world, StepCore& core, const WorldOptions& o, Report& repor
 
     // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.
     world.integrate();
+    if (o.overlap_projection > 0.0) project_step_overlaps(world, core, o, report.projection);
     clock.lap(prof, Stage::integrate);
 
     // Stage 8 — interface forces over the step.

@@ -83,6 +83,7 @@
 #include "fracture/solver/contact/contact_problem.hpp"
 #include "fracture/solver/contact/contact_solver.hpp"
 #include "fracture/solver/contact/local_problem.hpp"
+#include "fracture/solver/contact/overlap_projection.hpp"
 #include "fracture/solver/law/interface.hpp"
 #include "fracture/solver/law/interface_law.hpp"
 #include "fracture/solver/state_archive.hpp"
@@ -130,16 +131,17 @@ struct FragmentWorldOptions {
 };
 
 struct FragmentStepReport {
-  std::int64_t step = 0;            ///< index of the step just done (0-based)
-  NlgsReport solve;                 ///< of the last pass
-  ContactSolveReport contact;       ///< of the last pass: solver, fallback, residual
-  std::size_t contact_points = 0;   ///< contact rows of the last pass
-  std::size_t interface_rows = 0;   ///< joint rows (intact interfaces between fragments)
-  std::size_t broken_this_step = 0; ///< interfaces that fractured in this step (all passes)
-  std::size_t fragments = 0;        ///< fragments at the end of the step (immobile bodies incl.)
-  int passes = 1;                   ///< solves of this step (> 1 only with resolve)
-  double force_residual = 0.0;      ///< max over fragments of FragmentForceSolver residual, 1
-  double force_imbalance = 0.0;     ///< max over fragments of the wrenches' net part, 1
+  std::int64_t step = 0;              ///< index of the step just done (0-based)
+  NlgsReport solve;                   ///< of the last pass
+  ContactSolveReport contact;         ///< of the last pass: solver, fallback, residual
+  std::size_t contact_points = 0;     ///< contact rows of the last pass
+  std::size_t interface_rows = 0;     ///< joint rows (intact interfaces between fragments)
+  std::size_t broken_this_step = 0;   ///< interfaces that fractured in this step (all passes)
+  OverlapProjectionReport projection; ///< stage 7's (of the last pass)
+  std::size_t fragments = 0;          ///< fragments at the end of the step (immobile bodies incl.)
+  int passes = 1;                     ///< solves of this step (> 1 only with resolve)
+  double force_residual = 0.0;        ///< max over fragments of FragmentForceSolver residual, 1
+  double force_imbalance = 0.0;       ///< max over fragments of the wrenches' net part, 1
   /// Fragment solves whose cracks' active set (CrackForces::coulomb) stopped without proving
   /// the least energy (FragmentForceSolver::Result::crack_stalled; all passes of the step):
   /// their forces are admissible but maybe not the least.

@@ -34,6 +34,7 @@
 #include "fracture/solver/contact/contact_solver.hpp"
 #include "fracture/solver/contact/local_problem.hpp"
 #include "fracture/solver/contact/newton_contact.hpp"
+#include "fracture/solver/contact/overlap_projection.hpp"
 #include "fracture/solver/law/interface.hpp"
 #include "fracture/solver/law/interface_law.hpp"
 #include "fracture/solver/state_archive.hpp"
@@ -44,12 +45,13 @@
 namespace fracture::solver {
 
 struct StepReport {
-  std::int64_t step = 0;            ///< index of the step just done (0-based)
-  NlgsReport solve;                 ///< iterations, Quad, Maxm, converged
-  ContactSolveReport contact;       ///< which solver, fallback, natural-map residual
-  std::size_t contact_points = 0;   ///< contact rows in the problem
-  std::size_t interface_rows = 0;   ///< intact interfaces in the problem
-  std::size_t broken_this_step = 0; ///< interfaces that fractured at the end of the step
+  std::int64_t step = 0;              ///< index of the step just done (0-based)
+  NlgsReport solve;                   ///< iterations, Quad, Maxm, converged
+  ContactSolveReport contact;         ///< which solver, fallback, natural-map residual
+  std::size_t contact_points = 0;     ///< contact rows in the problem
+  std::size_t interface_rows = 0;     ///< intact interfaces in the problem
+  std::size_t broken_this_step = 0;   ///< interfaces that fractured at the end of the step
+  OverlapProjectionReport projection; ///< stage 7's (of the last pass)
   Profile profile;
 };
 

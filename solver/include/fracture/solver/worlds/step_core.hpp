@@ -12,6 +12,7 @@
 #include "fracture/solver/contact/constraint_row.hpp"
 #include "fracture/solver/contact/contact_problem.hpp"
 #include "fracture/solver/contact/newton_contact.hpp"
+#include "fracture/solver/contact/overlap_projection.hpp"
 #include "fracture/solver/law/interface.hpp"
 #include "fracture/solver/state_archive.hpp"
 #include "fracture/solver/vec2.hpp"
@@ -33,8 +34,9 @@ struct StepCore {
   // The step's contact problem and its work arrays.
   BroadPhase broad_phase;
   ContactProblem problem;
-  std::vector<Vec2> displacement; ///< per particle, its motion over the step (stage 2), m
-  NewtonBackoff newton_backoff;   ///< stage 6's solver choice across steps
+  std::vector<Vec2> displacement;      ///< per particle, its motion over the step (stage 2), m
+  OverlapProjectionScratch projection; ///< stage 7's overlap projection (overlap_projection.hpp)
+  NewtonBackoff newton_backoff;        ///< stage 6's solver choice across steps
   /// The newton selection's dual multipliers of the last solve, the next one's start
   /// (NewtonContactOptions::selection_multipliers); part of the saved state, not of the hash.
   std::vector<double> selection_start;

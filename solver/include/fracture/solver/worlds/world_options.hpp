@@ -99,7 +99,11 @@ struct WorldOptions {
   /// recovered, and under a long held load it accumulates (docs/oedometer.md measures it).
   double overlap_correction = 0.0;
   double overlap_slop = 1e-5; ///< overlap left alone, metres, >= 0
-  NlgsOptions nlgs;           ///< iteration cap, tolerance, norm, order, relaxation
+  /// Fraction of a contact overlap deeper than `overlap_slop` at the end of a step that the
+  /// step's position projection removes, in [0, 1] (overlap_projection.hpp): bodies are moved
+  /// apart, their velocities are not touched. 0: no projection.
+  double overlap_projection = 0.0;
+  NlgsOptions nlgs; ///< iteration cap, tolerance, norm, order, relaxation
   ContactSolverKind contact_solver = ContactSolverKind::nlgs; ///< stage 6's solver
   /// Settings of the newton solver; its `fallback` is replaced by `nlgs` at every solve.
   NewtonContactOptions newton;
