@@ -380,6 +380,16 @@ const KeySpec overlap_projection{
     "fraction of a contact overlap beyond the slop at a step's end removed by moving the bodies, "
     "velocities untouched (0: off; docs/ensembles.md)",
     kExperimental};
+const KeySpec substeps_after_capped{
+    "experimental.substeps_after_capped",
+    kInteger,
+    "1",
+    "1",
+    "",
+    "[1, 16]",
+    "a loading step after one whose contact solve stopped at its cap is done as this many "
+    "substeps of solver.dt / n (1: off; docs/ensembles.md)",
+    kExperimental};
 const KeySpec event_jump{"solver.event_jump",
                          kBoolean,
                          "-",
@@ -505,6 +515,7 @@ const KeySpec* const kOedometer[] = {&oedometer_kind,
                                      &deposit_glue_forces,
                                      &overlap_slop,
                                      &overlap_projection,
+                                     &substeps_after_capped,
                                      &quiet_speed,
                                      &quiet_window,
                                      &quiet_force_tolerance,

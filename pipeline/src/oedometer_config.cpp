@@ -108,6 +108,8 @@ void read_oedometer_solver(const SceneConfig& config, OedometerScene& s) {
       config.non_negative_or("experimental.overlap_slop", s.options.world.overlap_slop, "m");
   s.options.world.overlap_projection =
       config.number_in_or("experimental.overlap_projection", 0.0, 0.0, 1.0, "1");
+  s.substeps_after_capped =
+      static_cast<int>(config.integer_in_or("experimental.substeps_after_capped", 1, 1, 16));
   // The deposit's overlap correction, by default the loading's: a deposit that removes the
   // overlaps its falling grains make hands an overlap-free sample to a loading that need not
   // correct (docs/ensembles.md, "Invariants").

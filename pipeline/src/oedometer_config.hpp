@@ -70,6 +70,9 @@ struct OedometerScene {
   /// deposit.overlap_correction (1, in [0, 1]): the deposit's WorldOptions::overlap_correction;
   /// by default solver.overlap_correction.
   double deposit_overlap_correction = 0.0;
+  /// experimental.substeps_after_capped (1, in [1, 16]): a loading step that follows one whose
+  /// contact solve stopped at its cap is done as this many substeps (FragmentWorld::step(int)).
+  int substeps_after_capped = 1;
   /// Export every N-th deposit step's contact problem (0: off) as
   /// contact_problems/deposit_step_<n>.hdf5, at most contact_problems_max files, steps.
   std::int64_t deposit_contact_problems_every = 0;

@@ -290,7 +290,8 @@ typename OedometerLoading<W>::StepReport OedometerLoading<W>::step_once(std::int
   const double platen_force = load_->force_y(world_.time(), dt);
   const StepReport report = [&] {
     try {
-      return world_.step();
+      const int substeps = last_capped_ ? s_.substeps_after_capped : 1;
+      return substeps > 1 ? world_.step(substeps) : world_.step();
     } catch (const std::runtime_error&) {
       series_.write(context_.out_dir / "series.csv");
       throw;
@@ -310,6 +311,8 @@ typename OedometerLoading<W>::StepReport OedometerLoading<W>::step_once(std::int
   if (report.contact.newton_skipped) ++newton_skipped_;
   if (report.contact_points > 0 && !report.contact.selected) ++unselected_steps_;
   if (!report.solve.converged) ++capped_steps_;
+  last_capped_ = !report.solve.converged;
+  if (report.substeps > 1) ++substepped_steps_;
   if (report.projection.ran) {
     ++projected_steps_;
     if (!report.projection.converged) ++projection_capped_;

@@ -180,6 +180,10 @@ private:
   std::int64_t projection_capped_ = 0;
   std::int64_t projection_sweeps_max_ = 0;
   double overlap_unprojected_max_ = 0.0;
+  /// experimental.substeps_after_capped: whether the last step's solve stopped at its cap (the
+  /// next step is then sub-stepped), and the steps done as substeps.
+  bool last_capped_ = false;
+  std::int64_t substepped_steps_ = 0;
   /// Fragment solves whose cracks' active set stalled (FragmentStepReport::crack_stalls).
   std::int64_t crack_stalls_ = 0;
   std::int64_t contact_problems_written_ = 0;

@@ -225,6 +225,8 @@ void OedometerLoading<W>::add_solver_summary(nlohmann::json& j, std::int64_t ste
       {"newton_failed_attempts_s", newton_failed_seconds_},
       {"steps_without_selection", unselected_steps_},
       {"capped_steps", capped_steps_}};
+  j["substeps_after_capped"] = {{"substeps", s_.substeps_after_capped},
+                                {"substepped_steps", substepped_steps_}};
   j["overlap_projection"] = {{"fraction", s_.options.world.overlap_projection},
                              {"projected_steps", projected_steps_},
                              {"capped_steps", projection_capped_},

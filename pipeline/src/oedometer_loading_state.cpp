@@ -125,6 +125,8 @@ template <SceneWorld W> std::string OedometerLoading<W>::save_state() const {
   out.i64(projection_capped_);
   out.i64(projection_sweeps_max_);
   out.f64(overlap_unprojected_max_);
+  out.boolean(last_capped_);
+  out.i64(substepped_steps_);
   out.i64(contact_problems_written_);
   out.i64(jumps_);
   out.i64(steps_jumped_);
@@ -179,6 +181,8 @@ template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view
     projection_capped_ = in.i64();
     projection_sweeps_max_ = in.i64();
     overlap_unprojected_max_ = in.f64();
+    last_capped_ = in.boolean();
+    substepped_steps_ = in.i64();
     contact_problems_written_ = in.i64();
     jumps_ = in.i64();
     steps_jumped_ = in.i64();

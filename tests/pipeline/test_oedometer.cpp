@@ -1102,6 +1102,9 @@ TEST(OedometerErrors, ContactSolverEventJumpAndExportKeysRefuseBadValues) {
            {"deposit.overlap_correction=nan", "deposit.overlap_correction"},
            {"deposit.overlap_correction=\"on\"", "deposit.overlap_correction"},
            {"experimental.overlap_projection=1.5", "experimental.overlap_projection"},
+           {"experimental.substeps_after_capped=0", "experimental.substeps_after_capped"},
+           {"experimental.substeps_after_capped=17", "experimental.substeps_after_capped"},
+           {"experimental.substeps_after_capped=1.5", "experimental.substeps_after_capped"},
            {"experimental.overlap_projection=-0.1", "experimental.overlap_projection"},
            {"experimental.overlap_projection=\"on\"", "experimental.overlap_projection"},
            {"deposit.contact_problems_every=1e300", "deposit.contact_problems_every"},
@@ -1164,6 +1167,31 @@ TEST(OedometerLoading, ItsOverlapProjectionRemovesTheOverlapsTheVelocityLawKeeps
   EXPECT_EQ(p["capped_steps"].get<int>(), 0);
   EXPECT_GT(p["deepest_unprojected_m"].get<double>(), plain_last * 0.5);
   EXPECT_EQ(plain["overlap_projection"]["projected_steps"].get<int>(), 0);
+}
+
+// Sub-stepping after a capped step (experimental.substeps_after_capped): with a sweep cap the
+// tiny sample's solves often reach, the steps after a capped one are done as two substeps (one
+// per capped step but the last at most); the clock still ends at the duration, and a run
+// stopped and resumed from its state ends with the uninterrupted run's state hash (the loading
+// saves whether the last step capped).
+TEST(OedometerLoading, SubstepsAfterACappedStepResumeToTheSameState) {
+  const auto over = with(kTiny, {"solver.max_iterations=30", "solver.check_every=1",
+                                 "experimental.substeps_after_capped=2"});
+  const auto whole_dir = fresh_dir("substeps_whole"), split_dir = fresh_dir("substeps_split");
+  const nlohmann::json whole = run(over, whole_dir);
+  const std::int64_t capped = whole["contact_solver"]["capped_steps"].get<std::int64_t>();
+  const std::int64_t substepped =
+      whole["substeps_after_capped"]["substepped_steps"].get<std::int64_t>();
+  EXPECT_GT(capped, 10) << "the cap must be reached for the test to mean anything";
+  EXPECT_GT(substepped, 0);
+  EXPECT_LE(substepped, capped);
+  EXPECT_NEAR(whole["final"]["time"].get<double>(), 0.5, 1e-9);
+  run(with(over, {"output.stop_at_step=437"}), split_dir);
+  const nlohmann::json resumed = run(over, split_dir, /*resume=*/true);
+  EXPECT_EQ(resumed["final"]["state_hash"], whole["final"]["state_hash"]);
+  EXPECT_EQ(resumed["substeps_after_capped"]["substepped_steps"].get<std::int64_t>(), substepped);
+  std::filesystem::remove_all(whole_dir);
+  std::filesystem::remove_all(split_dir);
 }
 
 TEST(OedometerErrors, NncgWithRelaxationOrRowSkippingIsRefusedNamingTheKey) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <stdexcept>
 #include <vector>
 
 #include "solver/solver_fixtures.hpp"
@@ -179,6 +180,64 @@ TEST(FragmentWorld, IncrementalSplitIsTheWholeRegroupingBitForBit) {
       EXPECT_EQ(a.factorizations(), b.factorizations());
     }
   }
+}
+
+// A step of h done as two substeps (FragmentWorld::step(2)) is two steps of a world whose dt is
+// h / 2, bit for bit: weak grains crushed by a falling block (fractures, splits, closed cracks,
+// with both fracture policies), every body's pose and velocity and every interface's damage the
+// same after each step, the clock at t + h. Out of [1, 64] substeps is refused.
+TEST(FragmentWorld, TwoSubstepsAreTwoStepsOfHalfTheTimeStepBitForBit) {
+  law::Material weak;
+  weak.sigma0 = 2e4; // Pa
+  weak.r = 0.5;
+  weak.eta = 0.01; // s
+  weak.mu = 0.5;
+  for (const FracturePolicy policy : {FracturePolicy::defer, FracturePolicy::resolve}) {
+    FragmentWorldOptions whole;
+    whole.hinges = HingePolicy::rigid;
+    whole.fracture = policy;
+    whole.world.dt = 5e-4;
+    FragmentWorldOptions half = whole;
+    half.world.dt = 2.5e-4;
+    FragmentWorld a(whole), b(half);
+    for (FragmentWorld* w : {&a, &b}) {
+      build_deposit(*w, &weak);
+      BodyDef block;
+      block.vertices = rectangle(0.0005, 0.16, 0.0595, 0.18);
+      block.density = 20000.0;
+      w->add_body(block);
+    }
+    std::size_t broken = 0;
+    for (int s = 0; s < 300; ++s) {
+      const FragmentStepReport ra = a.step(2);
+      const FragmentStepReport rb1 = b.step();
+      const FragmentStepReport rb2 = b.step();
+      ASSERT_EQ(ra.substeps, 2);
+      ASSERT_EQ(ra.broken_this_step, rb1.broken_this_step + rb2.broken_this_step) << "step " << s;
+      ASSERT_EQ(ra.solve.iterations, rb1.solve.iterations + rb2.solve.iterations);
+      ASSERT_EQ(ra.solve.converged, rb1.solve.converged && rb2.solve.converged);
+      ASSERT_EQ(ra.fragments, rb2.fragments);
+      broken += ra.broken_this_step;
+      expect_same_bodies(a, b, s);
+      if (::testing::Test::HasFatalFailure()) return;
+      ASSERT_EQ(a.steps_done(), s + 1);
+      ASSERT_NEAR(a.time(), (s + 1) * 5e-4, 1e-15);
+      ASSERT_NEAR(a.time(), b.time(), 1e-15);
+    }
+    for (std::size_t k = 0; k < a.interfaces().size(); ++k) {
+      EXPECT_TRUE(same_bits(a.interfaces()[k].damage, b.interfaces()[k].damage)) << k;
+    }
+    EXPECT_GT(broken, 20u) << "the grains must break";
+    const std::vector<ContactPoint> ca = a.contacts(), cb = b.contacts();
+    ASSERT_EQ(ca.size(), cb.size());
+    for (std::size_t k = 0; k < ca.size(); ++k) {
+      EXPECT_TRUE(same_bits(ca[k].normal_force, cb[k].normal_force))
+          << "forces of the last substep";
+    }
+  }
+  FragmentWorld w{FragmentWorldOptions{}};
+  EXPECT_THROW(w.step(0), std::invalid_argument);
+  EXPECT_THROW(w.step(65), std::invalid_argument);
 }
 
 } // namespace

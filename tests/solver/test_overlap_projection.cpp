@@ -53,7 +53,8 @@ struct Column {
     r.normal = {0.0, 1.0};
     prepare_row(r, {side, 0.005}, {side, -0.005}, inv);
     rows.push_back(r);
-    sites.push_back(RowSite{.particle_a = r.body_a, .particle_b = r.body_b, .point = {}, .gap = gap});
+    sites.push_back(
+        RowSite{.particle_a = r.body_a, .particle_b = r.body_b, .point = {}, .gap = gap});
   }
   void add_interface(int a, int b) {
     ConstraintRow r;
@@ -63,7 +64,8 @@ struct Column {
     r.normal = {1.0, 0.0};
     prepare_row(r, {0.005, 0.0}, {-0.005, 0.0}, inv);
     rows.push_back(r);
-    sites.push_back(RowSite{.particle_a = r.body_a, .particle_b = r.body_b, .point = {}, .interface = 0});
+    sites.push_back(
+        RowSite{.particle_a = r.body_a, .particle_b = r.body_b, .point = {}, .interface = 0});
   }
   OverlapProjectionReport project(const OverlapProjectionSettings& s,
                                   OverlapProjectionScratch& scratch) const {

@@ -74,12 +74,10 @@ double sweep(std::span<const ConstraintRow> rows, std::span<const InverseMass> i
 
 } // namespace
 
-OverlapProjectionReport project_overlaps(std::span<const ConstraintRow> rows,
-                                         std::span<const RowSite> sites,
-                                         std::span<const BodyVelocity> velocity,
-                                         std::span<const InverseMass> inv_mass,
-                                         const OverlapProjectionSettings& s,
-                                         OverlapProjectionScratch& scratch) {
+OverlapProjectionReport
+project_overlaps(std::span<const ConstraintRow> rows, std::span<const RowSite> sites,
+                 std::span<const BodyVelocity> velocity, std::span<const InverseMass> inv_mass,
+                 const OverlapProjectionSettings& s, OverlapProjectionScratch& scratch) {
   OverlapProjectionReport report;
   scratch.moved.assign(velocity.size(), BodyVelocity{});
   scratch.rows.clear();

@@ -263,6 +263,13 @@ FragmentStepReport FragmentWorld::step() {
   return report;
 }
 
+FragmentStepReport FragmentWorld::step(int substeps) {
+  detail::check_substeps(substeps);
+  if (substeps == 1) return step();
+  return detail::run_substeps<FragmentStepReport>(core_, options_.world.dt, substeps,
+                                                  [this] { return step(); });
+}
+
 // Back to the state at the start of the step, damage included, with the fragments regrouped
 // without the interfaces that broke; `start` becomes the regrouped state.
 void FragmentWorld::restart_step(Snapshot& start) {
@@ -360,11 +367,11 @@ LocalProblem FragmentWorld::last_local_problem() const {
 }
 
 std::vector<ContactPoint> FragmentWorld::contacts() const {
-  return core_.problem.contact_points(options_.world.dt);
+  return core_.problem.contact_points(core_.solve_dt > 0.0 ? core_.solve_dt : options_.world.dt);
 }
 
 Vec2 FragmentWorld::constraint_force_on(std::uint32_t body) const {
-  return core_.problem.force_on(body, options_.world.dt);
+  return core_.problem.force_on(body, core_.solve_dt > 0.0 ? core_.solve_dt : options_.world.dt);
 }
 
 double FragmentWorld::kinetic_energy() const {

@@ -138,6 +138,12 @@ StepReport World::step() {
   return report;
 }
 
+StepReport World::step(int substeps) {
+  detail::check_substeps(substeps);
+  if (substeps == 1) return step();
+  return detail::run_substeps<StepReport>(core_, options_.dt, substeps, [this] { return step(); });
+}
+
 // v_free = v- + h M^-1 F per particle, and the predicted configuration q_m = q- + h (1 - theta) v-.
 void World::free_velocity_stage() {
   const double h = options_.dt;
@@ -199,11 +205,11 @@ LocalProblem World::last_local_problem() const {
 }
 
 std::vector<ContactPoint> World::contacts() const {
-  return core_.problem.contact_points(options_.dt);
+  return core_.problem.contact_points(core_.solve_dt > 0.0 ? core_.solve_dt : options_.dt);
 }
 
 Vec2 World::constraint_force_on(std::uint32_t body) const {
-  return core_.problem.force_on(body, options_.dt);
+  return core_.problem.force_on(body, core_.solve_dt > 0.0 ? core_.solve_dt : options_.dt);
 }
 
 World::InterfaceResidual World::interface_residual() const {

@@ -227,4 +227,11 @@ std::vector<BodyVelocity> restore_velocities(StateReader& in, std::size_t count)
   return v;
 }
 
+void check_substeps(int substeps) {
+  if (substeps < 1 || substeps > kMaxSubsteps) {
+    bad("step: substeps must be in [1, " + std::to_string(kMaxSubsteps) + "], got " +
+        std::to_string(substeps));
+  }
+}
+
 } // namespace fracture::solver::detail

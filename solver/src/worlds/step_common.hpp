@@ -138,6 +138,11 @@ void check_imposed_velocity(std::uint32_t body, bool velocity_driven, Vec2 v, do
 // Checks set_applied_force's arguments; `dynamic`: the body exists and is dynamic.
 void check_applied_force(std::uint32_t body, bool dynamic, Vec2 force, double torque);
 
+/// The substeps of World::step(int) and FragmentWorld::step(int): invalid_argument outside
+/// [1, kMaxSubsteps].
+inline constexpr int kMaxSubsteps = 64;
+void check_substeps(int substeps);
+
 // --- stepping -------------------------------------------------------------------------------
 
 // Stage 6: the contact solver the options ask for on rows whose warm start is applied to v.

@@ -20,6 +20,7 @@
 // Internal to solver/src/worlds.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -129,6 +130,7 @@ void run_step(Hooks& world, StepCore& core, const WorldOptions& o, Report& repor
   core.problem.store_impulses();
   clock.lap(prof, Stage::store_impulses);
 
+  core.solve_dt = o.dt;
   report.contact_points = core.problem.contact_rows();
   report.interface_rows = core.problem.interface_rows();
   world.finish(report);
@@ -136,6 +138,75 @@ void run_step(Hooks& world, StepCore& core, const WorldOptions& o, Report& repor
   core.total_profile += prof;
   core.time += o.dt;
   ++core.step;
+}
+
+// A substep's report into the step's: counts and costs add up, the worst residuals are kept,
+// and what describes the state at the end (contacts, fragments) is the last substep's. The
+// solve report is the last capped substep's (the last one's if none capped), with the sweeps
+// of all.
+template <class Report> void merge_substep(Report& total, const Report& r, int index) {
+  if (index == 0) {
+    total = r;
+    return;
+  }
+  const int iterations = total.solve.iterations + r.solve.iterations;
+  if (!r.solve.converged || total.solve.converged) total.solve = r.solve;
+  total.solve.iterations = iterations;
+  ContactSolveReport contact = r.contact;
+  contact.residual = std::max(contact.residual, total.contact.residual);
+  contact.fell_back = contact.fell_back || total.contact.fell_back;
+  contact.newton_skipped = contact.newton_skipped || total.contact.newton_skipped;
+  contact.selected = contact.selected && total.contact.selected;
+  contact.failed_attempt_seconds += total.contact.failed_attempt_seconds;
+  contact.newton_iterations += total.contact.newton_iterations;
+  contact.factorizations += total.contact.factorizations;
+  total.contact = contact;
+  total.contact_points = r.contact_points;
+  total.interface_rows = r.interface_rows;
+  total.broken_this_step += r.broken_this_step;
+  const double deepest = std::max(total.projection.deepest_before, r.projection.deepest_before);
+  const bool ran = total.projection.ran || r.projection.ran;
+  const bool projected = total.projection.converged && r.projection.converged;
+  total.projection = r.projection;
+  total.projection.deepest_before = deepest;
+  total.projection.ran = ran;
+  total.projection.converged = projected;
+  total.profile += r.profile;
+  if constexpr (requires { r.crack_stalls; }) {
+    total.fragments = r.fragments;
+    total.passes += r.passes;
+    total.force_residual = std::max(total.force_residual, r.force_residual);
+    total.force_imbalance = std::max(total.force_imbalance, r.force_imbalance);
+    total.crack_stalls += r.crack_stalls;
+  }
+}
+
+// One step of h = `dt` done as `substeps` steps of h / substeps by `one_step` (which reads
+// `dt`, the world's option, set to h / substeps meanwhile): the same code as a step of that
+// length, so a substep is exactly a step of a world whose dt is h / substeps. The clock ends
+// where one step of h would put it (t + h, the step count + 1), so outputs keep their cadence.
+template <class Report, class OneStep>
+Report run_substeps(StepCore& core, double& dt, int substeps, OneStep&& one_step) {
+  const double h = dt;
+  const double t0 = core.time;
+  const std::int64_t n0 = core.step;
+  Report total;
+  dt = h / substeps;
+  try {
+    for (int i = 0; i < substeps; ++i) {
+      core.step = n0;
+      merge_substep(total, one_step(), i);
+    }
+  } catch (...) {
+    dt = h;
+    throw;
+  }
+  dt = h;
+  core.step = n0 + 1;
+  core.time = t0 + h;
+  total.step = n0;
+  total.substeps = substeps;
+  return total;
 }
 
 } // namespace fracture::solver::detail

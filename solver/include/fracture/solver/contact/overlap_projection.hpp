@@ -56,11 +56,9 @@ struct OverlapProjectionScratch {
 /// Projects the end-of-step overlaps of `rows` (their sites give the gaps at q_m, `velocity` is
 /// v+) into `scratch.moved`, one entry per body (zero where nothing moves). Immobile bodies (zero
 /// inverse mass and inertia) never move. The caller adds `scratch.moved` to the bodies' q+.
-OverlapProjectionReport project_overlaps(std::span<const ConstraintRow> rows,
-                                         std::span<const RowSite> sites,
-                                         std::span<const BodyVelocity> velocity,
-                                         std::span<const InverseMass> inv_mass,
-                                         const OverlapProjectionSettings& settings,
-                                         OverlapProjectionScratch& scratch);
+OverlapProjectionReport
+project_overlaps(std::span<const ConstraintRow> rows, std::span<const RowSite> sites,
+                 std::span<const BodyVelocity> velocity, std::span<const InverseMass> inv_mass,
+                 const OverlapProjectionSettings& settings, OverlapProjectionScratch& scratch);
 
 } // namespace fracture::solver

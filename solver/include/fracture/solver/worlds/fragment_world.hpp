@@ -138,6 +138,7 @@ struct FragmentStepReport {
   std::size_t interface_rows = 0;     ///< joint rows (intact interfaces between fragments)
   std::size_t broken_this_step = 0;   ///< interfaces that fractured in this step (all passes)
   OverlapProjectionReport projection; ///< stage 7's (of the last pass)
+  int substeps = 1;                   ///< steps of dt / substeps it was done as (step(k))
   std::size_t fragments = 0;          ///< fragments at the end of the step (immobile bodies incl.)
   int passes = 1;                     ///< solves of this step (> 1 only with resolve)
   double force_residual = 0.0;        ///< max over fragments of FragmentForceSolver residual, 1
@@ -169,6 +170,11 @@ public:
   /// One Moreau–Jean step at fragment level. Throws std::runtime_error naming the step and a
   /// body of the fragment if the new state is not finite.
   FragmentStepReport step();
+  /// The same step done as `substeps` steps of dt / substeps (each exactly a step of a world
+  /// whose dt is that), the clock ending at t + dt. For steps where one of dt is not converged
+  /// (a brittle cascade): the caller decides when (docs/ensembles.md). Throws
+  /// std::invalid_argument for substeps outside [1, 64].
+  FragmentStepReport step(int substeps);
 
   /// Event jump (event_jump.hpp): advances the simulated time by `duration` s (> 0) with every
   /// body held where it is and every intact interface's force held at its last step's value.

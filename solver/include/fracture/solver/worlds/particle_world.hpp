@@ -52,6 +52,7 @@ struct StepReport {
   std::size_t interface_rows = 0;     ///< intact interfaces in the problem
   std::size_t broken_this_step = 0;   ///< interfaces that fractured at the end of the step
   OverlapProjectionReport projection; ///< stage 7's (of the last pass)
+  int substeps = 1;                   ///< steps of dt / substeps it was done as (step(k))
   Profile profile;
 };
 
@@ -75,6 +76,11 @@ public:
   /// One Moreau–Jean step. Throws std::runtime_error naming the step and body if the new
   /// state is not finite.
   StepReport step();
+  /// The same step done as `substeps` steps of dt / substeps (each exactly a step of a world
+  /// whose dt is that), the clock ending at t + dt. For steps where one of dt is not converged
+  /// (a brittle cascade): the caller decides when (docs/ensembles.md). Throws
+  /// std::invalid_argument for substeps outside [1, 64].
+  StepReport step(int substeps);
 
   /// Event jump (event_jump.hpp): advances the simulated time by `duration` s (> 0) with every
   /// body held where it is and every intact interface's force held at its last step's value.

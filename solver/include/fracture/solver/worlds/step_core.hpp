@@ -45,6 +45,7 @@ struct StepCore {
   NewtonPatternCache newton_pattern;
   // The clock.
   double time = 0.0;     ///< simulated, s
+  double solve_dt = 0.0; ///< h of the last solve (a substep's, with substeps), s; 0: none yet
   std::int64_t step = 0; ///< steps done
   Profile total_profile; ///< seconds per stage, all steps
 };
