@@ -104,10 +104,6 @@ SETTINGS = {
                              "solver.skip_open_rows=true", "experimental.substeps_after_capped=2"],
                             "deposit correction 1 + 1e-7, check_every 10 + skip + 2 substeps "
                             "after a capped step"),
-    "candidate_substeps4": (["deposit.overlap_correction=1.0", "solver.check_every=10",
-                             "solver.skip_open_rows=true", "experimental.substeps_after_capped=4"],
-                            "deposit correction 1 + 1e-7, check_every 10 + skip + 4 substeps "
-                            "after a capped step"),
 }
 
 
