@@ -11,7 +11,7 @@ target fig2) makes them. Each curve is the median over the N realisations
 on separate axes. Writes FIGURES/fig2_<panel>.png, fig2_<panel>.csv (the plotted medians and
 bands) and fig2_table.md: the values at the end of the ramp and at 1, 2, 5, 10 and 20 s, the
 runs' wall time, and the paper's four statements, each with an effect size, its 95 % bootstrap
-interval over realisations, a permutation p-value and a verdict:
+interval over realisations, a permutation p-value (of the rank sum) and a verdict:
 
 - (b) the loading rate changes the response: strain against t / t_F, fast against slow ramp
   (max-|t| permutation test over the common t / t_F range; effect: median strain difference at
@@ -60,11 +60,17 @@ CAPTION = ("Line: median of {n} realisations (own mesh and placement seeds); ban
 class Curve:
     """The realisations of one run: their series and summaries."""
 
-    def __init__(self, runs, run, n):
+    def __init__(self, runs, run, n, completed_only=False):
         self.name = run
         # The ensemble RUNS/<run> of `fracture ensemble` (the workflow's fig2/<run>): member
-        # k - 1 is realisation k (seed k).
-        self.runs = [read_run(runs / run / f"member_{k:03d}") for k in range(n)]
+        # k - 1 is realisation k (seed k). With completed_only, the members without a
+        # summary.json (not started, or stopped and not resumed yet) are left out.
+        dirs = [runs / run / f"member_{k:03d}" for k in range(n)]
+        if completed_only:
+            dirs = [d for d in dirs if (d / "summary.json").exists()]
+        if not dirs:
+            raise LookupError(f"{runs / run}: no completed member")
+        self.runs = [read_run(d) for d in dirs]
         s = self.runs[0].summary
         self.t_F = s["t_F"]
         self.eta = s["material"]["eta"]
@@ -116,23 +122,28 @@ def band(values):
                 np.nanpercentile(values, 90, axis=0))
 
 
-def permutation_median_p(a, b, rng):
-    """Two-sided permutation p of |median(a) - median(b)| (members permuted)."""
-    v = np.concatenate([a, b])
+def permutation_rank_p(a, b, rng):
+    """Two-sided permutation p of the rank sum (Wilcoxon-Mann-Whitney; ties share their mean
+    rank), members relabelled. Not of the difference of medians, the effect the table reports:
+    the median of 8 is one member's value, so most relabellings of two well separated groups
+    keep both medians (two groups of 8 apart by 0.015 with no spread inside either gave p 0.62),
+    while the rank sum sees every member."""
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    ranks = stats.rankdata(np.concatenate([a, b]))
     masks, exact = label_sets(len(a), len(b), PERMUTATIONS, rng)
+    centre = len(a) * (len(ranks) + 1) / 2.0
 
     def stat(m):
-        return np.abs(np.nanmedian(np.where(m, v, np.nan), axis=1)
-                      - np.nanmedian(np.where(~m, v, np.nan), axis=1))
+        return np.abs(np.where(m, ranks, 0.0).sum(axis=1) - centre)
     observed = stat(observed_mask(len(a), len(b)))[0]
     permuted = stat(masks)
-    extreme = np.count_nonzero(permuted >= observed - 1e-12 * abs(observed))
+    extreme = np.count_nonzero(permuted >= observed - 1e-9)
     return (extreme / len(masks)) if exact else (extreme + 1) / (len(masks) + 1)
 
 
 def effect_row(statement, what, a, b, label_a, label_b, rng, unit="1"):
     est, lo, hi = bootstrap_median_difference(a, b, RESAMPLES, rng)
-    p = permutation_median_p(a, b, rng)
+    p = permutation_rank_p(a, b, rng)
     supported = p < ALPHA and (lo > 0 or hi < 0)
     return [statement, what, f"{label_a} - {label_b}", f"{len(a)} / {len(b)}",
             f"{est:+.4g} {unit}", f"[{lo:+.4g}, {hi:+.4g}]", f"{p:.3g}",
@@ -217,8 +228,9 @@ def draw(panel, curves, n, figures):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
     s = entries[0][1].runs[0].summary if entries else {}
+    counts = sorted({len(c.runs) for _, c in entries}) or [n]
     title = (f"Fig. 2({panel}): {s.get('grains')} grains, {s.get('particles')} particles; "
-             + CAPTION.format(n=n))
+             + CAPTION.format(n=" / ".join(str(k) for k in counts)))
     if notes:
         title += "\n" + "; ".join(notes)
     fig.suptitle(title, fontsize=7, wrap=True)
@@ -257,7 +269,7 @@ def used_keys(summary):
     return flat
 
 
-def main():
+def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--runs", default="runs/ensembles/fig2")
@@ -265,17 +277,31 @@ def main():
     p.add_argument("--panels", default="b,c,d")
     p.add_argument("--figures",
                    default=str(Path(__file__).resolve().parent.parent / "docs" / "figures"))
-    a = p.parse_args()
+    p.add_argument("--completed-only", action="store_true",
+                   help="draw each curve from its completed members only (a snapshot of "
+                        "ensembles still running; a run with none is left out)")
+    a = p.parse_args(argv)
     runs, figures = Path(a.runs), Path(a.figures)
     figures.mkdir(parents=True, exist_ok=True)
     panels = a.panels.split(",")
     names = sorted({run for panel in panels for _, run in PANELS[panel]})
-    curves = {run: Curve(runs, run, a.realisations) for run in names}
+    curves = {}
+    for run in names:
+        try:
+            curves[run] = Curve(runs, run, a.realisations, a.completed_only)
+        except LookupError as e:
+            print(f"fig2_chart: {e}: left out", file=sys.stderr)
+    if not curves:
+        print("fig2_chart: no run to draw", file=sys.stderr)
+        return 1
+    names = [run for run in names if run in curves]
     for panel in panels:
         draw(panel, curves, a.realisations, figures)
     value_rows, wall = [], {}
     for panel in panels:
         for label, run in PANELS[panel]:
+            if run not in curves:
+                continue
             c = curves[run]
             firsts = [r.summary.get("first_fracture_time") for r in c.runs]
             firsts = [f for f in firsts if f is not None]
@@ -294,15 +320,17 @@ def main():
                        if k in ("solver.tolerance", "solver.max_iterations", "solver.dt",
                                 "solver.overlap_correction", "solver.check_every",
                                 "solver.skip_open_rows", "experimental.crack_forces"))
+    snapshot = " --completed-only" if a.completed_only else ""
     text = (f"# Fig. 2 reproduced: values and the paper's statements\n\n"
             f"`/usr/bin/python3 studies/fig2_chart.py --runs {a.runs} --realisations "
-            f"{a.realisations}` (drawn {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}); "
+            f"{a.realisations}{snapshot}` (drawn {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}); "
             f"runs by `snakemake -s workflow/Snakefile fig2`. Solver: {solver or 'see summary'}.\n\n"
             "## The paper's statements, tested over realisations\n\n"
             "Effect: median of the first curve's realisations minus the second's, with its 95 % "
             "percentile-bootstrap interval (realisations resampled); p: permutation test "
-            f"({PERMUTATIONS} relabellings of the realisations; for (b) the max-|t| statistic "
-            "over the whole curve); 'supported' when p < 0.05 and the interval excludes 0 "
+            f"({PERMUTATIONS} relabellings of the realisations) of the rank sum "
+            "(Wilcoxon-Mann-Whitney), for (b) of the max-|t| statistic over the whole curve; "
+            "'supported' when p < 0.05 and the interval excludes 0 "
             "(for the last row: when the interval's lower end exceeds 0.5).\n\n"
             + markdown_table(["statement", "measured", "effect of", "realisations",
                               "effect", "95 % interval", "p", "verdict"], statement_rows)
