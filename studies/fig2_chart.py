@@ -197,6 +197,9 @@ def statements(curves, rng):
 
 def draw(panel, curves, n, figures):
     entries = [(label, curves[run]) for label, run in PANELS[panel] if run in curves]
+    if not entries:
+        print(f"fig2_chart: panel ({panel}) has no run to draw: not drawn", file=sys.stderr)
+        return
     axes_kinds = ["strain"] if panel == "b" else ["strain", "broken_fraction"]
     fig, axes = plt.subplots(len(axes_kinds), 1, figsize=(6.6, 3.0 + 2.4 * len(axes_kinds)),
                              dpi=140, sharex=True, squeeze=False)
@@ -318,6 +321,7 @@ def main(argv=None):
     keys = used_keys(curves[names[0]].runs[0].summary)
     solver = ", ".join(f"{k} = {keys[k]}" for k in sorted(keys)
                        if k in ("solver.tolerance", "solver.max_iterations", "solver.dt",
+                                "deposit.overlap_correction",
                                 "solver.overlap_correction", "solver.check_every",
                                 "solver.skip_open_rows", "experimental.crack_forces"))
     snapshot = " --completed-only" if a.completed_only else ""
