@@ -8,7 +8,7 @@ For each hold stress (kPa) an ensemble of the paper sample at Fig. 2 (c)'s r = 0
 (sigma0 = 900 kPa, 2300 kPa/s) to 20 s (the workflow's target hold_stress makes them:
 runs/ensembles/hold/<kPa>; the 400 kPa ensemble is Fig. 2's fast_r025). Per member:
 d nu / d log10 t and d strain / d log10 t over the hold (least squares from 0.1 s after the
-ramp's end, stopped at a delayed failure as in studies/oedometer_creep.py), and whether it is
+ramp's end to the end, collapses included, as Fig. 2's creep kinetics), and whether it is
 still breaking at 2, 5, 10 and 20 s (a fracture in the 10 % of time before that instant:
 fractures.csv). Chart: the medians with their 95 % bootstrap intervals against the hold stress,
 and the fraction of members still breaking; table docs/figures/hold_stress.md.
@@ -21,20 +21,19 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "python"))
-from oedometer_creep import delayed_failure  # noqa: E402
 from fracture import read_ensemble  # noqa: E402
 from fracture.tables import markdown_table  # noqa: E402
 
 CHECK_TIMES = (2.0, 5.0, 10.0, 20.0)  # s
-FAILURE_RATE = 0.01  # 1/s, as studies/oedometer_creep.py
 
 
 def slopes(run):
+    """(d nu / d log10 t, d strain / d log10 t) of a member: least squares over every hold row
+    from 0.1 s after the ramp's end, collapses included (in this rigid model the hold's strain
+    comes in collapses of the skeleton: docs/oedometer.md), as fig2_chart.Curve.hold_slope."""
     t, eps, nu = (run.series[c] for c in ("time", "strain", "broken_fraction"))
     ramp_end = run.summary["loading"]["ramp_end_time"]
-    start = ramp_end + 0.1
-    _, fit_to = delayed_failure(t, eps, start, FAILURE_RATE)
-    inside = (t >= start) & (t <= fit_to + 1e-12)
+    inside = t >= ramp_end + 0.1
     if inside.sum() < 3:
         return np.nan, np.nan
     x = np.log10(t[inside])
@@ -57,13 +56,13 @@ def median_ci(values, rng, resamples=4000):
     return float(np.median(v)), float(np.quantile(med, 0.025)), float(np.quantile(med, 0.975))
 
 
-def main():
+def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--ensembles", nargs="+", required=True, metavar="KPA=DIR")
     p.add_argument("--figures",
                    default=str(Path(__file__).resolve().parent.parent / "docs" / "figures"))
-    a = p.parse_args()
+    a = p.parse_args(argv)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -105,14 +104,15 @@ def main():
     fig.savefig(figures / "hold_stress.png", dpi=120)
     text = ("# Creep over the hold against the hold stress (paper sample, 20 s)\n\n"
             "`snakemake -s workflow/Snakefile hold_stress` (studies/hold_stress.py). Slopes: least squares against log10 t from 0.1 s "
-            "after the ramp's end to the end or a delayed failure; median over members with "
+            "after the ramp's end to the end, collapses included; median over members with "
             "its 95 % bootstrap interval. Still breaking at t: a fracture in [0.9 t, t].\n\n"
             + markdown_table(["hold (kPa)", "members", "inside the invariants",
                               "d nu / d log10 t", "d strain / d log10 t"]
                              + [f"breaking at {t:g} s" for t in CHECK_TIMES], rows) + "\n")
     (figures / "hold_stress.md").write_text(text)
     print(text)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
