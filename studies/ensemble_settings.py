@@ -110,7 +110,7 @@ SETTINGS = {
 # The settings run on the paper sample (the workflow's ensembles paper/<name>, 8 members each,
 # the reference twice): the shipped one, those the 12-grain chart left in the running, and the
 # deposit's overlap correction alone (which of the chosen default's changes moves the breakage).
-PAPER_SETTINGS = ["reference", "candidate_1e-7", "check10_1e-6", "deposit_beta_1"]
+PAPER_SETTINGS = ["reference", "candidate_1e-7", "check10_1e-6", "deposit_beta_1", "candidate_cap1000"]
 
 
 def ensemble_dir(runs, scene, name, second=False):

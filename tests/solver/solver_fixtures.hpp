@@ -12,6 +12,16 @@
 namespace fracture::solver::testing {
 
 /// Regular n-gon of circumradius R centred at c, first vertex at angle phase.
+/// The step options the particle-world tests are written against: dt 5e-4 s, NLGS to 1e-8 in at
+/// most 200 sweeps, the rest WorldOptions' defaults.
+inline WorldOptions test_world_options() {
+  WorldOptions o;
+  o.dt = 5e-4;
+  o.nlgs.tolerance = 1e-8;
+  o.nlgs.max_iterations = 200;
+  return o;
+}
+
 inline std::vector<Vec2> regular_polygon(int n, double radius, Vec2 c, double phase = 0.0) {
   std::vector<Vec2> v;
   for (int i = 0; i < n; ++i) {

@@ -17,11 +17,15 @@ using testing::fixed_box;
 using testing::rectangle;
 
 WorldOptions defaults() {
-  WorldOptions o;
-  o.dt = 5e-4;
-  o.nlgs.tolerance = 1e-8;
-  o.nlgs.max_iterations = 200;
-  return o;
+  return testing::test_world_options();
+}
+
+// Settings that carry a projection to round-off: the analytical answers below are exact.
+OverlapProjectionSettings to_round_off() {
+  OverlapProjectionSettings s;
+  s.tolerance = 1e-13;
+  s.max_sweeps = 5000;
+  return s;
 }
 
 // A vertical column by hand: body 0 immobile (the floor), bodies 1..n boxes of mass `mass`,
@@ -78,9 +82,7 @@ struct Column {
 TEST(OverlapProjection, AStackEachBoxIntoTheOneBelowRisesByTheSumOfTheOverlaps) {
   const int n = 6;
   const Column column(n, -1e-4);
-  OverlapProjectionSettings s;
-  s.tolerance = 1e-13;
-  s.max_sweeps = 5000;
+  OverlapProjectionSettings s = to_round_off();
   OverlapProjectionScratch scratch;
   const OverlapProjectionReport r = column.project(s, scratch);
   ASSERT_TRUE(r.ran);
@@ -137,9 +139,7 @@ TEST(OverlapProjection, HoldsGluedInterfacesAndDoesNothingWithinTheSlop) {
   glued.inv.push_back(glued.inv[1]); // body 2: the same box, glued to the right of body 1
   glued.velocity.push_back({});
   glued.add_interface(1, 2);
-  OverlapProjectionSettings s;
-  s.tolerance = 1e-13;
-  s.max_sweeps = 5000;
+  const OverlapProjectionSettings s = to_round_off();
   OverlapProjectionScratch scratch;
   const OverlapProjectionReport r = glued.project(s, scratch);
   ASSERT_TRUE(r.converged);

@@ -19,11 +19,7 @@ using testing::rectangle;
 constexpr double kG = 9.81;
 
 WorldOptions defaults() {
-  WorldOptions o;
-  o.dt = 5e-4;
-  o.nlgs.tolerance = 1e-8;
-  o.nlgs.max_iterations = 200;
-  return o;
+  return testing::test_world_options();
 }
 
 // --- input checks -------------------------------------------------------------------------
