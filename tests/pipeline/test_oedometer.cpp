@@ -1171,7 +1171,8 @@ TEST(OedometerLoading, ItsOverlapProjectionRemovesTheOverlapsTheVelocityLawKeeps
 
 // Sub-stepping after a capped step (experimental.substeps_after_capped): with a sweep cap the
 // tiny sample's solves often reach, the steps after a capped one are done as two substeps (one
-// per capped step but the last at most); the clock still ends at the duration, and a run
+// per capped step but the last at most), and the substeps cap as well; the clock still ends at
+// the duration, and a run
 // stopped and resumed from its state ends with the uninterrupted run's state hash (the loading
 // saves whether the last step capped).
 TEST(OedometerLoading, SubstepsAfterACappedStepResumeToTheSameState) {
@@ -1183,8 +1184,11 @@ TEST(OedometerLoading, SubstepsAfterACappedStepResumeToTheSameState) {
   const std::int64_t substepped =
       whole["substeps_after_capped"]["substepped_steps"].get<std::int64_t>();
   EXPECT_GT(capped, 10) << "the cap must be reached for the test to mean anything";
-  EXPECT_GT(substepped, 0);
   EXPECT_LE(substepped, capped);
+  // Where it breaks down: half the step does not bring these solves under their cap either, so
+  // once one step caps nearly every later one is sub-stepped (687 of the 688 capped steps here),
+  // at twice the cost, as in the ensembles' cascades (docs/ensembles.md).
+  EXPECT_GT(substepped, 0.9 * static_cast<double>(capped));
   EXPECT_NEAR(whole["final"]["time"].get<double>(), 0.5, 1e-9);
   run(with(over, {"output.stop_at_step=437"}), split_dir);
   const nlohmann::json resumed = run(over, split_dir, /*resume=*/true);
