@@ -29,6 +29,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "fracture/output/fclib_file.hpp"
 #include "fracture/pipeline/contact_problem_file.hpp"
@@ -118,6 +119,59 @@ solver::Acceleration acceleration_of(const std::string& name) {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument("--acceleration: " + std::string(e.what()));
   }
+}
+
+// What the answer leaves undone, in the units that matter to the run: the fastest approach of
+// a contact (formal normal velocity U_n = u_n + bias below 0: the contact closes, and in a step
+// of h it interpenetrates by about h theta that speed), how many contacts approach, and the
+// rows whose natural-map residual is largest (is the residual a few rows', or everyone's?).
+nlohmann::json answer_summary(const RowProblem& p) {
+  const solver::ContactResidual total = solver::contact_residual(p.rows, p.v);
+  double fastest = 0.0;
+  std::size_t approaching = 0;
+  struct Row {
+    std::size_t index;
+    double e;
+  };
+  std::vector<Row> worst;
+  double sum_e2 = 0.0;
+  for (std::size_t k = 0; k < p.rows.size(); ++k) {
+    const solver::ConstraintRow& row = p.rows[k];
+    const solver::Vec2 u = solver::local_velocity(row, p.v);
+    const solver::Vec2 e = solver::natural_map_residual(row, u);
+    const double e2 = e.x * e.x + e.y * e.y;
+    sum_e2 += e2;
+    worst.push_back({k, std::sqrt(e2)});
+    if (row.kind != solver::RowKind::contact) continue;
+    const double un = u.x + row.bias_n;
+    if (un < 0.0) {
+      ++approaching;
+      fastest = std::max(fastest, -un);
+    }
+  }
+  const std::size_t top = std::min<std::size_t>(5, worst.size());
+  std::partial_sort(worst.begin(), worst.begin() + static_cast<std::ptrdiff_t>(top), worst.end(),
+                    [](const Row& a, const Row& b) { return a.e > b.e; });
+  nlohmann::json rows = nlohmann::json::array();
+  double top_e2 = 0.0;
+  for (std::size_t i = 0; i < top; ++i) {
+    const solver::ConstraintRow& row = p.rows[worst[i].index];
+    const solver::Vec2 u = solver::local_velocity(row, p.v);
+    top_e2 += worst[i].e * worst[i].e;
+    rows.push_back({{"row", worst[i].index},
+                    {"kind", row.kind == solver::RowKind::contact ? "contact" : "interface"},
+                    {"bodies", {row.body_a, row.body_b}},
+                    {"residual", total.scale > 0.0 ? worst[i].e / total.scale : 0.0},
+                    {"U_n_m_s", u.x + row.bias_n},
+                    {"U_t_m_s", u.y + row.bias_t},
+                    {"r_n_N_s", row.impulse_n},
+                    {"r_t_N_s", row.impulse_t},
+                    {"friction", row.friction}});
+  }
+  return {{"fastest_approach_m_s", fastest},
+          {"approaching_contacts", approaching},
+          {"worst_rows", rows},
+          {"worst_rows_share", sum_e2 > 0.0 ? top_e2 / sum_e2 : 0.0}};
 }
 
 nlohmann::json run_nlgs(RowProblem& p, const ContactSolveOptions& o) {
@@ -265,6 +319,7 @@ void run_contact_solve(const ContactSolveOptions& o) {
   j["exported_residual"] = solver::contact_residual(exported.rows, exported.v).relative;
   j["start_residual"] = solver::contact_residual(p.rows, p.v).relative;
   j.update(o.solver == "nlgs" ? run_nlgs(p, o) : run_newton(p, o));
+  j["answer"] = answer_summary(p);
   if (o.json) {
     std::cout << j.dump() << '\n';
   } else {

@@ -157,7 +157,30 @@ TEST(FclibRows, ContactSolveCommandReportsAndRefusesByName) {
     EXPECT_LT(j["residual"].get<double>(), j["start_residual"].get<double>());
     EXPECT_GE(j["time_s"].get<double>(), 0.0);
     EXPECT_GE(j["points"].size(), 2u);
+    // What the answer leaves undone: the worst rows, sorted, each within the whole residual.
+    const nlohmann::json& a = j["answer"];
+    EXPECT_GE(a["fastest_approach_m_s"].get<double>(), 0.0);
+    EXPECT_LE(a["approaching_contacts"].get<int>(), j["contacts"].get<int>());
+    ASSERT_EQ(a["worst_rows"].size(), 5u);
+    for (std::size_t k = 0; k < 5; ++k) {
+      EXPECT_LE(a["worst_rows"][k]["residual"].get<double>(), j["residual"].get<double>() + 1e-15);
+      if (k > 0) {
+        EXPECT_LE(a["worst_rows"][k]["residual"].get<double>(),
+                  a["worst_rows"][k - 1]["residual"].get<double>());
+      }
+    }
+    EXPECT_GE(a["worst_rows_share"].get<double>(), 0.0);
+    EXPECT_LE(a["worst_rows_share"].get<double>(), 1.0 + 1e-12);
   }
+  // Solved to 1e-10, no contact is left closing faster than a micrometre per second.
+  const auto tight =
+      detail::run_process({FRACTURE_EXE, "contact-solve", good.string(), "--tolerance", "1e-10",
+                           "--max-iterations", "200000", "--json"},
+                          log, err);
+  ASSERT_TRUE(tight.ok()) << tight.describe() << ": " << slurp(err);
+  const auto t = nlohmann::json::parse(slurp(log));
+  ASSERT_TRUE(t["converged"].get<bool>()) << t["residual"];
+  EXPECT_LT(t["answer"]["fastest_approach_m_s"].get<double>(), 1e-6);
   output::FclibLocal f = fclib_of(pile().last_local_problem());
   f.rows.reset();
   const auto bare = scratch("cli_bare.hdf5");
