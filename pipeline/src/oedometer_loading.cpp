@@ -290,8 +290,7 @@ typename OedometerLoading<W>::StepReport OedometerLoading<W>::step_once(std::int
   const double platen_force = load_->force_y(world_.time(), dt);
   const StepReport report = [&] {
     try {
-      const int substeps = last_capped_ ? s_.substeps_after_capped : 1;
-      return substeps > 1 ? world_.step(substeps) : world_.step();
+      return world_.step(last_capped_ ? s_.substeps_after_capped : 1);
     } catch (const std::runtime_error&) {
       series_.write(context_.out_dir / "series.csv");
       throw;

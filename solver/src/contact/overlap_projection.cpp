@@ -114,7 +114,6 @@ project_overlaps(std::span<const ConstraintRow> rows, std::span<const RowSite> s
                      detail::relative_velocity(rows[k], scratch.moved.data()).x;
     report.deepest_after = std::max(report.deepest_after, -g);
   }
-  report.deepest_before = std::max(report.deepest_before, 0.0);
   for (const BodyVelocity& d : scratch.moved) {
     report.largest_move = std::max(report.largest_move, std::hypot(d.vx, d.vy));
   }

@@ -44,7 +44,7 @@ CrackForces parse_crack_forces(std::string_view name) {
 }
 
 FragmentWorld::FragmentWorld(const FragmentWorldOptions& options)
-    : options_(options), core_(options.world.broad_phase) {
+    : options_(options), core_(options.world.broad_phase, options.world.dt) {
   validate(options_);
 }
 
@@ -367,11 +367,11 @@ LocalProblem FragmentWorld::last_local_problem() const {
 }
 
 std::vector<ContactPoint> FragmentWorld::contacts() const {
-  return core_.problem.contact_points(core_.solve_dt > 0.0 ? core_.solve_dt : options_.world.dt);
+  return core_.problem.contact_points(core_.solve_dt);
 }
 
 Vec2 FragmentWorld::constraint_force_on(std::uint32_t body) const {
-  return core_.problem.force_on(body, core_.solve_dt > 0.0 ? core_.solve_dt : options_.world.dt);
+  return core_.problem.force_on(body, core_.solve_dt);
 }
 
 double FragmentWorld::kinetic_energy() const {

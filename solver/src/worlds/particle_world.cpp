@@ -15,7 +15,8 @@ using detail::bad;
 using detail::finite;
 using detail::num;
 
-World::World(const WorldOptions& options) : options_(options), core_(options.broad_phase) {
+World::World(const WorldOptions& options)
+    : options_(options), core_(options.broad_phase, options.dt) {
   validate(options_);
 }
 
@@ -205,11 +206,11 @@ LocalProblem World::last_local_problem() const {
 }
 
 std::vector<ContactPoint> World::contacts() const {
-  return core_.problem.contact_points(core_.solve_dt > 0.0 ? core_.solve_dt : options_.dt);
+  return core_.problem.contact_points(core_.solve_dt);
 }
 
 Vec2 World::constraint_force_on(std::uint32_t body) const {
-  return core_.problem.force_on(body, core_.solve_dt > 0.0 ? core_.solve_dt : options_.dt);
+  return core_.problem.force_on(body, core_.solve_dt);
 }
 
 World::InterfaceResidual World::interface_residual() const {

@@ -22,7 +22,8 @@
 namespace fracture::solver::detail {
 
 struct StepCore {
-  explicit StepCore(const BroadPhaseOptions& options) : broad_phase(options) {}
+  /// `dt`: the world's step, s (the length of the solves until a substep changes it).
+  StepCore(const BroadPhaseOptions& options, double dt) : broad_phase(options), solve_dt(dt) {}
 
   // The bodies of the contact problem, hot: the contact solver's loop reads and writes them.
   std::vector<BodyVelocity> velocity;
@@ -45,7 +46,7 @@ struct StepCore {
   NewtonPatternCache newton_pattern;
   // The clock.
   double time = 0.0;     ///< simulated, s
-  double solve_dt = 0.0; ///< h of the last solve (a substep's, with substeps), s; 0: none yet
+  double solve_dt = 0.0; ///< h of the last solve (a substep's, with substeps), s
   std::int64_t step = 0; ///< steps done
   Profile total_profile; ///< seconds per stage, all steps
 };
