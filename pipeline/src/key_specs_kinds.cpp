@@ -312,6 +312,14 @@ const KeySpec deposit_rest_speed{"deposit.rest_speed",
                                  "at rest: every body slower than this ..."};
 const KeySpec deposit_rest_duration{"deposit.rest_duration", kNumber, "s", "0.05", "", "> 0",
                                     "... for this long"};
+const KeySpec deposit_rest_fraction{
+    "deposit.rest_fraction",
+    kNumber,
+    "1",
+    "0",
+    "",
+    "[0, 0.1]",
+    "... but for at most this fraction of the grains, rounded down (docs/scaling.md)"};
 const KeySpec deposit_max_duration{
     "deposit.max_duration", kNumber, "s", "5", "", "> 0", "a deposit not at rest by then fails"};
 const KeySpec deposit_breakable{"deposit.breakable",
@@ -493,6 +501,7 @@ const KeySpec* const kOedometer[] = {&oedometer_kind,
                                      &loading_duration,
                                      &deposit_rest_speed,
                                      &deposit_rest_duration,
+                                     &deposit_rest_fraction,
                                      &deposit_max_duration,
                                      &deposit_breakable,
                                      &deposit_tolerance,

@@ -82,6 +82,7 @@ void read_material_and_loading(const SceneConfig& config, OedometerScene& s) {
 void read_deposit(const SceneConfig& config, OedometerScene& s) {
   s.rest_speed = config.positive_or("deposit.rest_speed", s.rest_speed, "m/s");
   s.rest_duration = config.positive_or("deposit.rest_duration", s.rest_duration, "s");
+  s.rest_fraction = config.number_in_or("deposit.rest_fraction", 0.0, 0.0, 0.1, "1");
   s.max_deposit = config.positive_or("deposit.max_duration", s.max_deposit, "s");
   s.deposit_breakable = config.boolean_or("deposit.breakable", false);
   s.deposit_glue_forces = config.boolean_or("experimental.deposit_glue_forces", false);

@@ -55,8 +55,11 @@ struct OedometerScene {
   double rigid_deposit_theta = 0.5;
   RampHold loading;
   // deposit
-  double rest_speed = 1e-3;       ///< m/s
-  double rest_duration = 0.05;    ///< s
+  double rest_speed = 1e-3;    ///< m/s
+  double rest_duration = 0.05; ///< s
+  /// deposit.rest_fraction (1, in [0, 0.1]): at rest, at most floor(this x grains) grains may
+  /// have a particle at or above rest_speed (0: every particle below it).
+  double rest_fraction = 0.0;
   double max_deposit = 5.0;       ///< s
   bool deposit_breakable = false; ///< interfaces may break during the deposit
   /// experimental.deposit_glue_forces: an unbreakable deposit computes its glue forces all the

@@ -46,6 +46,33 @@ double max_particle_speed(const W& world, std::size_t particles, std::uint32_t* 
   return vmax;
 }
 
+// How far a deposit is from rest: its largest particle speed, and how many grains have a
+// particle at or above the rest speed (a speed that is not finite counts as moving).
+struct RestState {
+  double largest_speed = 0.0; ///< m/s, |v| + |w| R
+  std::size_t moving_grains = 0;
+};
+
+// The rest state of particles [0, n) (numbered grain by grain: a grain's particles are
+// consecutive).
+template <SceneWorld W>
+RestState rest_state(const W& world, const PreparedSample& raw, std::size_t n, double rest_speed) {
+  RestState r;
+  bool grain_moving = false;
+  for (std::size_t p = 0; p < n; ++p) {
+    const auto b = static_cast<std::uint32_t>(kFirstParticle + p);
+    if (p > 0 && raw.particles[p].grain != raw.particles[p - 1].grain) grain_moving = false;
+    const double v = solver::length(world.velocity(b)) +
+                     std::abs(world.angular_velocity(b)) * world.polygon(b).radius;
+    if (v > r.largest_speed) r.largest_speed = v;
+    if (!(v < rest_speed) && !grain_moving) {
+      grain_moving = true;
+      ++r.moving_grains;
+    }
+  }
+  return r;
+}
+
 PlacedGrains place(const OedometerScene& s, const SceneConfig& config,
                    const std::vector<mesher::Outline>& outlines) {
   try {
@@ -335,7 +362,7 @@ DepositOutcome deposit_sample(const OedometerScene& s, const MeshedDeposit& mesh
   const auto max_steps = static_cast<std::int64_t>(std::ceil(s.max_deposit / dt - 1e-9));
   std::int64_t quiet = 0;
   ProgressLine progress(interactive, s.max_deposit, "deposit");
-  double speed = 0.0;
+  RestState rest;
   std::int64_t steps = 0;
   std::int64_t exported = 0;
   DepositOutcome out;
@@ -364,17 +391,26 @@ DepositOutcome deposit_sample(const OedometerScene& s, const MeshedDeposit& mesh
           "nlgs (deposit settings), quad " + std::to_string(step_report.solve.quad));
       ++exported;
     }
-    speed = max_particle_speed(world, n);
-    quiet = speed < s.rest_speed ? quiet + 1 : 0;
-    char extra[128];
-    std::snprintf(extra, sizeof extra, "of at most %.3g s, largest speed %.3g m/s%s", s.max_deposit,
-                  speed, layers.size() > 2 ? layer_text(layer, layers.size() - 1).c_str() : "");
+    rest = rest_state(world, raw, n, s.rest_speed);
+    const std::size_t grains = static_cast<std::size_t>(raw.particles[n - 1].grain) + 1;
+    // floor(rest_fraction x grains): 0 at the default, every particle below the rest speed
+    const auto allowed = static_cast<std::size_t>(s.rest_fraction * static_cast<double>(grains));
+    quiet = rest.moving_grains <= allowed ? quiet + 1 : 0;
+    char extra[160];
+    std::snprintf(extra, sizeof extra, "of at most %.3g s, largest speed %.3g m/s%s%s",
+                  s.max_deposit, rest.largest_speed,
+                  s.rest_fraction > 0.0
+                      ? (", " + std::to_string(rest.moving_grains) + " grains moving").c_str()
+                      : "",
+                  layers.size() > 2 ? layer_text(layer, layers.size() - 1).c_str() : "");
     progress.update(world.time(), steps, extra);
   }
   progress.finish();
 
   out.sample = raw;
   if (glued.count == raw.particles.size()) record_settled(world, glued, steps, out.sample);
+  out.largest_speed = rest.largest_speed;
+  out.moving_grains = rest.moving_grains;
   timing["deposit_s"] = seconds_since(t1);
   timing["deposit_layers"] = layers.size() - 1;
   timing["deposit_profile"] = profile_json(world.total_profile());

@@ -9,8 +9,10 @@
 // impacts would break interfaces that the loading has not touched (441 of 12,855 in the paper
 // sample at NLGS tolerance 1e-7). The side walls reach 1.5 times above the placed grains; there
 // is no platen. Rest: every particle's |v| + |w| R (R: its largest vertex distance) below
-// deposit.rest_speed (m/s) for deposit.rest_duration (s) in a row; not at rest within
-// deposit.max_duration (s) is an error naming the fastest particle. With
+// deposit.rest_speed (m/s) for deposit.rest_duration (s) in a row, or with
+// deposit.rest_fraction = f > 0 every grain but at most floor(f x grains) of them (the grains
+// deposited so far: a layer falls once the pile below is at rest by the same rule); not at rest
+// within deposit.max_duration (s) is an error naming the fastest particle. With
 // deposit.contact_problems_every = N > 0, every N-th deposit step's contact problem goes to
 // OUT/contact_problems/deposit_step_<n>.hdf5 (FCLib with /fracture_rows), at most
 // output.contact_problems_max files. With deposit.layer_height = H (m) the grid's rows are
@@ -33,8 +35,10 @@
 namespace fracture::pipeline::detail {
 
 struct DepositOutcome {
-  PreparedSample sample; ///< the settled state (valid only when not stopped)
-  bool stopped = false;  ///< a stop signal came before the sample came to rest
+  PreparedSample sample;         ///< the settled state (valid only when not stopped)
+  bool stopped = false;          ///< a stop signal came before the sample came to rest
+  double largest_speed = 0.0;    ///< m/s, the fastest particle's |v| + |w| R at the last step
+  std::size_t moving_grains = 0; ///< grains with a particle at or above the rest speed then
 };
 
 // The grains placed in the box and meshed, before the deposit: what the mesher and the glue

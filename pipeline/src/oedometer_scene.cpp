@@ -50,6 +50,8 @@ struct SampleStage {
   std::optional<detail::Checkpoint> checkpoint; ///< of the resumed or branched run
   std::string source;
   bool stopped = false;
+  /// How far from rest the deposit of this run ended (null: the sample was loaded or resumed).
+  nlohmann::json deposit_end;
 };
 
 // What stage 1 prepared before the run directory was touched (run_oedometer_scene): the
@@ -122,13 +124,16 @@ SampleStage prepare_sample(const OedometerScene& s, const SceneConfig& config,
     write_prepared_sample(sample_path, deposited.sample);
     out.sample = read_prepared_sample(sample_path); // the loading starts from the file's doubles
     out.source = "deposited";
+    out.deposit_end = {{"largest_speed_m_per_s", deposited.largest_speed},
+                       {"moving_grains", deposited.moving_grains}};
   }
   return out;
 }
 
 // summary.json's record of the scene: the sample, the keys, the material, the loading.
 void add_scene_summary(nlohmann::json& summary, const OedometerScene& s, const SceneConfig& config,
-                       const PreparedSample& sample, const std::string& sample_source) {
+                       const PreparedSample& sample, const std::string& sample_source,
+                       const nlohmann::json& deposit_end) {
   summary["sample"] = sample_source;
   summary["grains"] = sample.grains;
   summary["particles"] =
@@ -139,10 +144,9 @@ void add_scene_summary(nlohmann::json& summary, const OedometerScene& s, const S
   summary["box_scale"] = s.box_scale;
   summary["target_height"] =
       s.target_height > 0.0 ? nlohmann::json(s.target_height) : nlohmann::json(nullptr);
-  summary["deposit"] = {{"time_s", sample.deposit_time},
-                        {"steps", sample.deposit_steps},
-                        {"rest_speed_m_per_s", s.rest_speed},
-                        {"rest_duration_s", s.rest_duration}};
+  summary["deposit"] = {{"time_s", sample.deposit_time},      {"steps", sample.deposit_steps},
+                        {"rest_speed_m_per_s", s.rest_speed}, {"rest_duration_s", s.rest_duration},
+                        {"rest_fraction", s.rest_fraction},   {"end", deposit_end}};
   summary["dt_s"] = s.options.world.dt;
   summary["keys"] = detail::keys_json(config, *detail::find_kind_keys("oedometer"));
   summary["material"] = {{"sigma0", s.material.sigma0},
@@ -173,6 +177,10 @@ void set_summary_units(nlohmann::json& summary) {
                 {"final.platen_angle", "rad"},
                 {"first_fracture_time", "s"},
                 {"sample_height", "m", "settled height of the sample"},
+                {"deposit.rest_fraction", "1",
+                 "at rest: at most floor(this x grains) grains at or above the rest speed"},
+                {"deposit.end.moving_grains", "1",
+                 "grains with a particle at or above the rest speed at the deposit's last step"},
                 {"sample_width", "m"},
                 {"profile", "s", "wall-clock seconds per step stage over the loading"},
                 {"profile_cpu", "s",
@@ -223,7 +231,7 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
   const detail::LoadingOutcome outcome =
       detail::OedometerLoading<W>(s, sample, context, stop, std::move(prepared.checkpoint)).run();
   summary.update(outcome.summary);
-  add_scene_summary(summary, s, config, sample, prepared.source);
+  add_scene_summary(summary, s, config, sample, prepared.source, prepared.deposit_end);
   if (outcome.stopped) summary["stop_signal"] = stop.signal_number();
   // Stopped without a signal: at output.stop_at_step.
   if (outcome.stopped && stop.signal_number() == 0) {

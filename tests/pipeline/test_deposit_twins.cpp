@@ -1,7 +1,7 @@
 // The oedometer deposit's paths (pipeline/src/oedometer_deposit.cpp): the speed path against the
 // deposit without it, the same sample bits (the solver's twins:
 // tests/solver/test_fragment_world_twins.cpp); the layered deposit of samples taller than the
-// paper's.
+// paper's; the rest rule that lets a fraction of the grains move.
 #include "oedometer_run.hpp"
 
 #include <gtest/gtest.h>
@@ -91,6 +91,41 @@ TEST(DepositLayers, ATallGridFallsInLayersAndOneLayerIsTheDepositAsBefore) {
   EXPECT_LT(height, 6 * 0.0741);
   // The same packing as the single drop, to within what two deposits of one sample differ by.
   EXPECT_NEAR(height, once.summary.at("sample_height").get<double>(), 0.15 * height);
+}
+
+// deposit.rest_fraction: at rest once every grain but floor(fraction x grains) is below the rest
+// speed. Below one grain (12 grains x 0.08 = 0.96) it is the strict rule, bit for bit; allowing
+// one of the 12 grains (0.1 x 12 = 1.2, rounded down) the same trajectory is at rest sooner,
+// and the summary says how many grains still moved then. (With these deposit rules both samples
+// overlap by 0.19 mm, beyond the loading's invariants: the scene's own deposit removes it.)
+TEST(DepositRest, AFractionOfMovingGrainsEndsTheDepositSoonerAndBelowOneGrainChangesNothing) {
+  std::vector<std::string> base = testing::kSmallSceneMeasuredWith;
+  std::vector<std::string> below_one = base, one = base;
+  below_one.push_back("deposit.rest_fraction=0.08");
+  one.push_back("deposit.rest_fraction=0.1");
+  const Deposit strict = deposit(base, "strict"), zero = deposit(below_one, "below_one"),
+                loose = deposit(one, "one_grain");
+  EXPECT_EQ(zero.sample, strict.sample);
+  EXPECT_EQ(zero.state_hash, strict.state_hash);
+  const nlohmann::json& d_strict = strict.summary.at("deposit");
+  const nlohmann::json& d_loose = loose.summary.at("deposit");
+  EXPECT_EQ(d_strict.at("rest_fraction").get<double>(), 0.0);
+  EXPECT_EQ(d_strict.at("end").at("moving_grains").get<int>(), 0);
+  EXPECT_LT(d_strict.at("end").at("largest_speed_m_per_s").get<double>(), 1e-3);
+  // Here one grain still slides when the eleven others have been at rest for 0.05 s: the loose
+  // rule ends 5 steps sooner (1640 steps instead of 1645), a different sample.
+  EXPECT_LT(d_loose.at("steps").get<std::int64_t>(), d_strict.at("steps").get<std::int64_t>());
+  EXPECT_NE(loose.sample, strict.sample);
+  EXPECT_LE(d_loose.at("end").at("moving_grains").get<int>(), 1);
+  // A fraction above the key's range is refused by name.
+  std::vector<std::string> too_many = base;
+  too_many.push_back("deposit.rest_fraction=0.5");
+  try {
+    deposit(too_many, "too_many");
+    ADD_FAILURE() << "deposit.rest_fraction = 0.5 was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("deposit.rest_fraction"), std::string::npos) << e.what();
+  }
 }
 
 } // namespace
