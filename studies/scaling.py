@@ -128,6 +128,7 @@ def measure(results, n, k, duration):
         "fragments": s["final"]["fragments"],
         "broken_fraction": s["final"]["broken_fraction"], "strain": s["final"]["strain"],
         "capped_steps": s["contact_solver"]["capped_steps"],
+        "row_visits": s.get("nlgs_row_visits"),
         **force_stats(s),
     }
 
@@ -233,6 +234,20 @@ def ns_per_contact_sweep(r, key="profile_cpu"):
     return 1e9 * r[key]["iterate_s"] / r["contact_sweeps"] if r["contact_sweeps"] else float("nan")
 
 
+def ns_per_row_visit(r):
+    """CPU ns of the iterate stage per NLGS row update (summary nlgs_row_visits): a contact-sweep
+    counts every contact of every sweep, the open rows that solver.skip_open_rows skips too."""
+    visits = r.get("row_visits")
+    return 1e9 * r["profile_cpu"]["iterate_s"] / visits if visits else float("nan")
+
+
+def open_share(r):
+    """Share of the contact-sweeps that were skipped as open: 1 - row updates / contact-sweeps
+    (interface rows counted among the updates, so a lower bound of the skipped share)."""
+    visits = r.get("row_visits")
+    return 1.0 - visits / r["contact_sweeps"] if visits and r["contact_sweeps"] else float("nan")
+
+
 def chart(runs, fit, name, duration):
     plt = pyplot()
     groups = by_count(runs)
@@ -259,8 +274,11 @@ def chart(runs, fit, name, duration):
     ax = axes[1]
     ax.semilogx(counts, [mean(rs, ns_per_contact_sweep) for rs in groups.values()], "o-",
                 label="ns per contact-sweep (CPU; wall: the table)")
+    visits = [mean(rs, ns_per_row_visit) for rs in groups.values()]
+    if not all(np.isnan(visits)):
+        ax.semilogx(counts, visits, "s-", label="ns per NLGS row update (CPU)")
     ax.set_xlabel("grains N")
-    ax.set_ylabel("ns per contact-sweep (iterate / sum of contacts x sweeps)")
+    ax.set_ylabel("CPU ns of iterate per contact-sweep / row update")
     ax.set_ylim(bottom=0)
     ax2 = ax.twinx()
     ax2.semilogx(counts, [mean(rs, lambda r: r["sweeps_mean"]) for rs in groups.values()],
@@ -351,7 +369,8 @@ def overview_table(groups):
     header = ["grains", "runs", "particles", "box width (m)", "settled height (m)", "mesh (s)",
               "deposit steps", "mesh + deposit CPU (s)", "mesh + deposit wall (s)",
               "peak memory (MiB)", "loading CPU (s)", "contacts (mean)", "sweeps per step",
-              "fragments at the end", "ns per contact-sweep", "ns per contact-sweep (wall)"]
+              "fragments at the end", "ns per contact-sweep", "ns per contact-sweep (wall)",
+              "ns per row update", "open rows skipped"]
     rows = []
     for n, rs in groups.items():
         rows.append([
@@ -364,7 +383,8 @@ def overview_table(groups):
             f"{mean_of(rs, lambda r: r['contacts_mean']):.0f}",
             f"{mean_of(rs, lambda r: r['sweeps_mean']):.0f}",
             span(rs, lambda r: r["fragments"], "d"), f"{mean_of(rs, ns_per_contact_sweep):.1f}",
-            f"{mean_of(rs, lambda r: ns_per_contact_sweep(r, 'profile')):.1f}"])
+            f"{mean_of(rs, lambda r: ns_per_contact_sweep(r, 'profile')):.1f}",
+            f"{mean_of(rs, ns_per_row_visit):.1f}", f"{mean_of(rs, open_share):.2f}"])
     return markdown_table(header, rows)
 
 
@@ -373,10 +393,11 @@ def targets_text(groups):
     counts = list(groups)
     first, last = groups[counts[0]], groups[counts[-1]]
     ratio = mean_of(last, ns_per_contact_sweep) / mean_of(first, ns_per_contact_sweep)
+    per_visit = mean_of(last, ns_per_row_visit) / mean_of(first, ns_per_row_visit)
     cpu = mean_of(last, lambda r: r["sample_cpu_s"])
     wall = mean_of(last, lambda r: r["sample_wall_s"])
     return (f"ns per contact-sweep (CPU), {counts[-1]} against {counts[0]} grains: {ratio:.2f}x "
-            f"(target: within 1.3x). {counts[-1]} grains meshed and deposited in {cpu:.0f} s of "
+            f"(target: within 1.3x); per NLGS row update {per_visit:.2f}x. {counts[-1]} grains meshed and deposited in {cpu:.0f} s of "
             f"CPU, {wall:.0f} s of wall time on the shared machine (target: 600 s on 2 cores); "
             f"peak memory {max(peak_mib(r) for r in last):.0f} MiB.")
 

@@ -415,6 +415,7 @@ DepositOutcome deposit_sample(const OedometerScene& s, const MeshedDeposit& mesh
   timing["deposit_layers"] = layers.size() - 1;
   timing["deposit_profile"] = profile_json(world.total_profile());
   timing["deposit_profile_cpu"] = profile_cpu_json(world.total_profile());
+  timing["deposit_nlgs_row_visits"] = world.total_profile().row_visits;
   return out;
 }
 

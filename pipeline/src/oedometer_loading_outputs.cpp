@@ -202,6 +202,7 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
   j["vtk_frames"] = frames_.frames();
   j["profile"] = profile_json(world_.total_profile());
   j["profile_cpu"] = profile_cpu_json(world_.total_profile());
+  j["nlgs_row_visits"] = world_.total_profile().row_visits;
   j["timing"] = {{"build_s", build_time_},
                  {"loading_s", loop_time},
                  {"replay_s", replay_time},

@@ -185,6 +185,9 @@ void set_summary_units(nlohmann::json& summary) {
                 {"profile", "s", "wall-clock seconds per step stage over the loading"},
                 {"profile_cpu", "s",
                  "process CPU seconds (all threads) per step stage, this process's steps"},
+                {"nlgs_row_visits", "1",
+                 "NLGS row updates of this process's loading steps (rows x sweeps less the open "
+                 "rows skipped): the work of the iterate stage"},
                 {"box_scale", "1", "sqrt(grains / box.reference_grains): box.width's factor"},
                 {"t_F", "s", "F0f / |T_dot| = sigma_f S_mean / (stress_rate e W)"},
                 {"dt_s", "s"},

@@ -237,6 +237,28 @@ TEST(Nlgs, SkippingOpenRowsChangesNothingWhereNoRowCloses) {
   }
 }
 
+// The report counts the row updates (NlgsReport::row_visits, the work the iterate stage's time is
+// divided by): every row of every sweep without skipping; with it, from a converged warm start
+// (no row changes side), the closed rows on the sweeps that skip and every row on the record
+// sweep (9) and the check sweep (10) where it converges.
+TEST(Nlgs, RowVisitsCountTheRowsUpdatedAndLeaveOutTheSkippedOpenOnes) {
+  testing::ContactProblem start = testing::problem_of(testing::boxes_in_a_box(8, 8, 1.0, 60));
+  const auto [first, converged] = solve_copy(start, {}, ConvergenceNorm::residual, 1e-9, 20000);
+  ASSERT_TRUE(first.converged);
+  const std::uint64_t rows = converged.rows.size();
+  EXPECT_EQ(first.row_visits, rows * static_cast<std::uint64_t>(first.iterations));
+  std::uint64_t closed = 0;
+  for (const ConstraintRow& r : converged.rows) closed += r.impulse_n != 0.0 || r.impulse_t != 0.0;
+  ASSERT_GT(closed, 0u);
+  ASSERT_LT(closed, rows);
+  NlgsOptions skip;
+  skip.skip_open_rows = true;
+  const auto [again, p] = solve_copy(converged, skip, ConvergenceNorm::residual, 1e-9, 20000);
+  ASSERT_TRUE(again.converged);
+  ASSERT_EQ(again.iterations, 10);
+  EXPECT_EQ(again.row_visits, 8 * closed + 2 * rows);
+}
+
 // Where skipping breaks down: from a cold start every row is "open", so the sweeps before the
 // first measured one do nothing at all; the rows are solved from the sweep before a check on,
 // and the answer is judged on every row, so it is still the law's (one check period late).

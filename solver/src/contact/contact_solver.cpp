@@ -113,6 +113,7 @@ namespace {
 
 struct SweepNorms {
   double sum_du2 = 0.0, max_du2 = 0.0, sum_wr2 = 0.0;
+  std::uint64_t visits = 0; ///< rows visited (not skipped as open)
 };
 
 // Quad's drift of one row: its velocity now against the one it had on leaving its last visit.
@@ -183,6 +184,7 @@ SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n,
   if (backward) {
     for (std::size_t k = n; k-- > 0;) {
       if (skip_open && open_row(rows[k])) continue;
+      ++norms.visits;
       visit<Record, Check>(rows[k], k, vel, im, omega, last_u, norms);
     }
     return norms;
@@ -190,6 +192,7 @@ SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n,
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t index = order ? order[k] : k;
     if (skip_open && open_row(rows[index])) continue;
+    ++norms.visits;
     visit<Record, Check>(rows[index], index, vel, im, omega, last_u, norms);
   }
   return norms;
@@ -382,6 +385,7 @@ void solve_partitioned(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
   }
   report.iterations = done;
   report.converged = stop;
+  report.row_visits = static_cast<std::uint64_t>(done) * rows.size(); // every row every sweep
 }
 
 } // namespace
@@ -434,13 +438,14 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
       norms = sweep<false, true>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
                                  last_u.data(), backward, skip);
     } else if (record) {
-      sweep<true, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                         last_u.data(), backward, skip);
+      norms = sweep<true, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
+                                 last_u.data(), backward, skip);
     } else {
-      sweep<false, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                          last_u.data(), backward, skip);
+      norms = sweep<false, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
+                                  last_u.data(), backward, skip);
     }
     report.iterations = iter;
+    report.row_visits += norms.visits;
     if (check && converged_by(options, report, norms, rows, v)) {
       report.converged = true;
       break;

@@ -98,6 +98,7 @@ void run_step(Hooks& world, StepCore& core, const WorldOptions& o, Report& repor
     report.solve = solve_contact_problem(core.problem.rows(), core.velocity, core.inv_mass, o,
                                          core.newton_backoff, core.selection_start,
                                          core.newton_pattern, report.contact);
+    prof.row_visits += report.solve.row_visits;
     clock.lap(prof, Stage::iterate);
 
     // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.

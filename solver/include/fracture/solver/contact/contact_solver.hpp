@@ -84,6 +84,7 @@ struct NlgsOptions {
 /// What one solve did.
 struct NlgsReport {
   int iterations = 0;               ///< sweeps done
+  std::uint64_t row_visits = 0;     ///< row updates done: rows x sweeps less the skipped open rows
   double quad = 0.0;                ///< Quad norm at the last check
   double maxm = 0.0;                ///< Maxm norm at the last check
   double residual = 0.0;            ///< natural-map residual at the last check (norm residual)

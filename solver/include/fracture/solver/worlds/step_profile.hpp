@@ -54,6 +54,9 @@ struct Profile {
   std::array<double, kStageCount> seconds{}; ///< per stage, s (wall)
   double total = 0.0;                        ///< whole step, s (>= the sum of the stages)
   std::array<double, kStageCount> cpu{};     ///< per stage, s of process CPU time
+  /// NLGS row updates of the contact solves (NlgsReport::row_visits; a restarted step's
+  /// solves all counted): the work that `iterate` spends its time on.
+  std::uint64_t row_visits = 0;
 
   double& operator[](Stage s) { return seconds[static_cast<std::size_t>(s)]; }
   double operator[](Stage s) const { return seconds[static_cast<std::size_t>(s)]; }
@@ -63,6 +66,7 @@ struct Profile {
       cpu[k] += o.cpu[k];
     }
     total += o.total;
+    row_visits += o.row_visits;
     return *this;
   }
 };
