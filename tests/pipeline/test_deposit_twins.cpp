@@ -117,6 +117,9 @@ TEST(DepositRest, AFractionOfMovingGrainsEndsTheDepositSoonerAndBelowOneGrainCha
   EXPECT_LT(d_loose.at("steps").get<std::int64_t>(), d_strict.at("steps").get<std::int64_t>());
   EXPECT_NE(loose.sample, strict.sample);
   EXPECT_LE(d_loose.at("end").at("moving_grains").get<int>(), 1);
+  // The NLGS row updates of the deposit and of the loading's steps are reported.
+  EXPECT_GT(strict.summary.at("timing").at("deposit_nlgs_row_visits").get<std::uint64_t>(), 0u);
+  EXPECT_GT(strict.summary.at("nlgs_row_visits").get<std::uint64_t>(), 0u);
   // A fraction above the key's range is refused by name.
   std::vector<std::string> too_many = base;
   too_many.push_back("deposit.rest_fraction=0.5");
