@@ -22,6 +22,7 @@
 //
 //   build/bench/bench_contact --benchmark_filter=pile
 //   FRACTURE_CONTACT_PROBLEMS=DIR build/bench/bench_contact --benchmark_filter=File
+//   build/bench/bench_contact --benchmark_filter=RowCost
 // with DIR e.g. runs/contact_solvers/paper/contact_problems (studies/contact_solvers.py).
 #include <benchmark/benchmark.h>
 
@@ -149,6 +150,40 @@ BENCHMARK(BM_NlgsVariant)
     ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2}, {6, 8}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// The cost of one NLGS row update against the problem's size (docs/scaling.md: the time per
+// contact-sweep from 75 to 1200 grains): range(0) x range(1) boxes stacked in a box, settled for
+// 60 steps, then 200 sweeps from that warm start (no stop: tolerance 1e-300), checked every 10.
+// Counter ns_per_row_update: CPU time over NlgsReport::row_visits; row_bytes: the rows' memory,
+// against the 1 MiB L2 and the L3 of this machine's cores.
+void BM_NlgsRowCost(benchmark::State& state) {
+  static std::map<std::pair<std::int64_t, std::int64_t>, ContactProblem> cache;
+  const std::pair key{state.range(0), state.range(1)};
+  if (!cache.contains(key)) {
+    cache.emplace(key, testing::problem_of(testing::boxes_in_a_box(
+                           static_cast<int>(key.first), static_cast<int>(key.second), 1.0, 60)));
+  }
+  const ContactProblem& p = cache.at(key);
+  NlgsOptions o;
+  o.tolerance = 1e-300;
+  o.max_iterations = 200;
+  o.check_every = 10;
+  ContactProblem q;
+  const NlgsReport rep = timed_nlgs(state, p, o, q);
+  count_rows(state, p);
+  state.counters["row_bytes"] = static_cast<double>(p.rows.size() * sizeof(ConstraintRow));
+  state.counters["ns_per_row_update"] = benchmark::Counter(
+      1e-9 * static_cast<double>(rep.row_visits),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_NlgsRowCost)
+    ->Args({8, 8})
+    ->Args({16, 16})
+    ->Args({32, 32})
+    ->Args({64, 64})
+    ->Args({128, 64})
+    ->ArgNames({"columns", "layers"})
+    ->Unit(benchmark::kMillisecond);
 
 // Newton to 1e-8 on the natural map after range(1) NLGS sweeps, compliance 10^-range(2).
 void BM_Newton(benchmark::State& state) {
