@@ -153,9 +153,11 @@ BENCHMARK(BM_NlgsVariant)
 
 // The cost of one NLGS row update against the problem's size (docs/scaling.md: the time per
 // contact-sweep from 75 to 1200 grains): range(0) x range(1) boxes stacked in a box, settled for
-// 60 steps, then 200 sweeps from that warm start (no stop: tolerance 1e-300), checked every 10.
-// Counter ns_per_row_update: CPU time over NlgsReport::row_visits; row_bytes: the rows' memory,
-// against the 1 MiB L2 and the L3 of this machine's cores.
+// 60 steps, then 200 sweeps from that warm start (no stop: tolerance 1e-300), checked every 10,
+// range(2) = 1 skipping the open rows between checks (solver.skip_open_rows, as the oedometer
+// scenes do). Counters: ns_per_row_update, CPU time over NlgsReport::row_visits; ns_per_row,
+// CPU time over rows x sweeps (the contact-sweep of docs/scaling.md); row_bytes, the rows'
+// memory, against the 1 MiB L2 of this machine's cores.
 void BM_NlgsRowCost(benchmark::State& state) {
   static std::map<std::pair<std::int64_t, std::int64_t>, ContactProblem> cache;
   const std::pair key{state.range(0), state.range(1)};
@@ -168,21 +170,26 @@ void BM_NlgsRowCost(benchmark::State& state) {
   o.tolerance = 1e-300;
   o.max_iterations = 200;
   o.check_every = 10;
+  o.skip_open_rows = state.range(2) == 1;
   ContactProblem q;
   const NlgsReport rep = timed_nlgs(state, p, o, q);
   count_rows(state, p);
   state.counters["row_bytes"] = static_cast<double>(p.rows.size() * sizeof(ConstraintRow));
+  state.counters["ns_per_row"] = benchmark::Counter(
+      1e-9 * static_cast<double>(p.rows.size()) * rep.iterations,
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["ns_per_row_update"] = benchmark::Counter(
       1e-9 * static_cast<double>(rep.row_visits),
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_NlgsRowCost)
-    ->Args({8, 8})
-    ->Args({16, 16})
-    ->Args({32, 32})
-    ->Args({64, 64})
-    ->Args({128, 64})
-    ->ArgNames({"columns", "layers"})
+    ->Apply([](benchmark::internal::Benchmark* b) {
+      for (int skip : {0, 1}) {
+        for (auto [columns, layers] : {std::pair{8, 8}, {16, 16}, {32, 32}, {64, 64}, {128, 64}})
+          b->Args({columns, layers, skip});
+      }
+    })
+    ->ArgNames({"columns", "layers", "skip"})
     ->Unit(benchmark::kMillisecond);
 
 // Newton to 1e-8 on the natural map after range(1) NLGS sweeps, compliance 10^-range(2).
