@@ -73,17 +73,27 @@ def run_child(args, log):
     return proc.returncode, wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0
 
 
-def fracture_run(out, overrides):
+def fracture_run(out, overrides, may_fail=False):
     """`fracture run` of the paper scene into `out` (kept when its summary.json exists);
-    returns the record of the run (summary, wall, CPU, peak memory)."""
+    returns the record of the run (summary, wall, CPU, peak memory). With `may_fail` a run
+    that exits non-zero is recorded too (kept as well): its status and its log's last line,
+    no summary."""
     record = out / "record.json"
-    if (out / "summary.json").exists() and record.exists():
+    if record.exists() and ((out / "summary.json").exists() or
+                            cached_record(record).get("status", 0) != 0):
         return cached_record(record)
     out.parent.mkdir(parents=True, exist_ok=True)
     args = [fracture_exe(), "run", SCENE, "--out", out, "--force"]
     for o in COMMON + overrides:
         args += ["--set", o]
-    status, wall, cpu, rss = run_child(args, out.parent / f"{out.name}.log")
+    log = out.parent / f"{out.name}.log"
+    status, wall, cpu, rss = run_child(args, log)
+    if status != 0 and may_fail:
+        lines = [x for x in log.read_text(errors="replace").splitlines() if x.strip()]
+        rec = {"wall_s": wall, "cpu_s": cpu, "peak_rss_mib": rss, "args": [str(a) for a in args],
+               "status": status, "error": lines[-1] if lines else ""}
+        record.write_text(json.dumps(rec, indent=1))
+        return rec
     if status != 0:
         raise SystemExit(f"scaling: {' '.join(map(str, args))} exited {status}; "
                          f"see {out.parent / (out.name + '.log')}")
@@ -110,7 +120,15 @@ def measure(results, n, k, duration):
     sample = fracture_run(base / "sample", seeds + ["loading.duration=0.0005"])
     loading = fracture_run(base / "loading", seeds + [
         f'sample.load="{(base / "sample" / "sample.json").resolve()}"',
-        f"loading.duration={duration!r}", "output.interval=0"])
+        f"loading.duration={duration!r}", "output.interval=0"], may_fail=True)
+    ss = sample["summary"]
+    if loading.get("status", 0) != 0:  # the deposit's figures, and why the loading stopped
+        return {"dir": str(base), "grains": n, "realisation": k, "failed": True,
+                "error": loading["error"], "loading_status": loading["status"],
+                "particles": ss["particles"], "settled_height_m": ss["sample_height"],
+                "deposit_steps": ss["deposit"]["steps"], "sample_cpu_s": sample["cpu_s"],
+                "sample_wall_s": sample["wall_s"], "sample_peak_mib": sample["peak_rss_mib"],
+                "loading_cpu_s": loading["cpu_s"], "loading_peak_mib": loading["peak_rss_mib"]}
     s = loading["summary"]
     steps = s["steps"]
     ts, ss = sample["summary"]["timing"], sample["summary"]
@@ -323,7 +341,19 @@ def chart(runs, fit, name, duration):
     plt.close(fig)
 
 
-def table(runs, fit, duration, name):
+def failures_text(failed):
+    """The loadings that stopped with an error exit (their deposits are in the targets)."""
+    if not failed:
+        return "Every loading ran to its end."
+    lines = [f"{len(failed)} loading(s) stopped with an error exit and are left out of every "
+             "figure but the deposit target:"]
+    for r in failed:
+        lines.append(f"- {r['grains']} grains, realisation {r['realisation']} (exit "
+                     f"{r['loading_status']}, {r['loading_cpu_s']:.0f} s of CPU): {r['error']}")
+    return "\n".join(lines)
+
+
+def table(runs, fit, duration, name, failed=()):
     groups = by_count(runs)
     counts = list(groups)
     intro = (
@@ -335,7 +365,8 @@ def table(runs, fit, duration, name):
         "process CPU per stage (summary.json `profile_cpu`); the machine "
         f"({platform.node()}, {os.cpu_count()} cores) was shared with other jobs, so wall times "
         "are inflated and CPU times are the figures to compare.")
-    sections = [intro, overview_table(groups), targets_text(groups),
+    sections = [intro, overview_table(groups), targets_text(groups, failed),
+                failures_text(failed),
                 "Exponents b of a power law N^b (least squares over every run, seconds per "
                 "loading step):", exponents_table(fit),
                 stages_table(fit, counts[-1]),
@@ -388,18 +419,21 @@ def overview_table(groups):
     return markdown_table(header, rows)
 
 
-def targets_text(groups):
-    """The issue's targets against the measured figures."""
+def targets_text(groups, failed=()):
+    """The issue's targets against the measured figures; the deposits of the runs whose
+    loading failed count in the deposit's."""
     counts = list(groups)
     first, last = groups[counts[0]], groups[counts[-1]]
+    deposits = last + [r for r in failed if r["grains"] == counts[-1]]
     ratio = mean_of(last, ns_per_contact_sweep) / mean_of(first, ns_per_contact_sweep)
     per_visit = mean_of(last, ns_per_row_visit) / mean_of(first, ns_per_row_visit)
-    cpu = mean_of(last, lambda r: r["sample_cpu_s"])
-    wall = mean_of(last, lambda r: r["sample_wall_s"])
+    cpu = max(r["sample_cpu_s"] for r in deposits)
+    wall = max(r["sample_wall_s"] for r in deposits)
     return (f"ns per contact-sweep (CPU), {counts[-1]} against {counts[0]} grains: {ratio:.2f}x "
-            f"(target: within 1.3x); per NLGS row update {per_visit:.2f}x. {counts[-1]} grains meshed and deposited in {cpu:.0f} s of "
-            f"CPU, {wall:.0f} s of wall time on the shared machine (target: 600 s on 2 cores); "
-            f"peak memory {max(peak_mib(r) for r in last):.0f} MiB.")
+            f"(target: within 1.3x); per NLGS row update {per_visit:.2f}x. {counts[-1]} grains "
+            f"meshed and deposited in at most {cpu:.0f} s of CPU and {wall:.0f} s of wall time "
+            f"on the shared machine ({len(deposits)} samples; target: 600 s on 2 cores); peak "
+            f"memory {max(max(peak_mib(r) for r in last), max(r['sample_peak_mib'] for r in deposits)):.0f} MiB.")
 
 
 def exponents_table(fit):
@@ -490,6 +524,8 @@ def main():
         runs += [r for r in load_results(Path(other) / "results.json")
                  if (r["grains"], r["realisation"]) not in have]
     runs.sort(key=lambda r: (r["grains"], r["realisation"]))
+    failed = [r for r in runs if r.get("failed")]
+    runs = [r for r in runs if not r.get("failed")]
     for r in runs:  # records of an earlier version of this script: the run read again
         r.setdefault("dir", str(results / f"n{r['grains']}_r{r['realisation']}"))
         if "fracture_steps" not in r:
@@ -500,7 +536,7 @@ def main():
         raise SystemExit("scaling: need runs at two grain counts at least")
     fit = analyse(runs)
     chart(runs, fit, a.name, a.duration)
-    table(runs, fit, a.duration, a.name)
+    table(runs, fit, a.duration, a.name, failed)
     print(json.dumps({k: v for k, v in fit.items() if not isinstance(v, dict)}, indent=1))
 
 
