@@ -147,8 +147,14 @@ def measure(results, n, k, duration):
         "broken_fraction": s["final"]["broken_fraction"], "strain": s["final"]["strain"],
         "capped_steps": s["contact_solver"]["capped_steps"],
         "row_visits": s.get("nlgs_row_visits"),
-        **force_stats(s),
+        **force_stats(s), **invariant_stats(s),
     }
+
+
+def invariant_stats(summary):
+    """Whether the loading held the invariants (docs/ensembles.md), and its deepest overlap."""
+    return {"invariants_held": summary["invariants"]["held"],
+            "max_overlap_m": summary["max_overlap_m"]}
 
 
 def force_stats(summary):
@@ -401,7 +407,8 @@ def overview_table(groups):
               "deposit steps", "mesh + deposit CPU (s)", "mesh + deposit wall (s)",
               "peak memory (MiB)", "loading CPU (s)", "contacts (mean)", "sweeps per step",
               "fragments at the end", "ns per contact-sweep", "ns per contact-sweep (wall)",
-              "ns per row update", "open rows skipped"]
+              "ns per row update", "open rows skipped", "loadings inside the invariants",
+              "deepest overlap (mm)"]
     rows = []
     for n, rs in groups.items():
         rows.append([
@@ -415,7 +422,9 @@ def overview_table(groups):
             f"{mean_of(rs, lambda r: r['sweeps_mean']):.0f}",
             span(rs, lambda r: r["fragments"], "d"), f"{mean_of(rs, ns_per_contact_sweep):.1f}",
             f"{mean_of(rs, lambda r: ns_per_contact_sweep(r, 'profile')):.1f}",
-            f"{mean_of(rs, ns_per_row_visit):.1f}", f"{mean_of(rs, open_share):.2f}"])
+            f"{mean_of(rs, ns_per_row_visit):.1f}", f"{mean_of(rs, open_share):.2f}",
+            f"{sum(r['invariants_held'] for r in rs)} of {len(rs)}",
+            span(rs, lambda r: 1e3 * r["max_overlap_m"], ".2f")])
     return markdown_table(header, rows)
 
 
@@ -532,6 +541,8 @@ def main():
             r.update(series_stats(Path(r["dir"])))
         if "force_factorizations" not in r:
             r.update(force_stats(read_summary(Path(r["dir"]) / "loading")))
+        if "invariants_held" not in r:
+            r.update(invariant_stats(read_summary(Path(r["dir"]) / "loading")))
     if len({r["grains"] for r in runs}) < 2:
         raise SystemExit("scaling: need runs at two grain counts at least")
     fit = analyse(runs)
