@@ -31,13 +31,18 @@ std::string layer_text(std::size_t layer, std::size_t layers) {
   return ", layer " + std::to_string(layer + 1) + " of " + std::to_string(layers);
 }
 
-// Largest |v| + |w| R over the particles (R: largest vertex distance); `which` gets its body.
+// A particle's speed |v| + |w| R (R: its largest vertex distance), m/s.
+template <SceneWorld W> double particle_speed(const W& world, std::uint32_t b) {
+  return solver::length(world.velocity(b)) +
+         std::abs(world.angular_velocity(b)) * world.polygon(b).radius;
+}
+
+// Largest particle speed over the particles; `which` gets its body.
 template <SceneWorld W>
 double max_particle_speed(const W& world, std::size_t particles, std::uint32_t* which = nullptr) {
   double vmax = 0.0;
   for (std::uint32_t b = kFirstParticle; b < kFirstParticle + particles; ++b) {
-    const double v = solver::length(world.velocity(b)) +
-                     std::abs(world.angular_velocity(b)) * world.polygon(b).radius;
+    const double v = particle_speed(world, b);
     if (v > vmax) {
       vmax = v;
       if (which) *which = b;
@@ -62,8 +67,7 @@ RestState rest_state(const W& world, const PreparedSample& raw, std::size_t n, d
   for (std::size_t p = 0; p < n; ++p) {
     const auto b = static_cast<std::uint32_t>(kFirstParticle + p);
     if (p > 0 && raw.particles[p].grain != raw.particles[p - 1].grain) grain_moving = false;
-    const double v = solver::length(world.velocity(b)) +
-                     std::abs(world.angular_velocity(b)) * world.polygon(b).radius;
+    const double v = particle_speed(world, b);
     if (v > r.largest_speed) r.largest_speed = v;
     if (!(v < rest_speed) && !grain_moving) {
       grain_moving = true;

@@ -215,6 +215,8 @@ TEST(FragmentWorld, TwoSubstepsAreTwoStepsOfHalfTheTimeStepBitForBit) {
       ASSERT_EQ(ra.substeps, 2);
       ASSERT_EQ(ra.broken_this_step, rb1.broken_this_step + rb2.broken_this_step) << "step " << s;
       ASSERT_EQ(ra.solve.iterations, rb1.solve.iterations + rb2.solve.iterations);
+      ASSERT_EQ(ra.solve.row_visits, rb1.solve.row_visits + rb2.solve.row_visits);
+      ASSERT_EQ(ra.profile.row_visits, rb1.profile.row_visits + rb2.profile.row_visits);
       ASSERT_EQ(ra.solve.converged, rb1.solve.converged && rb2.solve.converged);
       ASSERT_EQ(ra.fragments, rb2.fragments);
       broken += ra.broken_this_step;

@@ -144,15 +144,17 @@ void run_step(Hooks& world, StepCore& core, const WorldOptions& o, Report& repor
 // A substep's report into the step's: counts and costs add up, the worst residuals are kept,
 // and what describes the state at the end (contacts, fragments) is the last substep's. The
 // solve report is the last capped substep's (the last one's if none capped), with the sweeps
-// of all.
+// and row updates of all.
 template <class Report> void merge_substep(Report& total, const Report& r, int index) {
   if (index == 0) {
     total = r;
     return;
   }
   const int iterations = total.solve.iterations + r.solve.iterations;
+  const std::uint64_t row_visits = total.solve.row_visits + r.solve.row_visits;
   if (!r.solve.converged || total.solve.converged) total.solve = r.solve;
   total.solve.iterations = iterations;
+  total.solve.row_visits = row_visits;
   ContactSolveReport contact = r.contact;
   contact.residual = std::max(contact.residual, total.contact.residual);
   contact.fell_back = contact.fell_back || total.contact.fell_back;
