@@ -10,6 +10,7 @@
 // points are (time, residual) pairs along one run. Its own Quad criterion is switched off.
 // Newton (solve_newton_contact, NLGS fallback on) is timed as one call; its residual after each
 // iteration is reported as `history` (record_history; not timed per iteration).
+// `row_visits` (NLGS) counts the row updates, without the open rows that --skip-open-rows skips.
 // `converged` is true only when the named solver met --tolerance by the residual reported (a
 // finite one): not when Newton fell back to NLGS (`fell_back`), whatever Newton's own report
 // (`newton_reported_converged`).
@@ -24,6 +25,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -191,6 +193,7 @@ nlohmann::json run_nlgs(RowProblem& p, const ContactSolveOptions& o) {
   nlohmann::json points = nlohmann::json::array();
   double time = 0.0;
   int done = 0, chunk = 0;
+  std::uint64_t row_visits = 0; // row updates, without the skipped open rows
   double residual = solver::contact_residual(p.rows, p.v).relative;
   points.push_back({{"iterations", 0}, {"time_s", 0.0}, {"residual", residual}});
   std::vector<int> marks;
@@ -205,24 +208,24 @@ nlohmann::json run_nlgs(RowProblem& p, const ContactSolveOptions& o) {
       p = start;
       done = 0;
       time = 0.0;
+      row_visits = 0;
     }
     nlgs.max_iterations = mark - done;
     nlgs.check_every = nlgs.max_iterations; // one (cheap) Quad check per chunk
     nlgs.shuffle_seed = 1 + static_cast<std::uint64_t>(chunk++);
     solver::validate(nlgs);
     const auto t0 = Clock::now();
-    solver::solve_nlgs(p.rows, p.v, p.inv, nlgs);
+    row_visits += solver::solve_nlgs(p.rows, p.v, p.inv, nlgs).row_visits;
     time += seconds(Clock::now() - t0);
     done = mark;
     residual = solver::contact_residual(p.rows, p.v).relative;
     points.push_back({{"iterations", done}, {"time_s", time}, {"residual", residual}});
   }
-  return {{"points", points},
-          {"residual", residual},
-          {"time_s", time},
-          {"iterations", done},
-          {"converged", std::isfinite(residual) && residual <= o.tolerance},
-          {"fell_back", false}};
+  return {
+      {"points", points},         {"residual", residual},
+      {"time_s", time},           {"iterations", done},
+      {"row_visits", row_visits}, {"converged", std::isfinite(residual) && residual <= o.tolerance},
+      {"fell_back", false}};
 }
 
 nlohmann::json run_newton(RowProblem& p, const ContactSolveOptions& o) {

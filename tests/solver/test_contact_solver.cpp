@@ -237,6 +237,53 @@ TEST(Nlgs, SkippingOpenRowsChangesNothingWhereNoRowCloses) {
   }
 }
 
+// A skipping sweep decides which rows are open from a byte per row that the solver keeps up to
+// date, not from the row itself. Its twin decides from the rows: the same 40 sweeps as a chain of
+// solves of one sweep (each skipping sweep starts afresh from the rows) and of two (the record
+// and check sweeps, 9-10, 19-20, ...), which must give the same bits. From a resting stack's warm
+// start with every other box kicked up and the others down, so that rows open and close on every
+// kind of sweep.
+TEST(Nlgs, SkippingDecidesFromTheRowsAsTheyAreAtEachVisit) {
+  testing::ContactProblem start = testing::problem_of(testing::boxes_in_a_box(8, 8, 1.0, 60));
+  for (std::size_t b = 0; b < start.v.size(); ++b) {
+    if (start.inv[b].mass != 0.0) start.v[b].vy += b % 2 == 0 ? 0.05 : -0.05; // m/s
+  }
+  NlgsOptions o;
+  o.skip_open_rows = true;
+  o.norm = ConvergenceNorm::residual;
+  o.tolerance = 1e-300; // never converged: every solve runs its sweeps
+  o.check_every = 10;
+  o.max_iterations = 40;
+  testing::ContactProblem whole = start;
+  const NlgsReport rep = solve_nlgs(whole.rows, whole.v, whole.inv, o);
+  ASSERT_EQ(rep.iterations, 40);
+  ASSERT_GT(rep.row_visits, 0u);
+  ASSERT_LT(rep.row_visits, 40u * start.rows.size()); // some sweeps did skip
+
+  testing::ContactProblem chain = start;
+  std::uint64_t visits = 0;
+  NlgsOptions one = o;
+  one.check_every = 1000000; // checks only at a solve's last sweep, records at the one before
+  for (int sweep = 1; sweep <= 40;) {
+    one.max_iterations = sweep % 10 == 9 ? 2 : 1; // 9-10: record then check; else skipping
+    visits += solve_nlgs(chain.rows, chain.v, chain.inv, one).row_visits;
+    sweep += one.max_iterations;
+  }
+  EXPECT_EQ(visits, rep.row_visits);
+  std::size_t closed = 0;
+  for (std::size_t k = 0; k < start.rows.size(); ++k) {
+    EXPECT_EQ(whole.rows[k].impulse_n, chain.rows[k].impulse_n) << k;
+    EXPECT_EQ(whole.rows[k].impulse_t, chain.rows[k].impulse_t) << k;
+    closed += whole.rows[k].impulse_n != 0.0;
+  }
+  EXPECT_GT(closed, 0u);
+  for (std::size_t b = 0; b < start.v.size(); ++b) {
+    EXPECT_EQ(whole.v[b].vx, chain.v[b].vx) << b;
+    EXPECT_EQ(whole.v[b].vy, chain.v[b].vy) << b;
+    EXPECT_EQ(whole.v[b].w, chain.v[b].w) << b;
+  }
+}
+
 // The report counts the row updates (NlgsReport::row_visits, the work the iterate stage's time is
 // divided by): every row of every sweep without skipping; with it, from a converged warm start
 // (no row changes side), the closed rows on the sweeps that skip and every row on the record

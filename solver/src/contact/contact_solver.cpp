@@ -177,24 +177,27 @@ inline bool open_row(const ConstraintRow& row) {
   return row.kind == RowKind::contact && row.impulse_n == 0.0 && row.impulse_t == 0.0;
 }
 
+// With skip_open_rows, `open` holds open_row() of every row, one byte each, kept up to date
+// after every visit (a row's impulse changes only there): a skipping sweep reads the byte
+// instead of the row, whose two cache lines (kind and impulses) would otherwise be loaded for
+// nothing. The same decisions as open_row() on the row, so the same bits. `skip`: this sweep
+// skips the open rows; `open` is nullptr when skip_open_rows is off.
 template <bool Record, bool Check>
 SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n, BodyVelocity* vel,
-                 const InverseMass* im, double omega, Vec2* last_u, bool backward, bool skip_open) {
+                 const InverseMass* im, double omega, Vec2* last_u, bool backward,
+                 std::uint8_t* open, bool skip) {
   SweepNorms norms;
-  if (backward) {
-    for (std::size_t k = n; k-- > 0;) {
-      if (skip_open && open_row(rows[k])) continue;
-      ++norms.visits;
-      visit<Record, Check>(rows[k], k, vel, im, omega, last_u, norms);
-    }
-    return norms;
-  }
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t index = order ? order[k] : k;
-    if (skip_open && open_row(rows[index])) continue;
+  auto one = [&](std::size_t index) {
+    if (skip && open[index]) return;
     ++norms.visits;
     visit<Record, Check>(rows[index], index, vel, im, omega, last_u, norms);
+    if (open) open[index] = open_row(rows[index]) ? 1 : 0;
+  };
+  if (backward) {
+    for (std::size_t k = n; k-- > 0;) one(k);
+    return norms;
   }
+  for (std::size_t k = 0; k < n; ++k) one(order ? order[k] : k);
   return norms;
 }
 
@@ -413,6 +416,13 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
   }
   std::uint64_t seed = options.shuffle_seed;
   const bool nncg = options.acceleration == Acceleration::nncg;
+  thread_local std::vector<std::uint8_t> open_flags; // skip_open_rows: open_row() of each row
+  std::uint8_t* open = nullptr;
+  if (options.skip_open_rows) {
+    open_flags.resize(n);
+    for (std::size_t k = 0; k < n; ++k) open_flags[k] = open_row(rows[k]) ? 1 : 0;
+    open = open_flags.data();
+  }
   thread_local Nncg accelerator; // its vectors keep their capacity from solve to solve
   accelerator.started = false;
   accelerator.gg_previous = 0.0;
@@ -433,16 +443,16 @@ NlgsReport solve_nlgs(std::span<ConstraintRow> rows, std::span<BodyVelocity> v,
     SweepNorms norms;
     if (check && record) {
       norms = sweep<true, true>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                                last_u.data(), backward, skip);
+                                last_u.data(), backward, open, skip);
     } else if (check) {
       norms = sweep<false, true>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                                 last_u.data(), backward, skip);
+                                 last_u.data(), backward, open, skip);
     } else if (record) {
       norms = sweep<true, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                                 last_u.data(), backward, skip);
+                                 last_u.data(), backward, open, skip);
     } else {
       norms = sweep<false, false>(rows.data(), ord, n, v.data(), inv.data(), options.relaxation,
-                                  last_u.data(), backward, skip);
+                                  last_u.data(), backward, open, skip);
     }
     report.iterations = iter;
     report.row_visits += norms.visits;
