@@ -126,7 +126,9 @@ solver::Acceleration acceleration_of(const std::string& name) {
 // What the answer leaves undone, in the units that matter to the run: the fastest approach of
 // a contact (formal normal velocity U_n = u_n + bias below 0: the contact closes, and in a step
 // of h it interpenetrates by about h theta that speed), how many contacts approach, and the
-// rows whose natural-map residual is largest (is the residual a few rows', or everyone's?).
+// rows whose natural-map residual is largest (is the residual a few rows', or everyone's?), and
+// the contacts by where their impulse lies: open (r_n = 0), on the Coulomb cone's edge
+// (|r_t| = mu r_n to 1e-12: sliding) or inside it (sticking).
 nlohmann::json answer_summary(const RowProblem& p) {
   const solver::ContactResidual total = solver::contact_residual(p.rows, p.v);
   double fastest = 0.0;
@@ -137,6 +139,7 @@ nlohmann::json answer_summary(const RowProblem& p) {
   };
   std::vector<Row> worst;
   double sum_e2 = 0.0;
+  std::size_t open = 0, on_edge = 0, inside = 0; // contacts by where their impulse lies
   for (std::size_t k = 0; k < p.rows.size(); ++k) {
     const solver::ConstraintRow& row = p.rows[k];
     const solver::Vec2 u = solver::local_velocity(row, p.v);
@@ -145,6 +148,13 @@ nlohmann::json answer_summary(const RowProblem& p) {
     sum_e2 += e2;
     worst.push_back({k, std::sqrt(e2)});
     if (row.kind != solver::RowKind::contact) continue;
+    if (row.impulse_n <= 0.0) {
+      ++open;
+    } else if (std::abs(row.impulse_t) >= (1.0 - 1e-12) * row.friction * row.impulse_n) {
+      ++on_edge;
+    } else {
+      ++inside;
+    }
     const double un = u.x + row.bias_n;
     if (un < 0.0) {
       ++approaching;
@@ -172,6 +182,9 @@ nlohmann::json answer_summary(const RowProblem& p) {
   }
   return {{"fastest_approach_m_s", fastest},
           {"approaching_contacts", approaching},
+          {"contacts_open", open},
+          {"contacts_on_cone_edge", on_edge},
+          {"contacts_inside_cone", inside},
           {"worst_rows", rows},
           {"worst_rows_share", sum_e2 > 0.0 ? top_e2 / sum_e2 : 0.0}};
 }

@@ -7,12 +7,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
 #include <tuple>
 
 #include "child_process.hpp"
@@ -171,6 +173,28 @@ TEST(FclibRows, ContactSolveCommandReportsAndRefusesByName) {
     }
     EXPECT_GE(a["worst_rows_share"].get<double>(), 0.0);
     EXPECT_LE(a["worst_rows_share"].get<double>(), 1.0 + 1e-12);
+    // Every contact is open, on its cone's edge or inside it; the pile has all three.
+    const int open = a["contacts_open"], edge = a["contacts_on_cone_edge"],
+              inside = a["contacts_inside_cone"];
+    EXPECT_EQ(open + edge + inside, j["rows"].get<int>() - j["joint_rows"].get<int>());
+    EXPECT_GT(open, 0);
+    EXPECT_GT(inside, 0);
+    // Without skipping, NLGS updates every row on every sweep.
+    if (std::string(solver) == "nlgs") {
+      EXPECT_EQ(j["row_visits"].get<std::uint64_t>(),
+                j["iterations"].get<std::uint64_t>() * j["rows"].get<std::uint64_t>());
+    }
+  }
+  {
+    // Skipping, it updates fewer: the pile's open rows between the chunks' checks.
+    const auto r = detail::run_process({FRACTURE_EXE, "contact-solve", good.string(),
+                                        "--max-iterations", "50", "--skip-open-rows", "--json"},
+                                       log, err);
+    ASSERT_TRUE(r.ok()) << r.describe() << ": " << slurp(err);
+    const auto j = nlohmann::json::parse(slurp(log));
+    EXPECT_GT(j["row_visits"].get<std::uint64_t>(), 0u);
+    EXPECT_LT(j["row_visits"].get<std::uint64_t>(),
+              j["iterations"].get<std::uint64_t>() * j["rows"].get<std::uint64_t>());
   }
   // Solved to 1e-10, no contact is left closing faster than a micrometre per second.
   const auto tight =
