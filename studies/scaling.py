@@ -428,18 +428,41 @@ def overview_table(groups):
     return markdown_table(header, rows)
 
 
+def ratio_interval(first, last, f, draws=10000, level=0.90):
+    """Bootstrap interval of mean f(last) / mean f(first): the realisations of each end
+    resampled with replacement, each end on its own (seeded: the same text every time)."""
+    rng = np.random.default_rng(1)
+    a = np.array([f(r) for r in first])
+    b = np.array([f(r) for r in last])
+    ratios = (b[rng.integers(0, len(b), (draws, len(b)))].mean(axis=1)
+              / a[rng.integers(0, len(a), (draws, len(a)))].mean(axis=1))
+    return tuple(float(q) for q in np.quantile(ratios, [(1 - level) / 2, (1 + level) / 2]))
+
+
+def ratio_text(first, last, f, what):
+    """`what`'s ratio of the means, its bootstrap 90 % interval and each end's spread."""
+    ratio = mean_of(last, f) / mean_of(first, f)
+    lo, hi = ratio_interval(first, last, f)
+    def spread(rs):
+        values = [f(r) for r in rs]
+        return f"{min(values):.2f} to {max(values):.2f} ns over {len(rs)} realisations"
+    return (f"{what} {ratio:.2f}x (bootstrap 90 % interval {lo:.2f}-{hi:.2f}x; "
+            f"{spread(first)}, {spread(last)})")
+
+
 def targets_text(groups, failed=()):
     """The issue's targets against the measured figures; the deposits of the runs whose
     loading failed count in the deposit's."""
     counts = list(groups)
     first, last = groups[counts[0]], groups[counts[-1]]
     deposits = last + [r for r in failed if r["grains"] == counts[-1]]
-    ratio = mean_of(last, ns_per_contact_sweep) / mean_of(first, ns_per_contact_sweep)
-    per_visit = mean_of(last, ns_per_row_visit) / mean_of(first, ns_per_row_visit)
     cpu = max(r["sample_cpu_s"] for r in deposits)
     wall = max(r["sample_wall_s"] for r in deposits)
-    return (f"ns per contact-sweep (CPU), {counts[-1]} against {counts[0]} grains: {ratio:.2f}x "
-            f"(target: within 1.3x); per NLGS row update {per_visit:.2f}x. {counts[-1]} grains "
+    return (f"{counts[-1]} against {counts[0]} grains (CPU): "
+            f"{ratio_text(first, last, ns_per_contact_sweep, 'ns per contact-sweep')} "
+            f"(target: within 1.3x); "
+            f"{ratio_text(first, last, ns_per_row_visit, 'per NLGS row update')}. "
+            f"{counts[-1]} grains "
             f"meshed and deposited in at most {cpu:.0f} s of CPU and {wall:.0f} s of wall time "
             f"on the shared machine ({len(deposits)} samples; target: 600 s on 2 cores); peak "
             f"memory {max(max(peak_mib(r) for r in last), max(r['sample_peak_mib'] for r in deposits)):.0f} MiB.")
