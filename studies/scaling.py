@@ -395,7 +395,9 @@ def mean_of(rs, f):
 
 
 def span(rs, f, fmt):
-    return "-".join(format(v, fmt) for v in sorted({f(r) for r in rs}))
+    """min-max of f over the runs (one value if they agree)."""
+    values = sorted({format(f(r), fmt) for r in rs}, key=float)
+    return values[0] if len(values) == 1 else f"{values[0]}-{values[-1]}"
 
 
 def peak_mib(r):
