@@ -340,8 +340,8 @@ def chart(runs, fit, name, duration):
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     fig.suptitle("Paper scene scaled to N grains (oedometer_large.toml --set grains.count=N), "
-                 f"realisations {sorted({r['realisation'] for r in runs})}, loaded shared "
-                 "machine: CPU seconds")
+                 f"realisations {sorted({r['realisation'] for r in runs})}, the 2-core machine "
+                 "(its load: docs/scaling.md): CPU seconds")
     fig.tight_layout()
     fig.savefig(FIGURES / f"{name}.png", dpi=110)
     plt.close(fig)
