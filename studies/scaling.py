@@ -446,8 +446,7 @@ def ratio_text(first, last, f, what):
     ratio = mean_of(last, f) / mean_of(first, f)
     lo, hi = ratio_interval(first, last, f)
     def spread(rs):
-        values = [f(r) for r in rs]
-        return f"{min(values):.2f} to {max(values):.2f} ns over {len(rs)} realisations"
+        return f"{span(rs, f, '.2f')} ns over {len(rs)} realisations"
     return (f"{what} {ratio:.2f}x (bootstrap 90 % interval {lo:.2f}-{hi:.2f}x; "
             f"{spread(first)}, {spread(last)})")
 
