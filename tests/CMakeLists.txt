@@ -68,6 +68,12 @@ set_tests_properties(docs.reference docs.check_docs PROPERTIES LABELS docs)
 add_test(NAME workflow.run_fracture
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/workflow/test_run_fracture.py)
 set_tests_properties(workflow.run_fracture PROPERTIES LABELS "workflow;long")
+# The long ensembles' completed members kept in the repository (workflow/scripts/kept_results.py),
+# with the real fracture ensemble: kept, restored, taken as done, refused under other settings.
+add_test(NAME workflow.kept_results
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/workflow/test_kept_results.py
+                 $<TARGET_FILE:fracture>)
+set_tests_properties(workflow.kept_results PROPERTIES LABELS "workflow;long")
 
 # The creep study's delayed-failure detection and fit window, on synthetic runs.
 add_test(NAME studies.oedometer_creep

@@ -1,0 +1,135 @@
+#!/usr/bin/python3
+"""workflow/scripts/kept_results.py with the real `fracture ensemble`: a small ensemble run,
+kept, its run folder deleted, restored, and taken as done by the ensemble command (no member
+runs again, the same series byte for byte); a member that had not completed is neither kept nor
+restored; the ensemble command refuses restored members when it is asked for other settings;
+an unreadable record is an error exit naming the file.
+
+    test_kept_results.py FRACTURE_EXE
+"""
+import gzip
+import json
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "workflow" / "scripts" / "kept_results.py"
+SCENE = ROOT / "pipeline" / "scenes" / "oedometer_small.toml"
+SETS = ["loading.duration=0.02", "output.pictures=false", "output.frame_interval=0"]
+EXE = None
+
+
+def ensemble(out, sets=SETS, realisations=2):
+    args = [EXE, "ensemble", str(SCENE), "--realisations", str(realisations), "--jobs", "2",
+            "--out", str(out)]
+    for s in sets:
+        args += ["--set", s]
+    return subprocess.run(args, capture_output=True, text=True)
+
+
+def kept(*args):
+    return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True,
+                          text=True)
+
+
+class KeptResults(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = tempfile.TemporaryDirectory()
+        cls.tmp = Path(cls.dir.name)
+        cls.runs = cls.tmp / "runs"
+        first = ensemble(cls.runs / "fig" / "a")
+        assert first.returncode == 0, first.stderr
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.dir.cleanup()
+
+    def copy_runs(self):
+        runs = Path(tempfile.mkdtemp(dir=self.tmp))
+        shutil.copytree(self.runs, runs, dirs_exist_ok=True)
+        return runs
+
+    def test_kept_members_are_taken_as_done_and_hold_the_same_series(self):
+        runs = self.copy_runs()
+        store = runs.parent / (runs.name + "_kept")
+        r = kept("save", "--runs", runs, "--kept", store)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        member = store / "fig" / "a" / "member_000"
+        self.assertEqual(gzip.decompress((member / "series.csv.gz").read_bytes()),
+                         (runs / "fig" / "a" / "member_000" / "series.csv").read_bytes())
+        settings = json.loads((store / "fig" / "a" / "ensemble.json").read_text())
+        self.assertEqual(settings["scene"], "pipeline/scenes/oedometer_small.toml")
+        self.assertNotIn("members", settings)
+
+        fresh = runs.parent / (runs.name + "_fresh")
+        r = kept("restore", "--runs", fresh, "--kept", store)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("2 completed members restored", r.stdout)
+        for k in ("000", "001"):
+            for f in ("series.csv", "fractures.csv", "summary.json", "run.json"):
+                a = runs / "fig" / "a" / f"member_{k}" / f
+                if a.exists():
+                    self.assertEqual((fresh / "fig" / "a" / f"member_{k}" / f).read_bytes(),
+                                     a.read_bytes(), f)
+        # The ensemble command finds both members completed: nothing runs, the series stay.
+        before = (fresh / "fig" / "a" / "member_001" / "series.csv").stat().st_mtime_ns
+        again = ensemble(fresh / "fig" / "a")
+        self.assertEqual(again.returncode, 0, again.stderr)
+        self.assertNotIn("started", again.stderr)
+        record = json.loads((fresh / "fig" / "a" / "ensemble.json").read_text())
+        self.assertEqual([m["state"] for m in record["members"]], ["completed", "completed"])
+        self.assertEqual((fresh / "fig" / "a" / "member_001" / "series.csv").stat().st_mtime_ns,
+                         before)
+        # A second restore leaves the completed members alone.
+        r = kept("restore", "--runs", fresh, "--kept", store)
+        self.assertIn("0 completed members restored", r.stdout)
+
+        # Asked for other settings, the ensemble command refuses the restored folder by key.
+        other = runs.parent / (runs.name + "_other")
+        kept("restore", "--runs", other, "--kept", store)
+        refused = ensemble(other / "fig" / "a", sets=SETS[:-1] + ["output.frame_interval=0.01"])
+        self.assertNotEqual(refused.returncode, 0)
+        self.assertIn("overrides", refused.stderr)
+
+    def test_a_member_that_did_not_complete_is_not_kept(self):
+        runs = self.copy_runs()
+        summary = runs / "fig" / "a" / "member_001" / "summary.json"
+        s = json.loads(summary.read_text())
+        s["completed"] = False
+        summary.write_text(json.dumps(s))
+        store = runs.parent / (runs.name + "_kept")
+        kept("save", "--runs", runs, "--kept", store)
+        self.assertTrue((store / "fig" / "a" / "member_000" / "summary.json").is_file())
+        self.assertFalse((store / "fig" / "a" / "member_001").exists())
+
+    def test_restore_leaves_an_ensemble_of_other_settings_alone(self):
+        runs = self.copy_runs()
+        store = runs.parent / (runs.name + "_kept")
+        kept("save", "--runs", runs, "--kept", store)
+        target = runs.parent / (runs.name + "_target")
+        (target / "fig" / "a").mkdir(parents=True)
+        record = json.loads((runs / "fig" / "a" / "ensemble.json").read_text())
+        record["first_seed"] = 7
+        (target / "fig" / "a" / "ensemble.json").write_text(json.dumps(record))
+        r = kept("restore", "--runs", target, "--kept", store)
+        self.assertEqual(r.returncode, 0)
+        self.assertIn("first_seed differ", r.stderr)
+        self.assertFalse((target / "fig" / "a" / "member_000").exists())
+
+    def test_an_unreadable_record_is_an_error_naming_the_file(self):
+        runs = self.copy_runs()
+        (runs / "fig" / "a" / "ensemble.json").write_text("{ not json")
+        r = kept("save", "--runs", runs, "--kept", runs.parent / "k")
+        self.assertEqual(r.returncode, 1)
+        self.assertIn(str(runs / "fig" / "a" / "ensemble.json"), r.stderr)
+        self.assertIn("is not JSON", r.stderr)
+
+
+if __name__ == "__main__":
+    EXE = sys.argv.pop(1)
+    unittest.main()
