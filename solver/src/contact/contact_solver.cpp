@@ -197,23 +197,7 @@ SweepNorms sweep(ConstraintRow* rows, const std::uint32_t* order, std::size_t n,
     for (std::size_t k = n; k-- > 0;) one(k);
     return norms;
   }
-  // A skipping sweep asks now for the row it will visit kPrefetchAhead places ahead (its three
-  // cache lines): its gaps defeat the hardware's stream prefetcher once the rows no longer fit
-  // in L2, where a full sweep's contiguous reads do not (bench_contact BM_NlgsRowCost,
-  // docs/scaling.md). A hint only: the same loads, so the same bits.
-  constexpr std::size_t kPrefetchAhead = 8;
-  for (std::size_t k = 0; k < n; ++k) {
-    if (skip && k + kPrefetchAhead < n) {
-      const std::size_t ahead = order ? order[k + kPrefetchAhead] : k + kPrefetchAhead;
-      if (!open[ahead]) {
-        const char* p = reinterpret_cast<const char*>(rows + ahead);
-        __builtin_prefetch(p);
-        __builtin_prefetch(p + 64);
-        __builtin_prefetch(p + sizeof(ConstraintRow) - 1);
-      }
-    }
-    one(order ? order[k] : k);
-  }
+  for (std::size_t k = 0; k < n; ++k) one(order ? order[k] : k);
   return norms;
 }
 
