@@ -7,6 +7,7 @@ duration: 20.0                         # s of loading per curve (the paper's t /
 # Ensembles (`fracture ensemble`, one member per job: rule ensemble_member, target
 # ensemble_<name>); each is scene, realisations, vary (sample | perturbation), first_seed, sets.
 ensemble_runs: runs/ensembles          # where the ensembles go (one folder each)
+kept_ensembles: [fig2, hold]           # their completed members kept in results/ensembles (docs/workflow.md)
 ensembles:
   smoke:                               # CI: four members of the small scene for 0.05 s
     scene: pipeline/scenes/oedometer_small.toml

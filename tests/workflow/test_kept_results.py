@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """workflow/scripts/kept_results.py with the real `fracture ensemble`: a small ensemble run,
 kept, its run folder deleted, restored, and taken as done by the ensemble command (no member
-runs again, the same series byte for byte); a member that had not completed is neither kept nor
+runs again, the same series byte for byte); a member job restores its member only under the
+settings it would run with; a member that had not completed is neither kept nor
 restored; the ensemble command refuses restored members when it is asked for other settings;
 an unreadable record is an error exit naming the file.
 
@@ -120,6 +121,26 @@ class KeptResults(unittest.TestCase):
         self.assertEqual(r.returncode, 0)
         self.assertIn("first_seed differ", r.stderr)
         self.assertFalse((target / "fig" / "a" / "member_000").exists())
+
+    def test_a_member_job_restores_only_under_the_settings_it_would_run_with(self):
+        sys.path.insert(0, str(SCRIPT.parent))
+        import kept_results
+        runs = self.copy_runs()
+        store = runs.parent / (runs.name + "_kept")
+        kept("save", "--runs", runs, "--kept", store)
+        wanted = {"scene": str(SCENE), "overrides": SETS, "realisations": 2, "first_seed": 1,
+                  "vary": "sample"}
+        fresh = runs.parent / (runs.name + "_fresh")
+        for key, other in [("overrides", SETS[:-1]), ("first_seed", 3), ("realisations", 4),
+                           ("vary", "perturbation"), ("scene", str(ROOT / "pipeline" / "x.toml"))]:
+            self.assertFalse(kept_results.restore_member(fresh, store, "fig/a", 1,
+                                                         dict(wanted, **{key: other})), key)
+            self.assertFalse((fresh / "fig" / "a" / "member_001").exists(), key)
+        self.assertFalse(kept_results.restore_member(fresh, store, "fig/a", 5, wanted))
+        self.assertTrue(kept_results.restore_member(fresh, store, "fig/a", 1, wanted))
+        self.assertTrue((fresh / "fig" / "a" / "member_001" / "summary.json").is_file())
+        self.assertFalse((fresh / "fig" / "a" / "member_000").exists())  # only the one asked
+        self.assertFalse(kept_results.restore_member(fresh, store, "fig/a", 1, wanted))  # done
 
     def test_an_unreadable_record_is_an_error_naming_the_file(self):
         runs = self.copy_runs()

@@ -15,6 +15,10 @@ ensemble` itself refuses the folder, naming the keys, if the workflow now asks f
 settings (another scene file, loading or seeds) than the kept members were run with. NAME
 limits either to those ensembles (as `fig2/strong_r050`); without NAME, every ensemble found.
 
+The workflow calls both itself for the ensembles of `kept_ensembles` (workflow/config.yaml): a
+member job first restores its kept copy when the kept settings are the ones the job would run
+with (`restore_member`), else runs, and then saves its ensemble's completed members (`save`).
+
 Checkpoints, samples and VTK frames are not kept: a member stopped before its end runs again
 from the start on a new machine. Every file is written to a temporary name in its folder and
 renamed, summary.json last, so an interrupted save or restore leaves no member that looks
@@ -126,7 +130,7 @@ def save(runs, kept, names):
     return saved
 
 
-def restore(runs, kept, names):
+def restore(runs, kept, names, only=None):
     restored = 0
     for name, folder in ensembles(kept, names).items():
         settings = settings_of(read_json(folder / RECORD), folder / RECORD)
@@ -146,6 +150,8 @@ def restore(runs, kept, names):
             write_atomically(record, (json.dumps(absolute, indent=2) + "\n").encode())
         count = 0
         for member in sorted(folder.glob("member_*")):
+            if only is not None and member.name != only:
+                continue
             out = target / member.name
             if completed(out) or not (member / "summary.json").is_file():
                 continue
@@ -159,6 +165,29 @@ def restore(runs, kept, names):
         restored += count
         print(f"kept_results: {name}: {count} completed members restored into {target}")
     return restored
+
+
+def restore_member(runs, kept, name, member, wanted):
+    """Restores member `member` (int) of ensemble `name` when its kept copy exists, the run has
+    not completed, and the kept settings have the values of `wanted` (a dict of some of
+    SETTINGS: overrides, realisations, first_seed, vary) and, with the scene file `scene` of
+    `wanted` (a path), the same scene file. Returns True if the member is there, completed,
+    afterwards because of this call."""
+    folder = kept / name
+    source = folder / f"member_{member:03d}"
+    if not (folder / RECORD).is_file() or not (source / "summary.json").is_file():
+        return False
+    if completed(runs / name / source.name):
+        return False
+    settings = settings_of(read_json(folder / RECORD), folder / RECORD)
+    for key, value in wanted.items():
+        have = settings[key]
+        if key == "scene":
+            have, value = str((ROOT / have).resolve()), str(Path(value).resolve())
+        if have != value:
+            return False
+    restore(runs, kept, [name], only=source.name)
+    return completed(runs / name / source.name)
 
 
 def main(argv=None):
