@@ -2,7 +2,8 @@
 """workflow/scripts/kept_results.py with the real `fracture ensemble`: a small ensemble run,
 kept, its run folder deleted, restored, and taken as done by the ensemble command (no member
 runs again, the same series byte for byte); a member job restores its member only under the
-settings it would run with; a member that had not completed is neither kept nor
+settings it would run with; the workflow keeps what it ran and restores it after the run folder
+is gone; a member that had not completed is neither kept nor
 restored; the ensemble command refuses restored members when it is asked for other settings;
 an unreadable record is an error exit naming the file.
 
@@ -142,6 +143,28 @@ class KeptResults(unittest.TestCase):
         self.assertFalse((fresh / "fig" / "a" / "member_000").exists())  # only the one asked
         self.assertFalse(kept_results.restore_member(fresh, store, "fig/a", 1, wanted))  # done
 
+    def test_the_workflow_keeps_its_members_and_a_new_checkout_restores_them(self):
+        work = Path(tempfile.mkdtemp(dir=self.tmp))
+        config = [f"exe={EXE}", "kept_ensembles=[smoke]", f"ensemble_runs={work / 'runs'}",
+                  f"kept_dir={work / 'kept'}"]
+
+        def workflow():
+            return subprocess.run(["snakemake", "-s", str(ROOT / "workflow" / "Snakefile"), "-j2",
+                                   "ensemble_smoke", "--config", *config], cwd=work,
+                                  capture_output=True, text=True)
+
+        first = workflow()
+        self.assertEqual(first.returncode, 0, first.stderr[-2000:])
+        self.assertEqual(first.stderr.count(") started"), 4)
+        self.assertEqual(len(list((work / "kept" / "smoke").glob("member_*/summary.json"))), 4)
+        shutil.rmtree(work / "runs")  # the new checkout: no run folder
+        second = workflow()
+        self.assertEqual(second.returncode, 0, second.stderr[-2000:])
+        self.assertEqual(second.stderr.count(") started"), 0)
+        self.assertEqual(second.stdout.count("completed members restored"), 4)
+        record = json.loads((work / "runs" / "smoke.ensemble.json").read_text())
+        self.assertEqual([m["state"] for m in record["members"]], ["completed"] * 4)
+
     def test_an_unreadable_record_is_an_error_naming_the_file(self):
         runs = self.copy_runs()
         (runs / "fig" / "a" / "ensemble.json").write_text("{ not json")
@@ -152,5 +175,5 @@ class KeptResults(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    EXE = sys.argv.pop(1)
+    EXE = str(Path(sys.argv.pop(1)).resolve())
     unittest.main()
