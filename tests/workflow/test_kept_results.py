@@ -3,7 +3,7 @@
 kept, its run folder deleted, restored, and taken as done by the ensemble command (no member
 runs again, the same series byte for byte); a member job restores its member only under the
 settings it would run with; the workflow keeps what it ran and restores it after the run folder
-is gone; a member that had not completed is neither kept nor
+is gone, and a kept folder of other settings does not fail the members it has just run; a member that had not completed is neither kept nor
 restored; the ensemble command refuses restored members when it is asked for other settings;
 an unreadable record is an error exit naming the file.
 
@@ -143,15 +143,18 @@ class KeptResults(unittest.TestCase):
         self.assertFalse((fresh / "fig" / "a" / "member_000").exists())  # only the one asked
         self.assertFalse(kept_results.restore_member(fresh, store, "fig/a", 1, wanted))  # done
 
-    def test_the_workflow_keeps_its_members_and_a_new_checkout_restores_them(self):
-        work = Path(tempfile.mkdtemp(dir=self.tmp))
+    def workflow(self, work):
         config = [f"exe={EXE}", "kept_ensembles=[smoke]", f"ensemble_runs={work / 'runs'}",
                   f"kept_dir={work / 'kept'}"]
+        return subprocess.run(["snakemake", "-s", str(ROOT / "workflow" / "Snakefile"), "-j2",
+                               "ensemble_smoke", "--config", *config], cwd=work,
+                              capture_output=True, text=True)
+
+    def test_the_workflow_keeps_its_members_and_a_new_checkout_restores_them(self):
+        work = Path(tempfile.mkdtemp(dir=self.tmp))
 
         def workflow():
-            return subprocess.run(["snakemake", "-s", str(ROOT / "workflow" / "Snakefile"), "-j2",
-                                   "ensemble_smoke", "--config", *config], cwd=work,
-                                  capture_output=True, text=True)
+            return self.workflow(work)
 
         first = workflow()
         self.assertEqual(first.returncode, 0, first.stderr[-2000:])
@@ -164,6 +167,19 @@ class KeptResults(unittest.TestCase):
         self.assertEqual(second.stdout.count("completed members restored"), 4)
         record = json.loads((work / "runs" / "smoke.ensemble.json").read_text())
         self.assertEqual([m["state"] for m in record["members"]], ["completed"] * 4)
+
+    def test_kept_members_of_other_settings_do_not_fail_the_members_just_run(self):
+        work = Path(tempfile.mkdtemp(dir=self.tmp))
+        (work / "kept" / "smoke").mkdir(parents=True)
+        (work / "kept" / "smoke" / "ensemble.json").write_text(json.dumps(
+            {"format": "fracture ensemble 1", "scene": "pipeline/scenes/oedometer_small.toml",
+             "scene_digest": "0", "overrides": [], "realisations": 4, "first_seed": 1,
+             "vary": "sample"}))
+        r = self.workflow(work)
+        self.assertEqual(r.returncode, 0, r.stderr[-2000:])
+        self.assertIn("kept members of other settings", r.stderr)
+        self.assertEqual(len(list((work / "runs" / "smoke").glob("member_*/summary.json"))), 4)
+        self.assertFalse(list((work / "kept" / "smoke").glob("member_*")))
 
     def test_an_unreadable_record_is_an_error_naming_the_file(self):
         runs = self.copy_runs()
