@@ -33,6 +33,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from run_fracture import completed  # a run directory whose summary.json says it completed
+
 ROOT = Path(__file__).resolve().parents[2]
 RECORD = "ensemble.json"
 # What a member keeps: (file, gzip-compressed when kept). summary.json goes last.
@@ -69,13 +71,6 @@ def write_atomically(path, data):
     except BaseException:
         os.unlink(tmp)
         raise
-
-
-def completed(member_dir):
-    try:
-        return bool(json.loads((member_dir / "summary.json").read_text()).get("completed"))
-    except (OSError, ValueError):
-        return False
 
 
 def ensembles(base, names):
@@ -115,6 +110,9 @@ def save(runs, kept, names):
                             " remove the kept folder to keep these instead")
         write_atomically(previous, (json.dumps(settings, indent=2) + "\n").encode())
         for member in done:
+            copy = target / member.name / "summary.json"
+            if copy.is_file() and copy.read_bytes() == (member / "summary.json").read_bytes():
+                continue  # kept by an earlier save: a completed member does not change
             for file, packed in FILES:
                 source = member / file
                 if not source.is_file():
