@@ -189,6 +189,17 @@ class KeptResults(unittest.TestCase):
         self.assertIn(str(runs / "fig" / "a" / "ensemble.json"), r.stderr)
         self.assertIn("is not JSON", r.stderr)
 
+    def test_a_record_without_the_ensemble_keys_is_an_error_naming_them(self):
+        runs = self.copy_runs()
+        record = runs / "fig" / "a" / "ensemble.json"
+        r = json.loads(record.read_text())
+        del r["scene_digest"], r["vary"]
+        record.write_text(json.dumps(r))
+        out = kept("save", "--runs", runs, "--kept", runs.parent / "k")
+        self.assertEqual(out.returncode, 1)
+        self.assertIn(f"{record}: no scene_digest, vary", out.stderr)
+        self.assertFalse((runs.parent / "k").exists())
+
 
 if __name__ == "__main__":
     EXE = str(Path(sys.argv.pop(1)).resolve())
