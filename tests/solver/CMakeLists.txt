@@ -18,6 +18,8 @@ fracture_add_test(test_local_problem SOURCES test_local_problem.cpp LIBS fractur
 fracture_add_test(test_contact_residual SOURCES test_contact_residual.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_newton_contact SOURCES test_newton_contact.cpp LIBS fracture_solver LABELS solver)
 fracture_add_test(test_contact_uniqueness SOURCES test_contact_uniqueness.cpp LIBS fracture_solver LABELS solver)
+fracture_add_test(test_bounded_qp SOURCES test_bounded_qp.cpp LIBS fracture_solver LABELS solver)
+target_include_directories(test_bounded_qp PRIVATE ${PROJECT_SOURCE_DIR}/solver/src/worlds)
 fracture_add_test(test_worker_pool SOURCES test_worker_pool.cpp LIBS fracture_solver LABELS solver)
 target_include_directories(test_worker_pool PRIVATE ${PROJECT_SOURCE_DIR}/solver/src/worlds)
 fracture_add_test(test_unbreakable_glue SOURCES test_unbreakable_glue.cpp LIBS fracture_solver LABELS solver)

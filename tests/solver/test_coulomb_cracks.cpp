@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <numeric>
 #include <vector>
 
@@ -154,6 +155,43 @@ TEST(CoulombCracks, TheAnswerDoesNotDependOnTheCracksOrder) {
       }
       for (std::size_t j = 0; j < e; ++j) EXPECT_EQ(ca[j], cb[e - 1 - j]) << hinged << j;
     }
+  }
+}
+
+// A fragment solves its cracks step after step with one CrackSets (FragmentWorld's): the kept
+// decompositions give the forces, flags, rounds and residual of the solve without, to the bit,
+// on both paths; a load met before computes nothing again, and a CrackSets used with another
+// solver empties itself first.
+TEST(CoulombCracks, KeptDecompositionsGiveTheSameBits) {
+  for (bool hinged : {false, true}) {
+    const auto [base, cracks] = hinged ? hinged_block() : cracked_block();
+    const FragmentForceSolver solver(base.centroids, base.interfaces, cracks);
+    FragmentForceSolver::CrackSets kept;
+    for (int pass = 0; pass < 2; ++pass) {
+      for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+        const std::vector<Wrench> load = balanced_load(base, seed);
+        std::vector<std::uint8_t> plain_closed, kept_closed;
+        const auto plain = solver.solve_coulomb_cracks(load, plain_closed);
+        const std::size_t missed = kept.cone_misses();
+        const auto got = solver.solve_coulomb_cracks(load, kept_closed, &kept);
+        ASSERT_EQ(got.forces.size(), plain.forces.size());
+        for (std::size_t k = 0; k < got.forces.size(); ++k) {
+          EXPECT_EQ(std::memcmp(&got.forces[k], &plain.forces[k], sizeof(law::Force)), 0)
+              << hinged << " " << seed << " " << k;
+        }
+        EXPECT_EQ(kept_closed, plain_closed) << hinged << " " << seed;
+        EXPECT_EQ(got.crack_rounds, plain.crack_rounds) << hinged << " " << seed;
+        EXPECT_EQ(std::memcmp(&got.residual, &plain.residual, sizeof(double)), 0);
+        if (pass == 1) {
+          EXPECT_EQ(kept.cone_misses(), missed) << hinged << " " << seed;
+        }
+      }
+    }
+    EXPECT_GE(kept.cone_hits(), kept.cone_misses()) << hinged << ": the second pass finds all";
+    const FragmentForceSolver other(base.centroids, base.interfaces, cracks);
+    std::vector<std::uint8_t> closed;
+    other.solve_coulomb_cracks(balanced_load(base, 1), closed, &kept);
+    EXPECT_EQ(kept.cone_hits(), 0u) << hinged << ": another solver's sets were found";
   }
 }
 

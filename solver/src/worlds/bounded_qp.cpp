@@ -7,8 +7,54 @@
 
 namespace fracture::solver::detail {
 
+namespace {
+
+template <class T> std::size_t held_by(const std::vector<ReducedFactors::Entry<T>>& list) {
+  std::size_t n = 0;
+  for (const auto& e : list) n += e.doubles;
+  return n;
+}
+
+std::size_t matrix_doubles(const Eigen::MatrixXd& m) {
+  return static_cast<std::size_t>(m.size());
+}
+
+} // namespace
+
+void ReducedFactors::clear() {
+  steps.clear();
+  releases.clear();
+  passives.clear();
+  held_ = 0;
+  hits_ = 0;
+  misses_ = 0;
+}
+
+// Drops the least recently used entries of the list that holds the most, while over the
+// budget; each list keeps its front (the entry just found or made, whose reference the caller
+// holds).
+void ReducedFactors::shrink() {
+  while (held_ > budget_) {
+    const std::size_t by_step = steps.size() > 1 ? held_by(steps) : 0;
+    const std::size_t by_release = releases.size() > 1 ? held_by(releases) : 0;
+    const std::size_t by_passive = passives.size() > 1 ? held_by(passives) : 0;
+    const std::size_t most = std::max({by_step, by_release, by_passive});
+    if (most == 0) return; // one entry a list: kept, whatever its size
+    if (most == by_step) {
+      held_ -= steps.back().doubles;
+      steps.pop_back();
+    } else if (most == by_release) {
+      held_ -= releases.back().doubles;
+      releases.pop_back();
+    } else {
+      held_ -= passives.back().doubles;
+      passives.pop_back();
+    }
+  }
+}
+
 bool nonnegative_least_squares(const Eigen::MatrixXd& m, const Eigen::VectorXd& b,
-                               Eigen::VectorXd& z, std::size_t& rounds) {
+                               Eigen::VectorXd& z, std::size_t& rounds, ReducedFactors* factors) {
   const Eigen::Index n = m.cols();
   z.setZero(n);
   std::vector<char> passive(static_cast<std::size_t>(n), 0);
@@ -30,11 +76,26 @@ bool nonnegative_least_squares(const Eigen::MatrixXd& m, const Eigen::VectorXd& 
       for (Eigen::Index i = 0; i < n; ++i) {
         if (passive[static_cast<std::size_t>(i)] != 0) on.push_back(i);
       }
-      Eigen::MatrixXd m_on(m.rows(), static_cast<Eigen::Index>(on.size()));
-      for (std::size_t k = 0; k < on.size(); ++k) {
-        m_on.col(static_cast<Eigen::Index>(k)) = m.col(on[k]);
+      const auto decompose = [&] {
+        Eigen::MatrixXd m_on(m.rows(), static_cast<Eigen::Index>(on.size()));
+        for (std::size_t k = 0; k < on.size(); ++k) {
+          m_on.col(static_cast<Eigen::Index>(k)) = m.col(on[k]);
+        }
+        return m_on.completeOrthogonalDecomposition();
+      };
+      Eigen::VectorXd sol;
+      if (factors) {
+        sol = factors
+                  ->find(factors->passives, on,
+                         [&] {
+                           ReducedFactors::Passive cod = decompose();
+                           const std::size_t doubles = 2 * matrix_doubles(cod.matrixQTZ());
+                           return std::pair{std::move(cod), doubles};
+                         })
+                  .solve(b);
+      } else {
+        sol = decompose().solve(b);
       }
-      const Eigen::VectorXd sol = m_on.completeOrthogonalDecomposition().solve(b);
       double step = 1.0;
       std::size_t first = on.size();
       for (std::size_t k = 0; k < on.size(); ++k) {
@@ -66,8 +127,9 @@ namespace {
 class BoundedActiveSet {
 public:
   BoundedActiveSet(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const Eigen::MatrixXd& eq,
-                   double eq_floor, Eigen::VectorXd z)
-      : h_(h), c_(c), eq_(eq), eq_floor_(eq_floor), n_(h.rows()), z_(std::move(z)) {
+                   double eq_floor, Eigen::VectorXd z, ReducedFactors* factors)
+      : h_(h), c_(c), eq_(eq), eq_floor_(eq_floor), n_(h.rows()), z_(std::move(z)),
+        factors_(factors) {
     if (z_.size() == 0) z_ = h.ldlt().solve(c).cwiseMax(0.0);
     free_.assign(static_cast<std::size_t>(n_), 0);
     aside_.assign(static_cast<std::size_t>(n_), 0);
@@ -106,44 +168,57 @@ private:
 
   // The minimiser's step p_F of the reduced problem on the free variables F from z.
   Eigen::VectorXd reduced_step(const Eigen::VectorXd& gradient) const {
+    const std::vector<Eigen::Index>& on = on_;
+    const auto nf = static_cast<Eigen::Index>(on.size());
+    Eigen::VectorXd g_f(nf);
+    for (Eigen::Index k = 0; k < nf; ++k) g_f[k] = gradient[on[static_cast<std::size_t>(k)]];
+    const auto step_of = [&](const ReducedFactors::Step& f) {
+      Eigen::VectorXd p_f = -f.h_factor.solve(g_f);
+      if (f.rank > 0) p_f -= f.h_a * f.schur.solve(f.a_r.transpose() * p_f);
+      return p_f;
+    };
+    if (!factors_) return step_of(step_factors());
+    return step_of(factors_->find(factors_->steps, on, [&] {
+      ReducedFactors::Step f = step_factors();
+      const std::size_t doubles = 2 * static_cast<std::size_t>(f.h_factor.matrixLDLT().size()) +
+                                  static_cast<std::size_t>(f.a_r.size() + f.h_a.size()) +
+                                  static_cast<std::size_t>(f.schur.matrixLDLT().size());
+      return std::pair{std::move(f), doubles};
+    }));
+  }
+
+  // What the reduced step on F needs that depends on F alone. With eq the step keeps eq^T z:
+  // min over p of 1/2 p^T H p + g^T p with A^T p = 0, A = eq's rows F restricted to independent
+  // columns (a column-pivoted QR; |R_ii| at or below eq_floor counts as zero: a crack that does
+  // not touch the mechanism has a row of round-off). With the multipliers nu of A^T p = 0:
+  // p = -H^-1 (g + A nu), (A^T H^-1 A) nu = -A^T H^-1 g.
+  ReducedFactors::Step step_factors() const {
     const Eigen::MatrixXd& h = h_;
     const Eigen::MatrixXd& eq = eq_;
-    const double eq_floor = eq_floor_;
     const std::vector<Eigen::Index>& on = on_;
-    const bool has_eq = has_eq_;
     const auto nf = static_cast<Eigen::Index>(on.size());
     Eigen::MatrixXd h_ff(nf, nf);
-    Eigen::VectorXd g_f(nf);
     for (Eigen::Index k = 0; k < nf; ++k) {
-      g_f[k] = gradient[on[static_cast<std::size_t>(k)]];
       for (Eigen::Index l = 0; l < nf; ++l) {
         h_ff(k, l) = h(on[static_cast<std::size_t>(k)], on[static_cast<std::size_t>(l)]);
       }
     }
-    const Eigen::LDLT<Eigen::MatrixXd> h_factor(h_ff);
-    Eigen::VectorXd p_f = -h_factor.solve(g_f);
-    if (has_eq) {
-      // The step keeps eq^T z: min over p of 1/2 p^T H p + g^T p with A^T p = 0, A = eq's rows
-      // F restricted to independent columns (a column-pivoted QR; |R_ii| at or below eq_floor
-      // counts as zero: a crack that does not touch the mechanism has a row of round-off).
-      // With the multipliers nu of A^T p = 0: p = -H^-1 (g + A nu), (A^T H^-1 A) nu = -A^T H^-1
-      // g.
-      Eigen::MatrixXd a(nf, eq.cols());
-      for (Eigen::Index k = 0; k < nf; ++k) a.row(k) = eq.row(on[static_cast<std::size_t>(k)]);
-      const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
-      Eigen::Index rank = 0;
-      const Eigen::Index diagonal = std::min(nf, a.cols());
-      while (rank < diagonal && std::abs(qr.matrixQR()(rank, rank)) > eq_floor) ++rank;
-      if (rank > 0) {
-        Eigen::MatrixXd a_r(nf, rank);
-        for (Eigen::Index k = 0; k < rank; ++k) {
-          a_r.col(k) = a.col(qr.colsPermutation().indices()[k]);
-        }
-        const Eigen::MatrixXd h_a = h_factor.solve(a_r);
-        p_f -= h_a * (a_r.transpose() * h_a).ldlt().solve(a_r.transpose() * p_f);
-      }
+    ReducedFactors::Step f;
+    f.h_factor.compute(h_ff);
+    if (!has_eq_) return f;
+    Eigen::MatrixXd a(nf, eq.cols());
+    for (Eigen::Index k = 0; k < nf; ++k) a.row(k) = eq.row(on[static_cast<std::size_t>(k)]);
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(a);
+    const Eigen::Index diagonal = std::min(nf, a.cols());
+    while (f.rank < diagonal && std::abs(qr.matrixQR()(f.rank, f.rank)) > eq_floor_) ++f.rank;
+    if (f.rank == 0) return f;
+    f.a_r.resize(nf, f.rank);
+    for (Eigen::Index k = 0; k < f.rank; ++k) {
+      f.a_r.col(k) = a.col(qr.colsPermutation().indices()[k]);
     }
-    return p_f;
+    f.h_a = f.h_factor.solve(f.a_r);
+    f.schur.compute(f.a_r.transpose() * f.h_a);
+    return f;
   }
 
   // Whether every variable just freed moves up along p_F (Freed::move). A freed variable that
@@ -239,18 +314,30 @@ private:
     // one is the choice that measured no stall on the tests' degenerate points.
     Eigen::VectorXd work = Eigen::VectorXd::Zero(n);
     if (has_eq && nf > 0) {
-      Eigen::MatrixXd a(nf, eq.cols());
       Eigen::VectorXd g_f(nf);
-      for (Eigen::Index k = 0; k < nf; ++k) {
-        a.row(k) = eq.row(on[static_cast<std::size_t>(k)]);
-        g_f[k] = gradient[on[static_cast<std::size_t>(k)]];
+      for (Eigen::Index k = 0; k < nf; ++k) g_f[k] = gradient[on[static_cast<std::size_t>(k)]];
+      const auto decompose = [&] {
+        Eigen::MatrixXd a(nf, eq.cols());
+        for (Eigen::Index k = 0; k < nf; ++k) a.row(k) = eq.row(on[static_cast<std::size_t>(k)]);
+        return ReducedFactors::Release(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
+      };
+      const auto least_norm = [&](const ReducedFactors::Release& svd) {
+        Eigen::Index rank = 0;
+        while (rank < svd.singularValues().size() && svd.singularValues()[rank] > eq_floor) ++rank;
+        const Eigen::VectorXd coeff = svd.matrixU().leftCols(rank).transpose() * -g_f;
+        return Eigen::VectorXd(eq * (svd.matrixV().leftCols(rank) *
+                                     coeff.cwiseQuotient(svd.singularValues().head(rank))));
+      };
+      if (!factors_) {
+        work = least_norm(decompose());
+      } else {
+        work = least_norm(factors_->find(factors_->releases, on, [&] {
+          ReducedFactors::Release svd = decompose();
+          const std::size_t doubles =
+              static_cast<std::size_t>(svd.matrixU().size() + svd.matrixV().size());
+          return std::pair{std::move(svd), doubles};
+        }));
       }
-      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(a, Eigen::ComputeThinU | Eigen::ComputeThinV);
-      Eigen::Index rank = 0;
-      while (rank < svd.singularValues().size() && svd.singularValues()[rank] > eq_floor) ++rank;
-      const Eigen::VectorXd coeff = svd.matrixU().leftCols(rank).transpose() * -g_f;
-      work = eq *
-             (svd.matrixV().leftCols(rank) * coeff.cwiseQuotient(svd.singularValues().head(rank)));
     }
     Eigen::Index release = -1;
     double most = -tol;
@@ -288,6 +375,7 @@ private:
   const double eq_floor_;
   const Eigen::Index n_;
   Eigen::VectorXd z_;
+  ReducedFactors* factors_; // may be null
   std::vector<char> free_, aside_;
   bool has_eq_ = false;
   double tol_ = 0.0;
@@ -304,8 +392,8 @@ private:
 } // namespace
 
 BoundedQp bounded_qp(const Eigen::MatrixXd& h, const Eigen::VectorXd& c, const Eigen::MatrixXd& eq,
-                     double eq_floor, Eigen::VectorXd z) {
-  return BoundedActiveSet(h, c, eq, eq_floor, std::move(z)).run();
+                     double eq_floor, Eigen::VectorXd z, ReducedFactors* factors) {
+  return BoundedActiveSet(h, c, eq, eq_floor, std::move(z), factors).run();
 }
 
 } // namespace fracture::solver::detail

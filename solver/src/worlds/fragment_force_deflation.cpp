@@ -75,6 +75,19 @@ void FragmentForceSolver::Build::try_deflated_path(Impl& s,
 // The factors of the closed columns `on` (neither none nor all): found in `kept` when it
 // holds them, else computed, and kept there when a cache is given. The reference lives until
 // the next call with the same cache.
+FragmentForceSolver::CrackSets::Store* FragmentForceSolver::Solve::store_for(const Impl& s,
+                                                                             CrackSets* kept) {
+  if (!kept) return nullptr;
+  if (!kept->store_) kept->store_ = std::make_unique<CrackSets::Store>();
+  CrackSets::Store& store = *kept->store_;
+  if (store.owner != s.serial) {
+    store.entries.clear();
+    store.cones.clear();
+    store.owner = s.serial;
+  }
+  return &store;
+}
+
 const SetFactors& FragmentForceSolver::Solve::set_factors(const Impl& s,
                                                           const std::vector<Eigen::Index>& on,
                                                           CrackSets* kept,
@@ -89,12 +102,7 @@ const SetFactors& FragmentForceSolver::Solve::set_factors(const Impl& s,
     return f;
   };
   if (!kept) return scratch.emplace(compute());
-  if (!kept->store_) kept->store_ = std::make_unique<CrackSets::Store>();
-  CrackSets::Store& store = *kept->store_;
-  if (store.owner != s.serial) {
-    store.entries.clear();
-    store.owner = s.serial;
-  }
+  CrackSets::Store& store = *store_for(s, kept);
   for (std::size_t i = 0; i < store.entries.size(); ++i) {
     if (store.entries[i].on != on) continue;
     ++store.hits;

@@ -41,6 +41,12 @@ std::size_t FragmentForceSolver::CrackSets::kept() const {
 std::size_t FragmentForceSolver::CrackSets::hits() const {
   return store_ ? store_->hits : 0;
 }
+std::size_t FragmentForceSolver::CrackSets::cone_hits() const {
+  return store_ ? store_->cones.hits() : 0;
+}
+std::size_t FragmentForceSolver::CrackSets::cone_misses() const {
+  return store_ ? store_->cones.misses() : 0;
+}
 
 Prepared FragmentForceSolver::Solve::prepare(const Impl& s, std::span<const Wrench> required) {
   if (required.size() != s.particles) {
@@ -195,10 +201,10 @@ FragmentForceSolver::Result FragmentForceSolver::solve_opening_cracks(
   }
 }
 
-FragmentForceSolver::Result
-FragmentForceSolver::solve_coulomb_cracks(std::span<const Wrench> required,
-                                          std::vector<std::uint8_t>& closed) const {
+FragmentForceSolver::Result FragmentForceSolver::solve_coulomb_cracks(
+    std::span<const Wrench> required, std::vector<std::uint8_t>& closed, CrackSets* kept) const {
   const Impl& s = *impl_;
+  detail::ReducedFactors* factors = Solve::cone_factors(s, kept);
   const Prepared p = Solve::prepare(s, required);
   closed.assign(s.extras, 0);
   if (s.extras == 0) return Solve::result_from(s, p, {}, Solve::lambda_for(s, p, {}, nullptr));
@@ -219,14 +225,15 @@ FragmentForceSolver::solve_coulomb_cracks(std::span<const Wrench> required,
     // z >= 0, with N^T N = L L^T (the orthogonal projection's metric).
     const Eigen::MatrixXd m = s.null_gram_factor.matrixL().solve(s.ray_v.transpose());
     const Eigen::VectorXd b = s.null_gram_factor.matrixL().solve(p.n_w);
-    stalled = !nonnegative_least_squares(m, b, z_start, rounds);
+    stalled = !nonnegative_least_squares(m, b, z_start, rounds, factors);
     const Eigen::VectorXd e_left = s.null_gram_factor.solve(p.n_w - s.ray_v.transpose() * z_start);
     x -= s.null_solved * e_left;
     eq = s.ray_v; // 2. then the least energy with V_r^T z held there
   }
   Eigen::VectorXd ux(columns);
   for (Eigen::Index c = 0; c < columns; ++c) ux[c] = s.extra_u.col(c).dot(x);
-  const BoundedQp qp = bounded_qp(s.ray_h, s.rays.transpose() * ux, eq, s.extra_v_floor, z_start);
+  const BoundedQp qp =
+      bounded_qp(s.ray_h, s.rays.transpose() * ux, eq, s.extra_v_floor, z_start, factors);
   rounds += qp.rounds;
   stalled = stalled || qp.stalled;
   // Round-off left on a ray (1e-15 of the forces, from a least-squares solve) is no force: a

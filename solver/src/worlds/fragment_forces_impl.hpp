@@ -19,6 +19,7 @@
 #include <span>
 #include <vector>
 
+#include "bounded_qp.hpp"
 #include "fracture/solver/worlds/fragment_forces.hpp"
 
 namespace fracture::solver::detail {
@@ -128,6 +129,9 @@ struct FragmentForceSolver::CrackSets::Store {
   std::uint64_t owner = 0;         ///< Impl::serial of the solver the entries belong to
   std::vector<SetFactors> entries; ///< most recently used first
   std::size_t hits = 0;
+  /// solve_coulomb_cracks: its two active sets' decompositions (the mechanism's nonnegative
+  /// least squares on the deflated path; the cones' bounded QP), by set.
+  detail::ReducedFactors cones;
 };
 
 // The part of a solve that does not depend on which cracks are closed: w (moment rows scaled),
@@ -146,6 +150,13 @@ struct FragmentForceSolver::Solve {
   // The factors of the closed columns `on` (neither none nor all): found in `kept` when it
   // holds them, else computed, and kept there when a cache is given. The reference lives until
   // the next call with the same cache.
+  // `kept`'s store, emptied first when it belongs to another solver; null without `kept`.
+  static CrackSets::Store* store_for(const Impl& s, CrackSets* kept);
+  // `kept`'s decompositions for solve_coulomb_cracks (null without `kept`).
+  static detail::ReducedFactors* cone_factors(const Impl& s, CrackSets* kept) {
+    CrackSets::Store* store = store_for(s, kept);
+    return store ? &store->cones : nullptr;
+  }
   static const SetFactors& set_factors(const Impl& s, const std::vector<Eigen::Index>& on,
                                        CrackSets* kept, std::optional<SetFactors>& scratch);
   // Columns of the closed extras, in order.

@@ -143,7 +143,7 @@ void FragmentWorld::fragment_forces(std::size_t f, const std::vector<Wrench>& re
       }
       thread_local std::vector<std::uint8_t> closed;
       if (options_.cracks == CrackForces::coulomb) {
-        res = mf.cracked->solve_coulomb_cracks(local, closed);
+        res = mf.cracked->solve_coulomb_cracks(local, closed, &mf.crack_sets);
         if (res.crack_stalled) ++crack_stalls;
       } else {
         res = mf.cracked->solve_opening_cracks(local, closed, &mf.crack_sets);

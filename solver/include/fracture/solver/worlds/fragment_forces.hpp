@@ -133,6 +133,10 @@ public:
     CrackSets& operator=(CrackSets&&) noexcept;
     std::size_t kept() const; ///< sets held now (at most 8)
     std::size_t hits() const; ///< rounds that found their set here, since construction
+    /// solve_coulomb_cracks: reduced problems whose decomposition was found here, and those
+    /// computed (since construction, or since it last emptied itself).
+    std::size_t cone_hits() const;
+    std::size_t cone_misses() const;
 
   private:
     friend struct FragmentForceSolver::Solve;
@@ -152,8 +156,10 @@ public:
   /// problem; the rest is `residual`), then the least energy among the forces that do. `closed`
   /// receives 1 for each crack that carries force. Unlike solve_opening_cracks this re-tests
   /// open cracks: one opened early closes again when its would-be force points into its cone.
-  Result solve_coulomb_cracks(std::span<const Wrench> required,
-                              std::vector<std::uint8_t>& closed) const;
+  /// `kept` (as for solve_opening_cracks) keeps the active sets' decompositions of the sets
+  /// they met (the reduced problems' factors, by set): the same bits with or without it.
+  Result solve_coulomb_cracks(std::span<const Wrench> required, std::vector<std::uint8_t>& closed,
+                              CrackSets* kept = nullptr) const;
   std::size_t extra_count() const;
 
   std::size_t particle_count() const;
