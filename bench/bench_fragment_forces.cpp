@@ -9,7 +9,8 @@
 // largest force error against the dense pseudo-inverse twin over the final crack set, relative to
 // the largest force; `path` (0 pinned, 1 deflated, 2 regularized); `rounds` of the active set.
 // ForcePathKept: the same call with the crack sets kept between calls. CrackRule: the Coulomb
-// cones' solve against the opening rule on the same fragments. Never part of ctest;
+// cones' solve against the opening rule on the same fragments; CoulombKept: the Coulomb solve
+// with and without its decompositions kept. Never part of ctest;
 // studies/fragment_force_paths.py charts ForcePath.
 //
 //   build/bench/bench_fragment_forces
@@ -144,10 +145,9 @@ BENCHMARK(ForcePathKept)
 // reduced solves; 0 for the opening rule), `stalled`, `force_gap` (the largest force difference
 // from the Coulomb answer, relative to its largest force). Both on a pinned fragment (no hanging
 // particles, `hinged` 0) and on the deflated one.
-void CrackRule(benchmark::State& state) {
-  const auto columns = static_cast<int>(state.range(0));
-  const bool coulomb = state.range(1) != 0;
-  const bool hinged = state.range(2) != 0;
+// CrackRule's fragments: the lattice with its hanging particles (hinged) or alone, every crack's
+// friction 1.
+Fragment friction_fragment(int columns, bool hinged) {
   Fragment f = cracked_with_hinges(columns, columns * 3 / 4);
   if (!hinged) { // the lattice alone: drop the hanging particles, their interfaces and cracks
     const Cluster full = testing::lattice(columns, columns * 3 / 4);
@@ -159,6 +159,14 @@ void CrackRule(benchmark::State& state) {
     std::erase_if(f.cracks, [&](const FragmentInterface& i) { return !keep(i); });
   }
   for (FragmentInterface& c : f.cracks) c.friction = 1.0;
+  return f;
+}
+
+void CrackRule(benchmark::State& state) {
+  const auto columns = static_cast<int>(state.range(0));
+  const bool coulomb = state.range(1) != 0;
+  const bool hinged = state.range(2) != 0;
+  const Fragment f = friction_fragment(columns, hinged);
   const FragmentForceSolver solver(f.glued.centroids, f.glued.interfaces, f.cracks);
   const std::vector<Wrench> load = testing::balanced_load(f.glued, 7);
   std::vector<std::uint8_t> closed;
@@ -192,6 +200,37 @@ void CrackRule(benchmark::State& state) {
 BENCHMARK(CrackRule)
     ->ArgsProduct({{6, 10, 16}, {0, 1}, {0, 1}})
     ->ArgNames({"columns", "coulomb", "hinged"})
+    ->Unit(benchmark::kMicrosecond);
+
+// The Coulomb rule with its reduced problems' decompositions kept between calls (`kept` 1, a
+// CrackSets as the fragment world passes one per fragment) or computed every call (`kept` 0,
+// CrackRule's coulomb rows): the same load every iteration, the case of a quiet hold, where
+// every round finds its set kept. Same bits either way (tests: BoundedQp.*,
+// CoulombCracks.KeptDecompositionsGiveTheSameBits). `found`: the fraction of the decompositions
+// found kept.
+void CoulombKept(benchmark::State& state) {
+  const auto columns = static_cast<int>(state.range(0));
+  const bool hinged = state.range(1) != 0;
+  const bool keep = state.range(2) != 0;
+  const Fragment f = friction_fragment(columns, hinged);
+  const FragmentForceSolver solver(f.glued.centroids, f.glued.interfaces, f.cracks);
+  const std::vector<Wrench> load = testing::balanced_load(f.glued, 7);
+  std::vector<std::uint8_t> closed;
+  FragmentForceSolver::CrackSets kept;
+  FragmentForceSolver::Result result;
+  for (auto _ : state) {
+    result = solver.solve_coulomb_cracks(load, closed, keep ? &kept : nullptr);
+    benchmark::DoNotOptimize(result.forces.data());
+  }
+  const double looked = static_cast<double>(kept.cone_hits() + kept.cone_misses());
+  state.counters["found"] = looked > 0 ? static_cast<double>(kept.cone_hits()) / looked : 0.0;
+  state.counters["cracks"] = static_cast<double>(f.cracks.size());
+  state.counters["rounds"] = static_cast<double>(result.crack_rounds);
+}
+
+BENCHMARK(CoulombKept)
+    ->ArgsProduct({{6, 10, 16}, {0, 1}, {0, 1}})
+    ->ArgNames({"columns", "hinged", "kept"})
     ->Unit(benchmark::kMicrosecond);
 
 } // namespace
