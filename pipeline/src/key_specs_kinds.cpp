@@ -204,7 +204,7 @@ const KeySpec crush_gap{"grains.gap", kNumber, "m", "0", "", ">= 0", "between st
       &solver_damage_update, &solver_hinges, &solver_compliance, &solver_force_threads
 #define FRACTURE_CRUSHING_EXPERIMENTAL_KEYS                                                        \
   &nlgs_norm, &nlgs_order, &nlgs_threads, &nlgs_shuffle_seed, &nlgs_relaxation,                    \
-      &nlgs_acceleration, &fracture_policy, &crack_forces, &newton_tolerance,                      \
+      &nlgs_acceleration, &fracture_policy, &crack_forces, &gap_closure, &newton_tolerance,        \
       &newton_impulse_growth_limit, &newton_selection_slack, &newton_diverge_iterations,           \
       &newton_max_iterations, &newton_stall_iterations, &newton_selection_threshold_factor,        \
       &newton_backoff_steps

@@ -220,6 +220,16 @@ const KeySpec crack_forces{"experimental.crack_forces",
                            "fragment method: closed cracks in their Coulomb cones, or the "
                            "opening rule they replaced (figure crack_rules compares them)",
                            kExperimental};
+const KeySpec gap_closure{"experimental.gap_closure",
+                          kString,
+                          "-",
+                          "\"end_of_step\"",
+                          "",
+                          "\"end_of_step\" | \"next_prediction\"",
+                          "where an open contact gap may close: by the end of the step (its "
+                          "landing overlaps the next prediction by the gap at theta = 1/2) or by "
+                          "the next step's prediction (docs/solver.md)",
+                          kExperimental};
 const KeySpec newton_tolerance{
     "experimental.newton_tolerance",        kNumber,      "1", "1e-8", "", "> 0",
     "Newton's target natural-map residual", kExperimental};

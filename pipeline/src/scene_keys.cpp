@@ -154,6 +154,8 @@ void read_solver_policies(const SceneConfig& config, solver::FragmentWorldOption
       solver::parse_hinge_policy(config.choice_or("solver.hinges", "joint", {"joint", "rigid"}));
   options.cracks = solver::parse_crack_forces(
       config.choice_or("experimental.crack_forces", "coulomb", {"coulomb", "opening"}));
+  options.world.gap_closure = solver::parse_gap_closure(config.choice_or(
+      "experimental.gap_closure", "end_of_step", {"end_of_step", "next_prediction"}));
   // Two threads by default where the machine has two cores (one where it has one): the results
   // are the same bits for any count, and since the pool's waiting threads sleep a second one
   // did not lose with one or two other jobs on the two cores (docs/fragment-solver.md,

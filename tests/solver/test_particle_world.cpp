@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -257,6 +259,46 @@ TEST(Nscd, AFastApproachIsAnticipatedByTheMotionOfTheStep) {
   EXPECT_GT(lowest, -overshoot * 1.001);
   const double gap = 0.0032 - o.dt * o.theta * 10.0; // at the first predicted configuration
   EXPECT_NEAR(lowest, -gap * (1.0 - o.theta) / o.theta, 1e-6) << "the landing step's overshoot";
+}
+
+// The same landing with the gap closed at the next step's prediction (GapClosure::
+// next_prediction: U_n >= -gap / h). The landing step leaves gap (1 - theta) open at its end and
+// the velocity -gap / h, so the next prediction lands on the floor (gap 0 to round-off) and the
+// square stops there: no overshoot, no bounce at any step, at rest after it. At theta = 1 both
+// rules are the same bias (h theta = h) and the same bits.
+TEST(Nscd, AGapClosedAtTheNextPredictionLandsWithoutOvershoot) {
+  const auto land = [](WorldOptions o) {
+    World w(o);
+    w.add_body(fixed_box(-0.05, -0.01, 0.05, 0.0));
+    BodyDef d = dynamic_polygon(rectangle(0.0, 0.0032, 0.005, 0.0082));
+    d.velocity = {0.0, -10.0};
+    const auto b = w.add_body(d);
+    struct Landing {
+      double lowest = 1.0, upward = 0.0, rest_speed = 0.0;
+      std::uint64_t hash = 0;
+    } r;
+    for (int k = 0; k < 40; ++k) {
+      w.step();
+      r.lowest = std::min(r.lowest, w.position(b).y - 0.0025);
+      r.upward = std::max(r.upward, w.velocity(b).y);
+    }
+    r.rest_speed = std::abs(w.velocity(b).y);
+    r.hash = w.state_hash();
+    return r;
+  };
+  WorldOptions o = defaults();
+  o.gap_closure = GapClosure::next_prediction;
+  const auto next = land(o);
+  EXPECT_GT(next.lowest, -1e-9) << "no overshoot into the floor";
+  EXPECT_LE(next.upward, 1e-9) << "no bounce";
+  EXPECT_LT(next.rest_speed, 1e-6) << "at rest on the floor";
+  o.gap_closure = GapClosure::end_of_step;
+  const auto end = land(o);
+  EXPECT_LT(end.lowest, -6e-4) << "the end-of-step rule's landing overshoot (0.7 mm)";
+  o.theta = 1.0;
+  const auto end_theta1 = land(o);
+  o.gap_closure = GapClosure::next_prediction;
+  EXPECT_EQ(land(o).hash, end_theta1.hash) << "at theta = 1 the two rules are one";
 }
 
 // Where the reach breaks down: it is the displacement at the start of the step, so a body set in

@@ -26,17 +26,18 @@ ConstraintRow interface_row(const GluedInterface& g, const Transform& xa, const 
   return row;
 }
 
-// Signorini–Coulomb row of point k of a manifold, friction mu. Bias gap / (h theta) for an
-// open gap (the point may close it within the step); for an overlap deeper than the slop,
+// Signorini–Coulomb row of point k of a manifold, friction mu. Bias gap / gap_time for an
+// open gap (the point may close it by the end of the step, gap_time = h theta, or by the next
+// step's prediction, gap_time = h: GapClosure); for an overlap deeper than the slop,
 // overlap_correction (gap + slop) / (h theta) < 0 (the point must separate); else 0.
-ConstraintRow contact_row(const Manifold& m, int k, double mu, double h_theta,
+ConstraintRow contact_row(const Manifold& m, int k, double mu, double h_theta, double gap_time,
                           const ContactSettings& o) {
   ConstraintRow row;
   row.kind = RowKind::contact;
   row.normal = m.normal;
   row.friction = mu;
   const double gap = m.points[k].gap;
-  row.bias_n = gap >= 0.0 ? gap / h_theta
+  row.bias_n = gap >= 0.0 ? gap / gap_time
                           : o.overlap_correction * std::min(gap + o.overlap_slop, 0.0) / h_theta;
   return row;
 }
@@ -109,6 +110,7 @@ void ContactProblem::build_rows(const ParticleState& particles,
                                 std::span<const InverseMass> inv_mass) {
   const double h = settings.dt;
   const double h_theta = h * settings.theta;
+  const double gap_time = settings.gap_at_next_prediction ? h : h_theta;
   rows_.clear();
   sites_.clear();
   for (std::uint32_t k : interface_rows) {
@@ -133,7 +135,7 @@ void ContactProblem::build_rows(const ParticleState& particles,
     const double mu =
         g >= 0 ? interfaces[static_cast<std::size_t>(g)].material.mu : settings.friction;
     for (int k = 0; k < m.count; ++k) {
-      ConstraintRow row = contact_row(m, k, mu, h_theta, settings);
+      ConstraintRow row = contact_row(m, k, mu, h_theta, gap_time, settings);
       row.body_a = particles.body_of(a);
       row.body_b = particles.body_of(b);
       prepare_row(row, m.points[k].point - particles.body_predicted[row.body_a].p,

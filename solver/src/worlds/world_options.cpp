@@ -17,6 +17,12 @@ ContactSolverKind parse_contact_solver(std::string_view name) {
   bad("contact solver must be 'nlgs' or 'newton', got '" + std::string(name) + "'");
 }
 
+GapClosure parse_gap_closure(std::string_view name) {
+  if (name == "end_of_step") return GapClosure::end_of_step;
+  if (name == "next_prediction") return GapClosure::next_prediction;
+  bad("gap closure must be 'end_of_step' or 'next_prediction', got '" + std::string(name) + "'");
+}
+
 void validate(const WorldOptions& o) {
   if (!(o.dt > 0.0 && std::isfinite(o.dt))) bad("NSCD: dt must be > 0 s, got " + num(o.dt));
   if (o.allow_unstable_theta) {
@@ -67,6 +73,7 @@ ContactSettings contact_settings(const WorldOptions& o) {
   s.reference_face_tolerance = o.reference_face_tolerance;
   s.overlap_correction = o.overlap_correction;
   s.overlap_slop = o.overlap_slop;
+  s.gap_at_next_prediction = o.gap_closure == GapClosure::next_prediction;
   return s;
 }
 

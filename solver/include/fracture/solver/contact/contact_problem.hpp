@@ -38,6 +38,9 @@ struct ContactSettings {
   double reference_face_tolerance = 0.0; ///< narrow phase tie-break, m (manifold.hpp)
   double overlap_correction = 0.0;       ///< fraction of a deep overlap removed per step
   double overlap_slop = 0.0;             ///< overlap left alone, m
+  /// An open gap's bias is gap / (dt theta) (false) or gap / dt (true: GapClosure in
+  /// world_options.hpp).
+  bool gap_at_next_prediction = false;
 };
 
 /// One contact point of a step, as World::contacts() and FragmentWorld::contacts() report it.

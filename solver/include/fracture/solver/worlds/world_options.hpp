@@ -29,6 +29,22 @@ enum class ContactSolverKind {
 /// "nlgs" | "newton"; throws std::invalid_argument otherwise.
 ContactSolverKind parse_contact_solver(std::string_view name);
 
+/// Where an open contact gap g_m (measured at the predicted configuration q_m = q- + h (1 -
+/// theta) v-) may close, through the bias of its velocity law u_n+ + g_m / T >= 0 (docs/solver.md,
+/// "Inelastic shock law"):
+enum class GapClosure {
+  /// T = h theta: at the end of the step, q+ = q_m + h theta v+. The velocity left at impact,
+  /// -g_m / (h theta), is carried into the next prediction, which then overlaps by
+  /// g_m (1 - theta) / theta (g_m itself at theta = 1/2) and keeps it.
+  end_of_step,
+  /// T = h: at the next step's predicted configuration, q+ + h (1 - theta) v+; the end of the
+  /// step keeps g_m (1 - theta) open and the next prediction lands on the surface, not in it.
+  next_prediction,
+};
+
+/// "end_of_step" | "next_prediction"; throws std::invalid_argument otherwise.
+GapClosure parse_gap_closure(std::string_view name);
+
 /// The newton solver's backoff across solves (WorldOptions::newton_backoff_steps), part of a
 /// world's state: failed attempts in a row, and solves still to skip.
 struct NewtonBackoff {
@@ -98,7 +114,8 @@ struct WorldOptions {
   /// 0 is the inelastic velocity-level law: an overlap left by an unconverged NLGS is never
   /// recovered, and under a long held load it accumulates (docs/oedometer.md measures it).
   double overlap_correction = 0.0;
-  double overlap_slop = 1e-5; ///< overlap left alone, metres, >= 0
+  double overlap_slop = 1e-5;                       ///< overlap left alone, metres, >= 0
+  GapClosure gap_closure = GapClosure::end_of_step; ///< where an open gap may close (above)
   /// Fraction of a contact overlap deeper than `overlap_slop` at the end of a step that the
   /// step's position projection removes, in [0, 1] (overlap_projection.hpp): bodies are moved
   /// apart, their velocities are not touched. 0: no projection.
