@@ -118,8 +118,10 @@ def draw(results, path):
             vals.append(out[rule]["all"] / out[rule]["n"])
             pos = np.arange(len(vals)) + (len(INVARIANTS) + 2) * i + (j - 0.5) * width
             axes[1].bar(pos, vals, width, color=colors[rule])
-        labels += [f"{k}\n{scene}" for k in INVARIANTS + ["all"]] + [""]
-    axes[1].set_xticks(range(len(labels)), labels, fontsize=6)
+        labels += ["overlap", "box", "energy", "mass", "all"] + [""]
+        axes[1].text((len(INVARIANTS) + 2) * i + 2, 1.02, SCENES[scene]["label"], ha="center",
+                     fontsize=8)
+    axes[1].set_xticks(range(len(labels)), labels, fontsize=7, rotation=45)
     axes[1].set_ylabel("members inside the invariant")
     axes[1].set_ylim(0, 1.05)
     for i, (scene, (out, _)) in enumerate(results.items()):
