@@ -162,13 +162,23 @@ Fragment friction_fragment(int columns, bool hinged) {
   return f;
 }
 
+// A friction fragment with its solver and CrackRule's random self-balanced load.
+struct Loaded {
+  Fragment f;
+  FragmentForceSolver solver;
+  std::vector<Wrench> load;
+  Loaded(int columns, bool hinged)
+      : f(friction_fragment(columns, hinged)),
+        solver(f.glued.centroids, f.glued.interfaces, f.cracks),
+        load(testing::balanced_load(f.glued, 7)) {}
+};
+
 void CrackRule(benchmark::State& state) {
-  const auto columns = static_cast<int>(state.range(0));
   const bool coulomb = state.range(1) != 0;
-  const bool hinged = state.range(2) != 0;
-  const Fragment f = friction_fragment(columns, hinged);
-  const FragmentForceSolver solver(f.glued.centroids, f.glued.interfaces, f.cracks);
-  const std::vector<Wrench> load = testing::balanced_load(f.glued, 7);
+  const Loaded fx(static_cast<int>(state.range(0)), state.range(2) != 0);
+  const Fragment& f = fx.f;
+  const FragmentForceSolver& solver = fx.solver;
+  const std::vector<Wrench>& load = fx.load;
   std::vector<std::uint8_t> closed;
   FragmentForceSolver::CrackSets kept;
   FragmentForceSolver::Result result;
@@ -209,22 +219,18 @@ BENCHMARK(CrackRule)
 // CoulombCracks.KeptDecompositionsGiveTheSameBits). `found`: the fraction of the decompositions
 // found kept.
 void CoulombKept(benchmark::State& state) {
-  const auto columns = static_cast<int>(state.range(0));
-  const bool hinged = state.range(1) != 0;
   const bool keep = state.range(2) != 0;
-  const Fragment f = friction_fragment(columns, hinged);
-  const FragmentForceSolver solver(f.glued.centroids, f.glued.interfaces, f.cracks);
-  const std::vector<Wrench> load = testing::balanced_load(f.glued, 7);
+  const Loaded fx(static_cast<int>(state.range(0)), state.range(1) != 0);
   std::vector<std::uint8_t> closed;
   FragmentForceSolver::CrackSets kept;
   FragmentForceSolver::Result result;
   for (auto _ : state) {
-    result = solver.solve_coulomb_cracks(load, closed, keep ? &kept : nullptr);
+    result = fx.solver.solve_coulomb_cracks(fx.load, closed, keep ? &kept : nullptr);
     benchmark::DoNotOptimize(result.forces.data());
   }
   const double looked = static_cast<double>(kept.cone_hits() + kept.cone_misses());
   state.counters["found"] = looked > 0 ? static_cast<double>(kept.cone_hits()) / looked : 0.0;
-  state.counters["cracks"] = static_cast<double>(f.cracks.size());
+  state.counters["cracks"] = static_cast<double>(fx.f.cracks.size());
   state.counters["rounds"] = static_cast<double>(result.crack_rounds);
 }
 
