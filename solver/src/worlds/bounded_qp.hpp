@@ -28,7 +28,9 @@ public:
     Eigen::LDLT<Eigen::MatrixXd> h_factor; // of h_FF
     Eigen::Index rank = 0;                 // independent columns of eq_F
     Eigen::MatrixXd a_r, h_a;              // those columns, and h_FF^-1 of them
-    Eigen::LDLT<Eigen::MatrixXd> schur;    // of a_r^T h_a
+    // of a_r^T h_a; factored empty until then, so that a Step without one (rank 0) is a
+    // complete object to move (a default-constructed LDLT leaves its status unset)
+    Eigen::LDLT<Eigen::MatrixXd> schur{Eigen::MatrixXd(0, 0)};
   };
   using Release = Eigen::JacobiSVD<Eigen::MatrixXd>;                       // of eq_F, thin U and V
   using Passive = Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd>; // of m_P
