@@ -117,6 +117,9 @@ TEST(GrainCrushScene, RefusesUnknownMethodAndComplianceWithTheFragmentMethod) {
   EXPECT_THROW(run_scene("grain_crush", {"experimental.crack_forces=\"cone\""}, "bad5"),
                ConfigError);
   EXPECT_THROW(run_scene("grain_crush", {"experimental.crack_forces=1"}, "bad6"), ConfigError);
+  EXPECT_THROW(run_scene("grain_crush", {"experimental.gap_closure=\"midway\""}, "bad7"),
+               ConfigError);
+  EXPECT_THROW(run_scene("grain_crush", {"experimental.gap_closure=0.5"}, "bad8"), ConfigError);
 }
 
 // Compliant glue runs at theta = 0.55 unless solver.theta is given; theta = 1/2 is refused where

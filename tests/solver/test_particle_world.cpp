@@ -299,6 +299,8 @@ TEST(Nscd, AGapClosedAtTheNextPredictionLandsWithoutOvershoot) {
   const auto end_theta1 = land(o);
   o.gap_closure = GapClosure::next_prediction;
   EXPECT_EQ(land(o).hash, end_theta1.hash) << "at theta = 1 the two rules are one";
+  EXPECT_EQ(parse_gap_closure("next_prediction"), GapClosure::next_prediction);
+  EXPECT_THROW(parse_gap_closure("midway"), std::invalid_argument);
 }
 
 // Where the reach breaks down: it is the displacement at the start of the step, so a body set in
