@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """workflow/scripts/run_fracture.py against a stand-in `fracture` that records its calls:
 what the runner does with a fresh directory, a completed run, a completed run of another
-duration, and a stopped run with a checkpoint."""
+duration, and a stopped run with a checkpoint; and which summaries the workflow forgets when it
+loads (those of stopped runs only)."""
 import json
 import os
 import subprocess
@@ -81,6 +82,45 @@ class RunFracture(unittest.TestCase):
         self.assertEqual(self.run_runner(3.0).returncode, 0)
         self.assertEqual(self.calls_made(), [["run", "--resume", str(self.out)]])
         self.assertEqual(self.duration_done(), 3.0)
+
+
+class ForgetStopped(unittest.TestCase):
+    """run_fracture.forget_stopped: the summary of a stopped run goes (Snakemake then sees the
+    run as missing and resumes it); a completed run, a run without a checkpoint and an
+    unreadable summary are left alone."""
+
+    def setUp(self):
+        self.dir = tempfile.TemporaryDirectory()
+        self.root = Path(self.dir.name)
+        sys.path.insert(0, str(RUNNER.parent))
+        import run_fracture
+        self.forget = run_fracture.forget_stopped
+
+    def tearDown(self):
+        self.dir.cleanup()
+
+    def run_dir(self, name, summary, checkpoint=True):
+        out = self.root / "ens" / name
+        out.mkdir(parents=True)
+        (out / "summary.json").write_text(summary if isinstance(summary, str) else json.dumps(summary))
+        if checkpoint:
+            (out / "checkpoint.json").write_text("{}")
+        return out
+
+    def test_only_stopped_runs_are_forgotten(self):
+        stopped = self.run_dir("member_000", {"completed": False})
+        done = self.run_dir("member_001", {"completed": True})
+        no_checkpoint = self.run_dir("member_002", {"completed": False}, checkpoint=False)
+        unreadable = self.run_dir("member_003", "{not json")
+        self.assertEqual(self.forget(self.root), [stopped])
+        self.assertFalse((stopped / "summary.json").exists())
+        self.assertTrue((stopped / "checkpoint.json").exists())
+        for out in (done, no_checkpoint, unreadable):
+            self.assertTrue((out / "summary.json").exists(), out)
+        self.assertEqual(self.forget(self.root), [])  # nothing left to forget
+
+    def test_a_missing_root_is_no_run(self):
+        self.assertEqual(self.forget(self.root / "absent"), [])
 
 
 if __name__ == "__main__":

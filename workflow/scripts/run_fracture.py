@@ -30,6 +30,25 @@ def completed(out):
     return bool(summary(out).get("completed", False))
 
 
+def forget_stopped(root):
+    """Removes the summary.json of every stopped run under ROOT (a summary that says it did not
+    complete, beside a checkpoint.json), so that Snakemake, which judges a job by its output's
+    presence, sees the run as missing and its next job resumes it from the checkpoint. Nothing
+    is lost: the checkpoint holds the run, and the resumed run writes its summary again (a
+    resume refuses a run directory holding files it did not write, so the old summary cannot be
+    kept beside it). Returns the run directories."""
+    root = Path(root)
+    if not root.is_dir():
+        return []
+    forgotten = []
+    for path in sorted(root.glob("**/summary.json")):
+        out = path.parent
+        if (out / "checkpoint.json").is_file() and summary(out) and not completed(out):
+            path.unlink()
+            forgotten.append(out)
+    return forgotten
+
+
 def asked_duration(overrides):
     """The loading.duration of the --set overrides (s), or None."""
     for key, value in zip(overrides, overrides[1:]):
