@@ -22,7 +22,7 @@ extern const KeySpec solver_max_iterations, solver_tolerance, solver_check_every
 // Solver method and policies (read_solver_method, read_solver_policies, read_compliance).
 extern const KeySpec solver_method, solver_damage_update, solver_hinges, solver_force_threads,
     solver_contact_solver, solver_compliance, fracture_policy, crack_forces, gap_closure,
-    newton_tolerance, newton_impulse_growth_limit, newton_selection_slack,
+    redetections, newton_tolerance, newton_impulse_growth_limit, newton_selection_slack,
     newton_diverge_iterations, newton_max_iterations, newton_stall_iterations,
     newton_selection_threshold_factor, newton_backoff_steps;
 // Grains (read_grain_source), shared by grain_crush and oedometer.

@@ -230,6 +230,16 @@ const KeySpec gap_closure{"experimental.gap_closure",
                           "landing overlaps the next prediction by the gap at theta = 1/2) or by "
                           "the next step's prediction (docs/solver.md)",
                           kExperimental};
+const KeySpec redetections{
+    "experimental.redetections",
+    kInteger,
+    "1",
+    "0",
+    "",
+    "[0, 8]",
+    "detections a loading step may add after its solve when a particle's solved motion outruns "
+    "its reach by a tenth of solver.anticipation_distance (0: off; docs/solver.md)",
+    kExperimental};
 const KeySpec newton_tolerance{
     "experimental.newton_tolerance",        kNumber,      "1", "1e-8", "", "> 0",
     "Newton's target natural-map residual", kExperimental};

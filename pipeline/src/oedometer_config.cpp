@@ -109,6 +109,8 @@ void read_oedometer_solver(const SceneConfig& config, OedometerScene& s) {
       config.non_negative_or("experimental.overlap_slop", s.options.world.overlap_slop, "m");
   s.options.world.overlap_projection =
       config.number_in_or("experimental.overlap_projection", 0.0, 0.0, 1.0, "1");
+  s.options.world.redetections =
+      static_cast<int>(config.integer_in_or("experimental.redetections", 0, 0, 8));
   s.substeps_after_capped =
       static_cast<int>(config.integer_in_or("experimental.substeps_after_capped", 1, 1, 16));
   // The deposit's overlap correction, by default the loading's: a deposit that removes the

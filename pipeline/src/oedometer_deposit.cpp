@@ -106,6 +106,7 @@ DepositSettings deposit_settings(const OedometerScene& s) {
   options.world.nlgs.max_iterations = s.deposit_max_iterations;
   options.world.overlap_correction = s.deposit_overlap_correction;
   options.world.overlap_projection = 0.0; // the loading's: samples do not depend on it
+  options.world.redetections = 0;         // likewise
   // The deposit only prepares a packing at a loose tolerance: NLGS whatever solver.contact_solver
   // says, so that both solvers load the same sample (the newton solver made the small scene's
   // deposit 10 times slower and, through a different packing, a different run).

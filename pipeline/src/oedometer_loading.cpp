@@ -312,6 +312,8 @@ typename OedometerLoading<W>::StepReport OedometerLoading<W>::step_once(std::int
   if (!report.solve.converged) ++capped_steps_;
   last_capped_ = !report.solve.converged;
   if (report.substeps > 1) ++substepped_steps_;
+  if (report.redetections > 0) ++redetected_steps_;
+  redetections_ += report.redetections;
   if (report.projection.ran) {
     ++projected_steps_;
     if (!report.projection.converged) ++projection_capped_;

@@ -184,6 +184,10 @@ private:
   /// next step is then sub-stepped), and the steps done as substeps.
   bool last_capped_ = false;
   std::int64_t substepped_steps_ = 0;
+  /// experimental.redetections: this process's loading steps that detected again after a
+  /// solve, and the detections added (not in the checkpoint: a resumed run counts its own).
+  std::int64_t redetected_steps_ = 0;
+  std::int64_t redetections_ = 0;
   /// Fragment solves whose cracks' active set stalled (FragmentStepReport::crack_stalls).
   std::int64_t crack_stalls_ = 0;
   std::int64_t contact_problems_written_ = 0;

@@ -228,6 +228,9 @@ void OedometerLoading<W>::add_solver_summary(nlohmann::json& j, std::int64_t ste
       {"capped_steps", capped_steps_}};
   j["substeps_after_capped"] = {{"substeps", s_.substeps_after_capped},
                                 {"substepped_steps", substepped_steps_}};
+  j["redetections"] = {{"passes", s_.options.world.redetections},
+                       {"redetected_steps", redetected_steps_},
+                       {"redetections", redetections_}};
   j["overlap_projection"] = {{"fraction", s_.options.world.overlap_projection},
                              {"projected_steps", projected_steps_},
                              {"capped_steps", projection_capped_},

@@ -188,6 +188,9 @@ void set_summary_units(nlohmann::json& summary) {
                 {"nlgs_row_visits", "1",
                  "NLGS row updates of this process's loading steps (rows x sweeps less the open "
                  "rows skipped): the work of the iterate stage"},
+                {"redetections.redetected_steps", "1",
+                 "this process's loading steps that detected contacts again after their solve "
+                 "(experimental.redetections)"},
                 {"box_scale", "1", "sqrt(grains / box.reference_grains): box.width's factor"},
                 {"t_F", "s", "F0f / |T_dot| = sigma_f S_mean / (stress_rate e W)"},
                 {"dt_s", "s"},

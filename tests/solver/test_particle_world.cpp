@@ -332,6 +332,57 @@ TEST(Nscd, ABodySetInMotionWithinTheStepIsNotAnticipated) {
   EXPECT_NEAR(deepest, right_face - 0.011, 1e-9) << "and the contact reports the overlap";
 }
 
+// The remedy of the breakdown above (WorldOptions::redetections): after the impact step's
+// solve B moves h 5 m/s = 2.5 mm, past its zero reach, so stages 2-6 run again with that motion
+// as B's reach; the wall, 1 mm away, is then a row, and the solve holds B to closing the gap by
+// the step's end: A and B go on together at gap / (h theta) = 4 m/s. What is left is the
+// end-of-step rule's overshoot of the next prediction, gap (1 - theta) / theta = 1 mm by hand,
+// against 1.5 mm without. The redetection solves once more, in the impact step alone (in the step
+// after it, the stop finds the points it had: that solve is kept). Where no particle outruns its
+// reach (the landing of a square anticipated by its own motion) the steps are the same to the bit.
+TEST(Nscd, ARedetectionPutsWhatABodySetInMotionMeetsIntoTheStep) {
+  const auto impact = [](int redetections, int* solves_again) {
+    WorldOptions o = defaults();
+    o.gravity = {0.0, 0.0};
+    o.redetections = redetections;
+    World w(o);
+    w.add_body(fixed_box(0.011, -0.05, 0.02, 0.05));
+    BodyDef a = dynamic_polygon(rectangle(-0.0053, 0.0, -0.0003, 0.005));
+    a.velocity = {10.0, 0.0};
+    w.add_body(a);
+    const auto ib = w.add_body(dynamic_polygon(rectangle(0.005, 0.0, 0.010, 0.005)));
+    *solves_again = 0;
+    for (int k = 0; k < 20; ++k) *solves_again += w.step().redetections;
+    return w.position(ib).x + 0.0025 - 0.011; // B's depth in the wall, m
+  };
+  int again_off = 0, again_on = 0;
+  EXPECT_NEAR(impact(0, &again_off), 1.5e-3, 1e-6) << "the breakdown, as above";
+  EXPECT_EQ(again_off, 0);
+  EXPECT_NEAR(impact(1, &again_on), 1.0e-3, 1e-6) << "the overshoot of the next prediction alone";
+  EXPECT_EQ(again_on, 1) << "one solve more, in the impact step";
+
+  const auto land = [](int redetections, int* solves_again) {
+    WorldOptions o = defaults();
+    o.redetections = redetections;
+    World w(o);
+    w.add_body(fixed_box(-0.05, -0.01, 0.05, 0.0));
+    BodyDef d = dynamic_polygon(rectangle(0.0, 0.0032, 0.005, 0.0082));
+    d.velocity = {0.0, -10.0};
+    w.add_body(d);
+    *solves_again = 0;
+    for (int k = 0; k < 40; ++k) *solves_again += w.step().redetections;
+    return w.state_hash();
+  };
+  int land_again = 0;
+  const std::uint64_t plain = land(0, &land_again);
+  EXPECT_EQ(land(2, &land_again), plain)
+      << "the landing stops where its motion reached: no new point";
+  EXPECT_EQ(land_again, 0);
+  WorldOptions bad = defaults();
+  bad.redetections = -1;
+  EXPECT_THROW(World{bad}, std::invalid_argument);
+}
+
 // A square that starts 0.2 mm into the floor. The velocity-level law (overlap_correction = 0,
 // the default) keeps the overlap for ever: nothing pushes bodies apart, which is what lets an
 // unconverged NLGS accumulate overlap under a long held load (docs/oedometer.md). With a

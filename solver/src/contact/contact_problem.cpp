@@ -45,13 +45,19 @@ ConstraintRow contact_row(const Manifold& m, int k, double mu, double h_theta, d
 } // namespace
 
 void ContactProblem::update_broad_phase(BroadPhase& broad_phase, const ParticleState& particles,
-                                        std::span<const Vec2> displacement, double margin) {
+                                        std::span<const Vec2> displacement, double margin,
+                                        std::span<const Vec2> second) {
   const std::size_t n = particles.polygon.size();
   boxes_.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     Aabb b = polygon_box(particles.polygon[i], particles.predicted[i]);
     b.lower = b.lower - Vec2{margin, margin};
     b.upper = b.upper + Vec2{margin, margin};
+    if (!second.empty()) {
+      const Vec2 d = second[i];
+      b.lower = Vec2{b.lower.x + std::min(d.x, 0.0), b.lower.y + std::min(d.y, 0.0)};
+      b.upper = Vec2{b.upper.x + std::max(d.x, 0.0), b.upper.y + std::max(d.y, 0.0)};
+    }
     boxes_[i] = b;
   }
   broad_phase.update(boxes_, displacement);
@@ -60,7 +66,8 @@ void ContactProblem::update_broad_phase(BroadPhase& broad_phase, const ParticleS
 void ContactProblem::find_contacts(const BroadPhase& broad_phase, const ParticleState& particles,
                                    std::span<const GluedInterface> interfaces,
                                    const InterfacePairs& glued, const ContactSettings& settings,
-                                   std::span<const Vec2> displacement) {
+                                   std::span<const Vec2> displacement,
+                                   std::span<const Vec2> second) {
   keys_.clear();
   manifolds_.clear();
   pairs_.clear();
@@ -76,8 +83,9 @@ void ContactProblem::find_contacts(const BroadPhase& broad_phase, const Particle
     // The pair's reach: the anticipation distance, or what the two particles move towards
     // each other over the step if more (a pair found only once it overlaps stays overlapped:
     // the velocity-level law does not push it out).
-    const double reach =
+    double reach =
         displacement.empty() ? 0.0 : length(displacement[p.first] - displacement[p.second]);
+    if (!second.empty()) reach = std::max(reach, length(second[p.first] - second[p.second]));
     const double extra = std::max(0.0, reach - settings.anticipation_distance);
     mo.anticipation_distance = settings.anticipation_distance + extra;
     // Tight boxes first: the fat ones overlap far more often than the polygons. Each box is
@@ -172,6 +180,22 @@ void ContactProblem::warm_start(bool on, std::span<BodyVelocity> velocity,
   for (std::size_t k = 0; k < rows_.size(); ++k) {
     warm_impulses_[k] = {rows_[k].impulse_n, rows_[k].impulse_t};
   }
+}
+
+void ContactProblem::point_keys(std::vector<std::uint64_t>& out) const {
+  out.clear();
+  for (const ContactKey& k : keys_) {
+    out.push_back(k.pair);
+    out.push_back(k.feature);
+  }
+}
+
+bool ContactProblem::same_points(const std::vector<std::uint64_t>& kept) const {
+  if (kept.size() != 2 * keys_.size()) return false;
+  for (std::size_t k = 0; k < keys_.size(); ++k) {
+    if (kept[2 * k] != keys_[k].pair || kept[2 * k + 1] != keys_[k].feature) return false;
+  }
+  return true;
 }
 
 void ContactProblem::store_impulses() {

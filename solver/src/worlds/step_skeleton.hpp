@@ -47,6 +47,93 @@ void project_step_overlaps(Hooks& world, StepCore& core, const WorldOptions& o,
   if (report.ran) world.displace(core.projection.moved);
 }
 
+// After a solve (WorldOptions::redetections): has a particle's solved motion h v+ (`solved`,
+// just filled by the world's displacement hook) left the motions its box was swept by, stage
+// 2's `first` and a previous redetection's `second`, by more than a tenth of the anticipation
+// distance? Such a particle's `second` becomes its solved motion; the others keep theirs.
+// Returns whether any did. Below that tenth a pair missed by stage 3 closes by at most a fifth
+// of the distance beyond its reach (each of its two particles a tenth).
+inline bool outran_reach(std::span<const Vec2> first, std::span<const Vec2> solved,
+                         std::vector<Vec2>& second, double anticipation_distance) {
+  const double tolerance = 0.1 * anticipation_distance;
+  bool any = false;
+  for (std::size_t b = 0; b < solved.size(); ++b) {
+    if (length(solved[b] - first[b]) > tolerance && length(solved[b] - second[b]) > tolerance) {
+      second[b] = solved[b];
+      any = true;
+    }
+  }
+  return any;
+}
+
+// Stages 2-6 of a step: detection, rows, warm start and solve, run once, or
+// (WorldOptions::redetections) again from v_free with the solved motion of the particles that
+// outran their reach as a second reach.
+template <class Hooks, class Report>
+void detect_and_solve(Hooks& world, StepCore& core, const WorldOptions& o,
+                      const ContactSettings& contact, Report& report, StageClock& clock) {
+  Profile& prof = report.profile;
+  const ParticleState particles = world.particles();
+  world.displacement(core.displacement);
+  std::span<const Vec2> second; // empty: stage 2's motion alone
+  if (o.redetections > 0) {
+    core.free_velocity = core.velocity;
+    core.solved_motion = core.displacement;
+  }
+  for (int detection = 0;; ++detection) {
+    // Stage 2 — broad phase over particles on q_m, boxes swept by their motion over the step.
+    core.problem.update_broad_phase(core.broad_phase, particles, core.displacement,
+                                    o.anticipation_distance, second);
+    clock.lap(prof, Stage::broad_phase);
+
+    // Stage 3 — narrow phase: manifolds of the candidate pairs of particles in different bodies,
+    // not both immobile, not joined by an intact interface (those are rows of stage 4).
+    core.problem.find_contacts(core.broad_phase, particles, core.interfaces, core.interface_by_pair,
+                               contact, core.displacement, second);
+    clock.lap(prof, Stage::narrow_phase);
+    // A redetection that found the points of the solve before it keeps that solve (the
+    // same rows, the same answer): its rows and velocities are still there.
+    if (detection > 0 && core.problem.same_points(core.redetect_keys)) {
+      core.velocity = core.solved_velocity;
+      break;
+    }
+
+    // Stage 4 — prepare: bilateral rows of the world's intact interfaces, then contact points
+    // (arms from the bodies' predicted centroids, W, bias).
+    const std::span<const std::uint32_t> interface_rows = world.interface_rows();
+    core.problem.build_rows(particles, interface_rows, core.interfaces, core.interface_by_pair,
+                            world.rigid_beta(), contact, core.inv_mass);
+    clock.lap(prof, Stage::prepare);
+
+    // Stage 5 — warm start from the previous step's impulses.
+    core.problem.warm_start(o.warm_start, core.velocity, core.inv_mass);
+    clock.lap(prof, Stage::warm_start);
+
+    // Stage 6 — iterate: the contact solver (NLGS, or Newton) on the Signorini–Coulomb and
+    // bilateral rows.
+    report.solve = solve_contact_problem(core.problem.rows(), core.velocity, core.inv_mass, o,
+                                         core.newton_backoff, core.selection_start,
+                                         core.newton_pattern, report.contact);
+    prof.row_visits += report.solve.row_visits;
+    if (detection > 0) ++report.redetections;
+    clock.lap(prof, Stage::iterate);
+
+    // Stage 6b — redetection: a particle set in motion within the step past its reach sends
+    // stages 2-6 round again from v_free, so that what it now moves towards is in the problem.
+    if (detection >= o.redetections) break;
+    world.displacement(core.redetect_scratch);
+    if (!outran_reach(core.displacement, core.redetect_scratch, core.solved_motion,
+                      o.anticipation_distance)) {
+      break;
+    }
+    core.problem.point_keys(core.redetect_keys);
+    core.solved_velocity = core.velocity;
+    core.velocity = core.free_velocity;
+    second = core.solved_motion;
+    clock.lap(prof, Stage::iterate);
+  }
+}
+
 // One step of a world whose shared part is `core`, with its options `o`, into `report`
 // (StepReport or FragmentStepReport: step, solve, contact, contact_points, interface_rows,
 // broken_this_step, profile).
@@ -69,37 +156,8 @@ void run_step(Hooks& world, StepCore& core, const WorldOptions& o, Report& repor
     world.free_velocity();
     clock.lap(prof, Stage::free_velocity);
 
-    // Stage 2 — broad phase over particles on q_m, boxes swept by their motion over the step.
-    const ParticleState particles = world.particles();
-    world.displacement(core.displacement);
-    core.problem.update_broad_phase(core.broad_phase, particles, core.displacement,
-                                    o.anticipation_distance);
-    clock.lap(prof, Stage::broad_phase);
-
-    // Stage 3 — narrow phase: manifolds of the candidate pairs of particles in different bodies,
-    // not both immobile, not joined by an intact interface (those are rows of stage 4).
-    core.problem.find_contacts(core.broad_phase, particles, core.interfaces, core.interface_by_pair,
-                               contact, core.displacement);
-    clock.lap(prof, Stage::narrow_phase);
-
-    // Stage 4 — prepare: bilateral rows of the world's intact interfaces, then contact points
-    // (arms from the bodies' predicted centroids, W, bias).
-    const std::span<const std::uint32_t> interface_rows = world.interface_rows();
-    core.problem.build_rows(particles, interface_rows, core.interfaces, core.interface_by_pair,
-                            world.rigid_beta(), contact, core.inv_mass);
-    clock.lap(prof, Stage::prepare);
-
-    // Stage 5 — warm start from the previous step's impulses.
-    core.problem.warm_start(o.warm_start, core.velocity, core.inv_mass);
-    clock.lap(prof, Stage::warm_start);
-
-    // Stage 6 — iterate: the contact solver (NLGS, or Newton) on the Signorini–Coulomb and
-    // bilateral rows.
-    report.solve = solve_contact_problem(core.problem.rows(), core.velocity, core.inv_mass, o,
-                                         core.newton_backoff, core.selection_start,
-                                         core.newton_pattern, report.contact);
-    prof.row_visits += report.solve.row_visits;
-    clock.lap(prof, Stage::iterate);
+    // Stages 2-6 — the contact problem of the step, and its solve.
+    detect_and_solve(world, core, o, contact, report, clock);
 
     // Stage 7 — integrate q+ = q- + h ((1 - theta) v- + theta v+); stop on a non-finite state.
     world.integrate();
@@ -167,6 +225,7 @@ template <class Report> void merge_substep(Report& total, const Report& r, int i
   total.contact_points = r.contact_points;
   total.interface_rows = r.interface_rows;
   total.broken_this_step += r.broken_this_step;
+  total.redetections += r.redetections;
   const double deepest = std::max(total.projection.deepest_before, r.projection.deepest_before);
   const bool ran = total.projection.ran || r.projection.ran;
   const bool projected = total.projection.converged && r.projection.converged;

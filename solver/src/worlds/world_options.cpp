@@ -49,6 +49,9 @@ void validate(const WorldOptions& o) {
   if (!(o.overlap_projection >= 0.0 && o.overlap_projection <= 1.0)) {
     bad("NSCD: overlap_projection must be in [0, 1], got " + num(o.overlap_projection));
   }
+  if (o.redetections < 0) {
+    bad("NSCD: redetections must be >= 0, got " + std::to_string(o.redetections));
+  }
   if (!(o.overlap_slop >= 0.0 && std::isfinite(o.overlap_slop))) {
     bad("NSCD: overlap_slop must be >= 0 m, got " + num(o.overlap_slop));
   }

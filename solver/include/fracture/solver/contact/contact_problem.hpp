@@ -77,19 +77,23 @@ struct RowSite {
 class ContactProblem {
 public:
   /// Stage 2 — the particles' boxes at q_m widened by `margin` (m) and swept by
-  /// `displacement` (m over the step) into the broad phase.
+  /// `displacement` (m over the step) into the broad phase. `second` (m per particle; empty:
+  /// none), a redetection's other motion: each box also covers itself moved by it.
   void update_broad_phase(BroadPhase& broad_phase, const ParticleState& particles,
-                          std::span<const Vec2> displacement, double margin);
+                          std::span<const Vec2> displacement, double margin,
+                          std::span<const Vec2> second = {});
   /// Stage 3 — manifolds of the candidate pairs whose particles lie in different bodies, are
   /// not both immobile, have overlapping tight boxes and are not held by an intact interface.
   /// Points are kept while their gap at q_m is below the pair's reach: the anticipation
   /// distance, or the particles' relative displacement over the step (`displacement`, m, per
   /// particle; empty: none) where that is larger, so that
   /// a pair closing faster than the anticipation distance per step is in the problem before it
-  /// overlaps (docs/solver.md).
+  /// overlaps (docs/solver.md). With `second` (a redetection's other motion per particle;
+  /// empty: none) the reach is the larger of the two relative displacements.
   void find_contacts(const BroadPhase& broad_phase, const ParticleState& particles,
                      std::span<const GluedInterface> interfaces, const InterfacePairs& glued,
-                     const ContactSettings& settings, std::span<const Vec2> displacement);
+                     const ContactSettings& settings, std::span<const Vec2> displacement,
+                     std::span<const Vec2> second = {});
   /// Stage 4 — rows: one per interface of `interface_rows` (in that order), then one per
   /// contact point. A rigid interface closes the fraction `rigid_beta` of its jump per step, a
   /// compliant one all of it (its jump is its elastic opening). Contact friction: that of the
@@ -102,6 +106,10 @@ public:
   void warm_start(bool on, std::span<BodyVelocity> velocity, std::span<const InverseMass> inv_mass);
   /// Stage 11 — keeps the contact impulses for the next step's warm start.
   void store_impulses();
+  /// A redetection's test: the points stage 3 found (pair, feature), in order, into `out`;
+  /// whether the points found are those of `kept` (an earlier `point_keys`).
+  void point_keys(std::vector<std::uint64_t>& out) const;
+  bool same_points(const std::vector<std::uint64_t>& kept) const;
 
   std::span<ConstraintRow> rows() { return rows_; }
   std::span<const ConstraintRow> rows() const { return rows_; }

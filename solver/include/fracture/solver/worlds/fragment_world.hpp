@@ -139,6 +139,7 @@ struct FragmentStepReport {
   std::size_t broken_this_step = 0;   ///< interfaces that fractured in this step (all passes)
   OverlapProjectionReport projection; ///< stage 7's (of the last pass)
   int substeps = 1;                   ///< steps of dt / substeps it was done as (step(k))
+  int redetections = 0;               ///< solves after a redetection found new points
   std::size_t fragments = 0;          ///< fragments at the end of the step (immobile bodies incl.)
   int passes = 1;                     ///< solves of this step (> 1 only with resolve)
   double force_residual = 0.0;        ///< max over fragments of FragmentForceSolver residual, 1

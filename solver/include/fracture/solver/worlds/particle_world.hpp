@@ -53,6 +53,7 @@ struct StepReport {
   std::size_t broken_this_step = 0;   ///< interfaces that fractured at the end of the step
   OverlapProjectionReport projection; ///< stage 7's (of the last pass)
   int substeps = 1;                   ///< steps of dt / substeps it was done as (step(k))
+  int redetections = 0;               ///< solves after a redetection found new points
   Profile profile;
 };
 

@@ -35,7 +35,14 @@ struct StepCore {
   // The step's contact problem and its work arrays.
   BroadPhase broad_phase;
   ContactProblem problem;
-  std::vector<Vec2> displacement;      ///< per particle, its motion over the step (stage 2), m
+  std::vector<Vec2> displacement; ///< per particle, its motion over the step (stage 2), m
+  /// Per particle, the second reach of a redetection (WorldOptions::redetections), m: the
+  /// solved motion h v+ of a particle that outran stage 2's, else stage 2's motion.
+  std::vector<Vec2> solved_motion;
+  std::vector<Vec2> redetect_scratch;        ///< per particle, h v+ of the last solve, m
+  std::vector<BodyVelocity> solved_velocity; ///< v+ of the solve a redetection may keep
+  std::vector<std::uint64_t> redetect_keys;  ///< its points (ContactProblem::point_keys)
+  std::vector<BodyVelocity> free_velocity;   ///< v_free of the step, for a redetection's solve
   OverlapProjectionScratch projection; ///< stage 7's overlap projection (overlap_projection.hpp)
   NewtonBackoff newton_backoff;        ///< stage 6's solver choice across steps
   /// The newton selection's dual multipliers of the last solve, the next one's start

@@ -120,6 +120,14 @@ struct WorldOptions {
   /// step's position projection removes, in [0, 1] (overlap_projection.hpp): bodies are moved
   /// apart, their velocities are not touched. 0: no projection.
   double overlap_projection = 0.0;
+  /// Detections a step may add after its solve, >= 0 (0: off). When a particle's solved motion
+  /// over the step, h x its velocity after the solve, differs from the motion stage 2 swept its
+  /// box by (h x its velocity before) by more than a tenth of anticipation_distance, stages 2-6
+  /// run again from the free velocity with the longer of the two motions as the particle's
+  /// reach: a body set in motion within the step (a thin particle squeezed out between two
+  /// others) is then in the problem before it overlaps. Steps where nothing moves that much
+  /// are unchanged to the bit (docs/solver.md, "Anticipation rule").
+  int redetections = 0;
   NlgsOptions nlgs; ///< iteration cap, tolerance, norm, order, relaxation
   ContactSolverKind contact_solver = ContactSolverKind::nlgs; ///< stage 6's solver
   /// Settings of the newton solver; its `fallback` is replaced by `nlgs` at every solve.
