@@ -211,6 +211,33 @@ GridGrain brick_grain(int per_row, double w, const std::vector<double>& heights,
 // contacts, and across a horizontal cut the interfaces carry the weight above it. The balance
 // is exact (to round-off) whatever NLGS left in the contact forces: the interface forces are
 // computed from each particle's own balance, which includes m a over the step.
+// The particle world's redetection test (Nscd.ARedetectionPutsWhatABodySetInMotionMeetsIntoTheStep)
+// on fragments: unglued squares are one-particle fragments, whose motion the fragment hook
+// gives (rotation included). The same depths by hand, 1.5 mm without and 1.0 mm with one
+// redetection, which solves once more, in the impact step alone.
+TEST(FragmentWorld, ARedetectionPutsWhatAFragmentSetInMotionMeetsIntoTheStep) {
+  const auto impact = [](int redetections, int* solves_again) {
+    FragmentWorldOptions o;
+    o.world = testing::test_world_options();
+    o.world.gravity = {0.0, 0.0};
+    o.world.redetections = redetections;
+    FragmentWorld world(o);
+    world.add_body(fixed_box(0.011, -0.05, 0.02, 0.05));
+    BodyDef a = testing::dynamic_polygon(rectangle(-0.0053, 0.0, -0.0003, 0.005));
+    a.velocity = {10.0, 0.0};
+    world.add_body(a);
+    const auto b = world.add_body(testing::dynamic_polygon(rectangle(0.005, 0.0, 0.010, 0.005)));
+    *solves_again = 0;
+    for (int k = 0; k < 20; ++k) *solves_again += world.step().redetections;
+    return world.position(b).x + 0.0025 - 0.011;
+  };
+  int off = 0, on = 0;
+  EXPECT_NEAR(impact(0, &off), 1.5e-3, 1e-6);
+  EXPECT_EQ(off, 0);
+  EXPECT_NEAR(impact(1, &on), 1.0e-3, 1e-6);
+  EXPECT_EQ(on, 1);
+}
+
 TEST(FragmentWorld, GrainAtRestOnAWallCarriesTheWeightAboveEveryCut) {
   FragmentWorldOptions o;
   FragmentWorld world(o);
