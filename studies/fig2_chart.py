@@ -10,8 +10,12 @@ target fig2) makes them. Each curve is the median over the N realisations
 (samples with their own mesh and placement seeds) with the 10-90 % band; strain and nu are drawn
 on separate axes. Writes FIGURES/fig2_<panel>.png, fig2_<panel>.csv (the plotted medians and
 bands) and fig2_table.md: the values at the end of the ramp and at 1, 2, 5, 10 and 20 s, the
-runs' wall time, and the paper's four statements, each with an effect size, its 95 % bootstrap
-interval over realisations, a permutation p-value (of the rank sum) and a verdict:
+runs' CPU and wall time over every process that ran them (the ensemble's record, or the
+cost.json of a kept member: RUNS may be the kept members, results/ensembles/fig2, whose CSV
+files are gzip-compressed), and the paper's four statements, each with an effect size, its 95 %
+bootstrap interval over realisations, a permutation p-value (of the rank sum) and a verdict,
+"too few realisations" where the two groups are too small for any relabelling test to reach
+p < 0.05 (3 against 3: 0.1 at best; 4 against 4: 0.029):
 
 - (b) the loading rate changes the response: strain against t / t_F, fast against slow ramp
   (max-|t| permutation test over the common t / t_F range; effect: median strain difference at
@@ -29,6 +33,7 @@ A curve whose runs stopped early is drawn as far as they got and the figure says
 import argparse
 import csv
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -52,6 +57,7 @@ TABLE_TIMES = (1.0, 2.0, 5.0, 10.0, 20.0)  # s, plus the end of the ramp
 RESAMPLES = 4000
 PERMUTATIONS = 4000
 ALPHA = 0.05
+RHO_RUNS = 8  # runs the median rho's bootstrap interval needs before it is reported
 CAPTION = ("Line: median of {n} realisations (own mesh and placement seeds); band: 10-90 %. "
            "t_F = F0f / |dT/dt|: the time the ramp takes to reach the fracture force of an "
            "interface of mean area; eta = 1 s: the damage viscosity (Eq. 4).")
@@ -68,9 +74,12 @@ class Curve:
         dirs = [runs / run / f"member_{k:03d}" for k in range(n)]
         if completed_only:
             dirs = [d for d in dirs if (d / "summary.json").exists()]
-        if not dirs:
-            raise LookupError(f"{runs / run}: no completed member")
         self.runs = [read_run(d) for d in dirs]
+        if completed_only:
+            self.runs = [r for r in self.runs if r.completed]
+        if not self.runs:
+            raise LookupError(f"{runs / run}: no completed member")
+        self.costs = [member_cost(runs / run, r) for r in self.runs]
         s = self.runs[0].summary
         self.t_F = s["t_F"]
         self.eta = s["material"]["eta"]
@@ -116,6 +125,40 @@ class Curve:
         return np.array([r.series[column][-1] for r in self.runs])
 
 
+def member_cost(ensemble, run):
+    """(wall s, CPU s, over every process) of one member: from the ensemble's record
+    (ensemble.json, which adds up the member's processes), else from the member's cost.json
+    (a member kept by workflow/scripts/kept_results.py), else the run's own summary, which
+    times only its last process (wall_time_s; CPU None): then `every` is False."""
+    record = ensemble / "ensemble.json"
+    if record.is_file():
+        for m in json.loads(record.read_text()).get("members", []):
+            if m.get("dir") == run.path.name and m.get("state") == "completed" \
+                    and m.get("wall_s", 0.0) > 0.0:
+                return m["wall_s"], m.get("cpu_s"), True
+    kept = run.path / "cost.json"
+    if kept.is_file():
+        cost = json.loads(kept.read_text())
+        return cost["wall_s"], cost.get("cpu_s"), True
+    return run.summary["wall_time_s"], None, False
+
+
+def smallest_p(n_a, n_b):
+    """The smallest two-sided p a permutation test of n_a against n_b realisations can give:
+    the observed labelling and its mirror among all C(n_a + n_b, n_a) (1 when a group is
+    empty). Below 2 per group there is no spread either, so no Welch t."""
+    if min(n_a, n_b) < 1:
+        return 1.0
+    return min(1.0, 2.0 / math.comb(n_a + n_b, n_a))
+
+
+def too_few(n_a, n_b):
+    """The verdict when n_a against n_b realisations cannot reach p < ALPHA, else None."""
+    if min(n_a, n_b) >= 2 and smallest_p(n_a, n_b) < ALPHA:
+        return None
+    return f"too few realisations (smallest attainable p {smallest_p(n_a, n_b):.2g})"
+
+
 def band(values):
     with np.errstate(all="ignore"):
         return (np.nanmedian(values, axis=0), np.nanpercentile(values, 10, axis=0),
@@ -143,11 +186,12 @@ def permutation_rank_p(a, b, rng):
 
 def effect_row(statement, what, a, b, label_a, label_b, rng, unit="1"):
     est, lo, hi = bootstrap_median_difference(a, b, RESAMPLES, rng)
-    p = permutation_rank_p(a, b, rng)
-    supported = p < ALPHA and (lo > 0 or hi < 0)
+    few = too_few(np.isfinite(a).sum(), np.isfinite(b).sum())
+    p = None if few else permutation_rank_p(a, b, rng)
+    supported = p is not None and p < ALPHA and (lo > 0 or hi < 0)
     return [statement, what, f"{label_a} - {label_b}", f"{len(a)} / {len(b)}",
-            f"{est:+.4g} {unit}", f"[{lo:+.4g}, {hi:+.4g}]", f"{p:.3g}",
-            "supported" if supported else "not shown"]
+            f"{est:+.4g} {unit}", f"[{lo:+.4g}, {hi:+.4g}]", "-" if p is None else f"{p:.3g}",
+            few or ("supported" if supported else "not shown")]
 
 
 def statements(curves, rng):
@@ -158,15 +202,18 @@ def statements(curves, rng):
         x = np.linspace(0.0, top, 200)
         values = np.vstack([fast.on_grid("strain", x * fast.t_F),
                             slow.on_grid("strain", x * slow.t_F)])
-        masks, exact = label_sets(len(fast.runs), len(slow.runs), PERMUTATIONS, rng)
-        stat, p, at, _, _ = max_t_test(values[:, 1:], len(fast.runs), masks, exact)
+        few = too_few(len(fast.runs), len(slow.runs))
+        if not few:
+            masks, exact = label_sets(len(fast.runs), len(slow.runs), PERMUTATIONS, rng)
+            stat, p, at, _, _ = max_t_test(values[:, 1:], len(fast.runs), masks, exact)
         a, b = values[:len(fast.runs), -1], values[len(fast.runs):, -1]
         est, lo, hi = bootstrap_median_difference(a, b, RESAMPLES, rng)
         rows.append(["(b) the loading rate changes the response",
                      f"strain against t/t_F (0..{top:.3g}); effect at t/t_F = {top:.3g}",
                      "2300 - 230 kPa/s", f"{len(a)} / {len(b)}", f"{est:+.4g}",
-                     f"[{lo:+.4g}, {hi:+.4g}]", f"{p:.3g} (max-|t|, whole curve)",
-                     "supported" if p < ALPHA else "not shown"])
+                     f"[{lo:+.4g}, {hi:+.4g}]",
+                     "-" if few else f"{p:.3g} (max-|t|, whole curve)",
+                     few or ("supported" if p < ALPHA else "not shown")])
     r25, r50 = curves.get("fast_r025"), curves.get("fast_r050")
     if r25 and r50:
         for column, unit in (("strain", "1 / decade"), ("broken_fraction", "1 / decade")):
@@ -184,7 +231,7 @@ def statements(curves, rng):
         row[1] += f"; ratio of medians {ratio:.3g}"
         rows.append(row)
     rhos = np.concatenate([c.hold_rho() for c in curves.values()]) if curves else np.array([])
-    if len(rhos) >= 2:
+    if len(rhos) >= RHO_RUNS:
         idx = rng.integers(0, len(rhos), (RESAMPLES, len(rhos)))
         med = np.median(rhos[idx], axis=1)
         lo, hi = np.quantile(med, 0.025, method="lower"), np.quantile(med, 0.975, method="higher")
@@ -259,6 +306,30 @@ def value_cells(c):
 
 
 
+def cost_cells(costs):
+    """The CPU and wall time cells of a curve's members: min-max, '>=' before a wall time known
+    for the last process only, '-' for CPU time not known."""
+    cpus = [cpu for _, cpu, every in costs if every and cpu is not None]
+    walls = [wall for wall, _, _ in costs]
+    part = "" if all(every for _, _, every in costs) else ">= "
+    cpu = f"{min(cpus):.0f}-{max(cpus):.0f}" if len(cpus) == len(costs) else "-"
+    return [cpu, f"{part}{min(walls):.0f}-{max(walls):.0f}"]
+
+
+def cost_note(costs):
+    """The sentence under the values: the runs' CPU and wall time over all their processes."""
+    every = [c for c in costs.values() if c[2]]
+    text = (f"Cost of the {len(costs)} runs over every process that ran them (a member stopped "
+            "and resumed runs in several; the ensemble's record adds them up): "
+            f"CPU {sum(c[1] or 0.0 for c in every):.0f} s, wall {sum(c[0] for c in every):.0f}"
+            " s, two members at a time on 2 cores at nice 19 beside other work, so the wall "
+            "time is the machine's share, the CPU time the cost.")
+    if len(every) < len(costs):
+        text += (f" For {len(costs) - len(every)} runs only the last process's wall time is "
+                 "known (summary.json `wall_time_s`): not in the sums.")
+    return text
+
+
 def used_keys(summary):
     """summary.json's keys as one flat map: {"supported": {...}, "experimental": {...}}, or the
     flat map of runs written before the keys were split (solver.crack_forces under its name
@@ -308,14 +379,12 @@ def main(argv=None):
             c = curves[run]
             firsts = [r.summary.get("first_fracture_time") for r in c.runs]
             firsts = [f for f in firsts if f is not None]
-            walls = [r.summary["wall_time_s"] for r in c.runs]
-            for k, w in enumerate(walls):
-                wall[f"{run}/member_{k:03d}"] = w
+            for r, cost in zip(c.runs, c.costs):
+                wall[f"{run}/{r.path.name}"] = cost
             held = sum(1 for r in c.runs if r.invariants_held)
             value_rows.append([panel, label, len(c.runs), f"{held}", f"{c.reached:.3g}",
                                f"{min(firsts):.4f}-{max(firsts):.4f}" if firsts else "-",
-                               f"{c.ramp_end:.3f}", *value_cells(c),
-                               f"{min(walls):.0f}-{max(walls):.0f}"])
+                               f"{c.ramp_end:.3f}", *value_cells(c), *cost_cells(c.costs)])
     rng = np.random.default_rng(2007)
     statement_rows = statements(curves, rng)
     keys = used_keys(curves[names[0]].runs[0].summary)
@@ -342,9 +411,9 @@ def main(argv=None):
             + markdown_table(["panel", "curve", "realisations", "inside the invariants",
                               "simulated to (s)", "first fracture (s)", "ramp end (s)",
                               "at ramp end"] + [f"at {t:g} s" for t in TABLE_TIMES]
-                             + ["wall time (s), min-max"], value_rows)
-            + f"\n\nWall time of the {len(wall)} runs: {sum(wall.values()):.0f} s in all "
-              "(each run's `wall_time_s`).\n")
+                             + ["CPU time (s), min-max", "wall time (s), min-max"],
+                             value_rows)
+            + "\n\n" + cost_note(wall) + "\n")
     (figures / "fig2_table.md").write_text(text)
     print(text)
     return 0

@@ -2,11 +2,14 @@
 
 A run directory holds `summary.json` and `series.csv` (every kind of scene), and for
 oedometer runs `fractures.csv` and, since the fragment table was added, `fragments.csv`.
+Each CSV file may be gzip-compressed instead (`series.csv.gz`, as the members kept by
+workflow/scripts/kept_results.py are): a missing `NAME.csv` is read from `NAME.csv.gz`.
 CSV files have a header of `name [unit]` columns and rows of plain floats
 (output/include/fracture/output/csv_series.hpp); they are read into numpy arrays by column name,
 the units kept aside.
 """
 import csv
+import gzip
 import json
 import math
 import re
@@ -49,12 +52,19 @@ def read_table(path):
     column, when it is missing, empty, has a header cell without a unit, a repeated name, a row
     of another length or a value that is not a number."""
     path = Path(path)
+    packed = path.with_name(path.name + ".gz")
+    if not path.exists() and packed.exists():
+        path = packed
     try:
-        with open(path, newline="") as f:
-            rows = list(csv.reader(f))
+        if path is packed:
+            with gzip.open(path, "rt", newline="") as f:
+                rows = list(csv.reader(f))
+        else:
+            with open(path, newline="") as f:
+                rows = list(csv.reader(f))
     except FileNotFoundError:
         raise ReadError(path, "missing") from None
-    except (OSError, UnicodeDecodeError) as e:
+    except (OSError, EOFError, UnicodeDecodeError) as e:
         raise ReadError(path, f"cannot be read ({e})") from None
     if not rows or not rows[0]:
         raise ReadError(path, "empty: no header line")
@@ -180,5 +190,6 @@ def read_run(path):
     optional = {}
     for name in ("fractures", "fragments"):
         f = path / f"{name}.csv"
-        optional[name] = read_table(f) if f.exists() else None
+        present = f.exists() or f.with_name(f.name + ".gz").exists()
+        optional[name] = read_table(f) if present else None
     return Run(path, summary, series, **optional)

@@ -130,3 +130,65 @@ def test_the_rank_sum_p_finds_separated_groups_and_holds_its_level_under_the_nul
             for _ in range(300)]
     rate = np.mean(np.array(null) < 0.05)
     assert rate < 0.09  # 5 % nominal; 300 draws: 95 % of rates below about 0.075
+
+
+def test_groups_too_small_for_the_test_get_no_verdict_and_no_p(tmp_path):
+    # Three members a run: 3 against 3 can reach p = 0.1 at best, so no statement is decided,
+    # however far apart the runs are (fast_r050 creeps four times faster than fast_r025).
+    write_fig2(tmp_path / "runs", n=3)
+    assert fig2_chart.main(["--runs", str(tmp_path / "runs"), "--realisations", "3",
+                            "--figures", str(tmp_path / "figures")]) == 0
+    rows = verdicts((tmp_path / "figures" / "fig2_table.md").read_text())
+    tested = [r for r in rows if r[0].startswith("(")]
+    assert len(tested) == 4
+    for statement, _, verdict, p in tested:
+        assert verdict == "too few realisations (smallest attainable p 0.1)", statement
+        assert p == "-"
+    # One member a run: 5 runs, fewer than the rho interval needs.
+    write_fig2(tmp_path / "one", n=1)
+    assert fig2_chart.main(["--runs", str(tmp_path / "one"), "--realisations", "1",
+                            "--figures", str(tmp_path / "figures_one")]) == 0
+    rows = verdicts((tmp_path / "figures_one" / "fig2_table.md").read_text())
+    assert not any(r[0].startswith("nu and strain") for r in rows)
+    assert all(r[2].startswith("too few realisations (smallest attainable p 1)") for r in rows)
+    assert fig2_chart.smallest_p(4, 4) == pytest.approx(2 / 70)
+    assert fig2_chart.too_few(4, 4) is None and fig2_chart.too_few(1, 8) is not None
+    assert fig2_chart.too_few(3, 4) is not None and fig2_chart.too_few(3, 5) is None
+
+
+def test_each_members_cost_is_summed_over_its_processes(tmp_path):
+    write_fig2(tmp_path / "runs", n=8)
+    runs = tmp_path / "runs"
+    # fast_r025: an ensemble record that added up three processes per member; strong_r017:
+    # members kept with cost.json; the others: summary.json alone (its last process).
+    members = [{"dir": f"member_{k:03d}", "state": "completed", "wall_s": 1000.0 + k,
+                "cpu_s": 500.0} for k in range(8)]
+    (runs / "fast_r025" / "ensemble.json").write_text(json.dumps({"members": members}))
+    for k in range(8):
+        (runs / "strong_r017" / f"member_{k:03d}" / "cost.json").write_text(
+            json.dumps({"wall_s": 300.0, "cpu_s": 200.0}))
+    assert fig2_chart.main(["--runs", str(runs), "--realisations", "8",
+                            "--figures", str(tmp_path / "figures")]) == 0
+    text = (tmp_path / "figures" / "fig2_table.md").read_text()
+    values = {(r[0], r[1]): r for r in (cells(line) for line in text.splitlines()
+                                        if re.match(r"\| [bcd] \|", line))}
+    assert values[("b", "2300 kPa/s")][-2:] == ["500-500", "1000-1007"]
+    assert values[("d", "r = 0.17")][-2:] == ["200-200", "300-300"]
+    assert values[("b", "230 kPa/s")][-2:] == ["-", ">= 60-60"]  # summary wall_time_s only
+    # fast_r025 is drawn in (b) and (c) but counted once: 8 x 500 + 8 x 200 s of CPU.
+    assert "Cost of the 40 runs" in text and "CPU 5600 s" in text
+    assert "For 24 runs only the last process's wall time is known" in text
+
+
+def test_completed_only_leaves_out_a_stopped_members_summary(tmp_path):
+    write_fig2(tmp_path / "runs", n=8)
+    summary = tmp_path / "runs" / "fast_r050" / "member_002" / "summary.json"
+    s = json.loads(summary.read_text())
+    s["completed"] = False
+    summary.write_text(json.dumps(s))
+    assert fig2_chart.main(["--runs", str(tmp_path / "runs"), "--realisations", "8",
+                            "--completed-only", "--figures", str(tmp_path / "figures")]) == 0
+    text = (tmp_path / "figures" / "fig2_table.md").read_text()
+    counts = {r[1]: int(r[2]) for r in (cells(line) for line in text.splitlines()
+                                        if line.startswith("| c "))}
+    assert counts == {"r = 0.25": 8, "r = 0.5": 7}

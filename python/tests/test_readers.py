@@ -1,5 +1,6 @@
 """Run and ensemble readers: columns by name with units aside, optional files, and errors that
 name the file and say what is wrong."""
+import gzip
 import json
 import sys
 from pathlib import Path
@@ -33,6 +34,29 @@ def test_a_run_reads_into_arrays_by_name_with_units_aside(run_dir):
 def test_fragments_csv_is_optional(run_dir):
     (run_dir / "fragments.csv").unlink()
     assert read_run(run_dir).fragments is None
+
+
+def test_a_kept_member_reads_from_its_gzip_compressed_tables(run_dir):
+    plain = read_run(run_dir)
+    for name in ("series", "fractures", "fragments"):
+        f = run_dir / f"{name}.csv"
+        (run_dir / f"{name}.csv.gz").write_bytes(gzip.compress(f.read_bytes()))
+        f.unlink()
+    packed = read_run(run_dir)
+    for name in ("series", "fractures", "fragments"):
+        a, b = getattr(plain, name), getattr(packed, name)
+        assert a.names == b.names and a.units == b.units
+        for column in a.names:
+            np.testing.assert_array_equal(a[column], b[column])
+    assert packed.series.path.name == "series.csv.gz"
+
+
+def test_a_corrupt_gzip_table_names_the_compressed_file(run_dir):
+    f = run_dir / "series.csv"
+    (run_dir / "series.csv.gz").write_bytes(gzip.compress(f.read_bytes())[:40])
+    f.unlink()
+    with pytest.raises(ReadError, match=r"series\.csv\.gz.*cannot be read"):
+        read_run(run_dir)
 
 
 def test_a_header_only_table_has_empty_columns(tmp_path):

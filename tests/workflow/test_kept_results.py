@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """workflow/scripts/kept_results.py with the real `fracture ensemble`: a small ensemble run,
-kept, its run folder deleted, restored, and taken as done by the ensemble command (no member
+kept (with each member's cost from the ensemble's record), its run folder deleted, restored, and taken as done by the ensemble command (no member
 runs again, the same series byte for byte); a member job restores its member only under the
 settings it would run with; the workflow keeps what it ran and restores it after the run folder
 is gone, and a kept folder of other settings does not fail the members it has just run; a member that had not completed is neither kept nor
@@ -67,6 +67,12 @@ class KeptResults(unittest.TestCase):
         settings = json.loads((store / "fig" / "a" / "ensemble.json").read_text())
         self.assertEqual(settings["scene"], "pipeline/scenes/oedometer_small.toml")
         self.assertNotIn("members", settings)
+        # Each member's cost over its processes, from the ensemble's record.
+        record = json.loads((runs / "fig" / "a" / "ensemble.json").read_text())
+        for m in record["members"]:
+            cost = json.loads((store / "fig" / "a" / m["dir"] / "cost.json").read_text())
+            self.assertEqual(cost, {"wall_s": m["wall_s"], "cpu_s": m["cpu_s"]})
+            self.assertGreater(cost["wall_s"], 0.0)
 
         fresh = runs.parent / (runs.name + "_fresh")
         r = kept("restore", "--runs", fresh, "--kept", store)
@@ -90,6 +96,13 @@ class KeptResults(unittest.TestCase):
         # A second restore leaves the completed members alone.
         r = kept("restore", "--runs", fresh, "--kept", store)
         self.assertIn("0 completed members restored", r.stdout)
+        # Saved again from the restored folder, whose record measured no cost for them, the
+        # kept costs stay.
+        costs = [(store / "fig" / "a" / f"member_{k}" / "cost.json").read_bytes()
+                 for k in ("000", "001")]
+        kept("save", "--runs", fresh, "--kept", store)
+        self.assertEqual([(store / "fig" / "a" / f"member_{k}" / "cost.json").read_bytes()
+                          for k in ("000", "001")], costs)
 
         # Asked for other settings, the ensemble command refuses the restored folder by key.
         other = runs.parent / (runs.name + "_other")

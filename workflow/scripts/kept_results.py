@@ -8,7 +8,10 @@ Fig. 2's members take minutes to hours each, and a run folder (runs/, not in git
 outlive the machine it was made on. `save` copies what the charts and `python3 -m fracture
 compare` read of every completed member (summary.json, run.json, series.csv, fractures.csv,
 fragments.csv; the CSV files gzip-compressed) into KEPT/<name>/member_<k>/, with the ensemble's
-settings (KEPT/<name>/ensemble.json, the scene path relative to the repository). `restore` puts
+settings (KEPT/<name>/ensemble.json, the scene path relative to the repository) and the
+member's cost over every process that ran it (KEPT/<name>/member_<k>/cost.json: `wall_s` and
+`cpu_s` in seconds, from the ensemble's record; a run's own summary.json times its last
+process only, which for a member resumed many times is a small part of its cost). `restore` puts
 them back under RUNS/<name>/ where the member has no completed run, and writes the ensemble's
 record when RUNS/<name> has none: the workflow then takes those members as done, and `fracture
 ensemble` itself refuses the folder, naming the keys, if the workflow now asks for other
@@ -40,6 +43,7 @@ RECORD = "ensemble.json"
 # What a member keeps: (file, gzip-compressed when kept). summary.json goes last.
 FILES = [("run.json", False), ("series.csv", True), ("fractures.csv", True),
          ("fragments.csv", True), ("summary.json", False)]
+COST = "cost.json"
 # The keys of ensemble.json that say which ensemble it is (the member states are not kept).
 SETTINGS = ["format", "scene", "scene_digest", "overrides", "realisations", "first_seed", "vary"]
 
@@ -95,10 +99,22 @@ def relative_scene(scene):
         return scene  # a scene outside the repository stays as it was
 
 
+def member_costs(record):
+    """{member folder name: {"wall_s", "cpu_s"}} of the completed members of an ensemble's
+    record whose cost it measured (a member restored from a kept copy ran no process: none)."""
+    costs = {}
+    for m in record.get("members", []):
+        if m.get("state") == "completed" and m.get("wall_s", 0.0) > 0.0:
+            costs[m["dir"]] = {"wall_s": m["wall_s"], "cpu_s": m.get("cpu_s", 0.0)}
+    return costs
+
+
 def save(runs, kept, names):
     saved = 0
     for name, folder in ensembles(runs, names).items():
-        settings = settings_of(read_json(folder / RECORD), folder / RECORD)
+        record = read_json(folder / RECORD)
+        settings = settings_of(record, folder / RECORD)
+        costs = member_costs(record)
         settings["scene"] = relative_scene(settings["scene"])
         done = [m for m in sorted(folder.glob("member_*")) if completed(m)]
         if not done:
@@ -110,6 +126,9 @@ def save(runs, kept, names):
                             " remove the kept folder to keep these instead")
         write_atomically(previous, (json.dumps(settings, indent=2) + "\n").encode())
         for member in done:
+            cost = target / member.name / COST
+            if member.name in costs and not cost.is_file():  # a member's cost does not change
+                write_atomically(cost, (json.dumps(costs[member.name], indent=2) + "\n").encode())
             copy = target / member.name / "summary.json"
             if copy.is_file() and copy.read_bytes() == (member / "summary.json").read_bytes():
                 continue  # kept by an earlier save: a completed member does not change
