@@ -15,8 +15,9 @@
 // BM_FileNewton (1e-8, no fallback) cases, BM_FileNlgsVariant/<file>/<variant> (NLGS stopped
 // on the natural-map residual 1e-7, cap 3000: plain, skip open rows, NNCG) and
 // BM_FileFloor/<file>/<operation> (the cost of one sweep, one residual, one Newton iteration, and
-// NLGS to 1e-6: what the 1/20 budget is measured against), labelled with the
-// file name; without the variable,
+// NLGS to 1e-6: what the 1/20 budget is measured against) and
+// BM_FileReplicated/<file>/<copies> (the cost of a row update in 1, 4, 16, 64 disjoint copies of the
+// step), labelled with the file name; without the variable,
 // or with no file in it, there are no such cases (nothing fails). Quote ratios from one run: the
 // machine is shared. Run by hand, never by ctest:
 //
@@ -321,6 +322,52 @@ void file_floor(benchmark::State& state, const fracture::pipeline::RowProblem& p
   state.counters["converged"] = rep.converged;
 }
 
+// The cost of a row update against the problem's size with its structure held: `copies`
+// disjoint copies of the step (copy c's rows on bodies + c x bodies, one copy after the other),
+// 200 sweeps from the step's warm start without a stop (tolerance 1e-300), checked every 10,
+// skipping open rows between checks, as the oedometer scenes solve. Each copy's rows see the
+// same sequence of updates as the step alone, so a cost per update that grows with `copies` is
+// the memory's, one that differs between two steps of one size is the problem's
+// (docs/scaling.md: the time per contact-sweep from 75 to 1200 grains).
+fracture::pipeline::RowProblem replicated(const fracture::pipeline::RowProblem& p, int copies) {
+  fracture::pipeline::RowProblem out;
+  const auto bodies = static_cast<std::uint32_t>(p.v.size());
+  for (int c = 0; c < copies; ++c) {
+    for (ConstraintRow r : p.rows) {
+      r.body_a += static_cast<std::uint32_t>(c) * bodies;
+      r.body_b += static_cast<std::uint32_t>(c) * bodies;
+      out.rows.push_back(r);
+    }
+    out.v.insert(out.v.end(), p.v.begin(), p.v.end());
+    out.inv.insert(out.inv.end(), p.inv.begin(), p.inv.end());
+  }
+  out.interface_rows = p.interface_rows * static_cast<std::size_t>(copies);
+  return out;
+}
+
+void file_replicated(benchmark::State& state, const fracture::pipeline::RowProblem& one,
+                     int copies) {
+  const fracture::pipeline::RowProblem p = replicated(one, copies);
+  NlgsOptions o;
+  o.tolerance = 1e-300;
+  o.max_iterations = 200;
+  o.check_every = 10;
+  o.skip_open_rows = true;
+  fracture::pipeline::RowProblem q;
+  const NlgsReport rep = timed_nlgs(state, p, o, q);
+  count_rows(state, p);
+  state.counters["row_bytes"] = static_cast<double>(p.rows.size() * sizeof(ConstraintRow));
+  state.counters["ns_per_row"] = benchmark::Counter(
+      1e-9 * static_cast<double>(p.rows.size()) * rep.iterations,
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_row_update"] = benchmark::Counter(
+      1e-9 * static_cast<double>(rep.row_visits),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["skipped"] =
+      1.0 - static_cast<double>(rep.row_visits) /
+                (static_cast<double>(p.rows.size()) * static_cast<double>(rep.iterations));
+}
+
 void register_files() {
   // Kept alive for the whole run: the benchmarks hold references.
   static std::vector<fracture::pipeline::RowProblem> problems;
@@ -350,6 +397,12 @@ void register_files() {
                                  [&p](benchmark::State& s) { file_newton(s, p); })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
+    for (int copies : {1, 4, 16, 64}) {
+      benchmark::RegisterBenchmark(
+          ("BM_FileReplicated/" + name + "/" + std::to_string(copies)).c_str(),
+          [&p, copies](benchmark::State& s) { file_replicated(s, p, copies); })
+          ->Unit(benchmark::kMillisecond);
+    }
     for (int what = 0; what < 4; ++what) {
       benchmark::RegisterBenchmark(("BM_FileFloor/" + name + "/" + kFloors[what]).c_str(),
                                    [&p, what](benchmark::State& s) { file_floor(s, p, what); })
