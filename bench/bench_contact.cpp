@@ -16,10 +16,10 @@
 // on the natural-map residual 1e-7, cap 3000: plain, skip open rows, NNCG) and
 // BM_FileFloor/<file>/<operation> (the cost of one sweep, one residual, one Newton iteration, and
 // NLGS to 1e-6: what the 1/20 budget is measured against) and
-// BM_FileReplicated/<file>/<copies> (the cost of a row update in 1, 4, 16, 64 disjoint copies of the
-// step), labelled with the file name; without the variable,
-// or with no file in it, there are no such cases (nothing fails). Quote ratios from one run: the
-// machine is shared. Run by hand, never by ctest:
+// BM_FileReplicated/<file>/<copies> (the cost of a row update in 1, 4, 16, 64 disjoint copies of
+// the step), labelled with the file name; without the variable, or with no file in it, there are no
+// such cases (nothing fails). Quote ratios from one run: the machine is shared. Run by hand, never
+// by ctest:
 //
 //   build/bench/bench_contact --benchmark_filter=pile
 //   FRACTURE_CONTACT_PROBLEMS=DIR build/bench/bench_contact --benchmark_filter=File
