@@ -19,6 +19,7 @@ add_library(fracture_pipeline
   src/oedometer_frames.cpp
   src/oedometer_checkpoint.cpp
   src/build_identity.cpp
+  src/run_cost.cpp
   src/oedometer_sample.cpp
   src/run_command.cpp
   src/ensemble_command.cpp

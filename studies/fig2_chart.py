@@ -48,7 +48,7 @@ from scipy import stats  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "python"))
 from fig2_curves import PANELS  # noqa: E402
-from fracture import read_run  # noqa: E402
+from fracture import member_cost, read_run  # noqa: E402
 from fracture.stats import (bootstrap_median_difference, label_sets, max_t_test,  # noqa: E402
                             observed_mask)
 from fracture.tables import markdown_table  # noqa: E402
@@ -79,7 +79,7 @@ class Curve:
             self.runs = [r for r in self.runs if r.completed]
         if not self.runs:
             raise LookupError(f"{runs / run}: no completed member")
-        self.costs = [member_cost(runs / run, r) for r in self.runs]
+        self.costs = [member_cost(r, runs / run) for r in self.runs]
         s = self.runs[0].summary
         self.t_F = s["t_F"]
         self.eta = s["material"]["eta"]
@@ -123,24 +123,6 @@ class Curve:
 
     def end(self, column):
         return np.array([r.series[column][-1] for r in self.runs])
-
-
-def member_cost(ensemble, run):
-    """(wall s, CPU s, over every process) of one member: from the ensemble's record
-    (ensemble.json, which adds up the member's processes), else from the member's cost.json
-    (a member kept by workflow/scripts/kept_results.py), else the run's own summary, which
-    times only its last process (wall_time_s; CPU None): then `every` is False."""
-    record = ensemble / "ensemble.json"
-    if record.is_file():
-        for m in json.loads(record.read_text()).get("members", []):
-            if m.get("dir") == run.path.name and m.get("state") == "completed" \
-                    and m.get("wall_s", 0.0) > 0.0:
-                return m["wall_s"], m.get("cpu_s"), True
-    kept = run.path / "cost.json"
-    if kept.is_file():
-        cost = json.loads(kept.read_text())
-        return cost["wall_s"], cost.get("cpu_s"), True
-    return run.summary["wall_time_s"], None, False
 
 
 def smallest_p(n_a, n_b):

@@ -55,6 +55,12 @@ void write_checkpoint(const std::filesystem::path& dir, Checkpoint c, std::strin
   }
   j["frame_files"] = std::move(files);
   j["build"] = build_identity();
+  if (c.cost_recorded) {
+    j["cost"] = {{"wall_s", c.cost_wall_s},
+                 {"cpu_s", c.cost_cpu_s},
+                 {"processes", c.cost_processes},
+                 {"complete", c.cost_complete}};
+  }
   if (!state.empty()) {
     output::write_file_atomically(dir / "state.bin", state);
     j["state_file"] = "state.bin";
@@ -165,6 +171,25 @@ OedometerCheckpoint read_oedometer_checkpoint(const std::filesystem::path& dir) 
       c.state_checksum = std::stoull(j.at("state_checksum").get<std::string>());
     }
     if (j.contains("frame_files")) c.frame_files = frame_files_of(j.at("frame_files"), c);
+    if (j.contains("cost")) {
+      const nlohmann::json& cost = j.at("cost");
+      c.cost_recorded = true;
+      for (const char* key : {"wall_s", "cpu_s"}) {
+        const double v = cost.at(key).is_number() ? cost.at(key).get<double>() : -1.0;
+        if (!(v >= 0.0 && v < 1e300)) {
+          throw std::runtime_error("cost." + std::string(key) + " = " + cost.at(key).dump() +
+                                   ", expected a non-negative number of seconds");
+        }
+      }
+      c.cost_wall_s = cost.at("wall_s").get<double>();
+      c.cost_cpu_s = cost.at("cpu_s").get<double>();
+      c.cost_processes = output::json_integer(cost.at("processes"), "cost.processes", 0, INT64_MAX);
+      if (!cost.at("complete").is_boolean()) {
+        throw std::runtime_error("cost.complete = " + cost.at("complete").dump() +
+                                 ", expected true or false");
+      }
+      c.cost_complete = cost.at("complete").get<bool>();
+    }
     // Every field a resume trusts is under the checksum (format 3 on); format 2, written before
     // it, has none.
     const std::string format = j.value("format", "");

@@ -89,6 +89,7 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
       resume_from_(std::move(resume_from)), world_(make_world<W>(scene.options)),
       series_(loading_series()), fractures_(fracture_series()),
       frames_(frame_writer(resume_from_, context)) {
+  if (resume_from_) earlier_ = earlier_processes(*resume_from_, !context_.branch_from.empty());
   const auto t_build = Clock::now();
   const solver::WorldOptions& wo = s_.options.world;
   const double e = wo.thickness, width = sample_.box_width, H = sample_.settled_height;
@@ -367,6 +368,7 @@ LoadingOutcome OedometerLoading<W>::finish(std::int64_t steps, bool stopped, dou
   warn_of_overlap();
   LoadingOutcome out;
   out.stopped = stopped;
+  out.earlier = earlier_;
   out.summary = summary(steps, stopped, loop_time, replay_time, seconds_since(t_out));
   return out;
 }

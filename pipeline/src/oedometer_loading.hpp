@@ -37,6 +37,7 @@
 #include "oedometer_checkpoint.hpp"
 #include "oedometer_config.hpp"
 #include "platen_loading.hpp"
+#include "run_cost.hpp"
 #include "scene_world.hpp"
 
 namespace fracture::pipeline::detail {
@@ -49,6 +50,7 @@ inline double seconds_since(Clock::time_point t0) {
 struct LoadingOutcome {
   nlohmann::json summary; ///< the loading's part of summary.json
   bool stopped = false;   ///< a stop signal (or output.stop_at_step) ended it early
+  RunCost earlier;        ///< the run's processes before this one (a resume's checkpoint)
 };
 
 template <SceneWorld W> class OedometerLoading {
@@ -122,6 +124,7 @@ private:
   const RunContext& context_;
   const StopSignal& stop_;
   std::optional<Checkpoint> resume_from_;
+  RunCost earlier_;       ///< the cost of the processes before this one (from resume_from_)
   bool restored_ = false; ///< resumed from state.bin (not by replay)
   /// Printed to stderr ("fracture: warning: ...") when they arise, and in summary.json.
   std::vector<std::string> warnings_;

@@ -40,6 +40,7 @@ template <SceneWorld W> void OedometerLoading<W>::write_checkpoint_files(std::in
   c.state_hash = world_.state_hash();
   c.frame_times = frames_.times();
   c.frame_files = frames_.files();
+  record_cost(c, earlier_ + this_process(context_));
   write_checkpoint(dir, std::move(c), save_state());
 }
 

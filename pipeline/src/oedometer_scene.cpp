@@ -195,6 +195,12 @@ void set_summary_units(nlohmann::json& summary) {
                 {"t_F", "s", "F0f / |T_dot| = sigma_f S_mean / (stress_rate e W)"},
                 {"dt_s", "s"},
                 {"wall_time_s", "s"},
+                {"cost_all_processes", "s",
+                 "wall_s and cpu_s: wall and CPU (user + system, every thread) seconds of every "
+                 "process that ran this run, resumed ones and this one; processes: how many; "
+                 "complete: false when an earlier process's cost was not recorded (a checkpoint "
+                 "of an older build), the sums then lower bounds. A process killed without a "
+                 "checkpoint counts up to its last one; a branch counts its own processes"},
                 {"load_work_J", "J"},
                 {"mass_initial_kg", "kg"},
                 {"mass_final_kg", "kg"},
@@ -227,6 +233,7 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
     summary["stopped_in"] = "deposit";
     context.stopped_in("deposit");
     summary["stop_signal"] = stop.signal_number();
+    summary["cost_all_processes"] = detail::cost_json(detail::this_process(context));
     output::write_json_atomically(context.out_dir / "summary.json", summary);
     return;
   }
@@ -254,6 +261,8 @@ void run_with(const OedometerScene& s, const SceneConfig& config, const RunConte
     if (!outcome.stopped && stop.requested()) context.stopped_in("pictures");
   }
   summary["wall_time_s"] = seconds_since(t_start);
+  summary["cost_all_processes"] =
+      detail::cost_json(outcome.earlier + detail::this_process(context));
   summary["timing"] = timing;
   set_summary_units(summary);
   output::write_json_atomically(context.out_dir / "summary.json", summary);

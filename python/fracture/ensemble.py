@@ -92,6 +92,32 @@ def _from_runs(path, keep_broken):
     return ensemble
 
 
+def member_cost(run, ensemble_dir=None):
+    """(wall s, CPU s, every) of one run over every process that ran it: the run's own record
+    (summary.json `cost_all_processes`, when complete), else its ensemble's record
+    (ENSEMBLE_DIR/ensemble.json, whose member entries add up the processes the ensemble
+    started), else the run's cost.json (a member kept by workflow/scripts/kept_results.py),
+    else summary.json's wall_time_s, which times its last process only: CPU None, every False.
+    ReadError naming the file when a record is there but unreadable."""
+    own = run.summary.get("cost_all_processes")
+    if isinstance(own, dict) and own.get("complete"):
+        return float(own["wall_s"]), float(own["cpu_s"]), True
+    record = Path(ensemble_dir) / "ensemble.json" if ensemble_dir is not None else None
+    if record is not None and record.is_file():
+        meta = read_json(record)
+        for m in meta.get("members", []) if isinstance(meta, dict) else []:
+            if m.get("dir") == run.path.name and m.get("state") == "completed" \
+                    and m.get("wall_s", 0.0) > 0.0:
+                return float(m["wall_s"]), m.get("cpu_s"), True
+    kept = run.path / "cost.json"
+    if kept.is_file():
+        cost = read_json(kept)
+        if not isinstance(cost, dict) or "wall_s" not in cost:
+            raise ReadError(kept, "no 'wall_s' (a kept member's cost: wall_s, cpu_s)")
+        return float(cost["wall_s"]), cost.get("cpu_s"), True
+    return run.summary.get("wall_time_s"), None, False
+
+
 def is_ensemble_dir(path):
     path = Path(path)
     return (path / "ensemble.json").is_file() or (

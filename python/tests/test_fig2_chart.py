@@ -167,6 +167,14 @@ def test_each_members_cost_is_summed_over_its_processes(tmp_path):
     for k in range(8):
         (runs / "strong_r017" / f"member_{k:03d}" / "cost.json").write_text(
             json.dumps({"wall_s": 300.0, "cpu_s": 200.0}))
+    # strong_r050: the runs' own record, complete for all but member 0 (which falls back to
+    # its wall_time_s).
+    for k in range(8):
+        summary = runs / "strong_r050" / f"member_{k:03d}" / "summary.json"
+        s = json.loads(summary.read_text())
+        s["cost_all_processes"] = {"wall_s": 90.0, "cpu_s": 80.0, "processes": 2,
+                                   "complete": k != 0}
+        summary.write_text(json.dumps(s))
     assert fig2_chart.main(["--runs", str(runs), "--realisations", "8",
                             "--figures", str(tmp_path / "figures")]) == 0
     text = (tmp_path / "figures" / "fig2_table.md").read_text()
@@ -175,9 +183,10 @@ def test_each_members_cost_is_summed_over_its_processes(tmp_path):
     assert values[("b", "2300 kPa/s")][-2:] == ["500-500", "1000-1007"]
     assert values[("d", "r = 0.17")][-2:] == ["200-200", "300-300"]
     assert values[("b", "230 kPa/s")][-2:] == ["-", ">= 60-60"]  # summary wall_time_s only
-    # fast_r025 is drawn in (b) and (c) but counted once: 8 x 500 + 8 x 200 s of CPU.
-    assert "Cost of the 40 runs" in text and "CPU 5600 s" in text
-    assert "For 24 runs only the last process's wall time is known" in text
+    assert values[("d", "r = 0.5")][-2:] == ["-", ">= 60-90"]
+    # fast_r025 is drawn in (b) and (c) but counted once: 8 x 500 + 8 x 200 + 7 x 80 s of CPU.
+    assert "Cost of the 40 runs" in text and "CPU 6160 s" in text
+    assert "For 17 runs only the last process's wall time is known" in text
 
 
 def test_completed_only_leaves_out_a_stopped_members_summary(tmp_path):

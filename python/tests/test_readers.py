@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import synthetic
-from fracture import ReadError, read_ensemble, read_run, read_summary, read_table
+from fracture import ReadError, member_cost, read_ensemble, read_run, read_summary, read_table
 
 
 @pytest.fixture
@@ -178,3 +178,25 @@ def test_a_summary_alone_reads_and_its_errors_name_the_file(tmp_path, run_dir):
     (mesh / "summary.json").write_text("{")
     with pytest.raises(ReadError, match="not valid JSON"):
         read_summary(mesh)
+
+
+def test_a_runs_cost_comes_from_the_most_complete_record_there_is(tmp_path, run_dir):
+    run = read_run(run_dir)
+    assert member_cost(run) == (None, None, False)  # the synthetic summary has no wall time
+    (run_dir / "cost.json").write_text(json.dumps({"wall_s": 30.0, "cpu_s": 20.0}))
+    assert member_cost(read_run(run_dir)) == (30.0, 20.0, True)
+    (tmp_path / "ensemble.json").write_text(json.dumps({"members": [
+        {"dir": "run", "state": "completed", "wall_s": 50.0, "cpu_s": 40.0}]}))
+    assert member_cost(read_run(run_dir), tmp_path) == (50.0, 40.0, True)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    summary["cost_all_processes"] = {"wall_s": 70.0, "cpu_s": 60.0, "processes": 3,
+                                     "complete": True}
+    (run_dir / "summary.json").write_text(json.dumps(summary))
+    assert member_cost(read_run(run_dir), tmp_path) == (70.0, 60.0, True)
+    summary["cost_all_processes"]["complete"] = False  # an older checkpoint had no record
+    (run_dir / "summary.json").write_text(json.dumps(summary))
+    assert member_cost(read_run(run_dir), tmp_path) == (50.0, 40.0, True)
+    (tmp_path / "ensemble.json").unlink()
+    (run_dir / "cost.json").write_text("[1, 2]")
+    with pytest.raises(ReadError, match=r"cost\.json.*wall_s"):
+        member_cost(read_run(run_dir))

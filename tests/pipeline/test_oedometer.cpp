@@ -677,7 +677,15 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
   for (const auto& d : {replay_dir, old_dir, other_dir, unnamed_dir}) {
     std::filesystem::copy(dir, d, std::filesystem::copy_options::recursive);
   }
+  // The stop's checkpoint counts the stopped run's process; the old formats had no cost.
+  const nlohmann::json stop_cost = read_json(dir / "checkpoint.json")["cost"];
+  EXPECT_EQ(stop_cost["processes"].get<int>(), 1) << stop_cost.dump();
+  EXPECT_TRUE(stop_cost["complete"].get<bool>());
+  EXPECT_GT(stop_cost["wall_s"].get<double>(), 0.0);
+  EXPECT_LE(stop_cost["wall_s"].get<double>(),
+            stopped["cost_all_processes"]["wall_s"].get<double>());
   nlohmann::json old_checkpoint = read_json(old_dir / "checkpoint.json");
+  old_checkpoint.erase("cost");
   for (const char* key : {"state_file", "state_size", "state_checksum"}) old_checkpoint.erase(key);
   as_format_2(old_checkpoint);
   std::ofstream(old_dir / "checkpoint.json") << old_checkpoint.dump(1);
@@ -686,6 +694,7 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
   rechecksum(other_checkpoint);
   std::ofstream(other_dir / "checkpoint.json") << other_checkpoint.dump(1);
   other_checkpoint.erase("build");
+  other_checkpoint.erase("cost");
   as_format_2(other_checkpoint);
   std::ofstream(unnamed_dir / "checkpoint.json") << other_checkpoint.dump(1);
   for (const int way : {0, 1, 2, 3, 4}) {
@@ -703,6 +712,16 @@ TEST_F(OedometerRun, ResumeAfterAStopEqualsTheUninterruptedRun) {
     EXPECT_TRUE(resumed["completed"].get<bool>());
     EXPECT_EQ(resumed["resumed_from_step"].get<int>(), 437);
     EXPECT_EQ(resumed["resumed_by"], way == 1 || way == 2 ? "replay" : "state");
+    // The cost adds the stopped process's (from the checkpoint) to this one's; a checkpoint
+    // without a cost record gives this process's alone, marked incomplete.
+    const nlohmann::json& cost = resumed["cost_all_processes"];
+    const bool recorded = way != 2 && way != 4;
+    EXPECT_EQ(cost["processes"].get<int>(), recorded ? 2 : 1) << cost.dump();
+    EXPECT_EQ(cost["complete"].get<bool>(), recorded) << cost.dump();
+    EXPECT_GE(cost["wall_s"].get<double>(), (recorded ? stop_cost["wall_s"].get<double>() : 0.0) +
+                                                resumed["wall_time_s"].get<double>())
+        << cost.dump();
+    EXPECT_GT(cost["cpu_s"].get<double>(), recorded ? stop_cost["cpu_s"].get<double>() : 0.0);
     EXPECT_EQ(resumed["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
     EXPECT_EQ(resumed["final"]["broken_fraction"], (*summary_)["final"]["broken_fraction"]);
     EXPECT_EQ(resumed["first_fracture_time"], (*summary_)["first_fracture_time"]);
@@ -759,6 +778,7 @@ TEST_F(OedometerRun, BranchFromASavedStateContinuesWithTheBranchsSettings) {
   const auto same = fresh_dir("branch_same");
   const nlohmann::json a = testing::run_oedometer(kScene, kTiny, same, false, false, source);
   EXPECT_EQ(a["resumed_by"], "branch");
+  EXPECT_EQ(a["cost_all_processes"]["processes"].get<int>(), 1); // its own, not the source's
   EXPECT_EQ(a["branched_from"]["step"].get<int>(), 437);
   EXPECT_EQ(a["final"]["state_hash"], (*summary_)["final"]["state_hash"]);
   EXPECT_EQ(read_text(same / "series.csv"), read_text(*dir_ / "series.csv"));
@@ -985,6 +1005,9 @@ TEST(OedometerCommand, ResumeDirContinuesTheRunFromTheCommandLine) {
   EXPECT_EQ(s["steps"].get<int>(), 400);
   EXPECT_EQ(s["resumed_from_step"].get<int>(), 300);
   EXPECT_TRUE(s["completed"].get<bool>());
+  // Two processes ran it: the cost counts both, the wall time this one only.
+  EXPECT_EQ(s["cost_all_processes"]["processes"].get<int>(), 2) << s["cost_all_processes"].dump();
+  EXPECT_GT(s["cost_all_processes"]["wall_s"].get<double>(), s["wall_time_s"].get<double>());
   std::filesystem::remove_all(logs);
 }
 #endif

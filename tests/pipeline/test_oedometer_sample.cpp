@@ -123,6 +123,38 @@ TEST(CheckpointReader, StepsOfTenToTheTwentyAreAnErrorNotUndefinedBehaviour) {
   EXPECT_EQ(c.steps, 200);
   EXPECT_EQ(c.state_hash, 12345u);
   EXPECT_EQ(c.frame_times.size(), 2u);
+  EXPECT_FALSE(c.cost_recorded); // written before the cost record existed
+  std::filesystem::remove_all(dir);
+}
+
+// The cost of the earlier processes (checkpoint.json "cost"): read as written, and a value that
+// is not a count of seconds is an error naming the key, not a negative cost carried on.
+TEST(CheckpointReader, TheCostRecordIsReadAndAValueThatIsNoDurationIsAnError) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("fracture_checkpoint_cost_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::string head = R"({"frame_times":[0.0],"state_hash":"12345","steps":200,"cost":)";
+  std::ofstream(dir / "checkpoint.json")
+      << head << R"({"wall_s":12.5,"cpu_s":10.25,"processes":3,"complete":false}})";
+  const OedometerCheckpoint c = read_oedometer_checkpoint(dir);
+  EXPECT_TRUE(c.cost_recorded);
+  EXPECT_FALSE(c.cost_complete);
+  EXPECT_EQ(c.cost_wall_s, 12.5);
+  EXPECT_EQ(c.cost_cpu_s, 10.25);
+  EXPECT_EQ(c.cost_processes, 3);
+  for (const auto& [cost, expected] :
+       {std::pair{R"({"wall_s":-1,"cpu_s":1,"processes":1,"complete":true})",
+                  "cost.wall_s = -1, expected a non-negative number of seconds"},
+        std::pair{R"({"wall_s":1,"cpu_s":"x","processes":1,"complete":true})",
+                  R"(cost.cpu_s = "x", expected a non-negative number of seconds)"},
+        std::pair{R"({"wall_s":1,"cpu_s":1,"processes":1,"complete":1})",
+                  "cost.complete = 1, expected true or false"},
+        std::pair{R"({"wall_s":1,"cpu_s":1,"processes":-2,"complete":true})", "cost.processes"}}) {
+    std::ofstream(dir / "checkpoint.json") << head << cost << "}";
+    const std::string message = error_of([&] { read_oedometer_checkpoint(dir); });
+    EXPECT_NE(message.find("checkpoint.json is malformed"), std::string::npos) << message;
+    EXPECT_NE(message.find(expected), std::string::npos) << message;
+  }
   std::filesystem::remove_all(dir);
 }
 

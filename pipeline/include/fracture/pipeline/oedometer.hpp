@@ -93,6 +93,13 @@ struct OedometerCheckpoint {
   /// The build that wrote it (pipeline/src/build_identity.hpp); empty in checkpoints written
   /// before the field existed.
   std::string build;
+  /// What the run's processes had cost when it was written, the writing one included (wall and
+  /// CPU seconds, process count; `cost_complete` false when an earlier one's was not
+  /// recorded). `cost_recorded` false in checkpoints written before the field existed. Not
+  /// under the checksum: no resume depends on it.
+  bool cost_recorded = false, cost_complete = true;
+  double cost_wall_s = 0.0, cost_cpu_s = 0.0;
+  std::int64_t cost_processes = 0;
 };
 
 /// Reads DIR/checkpoint.json; throws ConfigError naming the file when missing or malformed.

@@ -3,6 +3,7 @@
 // run_command.cpp maps the scene's `kind` key to one of these functions.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -12,10 +13,17 @@
 
 namespace fracture::pipeline {
 
+/// User + system CPU seconds of this process so far, every thread (getrusage), s.
+double process_cpu_seconds();
+
 struct RunContext {
-  std::filesystem::path out_dir; ///< created before the scene runs
-  bool interactive = false;      ///< stderr is a terminal: progress lines are welcome
-  bool resume = false;           ///< continue the interrupted run in out_dir (`--resume DIR`)
+  /// When the run started in this process: its cost (summary.json `cost_all_processes`) is
+  /// measured from here, so a run inside a longer process (a test) counts its own part only.
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+  double cpu_at_start = process_cpu_seconds(); ///< s
+  std::filesystem::path out_dir;               ///< created before the scene runs
+  bool interactive = false;                    ///< stderr is a terminal: progress lines are welcome
+  bool resume = false; ///< continue the interrupted run in out_dir (`--resume DIR`)
   /// With resume: replay the steps from the sample even when the checkpoint has a saved state
   /// (`--replay`: checks the whole run against the checkpoint's hash).
   bool replay = false;
