@@ -1,5 +1,7 @@
 """Reading an ensemble: the directory written by `fracture ensemble` (ensemble.json and one run
-directory per member), or any directory whose subdirectories are run directories.
+directory per member), the completed members of one kept by workflow/scripts/kept_results.py
+(ensemble.json with the settings only, member_<k> folders), or any directory whose
+subdirectories are run directories.
 
 Only completed members whose invariants held are used (summary.json "invariants": the
 comparison refuses a run that broke one, unless asked to keep it); the others are listed in
@@ -61,6 +63,8 @@ def _from_json(path, keep_broken):
     if meta.get("format") != FORMAT:
         raise ReadError(file, f"format is {meta.get('format')!r}, expected {FORMAT!r}")
     entries = meta.get("members")
+    if entries is None and isinstance(meta.get("overrides"), list):
+        return _kept(path, meta, keep_broken)
     if not isinstance(entries, list):
         raise ReadError(file, "no 'members' list")
     ensemble = Ensemble(path, [], [], meta)
@@ -78,6 +82,18 @@ def _from_json(path, keep_broken):
             continue
         # A member the ensemble calls completed must be readable: anything else is damage.
         _add(ensemble, e["dir"], read_run(path / e["dir"]), keep_broken)
+    return ensemble
+
+
+def _kept(path, meta, keep_broken):
+    """An ensemble's completed members kept by workflow/scripts/kept_results.py: ensemble.json
+    holds the settings only, each member_<k> folder a completed run (CSV files gzipped)."""
+    ensemble = Ensemble(path, [], [], meta)
+    for d in sorted(p for p in path.glob("member_*") if p.is_dir() and is_run_dir(p)):
+        _add(ensemble, d.name, read_run(d), keep_broken)
+    if not ensemble.members and not ensemble.skipped:
+        raise ReadError(path, "a kept ensemble (ensemble.json without members) with no "
+                              "member_* run directory in it")
     return ensemble
 
 

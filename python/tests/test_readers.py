@@ -200,3 +200,27 @@ def test_a_runs_cost_comes_from_the_most_complete_record_there_is(tmp_path, run_
     (run_dir / "cost.json").write_text("[1, 2]")
     with pytest.raises(ReadError, match=r"cost\.json.*wall_s"):
         member_cost(read_run(run_dir))
+
+
+def test_a_kept_ensemble_reads_its_member_folders(tmp_path):
+    # workflow/scripts/kept_results.py keeps the settings in ensemble.json (no members list)
+    # and each completed member in member_<k>, its CSV files gzip-compressed.
+    kept = tmp_path / "kept"
+    for k in (0, 3):
+        synthetic.write_run(kept / f"member_00{k}", np.random.default_rng(k))
+        for name in ("series", "fractures", "fragments"):
+            f = kept / f"member_00{k}" / f"{name}.csv"
+            f.with_name(f.name + ".gz").write_bytes(gzip.compress(f.read_bytes()))
+            f.unlink()
+    (kept / "ensemble.json").write_text(json.dumps({
+        "format": "fracture ensemble 1", "scene": "pipeline/scenes/oedometer.toml",
+        "overrides": ["loading.duration=20.0"], "realisations": 8, "first_seed": 1,
+        "vary": "sample"}))
+    e = read_ensemble(kept)
+    assert [r.path.name for r in e.members] == ["member_000", "member_003"]
+    assert e.meta["realisations"] == 8
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    (empty / "ensemble.json").write_text((kept / "ensemble.json").read_text())
+    with pytest.raises(ReadError, match="no member_\\* run directory"):
+        read_ensemble(empty)
