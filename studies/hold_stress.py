@@ -48,12 +48,25 @@ def breaking_at(run, t):
     return bool(np.any((times >= 0.9 * t) & (times <= t)))
 
 
+CI_MEMBERS = 4  # fewer members give no interval: a bootstrap of 1-3 values is no measure
+
+
 def median_ci(values, rng, resamples=4000):
+    """Median and its 95 % percentile-bootstrap interval; the interval NaN with fewer than
+    CI_MEMBERS finite values."""
     v = np.asarray([x for x in values if np.isfinite(x)])
     if len(v) == 0:
         return np.nan, np.nan, np.nan
+    if len(v) < CI_MEMBERS:
+        return float(np.median(v)), np.nan, np.nan
     med = np.median(v[rng.integers(0, len(v), (resamples, len(v)))], axis=1)
     return float(np.median(v)), float(np.quantile(med, 0.025)), float(np.quantile(med, 0.975))
+
+
+def ci_cell(m):
+    if np.isnan(m[1]):
+        return f"{m[0]:.3g} (no interval: fewer than {CI_MEMBERS} members)"
+    return f"{m[0]:.3g} [{m[1]:.3g}, {m[2]:.3g}]"
 
 
 def main(argv=None):
@@ -77,16 +90,20 @@ def main(argv=None):
                     for t in CHECK_TIMES}
         held = sum(1 for r in e.members if r.invariants_held)
         points.append((kpa, nu_slope, eps_slope, breaking))
-        rows.append([kpa, len(e.members), held,
-                     f"{nu_slope[0]:.3g} [{nu_slope[1]:.3g}, {nu_slope[2]:.3g}]",
-                     f"{eps_slope[0]:.3g} [{eps_slope[1]:.3g}, {eps_slope[2]:.3g}]"]
+        rows.append([kpa, len(e.members), held, ci_cell(nu_slope), ci_cell(eps_slope)]
                     + [f"{sum(b)}/{len(b)}" if b else "-" for b in breaking.values()])
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     x = [pt[0] for pt in points]
     for ax, k, label in ((axes[0], 1, "d nu / d log10 t"), (axes[0], 2, "d strain / d log10 t")):
         med = [pt[k][0] for pt in points]
-        err = [[pt[k][0] - pt[k][1] for pt in points], [pt[k][2] - pt[k][0] for pt in points]]
-        ax.errorbar(x, med, yerr=err, marker="o", capsize=3, label=label + " (median, 95 % CI)")
+        line, = ax.plot(x, med, marker="o", label=label + " (median, 95 % CI)")
+        # Bars only where there is an interval (CI_MEMBERS members or more).
+        have = [i for i, pt in enumerate(points) if not np.isnan(pt[k][1])]
+        if have:
+            err = [[points[i][k][0] - points[i][k][1] for i in have],
+                   [points[i][k][2] - points[i][k][0] for i in have]]
+            ax.errorbar([x[i] for i in have], [med[i] for i in have], yerr=err, fmt="none",
+                        capsize=3, ecolor=line.get_color())
     axes[0].set_xlabel("hold stress (kPa)")
     axes[0].set_ylabel("creep slope over the hold (1 per decade of t)")
     axes[0].legend(fontsize=8)

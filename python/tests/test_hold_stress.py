@@ -108,3 +108,15 @@ def test_a_collapse_in_the_hold_is_part_of_the_creep_it_fits(tmp_path):
     med, lo, hi = (float(x) for x in re.findall(r"[-+0-9.e]+", row[4]))
     assert med > 0.004 + 0.003  # the step is in the median member's slope
     assert lo == pytest.approx(0.004, rel=1e-6)  # the smooth members' slope, exactly
+
+
+def test_too_few_members_give_a_median_and_no_interval(tmp_path):
+    members = [{"nu_slope": 0.02, "strain_slope": 0.004, "last_fracture": 8.0},
+               {"nu_slope": 0.03, "strain_slope": 0.006, "last_fracture": 8.0}]
+    write_ensemble(tmp_path / "400", members)
+    assert hold_stress.main(["--figures", str(tmp_path), "--ensembles",
+                             f"400={tmp_path / '400'}"]) == 0
+    row = rows_of((tmp_path / "hold_stress.md").read_text())[400]
+    assert row[1] == "2"
+    assert row[3] == "0.025 (no interval: fewer than 4 members)"
+    assert row[4] == "0.005 (no interval: fewer than 4 members)"
