@@ -152,6 +152,31 @@ BENCHMARK(BM_NlgsVariant)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// 200 NLGS sweeps of p from its warm start without a stop (tolerance 1e-300), checked every 10,
+// `skip` skipping the open rows between checks. Counters: ns_per_row_update, CPU time over
+// NlgsReport::row_visits; ns_per_row, over rows x sweeps (the contact-sweep of
+// docs/scaling.md); skipped, the share of row visits skipped; row_bytes, the rows' memory.
+void count_rows(benchmark::State& state, const fracture::pipeline::RowProblem& p);
+template <class Problem> void row_cost(benchmark::State& state, const Problem& p, bool skip) {
+  NlgsOptions o;
+  o.tolerance = 1e-300;
+  o.max_iterations = 200;
+  o.check_every = 10;
+  o.skip_open_rows = skip;
+  Problem q;
+  const NlgsReport rep = timed_nlgs(state, p, o, q);
+  count_rows(state, p);
+  const double rows = static_cast<double>(p.rows.size());
+  state.counters["row_bytes"] = rows * sizeof(ConstraintRow);
+  state.counters["ns_per_row"] = benchmark::Counter(1e-9 * rows * rep.iterations,
+                                                    benchmark::Counter::kIsIterationInvariantRate |
+                                                        benchmark::Counter::kInvert);
+  state.counters["ns_per_row_update"] = benchmark::Counter(
+      1e-9 * static_cast<double>(rep.row_visits),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["skipped"] = 1.0 - static_cast<double>(rep.row_visits) / (rows * rep.iterations);
+}
+
 // The cost of one NLGS row update against the problem's size (docs/scaling.md: the time per
 // contact-sweep from 75 to 1200 grains): range(0) x range(1) boxes stacked in a box, settled for
 // 60 steps, then 200 sweeps from that warm start (no stop: tolerance 1e-300), checked every 10,
@@ -166,22 +191,7 @@ void BM_NlgsRowCost(benchmark::State& state) {
     cache.emplace(key, testing::problem_of(testing::boxes_in_a_box(
                            static_cast<int>(key.first), static_cast<int>(key.second), 1.0, 60)));
   }
-  const ContactProblem& p = cache.at(key);
-  NlgsOptions o;
-  o.tolerance = 1e-300;
-  o.max_iterations = 200;
-  o.check_every = 10;
-  o.skip_open_rows = state.range(2) == 1;
-  ContactProblem q;
-  const NlgsReport rep = timed_nlgs(state, p, o, q);
-  count_rows(state, p);
-  state.counters["row_bytes"] = static_cast<double>(p.rows.size() * sizeof(ConstraintRow));
-  state.counters["ns_per_row"] = benchmark::Counter(
-      1e-9 * static_cast<double>(p.rows.size()) * rep.iterations,
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  state.counters["ns_per_row_update"] = benchmark::Counter(
-      1e-9 * static_cast<double>(rep.row_visits),
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  row_cost(state, cache.at(key), state.range(2) == 1);
 }
 BENCHMARK(BM_NlgsRowCost)
     ->Apply([](benchmark::internal::Benchmark* b) {
@@ -347,25 +357,7 @@ fracture::pipeline::RowProblem replicated(const fracture::pipeline::RowProblem& 
 
 void file_replicated(benchmark::State& state, const fracture::pipeline::RowProblem& one,
                      int copies) {
-  const fracture::pipeline::RowProblem p = replicated(one, copies);
-  NlgsOptions o;
-  o.tolerance = 1e-300;
-  o.max_iterations = 200;
-  o.check_every = 10;
-  o.skip_open_rows = true;
-  fracture::pipeline::RowProblem q;
-  const NlgsReport rep = timed_nlgs(state, p, o, q);
-  count_rows(state, p);
-  state.counters["row_bytes"] = static_cast<double>(p.rows.size() * sizeof(ConstraintRow));
-  state.counters["ns_per_row"] = benchmark::Counter(
-      1e-9 * static_cast<double>(p.rows.size()) * rep.iterations,
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  state.counters["ns_per_row_update"] = benchmark::Counter(
-      1e-9 * static_cast<double>(rep.row_visits),
-      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  state.counters["skipped"] =
-      1.0 - static_cast<double>(rep.row_visits) /
-                (static_cast<double>(p.rows.size()) * static_cast<double>(rep.iterations));
+  row_cost(state, replicated(one, copies), true);
 }
 
 void register_files() {
