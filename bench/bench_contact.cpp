@@ -175,6 +175,29 @@ template <class Problem> void row_cost(benchmark::State& state, const Problem& p
       1e-9 * static_cast<double>(rep.row_visits),
       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["skipped"] = 1.0 - static_cast<double>(rep.row_visits) / (rows * rep.iterations);
+  // What the rows are at the answer: open (no impulse), sliding (on the cone's edge), and how
+  // the order chains them: a row after one on the same body pair, or sharing a body with it
+  // (its update then waits for the previous one's).
+  std::size_t open = 0, sliding = 0, same_pair = 0, shared = 0;
+  for (std::size_t k = 0; k < q.rows.size(); ++k) {
+    const ConstraintRow& r = q.rows[k];
+    if (r.impulse_n == 0.0 && r.impulse_t == 0.0) {
+      ++open;
+    } else if (std::abs(r.impulse_t) >= r.friction * r.impulse_n * (1.0 - 1e-9)) {
+      ++sliding;
+    }
+    if (k == 0) continue;
+    const ConstraintRow& b = q.rows[k - 1];
+    same_pair += r.body_a == b.body_a && r.body_b == b.body_b ? 1 : 0;
+    shared +=
+        r.body_a == b.body_a || r.body_a == b.body_b || r.body_b == b.body_a || r.body_b == b.body_b
+            ? 1
+            : 0;
+  }
+  state.counters["open"] = static_cast<double>(open) / rows;
+  state.counters["sliding"] = static_cast<double>(sliding) / rows;
+  state.counters["same_pair"] = static_cast<double>(same_pair) / rows;
+  state.counters["shares_a_body"] = static_cast<double>(shared) / rows;
 }
 
 // The cost of one NLGS row update against the problem's size (docs/scaling.md: the time per
