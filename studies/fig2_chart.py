@@ -10,9 +10,9 @@ target fig2) makes them. Each curve is the median over the N realisations
 (samples with their own mesh and placement seeds) with the 10-90 % band; strain and nu are drawn
 on separate axes. Writes FIGURES/fig2_<panel>.png, fig2_<panel>.csv (the plotted medians and
 bands) and fig2_table.md: the values at the end of the ramp and at 1, 2, 5, 10 and 20 s, the
-runs' CPU and wall time over every process that ran them (the ensemble's record, or the
-cost.json of a kept member: RUNS may be the kept members, results/ensembles/fig2, whose CSV
-files are gzip-compressed), and the paper's four statements, each with an effect size, its 95 %
+runs' CPU and wall time over every process that ran them (fracture.member_cost: the run's
+`cost_all_processes`, the ensemble's record, or the cost.json of a kept member; RUNS may be the
+kept members, results/ensembles/fig2, whose CSV files are gzip-compressed), and the paper's four statements, each with an effect size, its 95 %
 bootstrap interval over realisations, a permutation p-value (of the rank sum) and a verdict,
 "too few realisations" where the two groups are too small for any relabelling test to reach
 p < 0.05 (3 against 3: 0.1 at best; 4 against 4: 0.029):
@@ -33,7 +33,6 @@ A curve whose runs stopped early is drawn as far as they got and the figure says
 import argparse
 import csv
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -50,7 +49,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "python"))
 from fig2_curves import PANELS  # noqa: E402
 from fracture import member_cost, read_run  # noqa: E402
 from fracture.stats import (bootstrap_median_difference, label_sets, max_t_test,  # noqa: E402
-                            observed_mask)
+                            observed_mask, smallest_pvalue)
 from fracture.tables import markdown_table  # noqa: E402
 
 TABLE_TIMES = (1.0, 2.0, 5.0, 10.0, 20.0)  # s, plus the end of the ramp
@@ -126,12 +125,13 @@ class Curve:
 
 
 def smallest_p(n_a, n_b):
-    """The smallest two-sided p a permutation test of n_a against n_b realisations can give:
-    the observed labelling and its mirror among all C(n_a + n_b, n_a) (1 when a group is
-    empty). Below 2 per group there is no spread either, so no Welch t."""
+    """The smallest p the two-sided tests here can give for n_a against n_b realisations: the
+    package's smallest one-sided p (fracture.stats.smallest_pvalue) twice, since the mirror of
+    the observed labelling is as extreme (1 when a group is empty). Below 2 per group there is
+    no spread either, so no Welch t."""
     if min(n_a, n_b) < 1:
         return 1.0
-    return min(1.0, 2.0 / math.comb(n_a + n_b, n_a))
+    return min(1.0, 2.0 * smallest_pvalue(n_a, n_b, PERMUTATIONS))
 
 
 def too_few(n_a, n_b):
