@@ -16,6 +16,7 @@ add_library(fracture_pipeline
   src/oedometer_loading.cpp
   src/oedometer_loading_outputs.cpp
   src/oedometer_loading_state.cpp
+  src/overlap_origins.cpp
   src/oedometer_frames.cpp
   src/oedometer_checkpoint.cpp
   src/build_identity.cpp

@@ -34,6 +34,6 @@ extern const KeySpec grains_files, grains_glob, grains_generate, grains_count, g
 extern const KeySpec loading_stress_rate, loading_hold_stress, loading_duration, platen_gap;
 // Outputs (read_interval, read_frame_output) and contact-problem exports.
 extern const KeySpec output_interval, output_frame_interval, output_pictures,
-    output_contact_problems_every, output_contact_problems_max;
+    output_contact_problems_every, output_contact_problems_max, output_overlap_events;
 
 } // namespace fracture::pipeline::detail::keys

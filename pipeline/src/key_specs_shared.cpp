@@ -424,6 +424,16 @@ const KeySpec output_contact_problems_every{
     "",
     "[0, 2e9]",
     "write every N-th step's contact problem (FCLib, contact_problems/; 0: off)"};
+const KeySpec output_overlap_events{
+    "output.overlap_events",
+    kBoolean,
+    "-",
+    "false",
+    "",
+    "true | false",
+    "overlap_events.csv: each overlap deeper than 1 % of the mean particle diameter that grew by "
+    "as much in one step, and where it came from (landing, deepening, appeared, "
+    "broken_interface; docs/ensembles.md)"};
 const KeySpec output_contact_problems_max{
     "output.contact_problems_max",     kInteger, "1", "20", "", "[1, 1e5]",
     "contact problems written at most"};

@@ -140,6 +140,7 @@ void read_oedometer_output(const SceneConfig& config, OedometerScene& s) {
   s.contact_problems_every =
       config.integer_in_or("output.contact_problems_every", 0, 0, 2'000'000'000);
   s.contact_problems_max = config.integer_in_or("output.contact_problems_max", 20, 1, 100'000);
+  s.overlap_events = config.boolean_or("output.overlap_events", false);
   s.stop_at_step = config.integer_in_or("output.stop_at_step", 0, 0, 2'000'000'000);
 }
 

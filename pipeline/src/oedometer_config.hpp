@@ -95,6 +95,7 @@ struct OedometerScene {
   /// Export every N-th loading step's contact problem in FCLib's format (0: off), steps.
   std::int64_t contact_problems_every = 0;
   std::int64_t contact_problems_max = 20; ///< at most this many files
+  bool overlap_events = false; ///< output.overlap_events: overlap_events.csv (overlap_origins.hpp)
   std::int64_t stop_at_step = 0; ///< tests: act as if SIGINT came after this loading step (0: no)
 
   /// Loading steps of the run.

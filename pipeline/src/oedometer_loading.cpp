@@ -122,6 +122,9 @@ OedometerLoading<W>::OedometerLoading(const OedometerScene& scene, const Prepare
     ++particles;
   }
   mean_particle_diameter_ /= static_cast<double>(std::max<std::size_t>(1, particles));
+  if (s_.overlap_events) {
+    origins_.emplace(kOverlapEventFraction * mean_particle_diameter_, world_.interfaces());
+  }
   energy_initial_ = mechanical_energy(); // (a resumed run restores its own)
   build_time_ = seconds_since(t_build);
 }
@@ -300,6 +303,10 @@ typename OedometerLoading<W>::StepReport OedometerLoading<W>::step_once(std::int
   check_escape(n_step + 1);
   load_work_ += platen_force * (world_.position(platen_).y - platen_y_before);
   overlap_now(); // every step: the deepest overlap is an invariant (summary "invariants")
+  if (origins_) {
+    origins_->observe(world_.contacts(), world_.interfaces(), world_.time(), n_step + 1,
+                      last_capped_, [&](std::uint32_t b) { return world_.angular_velocity(b); });
+  }
   last_iterations_ = report.solve.iterations;
   last_residual_ = report.solve.quad;
   last_contacts_ = report.contact_points;
@@ -360,6 +367,7 @@ LoadingOutcome OedometerLoading<W>::finish(std::int64_t steps, bool stopped, dou
   const auto t_out = Clock::now();
   series_.write(dir / "series.csv");
   fractures_.write(dir / "fractures.csv");
+  if (origins_) origins_->events().write(dir / "overlap_events.csv");
   write_fragments();
   const output::AssemblyFrame last =
       frame_of(world_, sample_, glued_, platen_, s_.material.m, fragments_);
@@ -399,6 +407,7 @@ template <SceneWorld W> void OedometerLoading<W>::check_escape(std::int64_t step
   }
   series_.write(context_.out_dir / "series.csv");
   fractures_.write(context_.out_dir / "fractures.csv");
+  if (origins_) origins_->events().write(context_.out_dir / "overlap_events.csv");
   throw std::runtime_error(escape_message(*e, what, step, world_.time(), box, margin) +
                            "; the series and fractures so far are in " + context_.out_dir.string());
 }

@@ -36,6 +36,7 @@
 #include "glued_particles.hpp"
 #include "oedometer_checkpoint.hpp"
 #include "oedometer_config.hpp"
+#include "overlap_origins.hpp"
 #include "platen_loading.hpp"
 #include "run_cost.hpp"
 #include "scene_world.hpp"
@@ -154,6 +155,7 @@ private:
   std::size_t fragments_ = 0;
   double outside_max_ = 0.0; ///< m, farthest particle vertex beyond a side wall or the floor
   double overlap_max_ = 0.0; ///< m, deepest contact overlap of any step
+  std::optional<OverlapOrigins> origins_; ///< output.overlap_events: where the overlaps come from
   /// Energy bookkeeping (the invariant "no energy gain"): the mechanical energy at the start of
   /// loading and the work of the applied platen force, sum of F_y (y_after - y_before) per step
   /// (J); the lowest energy_balance() of the series rows so far and the largest rise above it

@@ -195,6 +195,7 @@ nlohmann::json OedometerLoading<W>::summary(std::int64_t steps, bool stopped, do
   j["mass_final_kg"] = mass_final;
   j["max_outside_box_m"] = outside_max_;
   j["max_overlap_m"] = overlap_max_;
+  if (origins_) j["overlap_origins"] = origins_->summary();
   j["mean_particle_diameter_m"] = mean_particle_diameter_;
   j["load_work_J"] = load_work_;
   j["invariants"] = invariants(mass_final);

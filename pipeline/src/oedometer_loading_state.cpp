@@ -35,6 +35,7 @@ template <SceneWorld W> void OedometerLoading<W>::write_checkpoint_files(std::in
   const std::filesystem::path& dir = context_.out_dir;
   series_.write(dir / "series.csv");
   fractures_.write(dir / "fractures.csv");
+  if (origins_) origins_->events().write(dir / "overlap_events.csv");
   Checkpoint c;
   c.steps = steps;
   c.state_hash = world_.state_hash();
@@ -145,6 +146,9 @@ template <SceneWorld W> std::string OedometerLoading<W>::save_state() const {
   if (quiet_) quiet_->save_state(out);
   save_series(out, series_);
   save_series(out, fractures_);
+  // Last and optional: a state without it (an older build's, or a run without the events)
+  // restores with the events starting empty.
+  if (origins_) origins_->save_state(out);
   return out.bytes();
 }
 
@@ -209,6 +213,12 @@ template <SceneWorld W> void OedometerLoading<W>::restore_state(std::string_view
     if (!quiet_) quiet_ready_ = false;
     restore_series(in, series_);
     restore_series(in, fractures_);
+    if (!in.done() && origins_) {
+      origins_->restore_state(in);
+    } else if (!in.done()) {
+      // A run with the events branched or resumed without them: read past their section.
+      OverlapOrigins(1.0, {}).restore_state(in);
+    }
     if (!in.done()) {
       throw solver::StateError("state: " + std::to_string(in.left()) + " bytes after the end");
     }

@@ -122,3 +122,6 @@ fracture_add_test(test_deposit_twins SOURCES test_deposit_twins.cpp LIBS fractur
 # The hand-drawn non-convex grains in the small oedometer: deposit, loading, outputs by particle.
 fracture_add_test(test_nonconvex_oedometer SOURCES test_nonconvex_oedometer.cpp
                   LIBS fracture_pipeline nlohmann_json::nlohmann_json LABELS "pipeline;slow")
+# Where overlaps come from (pipeline/src/overlap_origins.hpp): hand-made contact lists and a run.
+fracture_add_test(test_overlap_origins SOURCES test_overlap_origins.cpp LIBS fracture_pipeline LABELS pipeline)
+target_include_directories(test_overlap_origins PRIVATE ${PROJECT_SOURCE_DIR}/pipeline/src)
