@@ -1,6 +1,5 @@
-// The key table of each scene kind (key_table.hpp): the kind's own entries, then the list of its
-// keys in the order `fracture keys KIND` prints them (by section), shared entries from
-// key_specs_shared.cpp. The renamed and removed keys are at the end.
+// Each scene kind's key table (key_table.hpp): its own entries, then its keys in the order
+// `fracture keys KIND` prints them (shared ones: key_specs_shared.cpp); renamed, removed last.
 #include "key_specs.hpp"
 
 #include <array>

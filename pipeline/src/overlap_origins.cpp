@@ -8,16 +8,21 @@ namespace fracture::pipeline::detail {
 
 const char* origin_name(OverlapOrigin o) {
   switch (o) {
-  case OverlapOrigin::landing: return "landing";
-  case OverlapOrigin::deepening: return "deepening";
-  case OverlapOrigin::appeared: return "appeared";
-  case OverlapOrigin::broken_interface: return "broken_interface";
+  case OverlapOrigin::landing:
+    return "landing";
+  case OverlapOrigin::deepening:
+    return "deepening";
+  case OverlapOrigin::appeared:
+    return "appeared";
+  case OverlapOrigin::broken_interface:
+    return "broken_interface";
   }
   return "unknown";
 }
 
 OverlapOrigin classify_overlap(const double* before, double depth, bool broken_interface) {
-  if (before != nullptr) return *before > -depth ? OverlapOrigin::landing : OverlapOrigin::deepening;
+  if (before != nullptr)
+    return *before > -depth ? OverlapOrigin::landing : OverlapOrigin::deepening;
   return broken_interface ? OverlapOrigin::broken_interface : OverlapOrigin::appeared;
 }
 
@@ -117,6 +122,7 @@ nlohmann::json OverlapOrigins::summary() const {
 void OverlapOrigins::save_state(solver::StateWriter& out) const {
   out.tag("overlap origins 1");
   out.boolean(have_before_);
+  out.f64(before_time_);
   std::vector<std::pair<std::uint64_t, double>> pairs(before_.begin(), before_.end());
   std::sort(pairs.begin(), pairs.end());
   out.size(pairs.size());
@@ -146,6 +152,7 @@ void OverlapOrigins::save_state(solver::StateWriter& out) const {
 void OverlapOrigins::restore_state(solver::StateReader& in) {
   in.tag("overlap origins 1");
   have_before_ = in.boolean();
+  before_time_ = in.f64();
   const std::size_t n = in.size(in.left() / 16, "overlap pair");
   before_.clear();
   for (std::size_t i = 0; i < n; ++i) {

@@ -8,10 +8,12 @@
 //                     surface (docs/solver.md);
 //   deepening         in the problem, overlapping by more than d: the overlap grew while the row
 //                     was there (a solve not converged, or its linearisation);
-//   appeared          not in the problem: first found overlapping (its motion outran the reach);
-//   broken_interface  not in the problem, and the pair's interface broken (a glued pair is not
-//                     a contact pair): an interface broken at an overlap its joint row had let
-//                     grow, or a pair already deep when its interface broke.
+//   appeared          not in the problem, not glued: beyond the reach of the step before, or
+//                     both particles in one fragment then;
+//   broken_interface  not in the problem, its interface broken since (a glued pair is not a
+//                     contact pair): an interface broken at an overlap its joint row had let
+//                     grow, or a pair already deep when its interface broke. A pair whose
+//                     interface broke earlier and that comes back overlapping has appeared.
 // d is 1 % of the mean particle diameter, half the overlap invariant's bound. Growth by less
 // than d a step is not an event: the run's deepest overlap is split into what its pair gained in
 // events of each origin since it last stopped overlapping, and the rest (grown slowly, or there
@@ -78,8 +80,9 @@ private:
 
   double depth_;
   bool have_before_ = false;
-  std::unordered_map<std::uint64_t, double> before_, now_;    ///< pair -> deepest gap, m
-  std::unordered_map<std::uint64_t, std::size_t> interface_;  ///< pair -> interface index
+  double before_time_ = 0.0;                                 ///< s, the step before's end
+  std::unordered_map<std::uint64_t, double> before_, now_;   ///< pair -> deepest gap, m
+  std::unordered_map<std::uint64_t, std::size_t> interface_; ///< pair -> interface index
   /// Per overlapping pair with events: their growth by origin (code - 1) since the pair last
   /// stopped overlapping, m.
   std::unordered_map<std::uint64_t, std::array<double, 4>> episode_;
@@ -88,9 +91,9 @@ private:
     std::uint64_t pair = 0;
     std::array<double, 4> by_origin{}; ///< m, the pair's episode then
   } deepest_;
-  void end_episodes();  ///< drops the episodes of pairs no longer overlapping (now_)
+  void end_episodes(); ///< drops the episodes of pairs no longer overlapping (now_)
   void note_deepest(double time);
-  std::vector<std::pair<std::uint64_t, double>> sorted_;      ///< scratch (state, row order)
+  std::vector<std::pair<std::uint64_t, double>> sorted_; ///< scratch (state, row order)
   output::CsvSeries events_;
 };
 
@@ -110,7 +113,11 @@ void OverlapOrigins::observe(std::span<const solver::ContactPoint> contacts,
       const double growth = -gap - (before != nullptr ? std::max(-*before, 0.0) : 0.0);
       if (growth <= depth_) continue;
       const auto g = interface_.find(k);
-      const bool broken = g != interface_.end() && !interfaces[g->second].intact;
+      // Broken since the problem of the step before was built: within its step, or the one
+      // before it (the step's length taken as the time since the step before).
+      const bool broken =
+          g != interface_.end() && !interfaces[g->second].intact &&
+          interfaces[g->second].broken_at_time > before_time_ - 1.5 * (time - before_time_);
       const OverlapOrigin o = classify_overlap(before, depth_, broken);
       episode_[k][static_cast<std::size_t>(o) - 1] += growth;
       const auto pa = static_cast<std::uint32_t>(k >> 32);
@@ -124,6 +131,7 @@ void OverlapOrigins::observe(std::span<const solver::ContactPoint> contacts,
     note_deepest(time);
   }
   before_.swap(now_);
+  before_time_ = time;
   have_before_ = true;
 }
 

@@ -31,15 +31,19 @@ solver::ContactPoint point(std::uint32_t a, std::uint32_t b, double gap) {
   return c;
 }
 
-solver::GluedInterface interface(std::uint32_t a, std::uint32_t b, bool intact) {
+// An interface, broken at `broken_at` (s) or intact (< 0).
+solver::GluedInterface interface(std::uint32_t a, std::uint32_t b, double broken_at) {
   solver::GluedInterface g;
   g.body_a = a;
   g.body_b = b;
-  g.intact = intact;
+  g.intact = broken_at < 0.0;
+  g.broken_at_time = broken_at;
   return g;
 }
 
-double spin_of(std::uint32_t b) { return 0.5 * b; }
+double spin_of(std::uint32_t b) {
+  return 0.5 * b;
+}
 
 TEST(OverlapOrigins, EachOriginIsWhatThePairWasAtTheStepBefore) {
   EXPECT_EQ(detail::classify_overlap(nullptr, kDepth, false), OverlapOrigin::appeared);
@@ -52,32 +56,33 @@ TEST(OverlapOrigins, EachOriginIsWhatThePairWasAtTheStepBefore) {
 }
 
 // Step 1 has no step before: nothing is counted. Step 2: pair (1,2) lands (+0.2 mm -> -0.2 mm,
-// its deepest point counted), (3,4) deepens by 0.2 mm, (5,6) appears at -0.3 mm, (8,7) appears at
-// -0.3 mm where its interface is broken, a wall's pair (0,13) lands: five events. (9,10) deepens
-// and (11,12) lands by less than d: counted in the overlap made, not events.
+// its deepest point counted), (3,4) deepens by 0.2 mm, (5,6) appears at -0.3 mm (its interface
+// broke long before), (8,7) appears at -0.3 mm where its interface broke in step 1 (steps of 1
+// ms), a wall's pair
+// (0,13) lands: five events. (9,10) deepens and (11,12) lands by less than d: no events.
 TEST(OverlapOrigins, AStepsEventsAndTheirSummaryOnAHandMadeContactList) {
-  const std::vector<solver::GluedInterface> glue = {interface(7, 8, false),
-                                                    interface(1, 2, false)};
+  const std::vector<solver::GluedInterface> glue = {interface(7, 8, 0.0095), interface(1, 2, 0.001),
+                                                    interface(5, 6, 0.001)};
   OverlapOrigins o(kDepth, glue);
-  const std::vector<solver::ContactPoint> first = {
-      point(1, 2, 2e-4),  point(2, 1, 3e-4),     point(3, 4, -1e-4), point(9, 10, -1e-4),
-      point(11, 12, 0.0), point(0, 13, 1e-4)};
-  o.observe(first, glue, 0.01, 1, false, spin_of);
+  const std::vector<solver::ContactPoint> first = {point(1, 2, 2e-4),  point(2, 1, 3e-4),
+                                                   point(3, 4, -1e-4), point(9, 10, -1e-4),
+                                                   point(11, 12, 0.0), point(0, 13, 1e-4)};
+  o.observe(first, glue, 0.010, 1, false, spin_of);
   EXPECT_EQ(o.events().rows(), 0u) << "the first step has no step before";
   const std::vector<solver::ContactPoint> second = {
-      point(1, 2, -1e-4), point(2, 1, -2e-4), point(3, 4, -3e-4),  point(5, 6, -3e-4),
+      point(1, 2, -1e-4), point(2, 1, -2e-4),    point(3, 4, -3e-4),   point(5, 6, -3e-4),
       point(8, 7, -3e-4), point(9, 10, -1.3e-4), point(11, 12, -4e-5), point(13, 0, -2e-4)};
-  o.observe(second, glue, 0.02, 2, true, spin_of);
+  o.observe(second, glue, 0.011, 2, true, spin_of);
   const output::CsvSeries& e = o.events();
   ASSERT_EQ(e.rows(), 5u);
   // Rows in pair order: (0,13), (1,2), (3,4), (5,6), (7,8).
   const std::vector<std::pair<int, int>> pairs = {{0, 13}, {1, 2}, {3, 4}, {5, 6}, {7, 8}};
-  const std::vector<OverlapOrigin> origins = {
-      OverlapOrigin::landing, OverlapOrigin::landing, OverlapOrigin::deepening,
-      OverlapOrigin::appeared, OverlapOrigin::broken_interface};
+  const std::vector<OverlapOrigin> origins = {OverlapOrigin::landing, OverlapOrigin::landing,
+                                              OverlapOrigin::deepening, OverlapOrigin::appeared,
+                                              OverlapOrigin::broken_interface};
   const std::vector<double> gaps = {-2e-4, -2e-4, -3e-4, -3e-4, -3e-4};
   for (std::size_t r = 0; r < 5; ++r) {
-    EXPECT_EQ(e.at(r, 0), 0.02);
+    EXPECT_EQ(e.at(r, 0), 0.011);
     EXPECT_EQ(e.at(r, 1), 2.0);
     EXPECT_EQ(e.at(r, 2), pairs[r].first);
     EXPECT_EQ(e.at(r, 3), pairs[r].second);
@@ -104,12 +109,12 @@ TEST(OverlapOrigins, AStepsEventsAndTheirSummaryOnAHandMadeContactList) {
   // Step 3: (3,4) has separated, (5,6) is 0.02 mm deeper (no event): the deepest now, its 0.3 mm
   // appeared in one event and 0.02 mm outside events.
   const std::vector<solver::ContactPoint> third = {point(5, 6, -3.2e-4)};
-  o.observe(third, glue, 0.03, 3, false, spin_of);
+  o.observe(third, glue, 0.012, 3, false, spin_of);
   EXPECT_EQ(o.events().rows(), 5u);
   deepest = o.summary()["deepest"];
   EXPECT_EQ(deepest["particle_a"], 5);
   EXPECT_DOUBLE_EQ(deepest["overlap_m"].get<double>(), 3.2e-4);
-  EXPECT_DOUBLE_EQ(deepest["time_s"].get<double>(), 0.03);
+  EXPECT_DOUBLE_EQ(deepest["time_s"].get<double>(), 0.012);
   EXPECT_DOUBLE_EQ(deepest["split_m"]["appeared"].get<double>(), 3e-4);
   EXPECT_NEAR(deepest["split_m"]["outside_events"].get<double>(), 2e-5, 1e-18);
 }
@@ -117,7 +122,7 @@ TEST(OverlapOrigins, AStepsEventsAndTheirSummaryOnAHandMadeContactList) {
 // Saved after step 1 and restored into another instance, step 2 gives the same rows as the
 // instance that went on: what a resumed run relies on.
 TEST(OverlapOrigins, ARestoredStateClassifiesTheNextStepAsTheOriginalDoes) {
-  const std::vector<solver::GluedInterface> glue = {interface(7, 8, false)};
+  const std::vector<solver::GluedInterface> glue = {interface(7, 8, 0.015)};
   const std::vector<solver::ContactPoint> first = {point(1, 2, 2e-4), point(3, 4, -1e-4)};
   const std::vector<solver::ContactPoint> second = {point(1, 2, -2e-4), point(3, 4, -3e-4),
                                                     point(7, 8, -3e-4)};
@@ -201,11 +206,18 @@ TEST(OverlapOrigins, ARunsEventsAreReadOnlyConsistentAndResumeToTheSameFile) {
     deepest = std::max(deepest, -gap);
     EXPECT_GT(-gap - (before ? std::max(-gap_before, 0.0) : 0.0), d) << "grew by more than d";
     switch (static_cast<OverlapOrigin>(origin)) {
-    case OverlapOrigin::landing: EXPECT_TRUE(before && gap_before > -d); break;
-    case OverlapOrigin::deepening: EXPECT_TRUE(before && gap_before <= -d); break;
+    case OverlapOrigin::landing:
+      EXPECT_TRUE(before && gap_before > -d);
+      break;
+    case OverlapOrigin::deepening:
+      EXPECT_TRUE(before && gap_before <= -d);
+      break;
     case OverlapOrigin::appeared:
-    case OverlapOrigin::broken_interface: EXPECT_FALSE(before); break;
-    default: ADD_FAILURE() << "origin code " << origin;
+    case OverlapOrigin::broken_interface:
+      EXPECT_FALSE(before);
+      break;
+    default:
+      ADD_FAILURE() << "origin code " << origin;
     }
   }
   const nlohmann::json& by = whole["overlap_origins"]["origins"];
