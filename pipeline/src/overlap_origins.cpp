@@ -100,7 +100,9 @@ nlohmann::json OverlapOrigins::summary() const {
     split[origin_name(o)] = part;
     in_events += part;
   }
-  split["outside_events"] = std::max(deepest_.overlap - in_events, 0.0);
+  // The rest: grown by less than d a step, or there at the first step; negative where the
+  // overlap shrank between its events. The parts add up to the overlap.
+  split["outside_events"] = deepest_.overlap - in_events;
   return {
       {"depth_m", depth_},
       {"file", "overlap_events.csv"},
@@ -109,7 +111,8 @@ nlohmann::json OverlapOrigins::summary() const {
        "step before (docs/ensembles.md, \"Where overlaps come from\"), the rows of the file; "
        "grown_m: their growth summed; deepest: the deepest overlap seen from the second step on, "
        "split into what its pair gained in events of each origin since it last stopped "
-       "overlapping and the rest (grown by less than depth_m a step, or there at the first step)"},
+       "overlapping and the rest (grown by less than depth_m a step, or there at the first step; "
+       "negative where it shrank between events)"},
       {"origins", by},
       {"deepest",
        {{"overlap_m", deepest_.overlap},

@@ -16,10 +16,11 @@
 //                     interface broke earlier and that comes back overlapping has appeared.
 // d is 1 % of the mean particle diameter, half the overlap invariant's bound. Growth by less
 // than d a step is not an event: the run's deepest overlap is split into what its pair gained in
-// events of each origin since it last stopped overlapping, and the rest (grown slowly, or there
-// at the first step). The first step after a start or a branch has no step before and is not
-// classified; a resume restores the step before from state.bin, so a resumed run records what
-// the run without the stop records. Read-only: the steps are the same to the bit with or without.
+// events of each origin since it last stopped overlapping, and the rest (grown slowly, there at
+// the first step, or, negative, shrunk between events). The first step after a start or a branch
+// has no step before and is not classified; a resume restores the step before from state.bin, so a
+// resumed run records what the run without the stop records. Read-only: the steps are the same to
+// the bit with or without.
 #pragma once
 
 #include <algorithm>
