@@ -3,6 +3,7 @@
 #include "oedometer_loading.hpp"
 
 #include "build_identity.hpp"
+#include "series_state.hpp"
 
 #include <cstdint>
 #include <iostream>
@@ -46,25 +47,6 @@ template <SceneWorld W> void OedometerLoading<W>::write_checkpoint_files(std::in
 }
 
 namespace {
-
-void save_series(solver::StateWriter& out, const output::CsvSeries& series) {
-  out.size(series.columns().size());
-  out.size(series.rows());
-  for (std::size_t r = 0; r < series.rows(); ++r) {
-    for (std::size_t c = 0; c < series.columns().size(); ++c) out.f64(series.at(r, c));
-  }
-}
-
-void restore_series(solver::StateReader& in, output::CsvSeries& series) {
-  const std::size_t columns = series.columns().size();
-  in.expect_size(columns, "series column");
-  const std::size_t rows = in.size(in.left() / (8 * columns), "series row");
-  std::vector<double> row(columns);
-  for (std::size_t r = 0; r < rows; ++r) {
-    for (double& x : row) x = in.f64();
-    series.add_row(row);
-  }
-}
 
 // checksum() of every value of the sample (geometry, the deposit's damage and fractures): a
 // sample.json edited after the checkpoint is refused on restore.

@@ -1,5 +1,7 @@
 #include "overlap_origins.hpp"
 
+#include "series_state.hpp"
+
 #include <array>
 #include <iterator>
 #include <stdexcept>
@@ -145,11 +147,7 @@ void OverlapOrigins::save_state(solver::StateWriter& out) const {
   out.f64(deepest_.time);
   out.u64(deepest_.pair);
   for (double x : deepest_.by_origin) out.f64(x);
-  const std::size_t columns = events_.columns().size();
-  out.size(events_.rows());
-  for (std::size_t r = 0; r < events_.rows(); ++r) {
-    for (std::size_t c = 0; c < columns; ++c) out.f64(events_.at(r, c));
-  }
+  save_series(out, events_);
 }
 
 void OverlapOrigins::restore_state(solver::StateReader& in) {
@@ -172,14 +170,8 @@ void OverlapOrigins::restore_state(solver::StateReader& in) {
   deepest_.time = in.f64();
   deepest_.pair = in.u64();
   for (double& x : deepest_.by_origin) x = in.f64();
-  const std::size_t columns = events_.columns().size();
-  const std::size_t rows = in.size(in.left() / (8 * columns), "overlap event");
   output::CsvSeries restored(events_.columns());
-  std::vector<double> row(columns);
-  for (std::size_t r = 0; r < rows; ++r) {
-    for (double& v : row) v = in.f64();
-    restored.add_row(row);
-  }
+  restore_series(in, restored);
   events_ = std::move(restored);
 }
 
