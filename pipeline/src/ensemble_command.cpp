@@ -21,7 +21,8 @@
 // anything else). Exit status: 0 every member completed inside the invariants, 4 every member
 // completed but one broke an invariant (the members are kept: their numbers are what the
 // setting gives), 1 a member failed, 3 stopped by a signal (the members were stopped at a
-// checkpoint; the same command resumes them).
+// checkpoint; the same command resumes them), 5 a member stopped at its output.stop_at_step
+// (3 if a member alone was stopped by a signal).
 #include "fracture/pipeline/commands.hpp"
 #include "fracture/pipeline/exit_status.hpp"
 #include "fracture/pipeline/run_control.hpp"
@@ -482,12 +483,14 @@ private:
   }
 
   int report(bool stopped, int signal_number) const {
-    std::int64_t completed = 0, failed = 0, broken = 0;
+    std::int64_t completed = 0, failed = 0, broken = 0, held = 0, signalled = 0;
     for (const Member& m : members_) {
       if (o_.member >= 0 && m.index != o_.member) continue;
       completed += m.state == "completed";
       failed += m.state == "failed";
       broken += m.state == "completed" && !m.invariants_held.value_or(false);
+      held += m.state == "stopped";
+      signalled += m.state == "stopped" && m.exit != "exit " + std::to_string(exit_scheduled_stop);
     }
     const std::int64_t asked = o_.member >= 0 ? 1 : o_.realisations;
     std::cout << "ensemble: " << completed << " of " << asked << " members completed";
@@ -506,6 +509,16 @@ private:
       }
       throw std::runtime_error("ensemble: " + std::to_string(failed) + " member(s) failed: " +
                                names + "; their logs are in " + (dir_ / "logs").string());
+    }
+    if (held > 0) {
+      // Members stopped at a checkpoint while the ensemble was not signalled: by their own
+      // output.stop_at_step (exit 5), or by a signal sent to the member alone (exit 3).
+      const std::string message =
+          "ensemble: " + std::to_string(held) + " of " + std::to_string(asked) +
+          " members stopped before their end and keep their checkpoints (ensemble.json: state "
+          "\"stopped\"): run the same command again to go on";
+      if (signalled > 0) throw RunStopped(message);
+      throw ScheduledStop(message);
     }
     if (broken > 0) {
       std::cerr << "fracture: ensemble: " << broken

@@ -223,6 +223,29 @@ TEST(EnsembleCommand, AStoppedEnsembleResumesToTheSameBitsAsAnUninterruptedOne) 
 
 // An NLGS stopped after 2 sweeps leaves deep overlaps: every member completes, the ensemble
 // says which member broke which invariant, and exits 4.
+// A member that stops at its output.stop_at_step has not completed: the ensemble exits 5 (a
+// scheduled stop, as `fracture run` does), says how many stopped and how to go on, and records
+// them as stopped; the same command resumes them and exits 0 (or 4).
+TEST(EnsembleCommand, MembersStoppedAtTheirScheduledStepGiveExitStatusFive) {
+  const fs::path dir = test_support::fresh_dir("ensemble_scheduled_stop");
+  std::vector<std::string> sets = kTiny;
+  sets.push_back("output.stop_at_step=20");
+  const auto args = ensemble_args(dir / "e", 2, {"--jobs", "2"}, sets);
+  const ProcessResult r = run_process(args, dir / "log.txt");
+  const std::string log = test_support::slurp(dir / "log.txt");
+  EXPECT_EQ(r.exit_code, 5) << log;
+  EXPECT_NE(log.find("2 of 2 members stopped before their end and keep their checkpoints"),
+            std::string::npos)
+      << log;
+  const nlohmann::json e = json_of(dir / "e" / "ensemble.json");
+  EXPECT_EQ(e["completed"], 0);
+  for (const nlohmann::json& m : e["members"]) EXPECT_EQ(m["state"], "stopped") << m;
+  ASSERT_TRUE(completed(run_process(args, dir / "resumed.txt")))
+      << test_support::slurp(dir / "resumed.txt");
+  EXPECT_EQ(json_of(dir / "e" / "ensemble.json")["completed"], 2);
+  fs::remove_all(dir);
+}
+
 TEST(EnsembleCommand, MembersOutsideTheInvariantsGiveExitStatusFourAndAreNamed) {
   const fs::path dir = test_support::fresh_dir("ensemble_invariants");
   std::vector<std::string> sets = kTiny;

@@ -4,16 +4,23 @@ kept (with each member's cost from the ensemble's record), its run folder delete
 runs again, the same series byte for byte); a member job restores its member only under the
 settings it would run with; the workflow keeps what it ran and restores it after the run folder
 is gone, and a kept folder of other settings does not fail the members it has just run; a member that had not completed is neither kept nor
-restored; the ensemble command refuses restored members when it is asked for other settings;
-an unreadable record is an error exit naming the file.
+restored, unless parked: a stopped member's run folder parked, unpacked on a new checkout and
+resumed there ends with the same bits as the same member resumed where it stopped, and is no
+longer parked once kept completed; a running member is not parked, a parked folder with a path
+outside the run folder is refused; the ensemble command refuses restored members when it is
+asked for other settings; an unreadable record is an error exit naming the file.
 
     test_kept_results.py FRACTURE_EXE
 """
+import fcntl
 import gzip
+import io
 import json
+import os
 import shutil
 import subprocess
 import sys
+import tarfile
 import tempfile
 import unittest
 from pathlib import Path
@@ -155,6 +162,79 @@ class KeptResults(unittest.TestCase):
         self.assertTrue((fresh / "fig" / "a" / "member_001" / "summary.json").is_file())
         self.assertFalse((fresh / "fig" / "a" / "member_000").exists())  # only the one asked
         self.assertFalse(kept_results.restore_member(fresh, store, "fig/a", 1, wanted))  # done
+
+    def test_a_parked_stopped_member_resumes_on_a_new_checkout_to_the_same_bits(self):
+        sys.path.insert(0, str(SCRIPT.parent))
+        import kept_results
+        base = Path(tempfile.mkdtemp(dir=self.tmp))
+        sets = SETS + ["output.stop_at_step=20"]
+        stopped = ensemble(base / "runs" / "fig" / "s", sets=sets, realisations=1)
+        member = base / "runs" / "fig" / "s" / "member_000"
+        self.assertEqual(stopped.returncode, 5, stopped.stderr)  # a scheduled stop
+        self.assertIn("1 of 1 members stopped before their end", stopped.stderr)
+        self.assertFalse(json.loads((member / "summary.json").read_text())["completed"])
+        store = base / "kept"
+
+        # A running member (its run.lock held) is not parked.
+        fd = os.open(member / "run.lock", os.O_RDONLY)
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        r = kept("park", "--runs", base / "runs", "--kept", store)
+        os.close(fd)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("running (its run.lock is held): not parked", r.stderr)
+        self.assertFalse((store / "fig" / "s" / "member_000" / "stopped.tar.xz").exists())
+
+        r = kept("park", "--runs", base / "runs", "--kept", store)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("1 stopped members parked", r.stdout)
+        parked = store / "fig" / "s" / "member_000"
+        self.assertEqual(json.loads((parked / "stopped.json").read_text()), {"steps": 20})
+        self.assertIn("0 stopped members parked", kept("park", "--runs", base / "runs",
+                                                       "--kept", store).stdout)  # no further on
+
+        # The twin: resumed where it stopped.
+        here = ensemble(base / "runs" / "fig" / "s", sets=sets, realisations=1)
+        self.assertEqual(here.returncode, 0, here.stderr)
+        # A new checkout: the member job unpacks the parked folder (not completed, so it returns
+        # False), and the ensemble command resumes it from step 20.
+        fresh = base / "fresh"
+        wanted = {"scene": str(SCENE), "overrides": sets, "realisations": 1, "first_seed": 1,
+                  "vary": "sample"}
+        self.assertFalse(kept_results.restore_member(fresh, store, "fig/s", 0, wanted))
+        self.assertEqual(json.loads((fresh / "fig" / "s" / "member_000" / "checkpoint.json")
+                                    .read_text())["steps"], 20)
+        there = ensemble(fresh / "fig" / "s", sets=sets, realisations=1)
+        self.assertEqual(there.returncode, 0, there.stderr)
+        resumed = fresh / "fig" / "s" / "member_000"
+        self.assertEqual(json.loads((resumed / "summary.json").read_text())["resumed_from_step"],
+                         20)
+        for f in ("series.csv", "fractures.csv", "fragments.csv"):
+            self.assertEqual((resumed / f).read_bytes(), (member / f).read_bytes(), f)
+        # Kept completed, the member is no longer parked; a restore then takes it as done.
+        self.assertEqual(kept("save", "--runs", fresh, "--kept", store).returncode, 0)
+        self.assertTrue((parked / "summary.json").is_file())
+        self.assertFalse((parked / "stopped.tar.xz").exists())
+        self.assertFalse((parked / "stopped.json").exists())
+
+    def test_a_parked_folder_with_a_path_outside_the_run_folder_is_refused(self):
+        base = Path(tempfile.mkdtemp(dir=self.tmp))
+        store = base / "kept"
+        shutil.copytree(self.runs, base / "runs")
+        kept("save", "--runs", base / "runs", "--kept", store)
+        member = store / "fig" / "a" / "member_002"
+        member.mkdir()
+        buf = io.BytesIO()
+        with tarfile.open(fileobj=buf, mode="w:xz") as tar:
+            info = tarfile.TarInfo("../../escaped.txt")
+            info.size = 2
+            tar.addfile(info, io.BytesIO(b"no"))
+        (member / "stopped.tar.xz").write_bytes(buf.getvalue())
+        (member / "stopped.json").write_text('{"steps": 5}')
+        r = kept("restore", "--runs", base / "fresh", "--kept", store)
+        self.assertEqual(r.returncode, 1)
+        self.assertIn(f"{member / 'stopped.tar.xz'}: entry '../../escaped.txt' is not a file "
+                      "inside the run folder", r.stderr)
+        self.assertFalse(list(base.rglob("escaped.txt")))
 
     def workflow(self, work):
         config = [f"exe={EXE}", "kept_ensembles=[smoke]", f"ensemble_runs={work / 'runs'}",

@@ -2,6 +2,7 @@
 """The completed members of the long ensembles, kept in the repository (results/ensembles).
 
     kept_results.py save    [--runs runs/ensembles] [--kept results/ensembles] [NAME ...]
+    kept_results.py park    [--runs runs/ensembles] [--kept results/ensembles] [NAME ...]
     kept_results.py restore [--runs runs/ensembles] [--kept results/ensembles] [NAME ...]
 
 Fig. 2's members take minutes to hours each, and a run folder (runs/, not in git) does not
@@ -22,17 +23,25 @@ The workflow calls both itself for the ensembles of `kept_ensembles` (workflow/c
 member job first restores its kept copy when the kept settings are the ones the job would run
 with (`restore_member`), else runs, and then saves its ensemble's completed members (`save`).
 
-Checkpoints, samples and VTK frames are not kept: a member stopped before its end runs again
-from the start on a new machine. Every file is written to a temporary name in its folder and
+A member stopped before its end is kept only by `park`: its whole run folder (sample, state.bin,
+checkpoint, series so far, first frames; 1-2 MB xz-compressed for the paper sample) goes to
+KEPT/<name>/member_<k>/stopped.tar.xz, with stopped.json (the checkpoint's `steps`), so that a
+new machine resumes it from its checkpoint instead of from the start. `restore` (and a member
+job's `restore_member`) unpacks it where the run folder has no checkpoint as far on, and leaves
+the member to the ensemble command, which resumes it; `save` removes it once the member is kept
+completed. A member whose run.lock is held (running) is not parked. Every file is written to a temporary name in its folder and
 renamed, summary.json last, so an interrupted save or restore leaves no member that looks
 completed without its series. Exits 1, naming the file, when a record cannot be read.
 """
 import argparse
+import fcntl
 import gzip
+import io
 import json
 import os
 import shutil
 import sys
+import tarfile
 import tempfile
 from pathlib import Path
 
@@ -44,6 +53,9 @@ RECORD = "ensemble.json"
 FILES = [("run.json", False), ("series.csv", True), ("fractures.csv", True),
          ("fragments.csv", True), ("summary.json", False)]
 COST = "cost.json"
+# A stopped member's run folder, kept until the member completes (`park`), and its step count.
+PARKED = "stopped.tar.xz"
+PARKED_STEPS = "stopped.json"
 # The keys of ensemble.json that say which ensemble it is (the member states are not kept).
 SETTINGS = ["format", "scene", "scene_digest", "overrides", "realisations", "first_seed", "vary"]
 
@@ -109,6 +121,84 @@ def member_costs(record):
     return costs
 
 
+def checkpoint_steps(member):
+    """The step count of the checkpoint in run folder `member`, or -1 without one."""
+    try:
+        return int(json.loads((member / "checkpoint.json").read_text())["steps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return -1
+
+
+def parked_steps(member):
+    """The step count of the parked checkpoint of kept folder `member`, or -1 without one."""
+    if not (member / PARKED).is_file():
+        return -1
+    try:
+        return int(json.loads((member / PARKED_STEPS).read_text())["steps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return -1
+
+
+def pack(member):
+    """The run folder `member` as xz-compressed tar bytes, its paths relative to the folder: every
+    regular file but run.lock and unfinished temporary files (which a resume removes)."""
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w:xz") as tar:
+        for path in sorted(member.rglob("*")):
+            if path.is_symlink() or not path.is_file():
+                continue
+            if path.name == "run.lock" or ".tmp." in path.name:
+                continue
+            info = tar.gettarinfo(str(path), arcname=str(path.relative_to(member)))
+            info.uid = info.gid = 0
+            info.uname = info.gname = ""
+            info.mtime = 0
+            with open(path, "rb") as f:
+                tar.addfile(info, f)
+    return buf.getvalue()
+
+
+def unpack(data, source, target):
+    """Writes the files of tar bytes `data` (from kept file `source`) under run folder `target`.
+    Only regular files and folders whose paths stay inside `target` are accepted."""
+    try:
+        with tarfile.open(fileobj=io.BytesIO(data), mode="r:xz") as tar:
+            entries = tar.getmembers()
+            for e in entries:
+                parts = Path(e.name).parts
+                if Path(e.name).is_absolute() or ".." in parts or not (e.isfile() or e.isdir()):
+                    raise KeptError(f"{source}: entry '{e.name}' is not a file inside the run "
+                                    "folder")
+            for e in entries:
+                if e.isfile():
+                    write_atomically(target / e.name, tar.extractfile(e).read())
+    except (tarfile.TarError, EOFError, OSError) as e:
+        raise KeptError(f"{source}: is not a readable tar.xz ({e})") from None
+
+
+class RunLock:
+    """Holds a run folder's run.lock (flock, as `fracture run` takes it) if no process holds it."""
+
+    def __init__(self, member):
+        self.fd = None
+        self.held_elsewhere = False
+        try:
+            self.fd = os.open(member / "run.lock", os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+        except FileNotFoundError:
+            return
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self.held_elsewhere = True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.fd is not None:
+            os.close(self.fd)  # releases the flock
+
+
 def save(runs, kept, names):
     saved = 0
     for name, folder in ensembles(runs, names).items():
@@ -130,6 +220,9 @@ def save(runs, kept, names):
             if member.name in costs and not cost.is_file():  # a member's cost does not change
                 write_atomically(cost, (json.dumps(costs[member.name], indent=2) + "\n").encode())
             copy = target / member.name / "summary.json"
+            for stale in (PARKED, PARKED_STEPS):  # a completed member needs no checkpoint
+                if (target / member.name / stale).is_file():
+                    (target / member.name / stale).unlink()
             if copy.is_file() and copy.read_bytes() == (member / "summary.json").read_bytes():
                 continue  # kept by an earlier save: a completed member does not change
             for file, packed in FILES:
@@ -145,6 +238,56 @@ def save(runs, kept, names):
             saved += 1
         print(f"kept_results: {name}: {len(done)} completed members kept in {target}")
     return saved
+
+
+def park(runs, kept, names):
+    """Keeps the run folder of every stopped member (a checkpoint, not completed) whose
+    checkpoint is further on than the one already parked. Returns how many were parked."""
+    parked = 0
+    for name, folder in ensembles(runs, names).items():
+        settings = settings_of(read_json(folder / RECORD), folder / RECORD)
+        settings["scene"] = relative_scene(settings["scene"])
+        stopped = [m for m in sorted(folder.glob("member_*"))
+                   if not completed(m) and checkpoint_steps(m) >= 0]
+        if not stopped:
+            continue
+        target = kept / name
+        previous = target / RECORD
+        if previous.is_file() and settings_of(read_json(previous), previous) != settings:
+            raise KeptError(f"{previous}: kept members of other settings than {folder / RECORD};"
+                            " remove the kept folder to keep these instead")
+        write_atomically(previous, (json.dumps(settings, indent=2) + "\n").encode())
+        count = 0
+        for member in stopped:
+            with RunLock(member) as lock:
+                if lock.held_elsewhere:
+                    print(f"kept_results: {member}: running (its run.lock is held): not parked",
+                          file=sys.stderr)
+                    continue
+                steps = checkpoint_steps(member)
+                if steps <= parked_steps(target / member.name):
+                    continue
+                write_atomically(target / member.name / PARKED, pack(member))
+                write_atomically(target / member.name / PARKED_STEPS,
+                                 (json.dumps({"steps": steps}) + "\n").encode())
+            count += 1
+        parked += count
+        print(f"kept_results: {name}: {count} stopped members parked in {target}")
+    return parked
+
+
+def unpark(kept_member, out):
+    """Unpacks the parked run folder of kept folder `kept_member` into run folder `out` when it
+    is further on than the checkpoint `out` holds (an attempt's folder is replaced). Returns True
+    if it did."""
+    steps = parked_steps(kept_member)
+    if steps < 0 or completed(out) or checkpoint_steps(out) >= steps:
+        return False
+    data = (kept_member / PARKED).read_bytes()
+    if out.exists():
+        shutil.rmtree(out)
+    unpack(data, kept_member / PARKED, out)
+    return True
 
 
 def restore(runs, kept, names, only=None):
@@ -170,7 +313,12 @@ def restore(runs, kept, names, only=None):
             if only is not None and member.name != only:
                 continue
             out = target / member.name
-            if completed(out) or not (member / "summary.json").is_file():
+            if not (member / "summary.json").is_file():
+                if unpark(member, out):
+                    print(f"kept_results: {name}: {member.name}: its stopped run unpacked into "
+                          f"{out} (step {parked_steps(member)}): the ensemble resumes it")
+                continue
+            if completed(out):
                 continue
             for file, packed in FILES:
                 source = member / (file + ".gz" if packed else file)
@@ -188,11 +336,14 @@ def restore_member(runs, kept, name, member, wanted):
     """Restores member `member` (int) of ensemble `name` when its kept copy exists, the run has
     not completed, and the kept settings have the values of `wanted` (a dict of some of
     SETTINGS: overrides, realisations, first_seed, vary) and, with the scene file `scene` of
-    `wanted` (a path), the same scene file. Returns True if the member is there, completed,
+    `wanted` (a path), the same scene file. A parked stopped run is unpacked the same way (the
+    ensemble command then resumes it). Returns True if the member is there, completed,
     afterwards because of this call."""
     folder = kept / name
     source = folder / f"member_{member:03d}"
-    if not (folder / RECORD).is_file() or not (source / "summary.json").is_file():
+    if not (folder / RECORD).is_file():
+        return False
+    if not (source / "summary.json").is_file() and not (source / PARKED).is_file():
         return False
     if completed(runs / name / source.name):
         return False
@@ -209,7 +360,7 @@ def restore_member(runs, kept, name, member, wanted):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("action", choices=["save", "restore"])
+    p.add_argument("action", choices=["save", "park", "restore"])
     p.add_argument("names", nargs="*", help="ensembles under --runs, as fig2/strong_r050")
     p.add_argument("--runs", type=Path, default=ROOT / "runs" / "ensembles")
     p.add_argument("--kept", type=Path, default=ROOT / "results" / "ensembles")
@@ -217,6 +368,8 @@ def main(argv=None):
     try:
         if a.action == "save":
             save(a.runs, a.kept, a.names)
+        elif a.action == "park":
+            park(a.runs, a.kept, a.names)
         else:
             restore(a.runs, a.kept, a.names)
     except KeptError as e:
