@@ -199,6 +199,17 @@ class RunLock:
             os.close(self.fd)  # releases the flock
 
 
+def keep_record(target, settings, source):
+    """Writes the settings of the ensemble record `source` to kept folder `target`, refusing a
+    kept folder of other settings. Returns `target`."""
+    previous = target / RECORD
+    if previous.is_file() and settings_of(read_json(previous), previous) != settings:
+        raise KeptError(f"{previous}: kept members of other settings than {source};"
+                        " remove the kept folder to keep these instead")
+    write_atomically(previous, (json.dumps(settings, indent=2) + "\n").encode())
+    return target
+
+
 def save(runs, kept, names):
     saved = 0
     for name, folder in ensembles(runs, names).items():
@@ -209,12 +220,7 @@ def save(runs, kept, names):
         done = [m for m in sorted(folder.glob("member_*")) if completed(m)]
         if not done:
             continue
-        target = kept / name
-        previous = target / RECORD
-        if previous.is_file() and settings_of(read_json(previous), previous) != settings:
-            raise KeptError(f"{previous}: kept members of other settings than {folder / RECORD};"
-                            " remove the kept folder to keep these instead")
-        write_atomically(previous, (json.dumps(settings, indent=2) + "\n").encode())
+        target = keep_record(kept / name, settings, folder / RECORD)
         for member in done:
             cost = target / member.name / COST
             if member.name in costs and not cost.is_file():  # a member's cost does not change
@@ -251,12 +257,7 @@ def park(runs, kept, names):
                    if not completed(m) and checkpoint_steps(m) >= 0]
         if not stopped:
             continue
-        target = kept / name
-        previous = target / RECORD
-        if previous.is_file() and settings_of(read_json(previous), previous) != settings:
-            raise KeptError(f"{previous}: kept members of other settings than {folder / RECORD};"
-                            " remove the kept folder to keep these instead")
-        write_atomically(previous, (json.dumps(settings, indent=2) + "\n").encode())
+        target = keep_record(kept / name, settings, folder / RECORD)
         count = 0
         for member in stopped:
             with RunLock(member) as lock:
