@@ -6,7 +6,8 @@ settings it would run with; the workflow keeps what it ran and restores it after
 is gone, and a kept folder of other settings does not fail the members it has just run; a member that had not completed is neither kept nor
 restored, unless parked: a stopped member's run folder parked, unpacked on a new checkout and
 resumed there ends with the same bits as the same member resumed where it stopped, and is no
-longer parked once kept completed; a running member is not parked, a parked folder with a path
+longer parked once kept completed; the workflow parks a member job it stopped and resumes it
+after the run folder is gone; a running member is not parked, a parked folder with a path
 outside the run folder is refused; the ensemble command refuses restored members when it is
 asked for other settings; an unreadable record is an error exit naming the file.
 
@@ -260,6 +261,38 @@ class KeptResults(unittest.TestCase):
         self.assertEqual(second.stdout.count("completed members restored"), 4)
         record = json.loads((work / "runs" / "smoke.ensemble.json").read_text())
         self.assertEqual([m["state"] for m in record["members"]], ["completed"] * 4)
+
+    def test_the_workflow_parks_a_stopped_member_and_a_new_checkout_resumes_it(self):
+        work = Path(tempfile.mkdtemp(dir=self.tmp))
+        config = work / "config.yaml"
+        config.write_text(json.dumps({  # JSON is YAML
+            "exe": EXE, "ensemble_runs": str(work / "runs"), "kept_dir": str(work / "kept"),
+            "kept_ensembles": ["stops"],
+            "ensembles": {"stops": {"scene": "pipeline/scenes/oedometer_small.toml",
+                                    "realisations": 1, "vary": "sample", "first_seed": 1,
+                                    "sets": SETS + ["output.stop_at_step=20"]}}}))
+        target = str(work / "runs" / "stops" / "member_000" / "summary.json")
+
+        def workflow():
+            return subprocess.run(["snakemake", "-s", str(ROOT / "workflow" / "Snakefile"),
+                                   "-j1", target, "--configfile", str(config)], cwd=work,
+                                  capture_output=True, text=True)
+
+        first = workflow()  # the member stops at step 20: a failed job, its run folder parked
+        self.assertNotEqual(first.returncode, 0, first.stderr[-2000:])
+        self.assertIn("1 stopped members parked", first.stdout)
+        parked = work / "kept" / "stops" / "member_000"
+        self.assertEqual(json.loads((parked / "stopped.json").read_text()), {"steps": 20})
+        shutil.rmtree(work / "runs")  # the new checkout
+        second = workflow()
+        self.assertEqual(second.returncode, 0, second.stderr[-2000:])
+        self.assertIn("its stopped run unpacked", second.stdout)
+        summary = json.loads((work / "runs" / "stops" / "member_000" / "summary.json")
+                             .read_text())
+        self.assertTrue(summary["completed"])
+        self.assertEqual(summary["resumed_from_step"], 20)
+        self.assertTrue((parked / "summary.json").is_file())
+        self.assertFalse((parked / "stopped.tar.xz").exists())
 
     def test_kept_members_of_other_settings_do_not_fail_the_members_just_run(self):
         work = Path(tempfile.mkdtemp(dir=self.tmp))
