@@ -29,9 +29,10 @@ KEPT/<name>/member_<k>/stopped.tar.xz, with stopped.json (the checkpoint's `step
 new machine resumes it from its checkpoint instead of from the start. `restore` (and a member
 job's `restore_member`) unpacks it where the run folder has no checkpoint as far on, and leaves
 the member to the ensemble command, which resumes it; `save` removes it once the member is kept
-completed. A member whose run.lock is held (running) is not parked. Every file is written to a temporary name in its folder and
-renamed, summary.json last, so an interrupted save or restore leaves no member that looks
-completed without its series. Exits 1, naming the file, when a record cannot be read.
+completed. A member whose run.lock is held (running) is not parked. Every file is written to a
+temporary name in its folder and renamed, summary.json last, and a parked folder is unpacked
+into a temporary folder renamed whole, so an interrupted save or restore leaves no member that
+looks completed without its series, nor a checkpoint without its state. Exits 1, naming the file, when a record cannot be read.
 """
 import argparse
 import fcntl
@@ -285,9 +286,18 @@ def unpark(kept_member, out):
     if steps < 0 or completed(out) or checkpoint_steps(out) >= steps:
         return False
     data = (kept_member / PARKED).read_bytes()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    # Staged beside the ensemble's folder, not in it: a leftover is nothing the ensemble
+    # command would take for a member or refuse as foreign.
+    staging = Path(tempfile.mkdtemp(dir=out.parent.parent, prefix=f".{out.name}."))
+    try:
+        unpack(data, kept_member / PARKED, staging)
+    except BaseException:
+        shutil.rmtree(staging)
+        raise
     if out.exists():
         shutil.rmtree(out)
-    unpack(data, kept_member / PARKED, out)
+    os.replace(staging, out)
     return True
 
 
