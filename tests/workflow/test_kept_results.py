@@ -8,7 +8,8 @@ restored, unless parked: a stopped member's run folder parked, unpacked on a new
 resumed there ends with the same bits as the same member resumed where it stopped, and is no
 longer parked once kept completed; the workflow parks a member job it stopped and resumes it
 after the run folder is gone; a running member is not parked, a parked folder with a path
-outside the run folder is refused; the ensemble command refuses restored members when it is
+outside the run folder is refused; `status` says where each member stands (kept, running, stopped
+in the run folder or parked, not started) with its simulated time and cost; the ensemble command refuses restored members when it is
 asked for other settings; an unreadable record is an error exit naming the file.
 
     test_kept_results.py FRACTURE_EXE
@@ -216,6 +217,56 @@ class KeptResults(unittest.TestCase):
         self.assertTrue((parked / "summary.json").is_file())
         self.assertFalse((parked / "stopped.tar.xz").exists())
         self.assertFalse((parked / "stopped.json").exists())
+
+    def test_status_says_where_each_member_stands_across_runs_and_kept(self):
+        base = Path(tempfile.mkdtemp(dir=self.tmp))
+        runs, store = base / "runs", base / "kept"
+        shutil.copytree(self.runs, runs)
+        self.assertEqual(kept("save", "--runs", runs, "--kept", store).returncode, 0)
+        shutil.rmtree(runs / "fig" / "a" / "member_001")  # kept only (a new checkout)
+        sets = SETS + ["output.stop_at_step=20"]
+        self.assertEqual(ensemble(runs / "fig" / "s", sets=sets, realisations=3).returncode, 5)
+        shutil.rmtree(runs / "fig" / "s" / "member_002")  # as if never started
+        self.assertEqual(kept("park", "--runs", runs, "--kept", store).returncode, 0)
+        shutil.rmtree(runs / "fig" / "s" / "member_001")  # parked only
+        fd = os.open(runs / "fig" / "s" / "member_000" / "run.lock", os.O_RDONLY)
+        fcntl.flock(fd, fcntl.LOCK_EX)  # member 0 is running
+        try:
+            r = kept("status", "--json", "--runs", runs, "--kept", store)
+            text = kept("status", "--runs", runs, "--kept", store)
+        finally:
+            os.close(fd)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        report = json.loads(r.stdout)
+        a, s = report["fig/a"], report["fig/s"]
+        self.assertEqual((a["realisations"], a["completed"]), (2, 2))
+        for m in a["members"]:
+            summary = json.loads((store / "fig" / "a" / m["dir"] / "summary.json").read_text())
+            cost = json.loads((store / "fig" / "a" / m["dir"] / "cost.json").read_text())
+            self.assertEqual((m["state"], m["where"]), ("completed", "kept"))
+            self.assertEqual(m["simulated_s"], summary["final"]["time"])
+            self.assertEqual(m["cpu_s"], cost["cpu_s"])
+            broken = sorted(k for k, c in summary["invariants"]["checks"].items()
+                            if not c["held"])
+            self.assertEqual(m["invariants_broken"], broken)
+        self.assertAlmostEqual(a["cpu_s_completed"], sum(m["cpu_s"] for m in a["members"]))
+        self.assertEqual((s["realisations"], s["completed"]), (3, 0))
+        running, parked, pending = s["members"]
+        series = (runs / "fig" / "s" / "member_000" / "series.csv").read_text().splitlines()
+        self.assertEqual((running["state"], running["where"], running["steps"]),
+                         ("running", "runs", 20))
+        self.assertEqual(running["simulated_s"], float(series[-1].split(",")[0]))
+        self.assertGreater(running["cpu_s"], 0.0)
+        self.assertEqual((parked["state"], parked["where"], parked["steps"]),
+                         ("stopped", "parked", 20))
+        self.assertEqual(parked["simulated_s"], running["simulated_s"])  # the same 20 steps
+        self.assertEqual(pending["state"], "not started")
+        self.assertIsNone(pending["simulated_s"])
+        self.assertEqual(text.returncode, 0, text.stderr)
+        self.assertIn("fig/s: 0 of 3 completed", text.stdout)
+        self.assertIn("member_001  stopped", text.stdout)
+        self.assertIn("(step 20)  [parked]", text.stdout)
+        self.assertIn("member_002  not started", text.stdout)
 
     def test_a_parked_folder_with_a_path_outside_the_run_folder_is_refused(self):
         base = Path(tempfile.mkdtemp(dir=self.tmp))

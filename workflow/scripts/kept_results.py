@@ -4,6 +4,7 @@
     kept_results.py save    [--runs runs/ensembles] [--kept results/ensembles] [NAME ...]
     kept_results.py park    [--runs runs/ensembles] [--kept results/ensembles] [NAME ...]
     kept_results.py restore [--runs runs/ensembles] [--kept results/ensembles] [NAME ...]
+    kept_results.py status  [--runs runs/ensembles] [--kept results/ensembles] [--json] [NAME ...]
 
 Fig. 2's members take minutes to hours each, and a run folder (runs/, not in git) does not
 outlive the machine it was made on. `save` copies what the charts and `python3 -m fracture
@@ -33,6 +34,12 @@ completed. A member whose run.lock is held (running) is not parked. Every file i
 temporary name in its folder and renamed, summary.json last, and a parked folder is unpacked
 into a temporary folder renamed whole, so an interrupted save or restore leaves no member that
 looks completed without its series, nor a checkpoint without its state. Exits 1, naming the file, when a record cannot be read.
+
+`status` only reads: where each member of the ensembles in RUNS and KEPT stands (completed and
+kept, completed in RUNS only, running, stopped in RUNS or parked in KEPT with the simulated time
+its series reached, or not started), what it cost (CPU seconds over every process that ran it:
+cost.json, the ensemble's record, or the checkpoint's `cost`), which invariants a completed member
+broke, and per ensemble how many completed. `--json` prints the same as one JSON object.
 """
 import argparse
 import fcntl
@@ -369,18 +376,143 @@ def restore_member(runs, kept, name, member, wanted):
     return completed(runs / name / source.name)
 
 
+def series_end(text):
+    """The time (s) of the last row of series.csv text, or None without a row."""
+    lines = [line for line in text.splitlines() if line.strip()]
+    if len(lines) < 2:
+        return None
+    try:
+        return float(lines[-1].split(",")[0])
+    except ValueError:
+        return None
+
+
+def parked_series_end(kept_member):
+    """The time the parked run folder's series reached, read from its tar (None if unreadable)."""
+    try:
+        with tarfile.open(kept_member / PARKED, mode="r:xz") as tar:
+            f = tar.extractfile("series.csv")
+            return series_end(f.read().decode()) if f is not None else None
+    except (tarfile.TarError, EOFError, OSError, KeyError, UnicodeDecodeError):
+        return None
+
+
+def checkpoint_cpu(member):
+    """The CPU seconds of every process that ran the run folder up to its checkpoint, or None."""
+    try:
+        return float(json.loads((member / "checkpoint.json").read_text())["cost"]["cpu_s"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def broken_invariants(summary):
+    checks = summary.get("invariants", {}).get("checks", {})
+    return sorted(k for k, c in checks.items() if not c.get("held", True))
+
+
+def member_status(index, run, kept, record_member):
+    """Where member `index` stands: run folder `run` (in RUNS), kept folder `kept`, and its entry
+    in the RUNS ensemble record (or None)."""
+    s = {"member": index, "dir": run.name, "state": "not started", "simulated_s": None,
+         "steps": None, "cpu_s": None, "invariants_broken": None, "where": None}
+    summary = None
+    if (kept / "summary.json").is_file():
+        summary = read_json(kept / "summary.json")
+        s.update(state="completed", where="kept")
+        if (kept / COST).is_file():
+            s["cpu_s"] = read_json(kept / COST).get("cpu_s")
+    elif completed(run):
+        summary = read_json(run / "summary.json")
+        s.update(state="completed", where="runs (not kept)")
+    if summary is not None:
+        s["simulated_s"] = summary.get("final", {}).get("time")
+        s["invariants_broken"] = broken_invariants(summary)
+        if s["cpu_s"] is None and record_member and record_member.get("cpu_s", 0.0) > 0.0:
+            s["cpu_s"] = record_member["cpu_s"]
+        return s
+    here, parked = checkpoint_steps(run), parked_steps(kept)
+    with RunLock(run) as lock:
+        running = lock.held_elsewhere
+    if running:
+        s.update(state="running", where="runs")
+    if here >= 0 and here >= parked:
+        s.update(steps=here, cpu_s=checkpoint_cpu(run), where="runs")
+        try:
+            s["simulated_s"] = series_end((run / "series.csv").read_text())
+        except OSError:
+            pass
+        if not running:
+            s["state"] = "stopped"
+    elif parked >= 0:
+        s.update(steps=parked, simulated_s=parked_series_end(kept))
+        if not running:
+            s.update(state="stopped", where="parked")
+    elif running:
+        s["state"] = "running"  # started, no checkpoint yet
+    return s
+
+
+def status(runs, kept, names):
+    """{ensemble name: {"realisations", "completed", "cpu_s_completed", "members": [...]}} over
+    the ensembles found in RUNS and KEPT (or those of `names`)."""
+    found = {**ensembles(kept, names), **ensembles(runs, names)}
+    out = {}
+    for name in sorted(found):
+        run_record = runs / name / RECORD
+        kept_record = kept / name / RECORD
+        record = read_json(run_record) if run_record.is_file() else read_json(kept_record)
+        settings_of(record, run_record if run_record.is_file() else kept_record)
+        entries = {m["dir"]: m for m in record.get("members", []) if "dir" in m}
+        n = int(record["realisations"])
+        members = [member_status(k, runs / name / f"member_{k:03d}", kept / name /
+                                 f"member_{k:03d}", entries.get(f"member_{k:03d}"))
+                   for k in range(n)]
+        done = [m for m in members if m["state"] == "completed"]
+        costs = [m["cpu_s"] for m in done if m["cpu_s"] is not None]
+        out[name] = {"realisations": n, "completed": len(done),
+                     "cpu_s_completed": sum(costs) if costs else 0.0,
+                     "members": members}
+    return out
+
+
+def print_status(report):
+    for name, e in report.items():
+        print(f"{name}: {e['completed']} of {e['realisations']} completed, "
+              f"{e['cpu_s_completed']:.0f} CPU s over the completed members with a cost")
+        for m in e["members"]:
+            line = f"  {m['dir']}  {m['state']:<11}"
+            if m["simulated_s"] is not None:
+                line += f"  to {m['simulated_s']:.2f} s"
+            if m["steps"] is not None:
+                line += f" (step {m['steps']})"
+            if m["where"]:
+                line += f"  [{m['where']}]"
+            if m["cpu_s"] is not None:
+                line += f"  {m['cpu_s']:.0f} CPU s"
+            if m["invariants_broken"]:
+                line += "  broke: " + ", ".join(m["invariants_broken"])
+            print(line)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("action", choices=["save", "park", "restore"])
+    p.add_argument("action", choices=["save", "park", "restore", "status"])
     p.add_argument("names", nargs="*", help="ensembles under --runs, as fig2/strong_r050")
     p.add_argument("--runs", type=Path, default=ROOT / "runs" / "ensembles")
     p.add_argument("--kept", type=Path, default=ROOT / "results" / "ensembles")
+    p.add_argument("--json", action="store_true", help="status: one JSON object")
     a = p.parse_args(argv)
     try:
         if a.action == "save":
             save(a.runs, a.kept, a.names)
         elif a.action == "park":
             park(a.runs, a.kept, a.names)
+        elif a.action == "status":
+            report = status(a.runs, a.kept, a.names)
+            if a.json:
+                print(json.dumps(report, indent=1))
+            else:
+                print_status(report)
         else:
             restore(a.runs, a.kept, a.names)
     except KeptError as e:
