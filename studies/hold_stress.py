@@ -118,6 +118,7 @@ def main(argv=None):
                  "stress (members: own mesh and placement seeds)", fontsize=9)
     fig.tight_layout()
     figures = Path(a.figures)
+    figures.mkdir(parents=True, exist_ok=True)
     fig.savefig(figures / "hold_stress.png", dpi=120)
     text = ("# Creep over the hold against the hold stress (paper sample, 20 s)\n\n"
             "`snakemake -s workflow/Snakefile hold_stress` (studies/hold_stress.py). Slopes: least squares against log10 t from 0.1 s "

@@ -74,9 +74,10 @@ def table(tmp_path_factory):
                     "last_fracture": stop} for _ in range(6)]
         write_ensemble(root / str(kpa), members)
         pairs.append(f"{kpa}={root / str(kpa)}")
-    assert hold_stress.main(["--figures", str(root), "--ensembles", *pairs]) == 0
-    assert (root / "hold_stress.png").stat().st_size > 10_000
-    return rows_of((root / "hold_stress.md").read_text())
+    figures = root / "figures" / "new"  # a folder not there yet is made
+    assert hold_stress.main(["--figures", str(figures), "--ensembles", *pairs]) == 0
+    assert (figures / "hold_stress.png").stat().st_size > 10_000
+    return rows_of((figures / "hold_stress.md").read_text())
 
 
 def test_the_slopes_are_the_constructed_ones_with_intervals_around_them(table):
