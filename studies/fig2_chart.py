@@ -25,9 +25,13 @@ p < 0.05 (3 against 3: 0.1 at best; 4 against 4: 0.029):
   r = 0.25;
 - (d) at a given sigma_f, r changes the strain amplitude: strain at the end, r = 0.5 against
   r = 0.17 (difference and ratio of medians);
-- nu and strain evolve together in the creep phase: Spearman's rho between strain and nu over the
-  hold rows of every run, median with its interval; "supported" when the interval's lower end
-  is above 0.5.
+- nu and strain evolve together in the creep phase: per run, Spearman's rho between the increments
+  of strain and of nu over consecutive 0.1 s windows of the hold (does the strain grow where
+  interfaces break?), the median over runs with its bootstrap interval, against the same median
+  with each run's nu increments shifted circularly by a random lag (the same increments, their
+  timing made independent of the strain's); "supported" when that permutation p < 0.05 and the
+  interval excludes 0. (The rho of the two levels is no test: two series that both only grow
+  have a rho near 1 whatever their timing.)
 A curve whose runs stopped early is drawn as far as they got and the figure says so.
 """
 import argparse
@@ -57,6 +61,9 @@ RESAMPLES = 4000
 PERMUTATIONS = 4000
 ALPHA = 0.05
 RHO_RUNS = 8  # runs the median rho's bootstrap interval needs before it is reported
+# s: the windows whose strain and nu increments are compared. A collapse takes a few 10 ms
+# series rows, and a fracture's strain may come a row after it; 0.1 s holds both.
+INCREMENT_WINDOW = 0.1
 CAPTION = ("Line: median of {n} realisations (own mesh and placement seeds); band: 10-90 %. "
            "t_F = F0f / |dT/dt|: the time the ramp takes to reach the fracture force of an "
            "interface of mean area; eta = 1 s: the damage viscosity (Eq. 4).")
@@ -108,17 +115,28 @@ class Curve:
             slopes.append(np.polyfit(np.log10(t[inside]), y[inside], 1)[0])
         return np.array(slopes)
 
-    def hold_rho(self):
-        """Per realisation: Spearman's rho of strain against nu over the hold rows."""
-        rhos = []
+    def hold_increment_rhos(self):
+        """Per realisation that moved in the hold: Spearman's rho between its strain and nu
+        increments over consecutive INCREMENT_WINDOW windows from the ramp's end, at every
+        circular lag of the nu increments against the strain's (lag 0, the run's own timing,
+        first). A list of arrays."""
+        out = []
         for r in self.runs:
             t = r.series["time"]
-            inside = t >= self.ramp_end
-            s, nu = r.series["strain"][inside], r.series["broken_fraction"][inside]
-            if inside.sum() < 3 or np.ptp(s) == 0 or np.ptp(nu) == 0:
+            grid = np.arange(self.ramp_end, t[-1] + 1e-9, INCREMENT_WINDOW)
+            if len(grid) < 4:
+                continue
+            de = np.diff(np.interp(grid, t, r.series["strain"]))
+            dn = np.diff(np.interp(grid, t, r.series["broken_fraction"]))
+            if np.ptp(de) == 0 or np.ptp(dn) == 0:
                 continue  # nothing moved: no association to measure
-            rhos.append(stats.spearmanr(s, nu)[0])
-        return np.array(rhos)
+            a = stats.rankdata(de) - (len(de) + 1) / 2.0
+            b = stats.rankdata(dn) - (len(dn) + 1) / 2.0
+            # Pearson's r of the ranks (Spearman's rho) at every circular lag k of b: the
+            # circular cross-correlation sum_j a[j] b[j + k], by FFT.
+            c = np.fft.irfft(np.conj(np.fft.rfft(a)) * np.fft.rfft(b), n=len(a))
+            out.append(c / np.sqrt(np.dot(a, a) * np.dot(b, b)))
+        return out
 
     def end(self, column):
         return np.array([r.series[column][-1] for r in self.runs])
@@ -212,16 +230,30 @@ def statements(curves, rng):
         ratio = np.median(a) / np.median(b) if np.median(b) != 0 else float("inf")
         row[1] += f"; ratio of medians {ratio:.3g}"
         rows.append(row)
-    rhos = np.concatenate([c.hold_rho() for c in curves.values()]) if curves else np.array([])
-    if len(rhos) >= RHO_RUNS:
+    lagged = [x for c in curves.values() for x in c.hold_increment_rhos()]
+    if len(lagged) >= RHO_RUNS:
+        rhos = np.array([x[0] for x in lagged])
         idx = rng.integers(0, len(rhos), (RESAMPLES, len(rhos)))
         med = np.median(rhos[idx], axis=1)
         lo, hi = np.quantile(med, 0.025, method="lower"), np.quantile(med, 0.975, method="higher")
+        p = increment_p(lagged, rng)
         rows.append(["nu and strain evolve together in the creep phase",
-                     "Spearman rho(strain, nu) over the hold rows, every run", "median rho",
+                     f"Spearman rho of the strain and nu increments over {INCREMENT_WINDOW:g} s "
+                     "windows of the hold, every run; p: each run's nu increments at a random "
+                     "circular lag", "median rho",
                      f"{len(rhos)} runs", f"{np.median(rhos):.3f}", f"[{lo:.3f}, {hi:.3f}]",
-                     "-", "supported" if lo > 0.5 else "not shown"])
+                     f"{p:.3g}", "supported" if p < ALPHA and lo > 0 else "not shown"])
     return rows
+
+
+def increment_p(lagged, rng):
+    """One-sided permutation p of the median over runs of their lag-0 rho (hold_increment_rhos)
+    against the median when each run's nu increments take an independent random nonzero
+    circular lag: PERMUTATIONS draws."""
+    observed = np.median([x[0] for x in lagged])
+    draws = np.column_stack([x[rng.integers(1, len(x), PERMUTATIONS)] for x in lagged])
+    null = np.median(draws, axis=1)
+    return (np.count_nonzero(null >= observed - 1e-12) + 1) / (PERMUTATIONS + 1)
 
 
 def draw(panel, curves, n, figures):
@@ -385,8 +417,10 @@ def main(argv=None):
             "percentile-bootstrap interval (realisations resampled); p: permutation test "
             f"({PERMUTATIONS} relabellings of the realisations) of the rank sum "
             "(Wilcoxon-Mann-Whitney), for (b) of the max-|t| statistic over the whole curve; "
-            "'supported' when p < 0.05 and the interval excludes 0 "
-            "(for the last row: when the interval's lower end exceeds 0.5).\n\n"
+            "'supported' when p < 0.05 and the interval excludes 0. Last row: the median over "
+            "runs of each run's rho between its strain and nu increments, its bootstrap interval "
+            f"(runs resampled), and p from {PERMUTATIONS} draws of each run's nu increments at "
+            "a random circular lag (one-sided).\n\n"
             + markdown_table(["statement", "measured", "effect of", "realisations",
                               "effect", "95 % interval", "p", "verdict"], statement_rows)
             + "\n\n## Values\n\nMedian (10-90 %) over realisations; strain / nu.\n\n"

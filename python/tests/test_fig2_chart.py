@@ -201,3 +201,51 @@ def test_completed_only_leaves_out_a_stopped_members_summary(tmp_path):
     counts = {r[1]: int(r[2]) for r in (cells(line) for line in text.splitlines()
                                         if line.startswith("| c "))}
     assert counts == {"r = 0.25": 8, "r = 0.5": 7}
+
+
+def write_staircase(d, strain_steps, nu_steps):
+    """A member whose hold is a staircase: strain rises by 0.004 at each time of `strain_steps`
+    and nu by 0.02 at each of `nu_steps` (s), flat between; both only grow."""
+    d.mkdir(parents=True)
+    t = np.concatenate([np.linspace(0.0, RAMP_END, 18), np.arange(0.18, DURATION + 1e-9, 0.01)])
+    strain = 0.03 + 0.004 * np.searchsorted(np.sort(strain_steps), t, side="right")
+    nu = 0.05 + 0.02 * np.searchsorted(np.sort(nu_steps), t, side="right")
+    with open(d / "series.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["time [s]", "stress [Pa]", "strain [1]", "broken_fraction [1]"])
+        w.writerows([[ti, 4e5, ei, ni] for ti, ei, ni in zip(t, strain, nu)])
+    (d / "summary.json").write_text(json.dumps({
+        "kind": "oedometer", "completed": True, "t_F": 0.2, "grains": 75, "particles": 4950,
+        "material": {"eta": 1.0}, "loading": {"ramp_end_time": RAMP_END, "duration": DURATION},
+        "first_fracture_time": 0.1, "wall_time_s": 60.0,
+        "final": {"time": DURATION, "strain": float(strain[-1]), "broken_fraction": float(nu[-1])},
+        "keys": {"supported": {}, "experimental": {}}, "invariants": {"held": True, "checks": {}}}))
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_nu_and_strain_together_is_their_timing_not_their_growth(tmp_path, shared):
+    # 10 members of one run, each a staircase of 12 strain steps at random times of the hold.
+    # Shared: nu steps at the same times (the strain grows where interfaces break). Independent:
+    # nu steps at other random times. Both series only grow in either case, so the rho of the
+    # two levels is high in both (no test); the increments' rho tells them apart.
+    rng = np.random.default_rng(11)
+    level_rhos = []
+    for k in range(10):
+        steps = rng.uniform(0.5, DURATION - 0.5, 12)
+        other = steps if shared else rng.uniform(0.5, DURATION - 0.5, 12)
+        d = tmp_path / "runs" / "fast_r025" / f"member_{k:03d}"
+        write_staircase(d, steps, other)
+        series = np.genfromtxt(d / "series.csv", delimiter=",", skip_header=1)
+        hold = series[:, 0] >= RAMP_END
+        level_rhos.append(fig2_chart.stats.spearmanr(series[hold, 2], series[hold, 3])[0])
+    assert np.median(level_rhos) > 0.8  # the levels' rho: high whether or not they move together
+    assert fig2_chart.main(["--runs", str(tmp_path / "runs"), "--realisations", "10",
+                            "--completed-only", "--figures", str(tmp_path / "figures")]) == 0
+    rows = [r for r in verdicts((tmp_path / "figures" / "fig2_table.md").read_text())
+            if r[0].startswith("nu and strain")]
+    assert len(rows) == 1
+    _, _, verdict, p = rows[0]
+    if shared:
+        assert verdict == "supported" and float(p) < 0.01
+    else:
+        assert verdict == "not shown" and float(p) > 0.05
