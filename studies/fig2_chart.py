@@ -22,7 +22,7 @@ p < 0.05 (3 against 3: 0.1 at best; 4 against 4: 0.029):
   the largest common t / t_F);
 - (c) at a given sigma0, r changes the creep kinetics: d strain / d log10 t and d nu / d log10 t
   over the hold (least squares per realisation from 0.1 s after the ramp's end), r = 0.5 against
-  r = 0.25;
+  r = 0.25, the two p-values Holm-adjusted (one statement, two observables);
 - (d) at a given sigma_f, r changes the strain amplitude: strain at the end, r = 0.5 against
   r = 0.17 (difference and ratio of medians);
 - nu and strain evolve together in the creep phase: per run, Spearman's rho between the increments
@@ -184,14 +184,32 @@ def permutation_rank_p(a, b, rng):
     return (extreme / len(masks)) if exact else (extreme + 1) / (len(masks) + 1)
 
 
-def effect_row(statement, what, a, b, label_a, label_b, rng, unit="1"):
+def effect(a, b, rng):
+    """(median difference, its 95 % interval's ends, 'too few' text or None, permutation p or
+    None) of realisations a against b."""
     est, lo, hi = bootstrap_median_difference(a, b, RESAMPLES, rng)
     few = too_few(np.isfinite(a).sum(), np.isfinite(b).sum())
-    p = None if few else permutation_rank_p(a, b, rng)
+    return est, lo, hi, few, (None if few else permutation_rank_p(a, b, rng))
+
+
+def effect_row(statement, what, a, b, label_a, label_b, rng, unit="1", parts=None, note=""):
+    """A statement's table row; `parts` (from effect(), its p possibly adjusted) when the
+    caller computed them, `note` after the p."""
+    est, lo, hi, few, p = parts if parts is not None else effect(a, b, rng)
     supported = p is not None and p < ALPHA and (lo > 0 or hi < 0)
     return [statement, what, f"{label_a} - {label_b}", f"{len(a)} / {len(b)}",
-            f"{est:+.4g} {unit}", f"[{lo:+.4g}, {hi:+.4g}]", "-" if p is None else f"{p:.3g}",
-            few or ("supported" if supported else "not shown")]
+            f"{est:+.4g} {unit}", f"[{lo:+.4g}, {hi:+.4g}]",
+            "-" if p is None else f"{p:.3g}{note}", few or ("supported" if supported else "not shown")]
+
+
+def holm(ps):
+    """Holm's step-down adjustment of the p-values `ps` (a family of tests of one statement)."""
+    order = np.argsort(ps)
+    adjusted, running = np.empty(len(ps)), 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(ps) - rank) * ps[i]))
+        adjusted[i] = running
+    return adjusted
 
 
 def statements(curves, rng):
@@ -216,11 +234,19 @@ def statements(curves, rng):
                      few or ("supported" if p < ALPHA else "not shown")])
     r25, r50 = curves.get("fast_r025"), curves.get("fast_r050")
     if r25 and r50:
-        for column, unit in (("strain", "1 / decade"), ("broken_fraction", "1 / decade")):
+        # One statement, two observables: their p-values Holm-adjusted as a family of two.
+        columns = ("strain", "broken_fraction")
+        data = [(r50.hold_slope(c), r25.hold_slope(c)) for c in columns]
+        parts = [effect(a, b, rng) for a, b in data]
+        if all(x[4] is not None for x in parts):
+            adjusted = holm(np.array([x[4] for x in parts]))
+            parts = [x[:4] + (q,) for x, q in zip(parts, adjusted)]
+        for column, (a, b), x in zip(columns, data, parts):
             rows.append(effect_row("(c) at sigma0 = 900 kPa, r changes the creep kinetics",
                                    f"d {'nu' if column != 'strain' else 'strain'} / d log10 t "
-                                   "in the hold", r50.hold_slope(column), r25.hold_slope(column),
-                                   "r = 0.5", "r = 0.25", rng, unit))
+                                   "in the hold", a, b, "r = 0.5", "r = 0.25", rng,
+                                   "1 / decade", parts=x,
+                                   note=" (Holm, over strain and nu)" if x[4] is not None else ""))
     r17, r50d = curves.get("strong_r017"), curves.get("strong_r050")
     if r17 and r50d:
         a, b = r50d.end("strain"), r17.end("strain")

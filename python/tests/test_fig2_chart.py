@@ -249,3 +249,10 @@ def test_nu_and_strain_together_is_their_timing_not_their_growth(tmp_path, share
         assert verdict == "supported" and float(p) < 0.01
     else:
         assert verdict == "not shown" and float(p) > 0.05
+
+
+def test_holm_adjusts_a_family_step_down():
+    # Sorted 0.01, 0.03, 0.04: x3 = 0.03, x2 = 0.06, x1 = 0.04 raised to the running 0.06.
+    assert fig2_chart.holm(np.array([0.01, 0.04, 0.03])) == pytest.approx([0.03, 0.06, 0.06])
+    assert fig2_chart.holm(np.array([0.6, 0.7])) == pytest.approx([1.0, 1.0])  # capped at 1
+    assert fig2_chart.holm(np.array([0.02])) == pytest.approx([0.02])
