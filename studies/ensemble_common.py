@@ -36,7 +36,10 @@ def run_ensemble(scene, out, realisations, overrides=(), first_seed=1, vary="sam
 def member_costs(record):
     """Per completed member: (CPU s of its loading loop, simulated s). The ensemble's cpu_s is
     the child's whole CPU time (deposit included, from wait4); the loop's share is taken from
-    the member's wall-time split in its summary."""
+    the member's wall-time split in its summary. A member restored from a kept copy
+    (workflow/scripts/kept_results.py) ran no process here, so its record has no CPU time: when
+    its run was one process (summary `resumed_from_step` 0) its own measure of the loop's CPU
+    (`profile_cpu.total_s`) stands in; otherwise it is left out."""
     out = []
     for m in record["members"]:
         if m.get("state") != "completed":
@@ -44,8 +47,11 @@ def member_costs(record):
         summary = read_summary(Path(record["_dir"]) / m["dir"])
         loop = summary["timing"].get("loading_s", 0.0)
         wall = summary.get("wall_time_s", loop)
-        out.append((m.get("cpu_s", 0.0) * (loop / wall if wall > 0 else 1.0),
-                    summary["loading"]["duration"]))
+        cpu = m.get("cpu_s", 0.0)
+        if cpu > 0.0:
+            out.append((cpu * (loop / wall if wall > 0 else 1.0), summary["loading"]["duration"]))
+        elif summary.get("resumed_from_step", 0) == 0 and "profile_cpu" in summary:
+            out.append((summary["profile_cpu"]["total_s"], summary["loading"]["duration"]))
     return out
 
 

@@ -383,6 +383,21 @@ def used_keys(summary):
     return flat
 
 
+def overlap_rows_cell(runs):
+    """How long the overlaps stay: per run the share of its series rows whose `max_overlap` is
+    beyond its overlap bound (the velocity law keeps an overlap it finds, so one made in a
+    collapse is there at every row after it); "-" for runs without the column or the bound."""
+    shares = []
+    for r in runs:
+        bound = (r.summary.get("invariants") or {}).get("checks", {}).get("overlap", {}).get("bound")
+        if bound is None or "max_overlap" not in r.series:
+            continue
+        shares.append(float(np.mean(np.asarray(r.series["max_overlap"]) > bound)))
+    if not shares:
+        return "-"
+    return f"{np.median(shares):.2f} ({min(shares):.2f}-{max(shares):.2f})"
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -422,7 +437,8 @@ def main(argv=None):
             for r, cost in zip(c.runs, c.costs):
                 wall[f"{run}/{r.path.name}"] = cost
             held = sum(1 for r in c.runs if r.invariants_held)
-            value_rows.append([panel, label, len(c.runs), f"{held}", f"{c.reached:.3g}",
+            value_rows.append([panel, label, len(c.runs), f"{held}", overlap_rows_cell(c.runs),
+                               f"{c.reached:.3g}",
                                f"{min(firsts):.4f}-{max(firsts):.4f}" if firsts else "-",
                                f"{c.ramp_end:.3f}", *value_cells(c), *cost_cells(c.costs)])
     rng = np.random.default_rng(2007)
@@ -451,6 +467,7 @@ def main(argv=None):
                               "effect", "95 % interval", "p", "verdict"], statement_rows)
             + "\n\n## Values\n\nMedian (10-90 %) over realisations; strain / nu.\n\n"
             + markdown_table(["panel", "curve", "realisations", "inside the invariants",
+                              "series rows beyond the overlap bound, share: median (min-max)",
                               "simulated to (s)", "first fracture (s)", "ramp end (s)",
                               "at ramp end"] + [f"at {t:g} s" for t in TABLE_TIMES]
                              + ["CPU time (s), min-max", "wall time (s), min-max"],

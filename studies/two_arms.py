@@ -7,8 +7,11 @@ seeds 1..N, the scenes' own settings otherwise) both arms run as `fracture ensem
 (resumable: a second call skips completed members). Per arm: the members' deepest overlap
 against the invariant's bound, how many hold each invariant, the physics by `fracture.compare`
 (every member kept), the deepest overlaps and the energy the scheme makes by permutation tests
-per member (the same seeds: Wilcoxon signed-rank too), and the cost (CPU s of the loading per
-simulated s over the whole ensemble).
+per member (the same seeds: Wilcoxon signed-rank too), how long the overlaps stay (the share of
+a member's series rows whose deepest overlap is beyond the bound, and its median overlap over the
+rows: an overlap the velocity law keeps is there at every row after it is made, one made within
+a step and removed is not), and the cost (CPU s of the loading per simulated s over the whole
+ensemble).
 """
 import argparse
 import sys
@@ -67,6 +70,22 @@ def members(out):
     return record, found
 
 
+def overlap_rows(out):
+    """Per completed member in seed order: (share of its series rows whose `max_overlap` is
+    beyond the member's overlap bound, median of `max_overlap` over the rows in mm)."""
+    from fracture.run import read_json, read_run
+    record = read_json(out / "ensemble.json")
+    rows = []
+    for m in sorted(record["members"], key=lambda m: m["seed"]):
+        if m.get("state") != "completed":
+            continue
+        r = read_run(out / m["dir"])
+        bound = r.summary["invariants"]["checks"]["overlap"]["bound"]
+        overlap = np.asarray(r.series["max_overlap"])
+        rows.append((float(np.mean(overlap > bound)), float(np.median(overlap)) * 1e3))
+    return np.array(rows).reshape(-1, 2)
+
+
 def run(study, args, scene):
     spec = SCENES[scene]
     for arm in study.arms:
@@ -82,7 +101,10 @@ def measure(study, args, scene):
     for arm in study.arms:
         record, summaries = members(ensemble_dir(args.runs, scene, arm))
         checks = [s["invariants"]["checks"] for s in summaries]
+        rows = overlap_rows(ensemble_dir(args.runs, scene, arm))
         out[arm.name] = {
+            "rows_beyond": rows[:, 0],
+            "row_overlap_mm": rows[:, 1],
             "n": len(summaries),
             "overlap_mm": np.array([s["max_overlap_m"] * 1e3 for s in summaries]),
             "bound_mm": float(np.median([c["overlap"]["bound"] for c in checks])) * 1e3,
@@ -167,10 +189,17 @@ def table(study, results):
                          f"{o['overlap_mm'].max():.3f})",
                          f"{o['held']['overlap']}", f"{o['held']['outside_box']}",
                          f"{o['held']['energy_gain']}", f"{o['held']['mass']}", f"{o['all']}",
+                         f"{np.median(o['rows_beyond']):.3f} "
+                         f"({o['rows_beyond'].min():.3f}-{o['rows_beyond'].max():.3f})",
+                         f"{np.median(o['row_overlap_mm']):.4f} (max "
+                         f"{o['row_overlap_mm'].max():.3f})",
                          f"{np.median(o['energy_J']):.2e} (max {o['energy_J'].max():.2g})",
                          f"{np.median(o['nu']):.3f}", f"{o['cost']:.1f}"])
     head = ["scene", study.column, "members", "deepest overlap, mm: median (min-max)",
-            "inside: overlap", "box", "energy", "mass", "all", "energy made, J: median",
+            "inside: overlap", "box", "energy", "mass", "all",
+            "share of the series rows beyond the overlap bound: median (min-max)",
+            "overlap over the rows, mm: median of the members' medians (max)",
+            "energy made, J: median",
             "nu at the end, median", "CPU s per simulated s"]
     lines = [markdown_table(head, rows), ""]
     for scene, (out, tests) in results.items():

@@ -256,3 +256,17 @@ def test_holm_adjusts_a_family_step_down():
     assert fig2_chart.holm(np.array([0.01, 0.04, 0.03])) == pytest.approx([0.03, 0.06, 0.06])
     assert fig2_chart.holm(np.array([0.6, 0.7])) == pytest.approx([1.0, 1.0])  # capped at 1
     assert fig2_chart.holm(np.array([0.02])) == pytest.approx([0.02])
+
+
+def test_overlap_rows_cell_is_the_share_of_rows_beyond_each_runs_bound():
+    from types import SimpleNamespace
+
+    def run(overlaps, bound):
+        checks = {"overlap": {"bound": bound}} if bound is not None else {}
+        return SimpleNamespace(summary={"invariants": {"checks": checks}},
+                               series={"max_overlap": np.array(overlaps)})
+    runs = [run([0.0, 0.2, 0.3, 0.3], 0.1),   # 3 of 4 rows beyond
+            run([0.0, 0.05, 0.2, 0.0], 0.1),  # 1 of 4
+            run([0.5, 0.5], None)]            # no bound: left out
+    assert fig2_chart.overlap_rows_cell(runs) == "0.50 (0.25-0.75)"
+    assert fig2_chart.overlap_rows_cell([run([0.5], None)]) == "-"
