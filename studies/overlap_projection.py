@@ -8,7 +8,7 @@ series rows beyond the overlap bound. The default arm is the gap-closure study's
 ensembles (the same settings: the defaults), so the two studies share them.
 Writes docs/figures/overlap_projection.{png,md}.
 
-    /usr/bin/python3 studies/overlap_projection.py [--scenes small,paper] [--runs runs/gapstudy]
+    /usr/bin/python3 studies/overlap_projection.py [--scenes small,paper] [--runs runs]
 """
 import sys
 from pathlib import Path
@@ -18,9 +18,9 @@ from two_arms import Arm, Study, main  # noqa: E402
 
 STUDY = Study(
     name="overlap_projection",
-    runs="gapstudy",
-    arms=(Arm("off", ['experimental.gap_closure="end_of_step"'], "{scene}_end_of_step"),
-          Arm("1", ["experimental.overlap_projection=1.0"], "{scene}_projection_1")),
+    runs=".",
+    arms=(Arm("off", ['experimental.gap_closure="end_of_step"'], "gapstudy/{scene}_end_of_step"),
+          Arm("1", ["experimental.overlap_projection=1.0"], "projection/{scene}_1")),
     column="overlap projection",
     title="A projection of the overlaps after each step (experimental.overlap_projection = 1) "
           "against the velocity law alone",

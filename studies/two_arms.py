@@ -133,7 +133,7 @@ def measure(study, args, scene):
 
 def draw(study, results, path):
     plt = pyplot()
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.4))
+    fig, axes = plt.subplots(1, 4, figsize=(18, 4.4))
     names = [arm.name for arm in study.arms]
     colors = dict(zip(names, COLORS))
     rng = np.random.default_rng(0)
@@ -149,6 +149,17 @@ def draw(study, results, path):
                        [SCENES[s]["label"] for s in results])
     axes[0].set_ylabel("deepest overlap of a member (mm)")
     axes[0].legend(fontsize=8)
+    for i, (scene, (out, _)) in enumerate(results.items()):
+        for j, name in enumerate(names):
+            x = 2 * i + j + 0.1 * rng.standard_normal(out[name]["n"])
+            axes[3].scatter(x, out[name]["rows_beyond"], s=14, color=colors[name],
+                            label=name if i == 0 else None)
+    axes[3].set_xticks([0.5 + 2 * i for i in range(len(results))],
+                       [SCENES[s]["label"] for s in results])
+    axes[3].set_ylabel("share of a member's series rows\nbeyond the overlap bound")
+    axes[3].set_ylim(-0.03, 1.03)
+    axes[3].set_title("how long overlaps stay", fontsize=9)
+    axes[3].legend(fontsize=8)
     width = 0.38
     labels = []
     for i, (scene, (out, _)) in enumerate(results.items()):
