@@ -448,7 +448,8 @@ def main(argv=None):
                        if k in ("solver.tolerance", "solver.max_iterations", "solver.dt",
                                 "deposit.overlap_correction",
                                 "solver.overlap_correction", "solver.check_every",
-                                "solver.skip_open_rows", "experimental.crack_forces"))
+                                "solver.skip_open_rows", "experimental.crack_forces",
+                                "experimental.overlap_projection"))
     snapshot = " --completed-only" if a.completed_only else ""
     text = (f"# Fig. 2 reproduced: values and the paper's statements\n\n"
             f"`/usr/bin/python3 studies/fig2_chart.py --runs {a.runs} --realisations "

@@ -28,8 +28,12 @@ PANELS = {
 }
 
 # Every run: no pictures, VTK frames only at the first and last step (the workflow wants
-# curves); the realisation's seeds are added per run.
-COMMON = ["output.pictures=false", "output.frame_interval=0"]
+# curves), and the overlaps projected after each step: the velocity law alone keeps the overlaps
+# of a collapse to the run's end (in 16 of 17 members of Fig. 2 made without it, beyond the
+# bound at most series rows), while with the projection the paper sample's series rows are
+# overlap-free and its physics the same by ensemble (docs/ensembles.md, "How long overlaps
+# stay"). The realisation's seeds are added per run.
+COMMON = ["output.pictures=false", "output.frame_interval=0", "experimental.overlap_projection=1.0"]
 
 
 def realisation_overrides(k):
