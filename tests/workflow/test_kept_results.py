@@ -234,10 +234,15 @@ class KeptResults(unittest.TestCase):
         try:
             r = kept("status", "--json", "--runs", runs, "--kept", store)
             text = kept("status", "--runs", runs, "--kept", store)
+            group = kept("status", "--json", "--runs", runs, "--kept", store, "fig")
+            one = kept("status", "--json", "--runs", runs, "--kept", store, "fig/s")
         finally:
             os.close(fd)
         self.assertEqual(r.returncode, 0, r.stderr)
         report = json.loads(r.stdout)
+        # A NAME is an ensemble or a group of them (every ensemble under it).
+        self.assertEqual(json.loads(group.stdout), report)
+        self.assertEqual(list(json.loads(one.stdout)), ["fig/s"])
         a, s = report["fig/a"], report["fig/s"]
         self.assertEqual((a["realisations"], a["completed"]), (2, 2))
         for m in a["members"]:

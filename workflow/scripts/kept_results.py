@@ -18,7 +18,8 @@ them back under RUNS/<name>/ where the member has no completed run, and writes t
 record when RUNS/<name> has none: the workflow then takes those members as done, and `fracture
 ensemble` itself refuses the folder, naming the keys, if the workflow now asks for other
 settings (another scene file, loading or seeds) than the kept members were run with. NAME
-limits either to those ensembles (as `fig2/strong_r050`); without NAME, every ensemble found.
+limits either to those ensembles (as `fig2/strong_r050`) or groups of them (`fig2`: every
+ensemble under it); without NAME, every ensemble found.
 
 The workflow calls both itself for the ensembles of `kept_ensembles` (workflow/config.yaml): a
 member job first restores its kept copy when the kept settings are the ones the job would run
@@ -98,10 +99,14 @@ def write_atomically(path, data):
 
 
 def ensembles(base, names):
-    """The ensemble folders under `base` (those holding ensemble.json), as {name: folder}."""
-    if names:
-        return {n: base / n for n in names if (base / n / RECORD).is_file()}
-    return {str(p.parent.relative_to(base)): p.parent for p in sorted(base.rglob(RECORD))}
+    """The ensemble folders under `base` (those holding ensemble.json), as {name: folder}: all of
+    them, or those named by `names`, each an ensemble (`fig2/strong_r050`) or a group of them
+    (`fig2`: every ensemble under base/fig2)."""
+    found = {str(p.parent.relative_to(base)): p.parent for p in sorted(base.rglob(RECORD))}
+    if not names:
+        return found
+    return {k: v for k, v in found.items()
+            if any(k == n.strip("/") or k.startswith(n.strip("/") + "/") for n in names)}
 
 
 def settings_of(record, path):
@@ -501,7 +506,7 @@ def main(argv=None):
     p.add_argument("--runs", type=Path, default=ROOT / "runs" / "ensembles")
     p.add_argument("--kept", type=Path, default=ROOT / "results" / "ensembles")
     p.add_argument("--json", action="store_true", help="status: one JSON object")
-    a = p.parse_args(argv)
+    a = p.parse_intermixed_args(argv)  # NAMEs before or after the options
     try:
         if a.action == "save":
             save(a.runs, a.kept, a.names)
