@@ -28,6 +28,11 @@ def write_member(d, strain_ramp, strain_slope, nu_slope, rng_noise):
     nu = np.where(hold, 0.05 + nu_slope * decades, 0.05 * t / RAMP_END)
     strain = strain + rng_noise[0] * strain_ramp * 0.05
     nu = nu + rng_noise[1] * 0.002
+    write_run_files(d, t, strain, nu)
+
+
+def write_run_files(d, t, strain, nu):
+    """series.csv (time, a 400 kPa stress, strain, nu) and a completed run's summary.json."""
     with open(d / "series.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["time [s]", "stress [Pa]", "strain [1]", "broken_fraction [1]"])
@@ -210,16 +215,7 @@ def write_staircase(d, strain_steps, nu_steps):
     t = np.concatenate([np.linspace(0.0, RAMP_END, 18), np.arange(0.18, DURATION + 1e-9, 0.01)])
     strain = 0.03 + 0.004 * np.searchsorted(np.sort(strain_steps), t, side="right")
     nu = 0.05 + 0.02 * np.searchsorted(np.sort(nu_steps), t, side="right")
-    with open(d / "series.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["time [s]", "stress [Pa]", "strain [1]", "broken_fraction [1]"])
-        w.writerows([[ti, 4e5, ei, ni] for ti, ei, ni in zip(t, strain, nu)])
-    (d / "summary.json").write_text(json.dumps({
-        "kind": "oedometer", "completed": True, "t_F": 0.2, "grains": 75, "particles": 4950,
-        "material": {"eta": 1.0}, "loading": {"ramp_end_time": RAMP_END, "duration": DURATION},
-        "first_fracture_time": 0.1, "wall_time_s": 60.0,
-        "final": {"time": DURATION, "strain": float(strain[-1]), "broken_fraction": float(nu[-1])},
-        "keys": {"supported": {}, "experimental": {}}, "invariants": {"held": True, "checks": {}}}))
+    write_run_files(d, t, strain, nu)
 
 
 @pytest.mark.parametrize("shared", [True, False])
