@@ -31,7 +31,9 @@ STUDY = Study(
              "share of a member's series rows (every 10 ms) whose deepest overlap is beyond the "
              "overlap bound, i.e. how long overlaps stay; inside: members that hold the "
              "invariant (docs/ensembles.md); cost: CPU s of the loading loops per simulated "
-             "second over the whole ensemble.")
+             "second over the whole ensemble, each arm as measured when its members ran (the "
+             "velocity law's arm on another day, under another load: docs/ensembles.md compares "
+             "the NLGS work instead).")
 
 if __name__ == "__main__":
     main(STUDY, __doc__)
