@@ -387,12 +387,7 @@ def overlap_rows_cell(runs):
     """How long the overlaps stay: per run the share of its series rows whose `max_overlap` is
     beyond its overlap bound (the velocity law keeps an overlap it finds, so one made in a
     collapse is there at every row after it); "-" for runs without the column or the bound."""
-    shares = []
-    for r in runs:
-        bound = (r.summary.get("invariants") or {}).get("checks", {}).get("overlap", {}).get("bound")
-        if bound is None or "max_overlap" not in r.series:
-            continue
-        shares.append(float(np.mean(np.asarray(r.series["max_overlap"]) > bound)))
+    shares = [r.overlap_rows_beyond for r in runs if r.overlap_rows_beyond is not None]
     if not shares:
         return "-"
     return f"{np.median(shares):.2f} ({min(shares):.2f}-{max(shares):.2f})"

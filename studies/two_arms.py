@@ -80,9 +80,7 @@ def overlap_rows(out):
         if m.get("state") != "completed":
             continue
         r = read_run(out / m["dir"])
-        bound = r.summary["invariants"]["checks"]["overlap"]["bound"]
-        overlap = np.asarray(r.series["max_overlap"])
-        rows.append((float(np.mean(overlap > bound)), float(np.median(overlap)) * 1e3))
+        rows.append((r.overlap_rows_beyond, float(np.median(r.series["max_overlap"])) * 1e3))
     return np.array(rows).reshape(-1, 2)
 
 

@@ -140,6 +140,17 @@ class Run:
         checks = (self.summary.get("invariants") or {}).get("checks", {})
         return sorted(k for k, c in checks.items() if not c.get("held", False))
 
+    @property
+    def overlap_rows_beyond(self):
+        """How long the overlaps stay: the share of the series rows whose `max_overlap` is
+        beyond the run's overlap bound (summary invariants), or None for a run without the
+        column or the bound."""
+        bound = (self.summary.get("invariants") or {}).get("checks", {}).get("overlap", {}).get(
+            "bound")
+        if bound is None or "max_overlap" not in self.series:
+            return None
+        return float(np.mean(np.asarray(self.series["max_overlap"]) > bound))
+
     def final(self, key):
         """summary["final"][key] as a float; ReadError naming summary.json when absent."""
         try:

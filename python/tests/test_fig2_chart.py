@@ -255,12 +255,12 @@ def test_holm_adjusts_a_family_step_down():
 
 
 def test_overlap_rows_cell_is_the_share_of_rows_beyond_each_runs_bound():
-    from types import SimpleNamespace
+    from fracture.run import Run
 
     def run(overlaps, bound):
         checks = {"overlap": {"bound": bound}} if bound is not None else {}
-        return SimpleNamespace(summary={"invariants": {"checks": checks}},
-                               series={"max_overlap": np.array(overlaps)})
+        return Run(Path("member"), {"invariants": {"checks": checks}},
+                   {"max_overlap": np.array(overlaps)})
     runs = [run([0.0, 0.2, 0.3, 0.3], 0.1),   # 3 of 4 rows beyond
             run([0.0, 0.05, 0.2, 0.0], 0.1),  # 1 of 4
             run([0.5, 0.5], None)]            # no bound: left out

@@ -134,12 +134,21 @@ def member_costs(record):
     return costs
 
 
+def checkpoint_field(member, convert, *keys):
+    """`convert` of checkpoint.json[keys...] in run folder `member`, or None without it."""
+    try:
+        value = json.loads((member / "checkpoint.json").read_text())
+        for key in keys:
+            value = value[key]
+        return convert(value)
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def checkpoint_steps(member):
     """The step count of the checkpoint in run folder `member`, or -1 without one."""
-    try:
-        return int(json.loads((member / "checkpoint.json").read_text())["steps"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return -1
+    steps = checkpoint_field(member, int, "steps")
+    return -1 if steps is None else steps
 
 
 def parked_steps(member):
@@ -402,14 +411,6 @@ def parked_series_end(kept_member):
         return None
 
 
-def checkpoint_cpu(member):
-    """The CPU seconds of every process that ran the run folder up to its checkpoint, or None."""
-    try:
-        return float(json.loads((member / "checkpoint.json").read_text())["cost"]["cpu_s"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
-
-
 def broken_invariants(summary):
     checks = summary.get("invariants", {}).get("checks", {})
     return sorted(k for k, c in checks.items() if not c.get("held", True))
@@ -441,7 +442,8 @@ def member_status(index, run, kept, record_member):
     if running:
         s.update(state="running", where="runs")
     if here >= 0 and here >= parked:
-        s.update(steps=here, cpu_s=checkpoint_cpu(run), where="runs")
+        # the CPU seconds of every process that ran it up to its checkpoint
+        s.update(steps=here, cpu_s=checkpoint_field(run, float, "cost", "cpu_s"), where="runs")
         try:
             s["simulated_s"] = series_end((run / "series.csv").read_text())
         except OSError:
